@@ -1,0 +1,31 @@
+//! One UAV as its own OS process: the flight controller, the behaviour interface and the
+//! agent runtime.
+//!
+//! A user's behaviour is a small binary built against this crate:
+//!
+//! ```no_run
+//! use agent_proc::{Behaviour, Context, Setpoint};
+//!
+//! struct Climb;
+//!
+//! impl Behaviour for Climb {
+//!     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+//!         Setpoint::GroundSpeedAndVertSpeed { vx_m_s: 0.0, vy_m_s: 0.0, vz_m_s: 0.5 }
+//!     }
+//! }
+//!
+//! fn main() -> std::process::ExitCode {
+//!     agent_proc::run(|_agent| Ok(Climb))
+//! }
+//! ```
+//!
+//! and a mission file names it by path: `1\behaviour=./target/release/climb`.
+
+pub mod behaviour;
+pub mod behaviours;
+pub mod control;
+pub mod runtime;
+
+pub use behaviour::{Behaviour, BehaviourError, Context};
+pub use control::{ControlMode, Setpoint, VehicleState};
+pub use runtime::{run, run_builtin};

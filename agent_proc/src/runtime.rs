@@ -1,0 +1,179 @@
+//! The agent process: reads its launch from standard input, joins the barrier, and runs
+//! behaviour and controller once per tick until the world says the run is over.
+//!
+//! A user's own agent executable is a `main` that calls [`run`] with its behaviour; the
+//! built-in `uavsim agent` calls [`run_builtin`].
+
+use crate::behaviour::{Behaviour, BehaviourError, Context};
+use crate::behaviours;
+use crate::control::{ControllerParams, FlightController, VehicleState};
+use core::time::Duration;
+use protocol::lockstep::AgentLink;
+use protocol::mission::AgentLaunch;
+use protocol::rng::Rng;
+use protocol::services::RunNamespace;
+use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
+use protocol::{TICK_S, ipc, signals};
+use std::io::Read;
+use std::process::ExitCode;
+
+/// How long one wait for a tick lasts before the loop checks for termination requests and
+/// its parent. A running world wakes the agent long before.
+const WAIT_SLICE: Duration = Duration::from_millis(100);
+
+/// Why an agent process stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// Standard input did not hold a launch description (the world starts agents).
+    #[error(
+        "cannot read the launch description on standard input ({0}); agents are started by `uavsim run`"
+    )]
+    Launch(String),
+    /// Signal handling could not be set up.
+    #[error("cannot set up signal handling: {0}")]
+    Signals(std::io::Error),
+    /// The iceoryx2 configuration was refused.
+    #[error(transparent)]
+    Config(#[from] ipc::ConfigError),
+    /// The iceoryx2 node could not be created.
+    #[error(transparent)]
+    Node(#[from] ipc::NodeError),
+    /// The run name was refused.
+    #[error(transparent)]
+    Namespace(#[from] protocol::services::NamespaceError),
+    /// The world's services could not be opened.
+    #[error(transparent)]
+    Open(#[from] protocol::lockstep::OpenError),
+    /// Sending or receiving failed.
+    #[error(transparent)]
+    Transfer(#[from] protocol::lockstep::TransferError),
+    /// The behaviour refused to start.
+    #[error("behaviour: {0}")]
+    Behaviour(#[from] BehaviourError),
+}
+
+/// Runs the built-in behaviour named in the launch description (`uavsim agent`).
+pub fn run_builtin() -> ExitCode {
+    run(|agent| behaviours::create(&agent.behaviour, agent))
+}
+
+/// Runs an agent whose behaviour `make` builds from its mission entry; returns the process's
+/// exit code (0 when the world ended the run).
+pub fn run<B, F>(make: F) -> ExitCode
+where
+    B: Behaviour,
+    F: FnOnce(&protocol::mission::AgentSpec) -> Result<B, BehaviourError>,
+{
+    let launch = match read_launch() {
+        Ok(launch) => launch,
+        Err(e) => {
+            eprintln!("uavsim agent: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run_launch(&launch, make) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("uavsim agent {}: error: {e}", launch.agent.id);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn read_launch() -> Result<AgentLaunch, AgentError> {
+    let mut text = String::new();
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .map_err(|e| AgentError::Launch(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| AgentError::Launch(e.to_string()))
+}
+
+fn run_launch<B, F>(launch: &AgentLaunch, make: F) -> Result<(), AgentError>
+where
+    B: Behaviour,
+    F: FnOnce(&protocol::mission::AgentSpec) -> Result<B, BehaviourError>,
+{
+    let parent = signals::parent_pid();
+    signals::install_termination_handlers().map_err(AgentError::Signals)?;
+    // The world may die without a word: the kernel then sends SIGTERM.
+    if !signals::terminate_with_parent(parent).map_err(AgentError::Signals)? {
+        return Ok(());
+    }
+    let config = ipc::config(&launch.ipc_prefix)?;
+    let node = ipc::create_node(&config, &format!("uavsim-agent-{}", launch.agent.id))?;
+    let link = AgentLink::open(&node, &RunNamespace::new(&launch.run_name)?)?;
+
+    let agent = &launch.agent;
+    let slot = launch.slot as usize;
+    let mut behaviour = if launch.bare {
+        None
+    } else {
+        Some(make(agent)?)
+    };
+    let mut controller = FlightController::new(
+        ControllerParams::default(),
+        agent.airframe,
+        launch.gravity_m_s2,
+    );
+    let mut rng = Rng::for_stream(launch.seed, u64::from(agent.id));
+    let mut initialised = false;
+    let mut last_tick: Option<u64> = None;
+
+    link.send(AgentCommand {
+        slot: launch.slot,
+        kind: CommandKind::Ready as u32,
+        ..Default::default()
+    })?;
+
+    loop {
+        if signals::termination_signal().is_some() || signals::parent_pid() != parent {
+            return Ok(());
+        }
+        link.wait(WAIT_SLICE)?;
+        let Some(sample) = link.latest_state()? else {
+            continue;
+        };
+        let header = *sample.user_header();
+        if RunPhase::from_wire(header.phase) != Some(RunPhase::Running) {
+            return Ok(());
+        }
+        if last_tick.is_some_and(|t| header.tick <= t) {
+            continue;
+        }
+        let Some(body) = sample.payload().get(slot).copied() else {
+            return Ok(());
+        };
+        drop(sample);
+        if body.status() != AgentStatus::Alive {
+            return Ok(());
+        }
+        let mut command = AgentCommand {
+            tick: header.tick,
+            slot: launch.slot,
+            kind: CommandKind::Motors as u32,
+            ..Default::default()
+        };
+        if let Some(behaviour) = behaviour.as_mut() {
+            let dt_s = last_tick.map_or(TICK_S, |t| (header.tick - t) as f64 * TICK_S);
+            let state = VehicleState::from_body(&body);
+            let mut ctx = Context {
+                tick: header.tick,
+                sim_time_s: header.sim_time_s,
+                state: &state,
+                rng: &mut rng,
+                agent,
+            };
+            if !initialised {
+                behaviour.init(&mut ctx)?;
+                initialised = true;
+            }
+            let setpoint = behaviour.step(&mut ctx);
+            let out = controller.update(&state, &setpoint, dt_s);
+            command.motors = out.motors.map(|m| m as f32);
+            command.mode = out.mode as u32;
+            command.setpoint = setpoint.values().map(|v| v as f32);
+        }
+        link.send(command)?;
+        last_tick = Some(header.tick);
+    }
+}

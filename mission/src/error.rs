@@ -1,0 +1,209 @@
+//! The one error of reading a mission file.
+
+/// Why a mission file was refused. Every variant names the file, and the line where the
+/// problem sits when there is one (1-based).
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// The file could not be read (not found, no permission, not UTF-8).
+    #[error("{file}: cannot read the mission file: {source}")]
+    Read {
+        /// The file.
+        file: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The text is not INI (for instance a line that is neither `[section]` nor `key=value`).
+    #[error("{file}:{line}: {detail}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// What the INI reader expected.
+        detail: String,
+    },
+    /// A required section is absent.
+    #[error("{file}: missing section [{section}]: expected {expected}")]
+    MissingSection {
+        /// The file.
+        file: String,
+        /// The section.
+        section: String,
+        /// What the section must hold.
+        expected: String,
+    },
+    /// A required key is absent.
+    #[error("{file}:{line}: [{section}] has no {key}: expected {expected}")]
+    MissingKey {
+        /// The file.
+        file: String,
+        /// The section's header line (or the array entry's first line).
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key, with its array index (`3\agentId`).
+        key: String,
+        /// What the key must hold.
+        expected: String,
+    },
+    /// A value has the wrong form or is out of range.
+    #[error("{file}:{line}: [{section}] {key}: expected {expected}, found '{found}'")]
+    InvalidValue {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// What the key must hold.
+        expected: String,
+        /// The value as written.
+        found: String,
+    },
+    /// An array's `size` counts entries that are not written.
+    #[error(
+        "{file}:{line}: [{section}] size={size} but entries {} are missing: expected keys \
+         such as {}\\{first_key} for each of 1..={size}",
+        .missing.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
+        .missing[0]
+    )]
+    MissingEntries {
+        /// The file.
+        file: String,
+        /// The line of `size`.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The declared size.
+        size: usize,
+        /// The 1-based indices without any key.
+        missing: Vec<usize>,
+        /// The key every entry needs.
+        first_key: String,
+    },
+    /// An array entry's index is 0 or above `size`.
+    #[error("{file}:{line}: [{section}] {key}: entry {index} is outside 1..={size} (size={size})")]
+    EntryOutOfRange {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The entry's index.
+        index: usize,
+        /// The declared size.
+        size: usize,
+    },
+    /// Two entries share an id.
+    #[error("{file}:{line}: [{section}] {key}: id {id} is already used on line {first_line}")]
+    DuplicateId {
+        /// The file.
+        file: String,
+        /// The line of the second use.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The id.
+        id: u32,
+        /// The line of the first use.
+        first_line: usize,
+    },
+    /// A key is written twice in one section.
+    #[error("{file}:{line}: [{section}] {key} is already set on line {first_line}")]
+    DuplicateKey {
+        /// The file.
+        file: String,
+        /// The line of the second one.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The line of the first one.
+        first_line: usize,
+    },
+    /// A section this reader does not know; usually a typo.
+    #[error("{file}:{line}: unknown section [{section}]: expected one of {expected}")]
+    UnknownSection {
+        /// The file.
+        file: String,
+        /// The header's line.
+        line: usize,
+        /// The section as written.
+        section: String,
+        /// The sections that are accepted.
+        expected: String,
+    },
+    /// A key this section (or this behaviour) does not take; usually a typo.
+    #[error("{file}:{line}: [{section}] unknown key '{key}': expected one of {expected}")]
+    UnknownKey {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The keys that are accepted there.
+        expected: String,
+    },
+    /// The airframe preset does not exist.
+    #[error("{file}:{line}: [{section}] {key}: unknown model '{model}': expected one of {known}")]
+    UnknownModel {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The name as written.
+        model: String,
+        /// The presets.
+        known: String,
+    },
+    /// No built-in behaviour has this name (and it is not a path).
+    #[error(
+        "{file}:{line}: [{section}] {key}: unknown behaviour '{behaviour}': expected one of \
+         {known}, or the path of an agent executable (containing '/')"
+    )]
+    UnknownBehaviour {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The name as written.
+        behaviour: String,
+        /// The built-in behaviours.
+        known: String,
+    },
+    /// The behaviour names an agent executable that is not there or cannot be run.
+    #[error("{file}:{line}: [{section}] {key}: agent executable '{path}' {problem}")]
+    BadExecutable {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The resolved path.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+}

@@ -1,0 +1,54 @@
+//! Mission files: the INI dialect that Qt's `QSettings` writes, as in the paper's Listing 1.
+//!
+//! ```ini
+//! [Global]
+//! missionType=uav/hover
+//! autoStart=true ; a comment after a value, as QSettings allows
+//!
+//! [UavAgents]
+//! size=2
+//! 1\agentId=1
+//! 1\initialPos=@Point(0 0)
+//! 2\agentId=2
+//! 2\initialPos=@Point(2 2)
+//! ```
+//!
+//! [`load`] reads a file and resolves it against a [`BehaviourCatalog`] into a
+//! [`protocol::mission::Mission`] with every default filled in. Every error names the file,
+//! the line where there is one, and what was expected. The keys are listed in
+//! `docs/mission-files.md`.
+
+// A mission error names file, line, section, key and what was expected: it is large, and
+// it happens once per run at most, so it is not boxed.
+#![allow(clippy::result_large_err)]
+
+mod document;
+mod error;
+mod resolve;
+mod values;
+
+pub use error::MissionError;
+use protocol::mission::{BehaviourCatalog, Mission};
+use std::path::Path;
+
+/// Reads and resolves the mission file at `path`.
+pub fn load(path: &Path, catalog: &dyn BehaviourCatalog) -> Result<Mission, MissionError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| MissionError::Read {
+        file: file.clone(),
+        source,
+    })?;
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    parse(&text, &file, base_dir, catalog)
+}
+
+/// Resolves mission text; `file` names it in errors and `base_dir` anchors relative paths.
+pub fn parse(
+    text: &str,
+    file: &str,
+    base_dir: &Path,
+    catalog: &dyn BehaviourCatalog,
+) -> Result<Mission, MissionError> {
+    let document = document::Document::parse(text, file)?;
+    resolve::resolve(&document, base_dir, catalog)
+}

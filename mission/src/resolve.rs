@@ -1,0 +1,745 @@
+//! From sections of entries to the resolved mission, with every default filled in.
+
+use crate::MissionError;
+use crate::document::{Document, Entry, Section};
+use crate::values;
+use protocol::airframe::{Airframe, PRESETS};
+use protocol::mission::{
+    AgentSpec, Area, BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue,
+    STANDARD_GRAVITY_M_S2,
+};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+const SECTIONS: [&str; 4] = ["Global", "Behaviour", "UavAgents", "AreasToExplore"];
+const GLOBAL_KEYS: [&str; 10] = [
+    "missionType",
+    "autoStart",
+    "seed",
+    "duration",
+    "behaviour",
+    "model",
+    "watchdog",
+    "startupTimeout",
+    "sampleInterval",
+    "gravity",
+];
+const AGENT_KEYS: [&str; 6] = [
+    "agentId",
+    "initialPos",
+    "initialHeading",
+    "initialAltitude",
+    "behaviour",
+    "model",
+];
+const AREA_KEYS: [&str; 4] = ["areaId", "rectCenter", "rectSize", "rectHeading"];
+
+/// Builds errors that name the file.
+struct Ctx<'a> {
+    file: &'a str,
+    base_dir: &'a Path,
+    catalog: &'a dyn BehaviourCatalog,
+}
+
+/// Where a value came from, for error messages.
+#[derive(Clone, Copy)]
+struct At<'a> {
+    section: &'a str,
+    key: &'a str,
+    line: usize,
+}
+
+impl<'a> At<'a> {
+    fn of(section: &'a Section, entry: &'a Entry) -> Self {
+        Self {
+            section: &section.name,
+            key: &entry.key,
+            line: entry.line,
+        }
+    }
+}
+
+impl Ctx<'_> {
+    fn invalid(&self, at: At, expected: &str, found: &str) -> MissionError {
+        MissionError::InvalidValue {
+            file: self.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            expected: expected.to_string(),
+            found: found.to_string(),
+        }
+    }
+
+    fn missing_key(&self, section: &str, line: usize, key: &str, expected: &str) -> MissionError {
+        MissionError::MissingKey {
+            file: self.file.to_string(),
+            line,
+            section: section.to_string(),
+            key: key.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
+    fn unknown_key(&self, at: At, expected: &[&str]) -> MissionError {
+        MissionError::UnknownKey {
+            file: self.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            expected: expected.join(", "),
+        }
+    }
+
+    fn number(&self, at: At, value: &str) -> Result<f64, MissionError> {
+        values::number(value).ok_or_else(|| self.invalid(at, "a number", value))
+    }
+
+    fn positive(&self, at: At, value: &str, unit: &str) -> Result<f64, MissionError> {
+        values::number(value)
+            .filter(|v| *v > 0.0)
+            .ok_or_else(|| self.invalid(at, &format!("a positive number of {unit}"), value))
+    }
+
+    fn id(&self, at: At, value: &str) -> Result<u32, MissionError> {
+        values::unsigned(value)
+            .and_then(|v| u32::try_from(v).ok())
+            .ok_or_else(|| self.invalid(at, "a whole number from 0 to 4294967295", value))
+    }
+
+    fn model(&self, at: At, name: &str) -> Result<Airframe, MissionError> {
+        Airframe::preset(name).ok_or_else(|| MissionError::UnknownModel {
+            file: self.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            model: name.to_string(),
+            known: PRESETS.join(", "),
+        })
+    }
+}
+
+/// A behaviour as the mission names it.
+#[derive(Clone)]
+enum Behaviour {
+    Builtin(&'static [ParamSpec]),
+    Executable(PathBuf),
+}
+
+/// Where the default behaviour comes from: `[Global] behaviour`, else `missionType`.
+struct DefaultBehaviour<'a> {
+    entry: Option<(&'a Section, &'a Entry)>,
+    from_mission_type: bool,
+}
+
+pub fn resolve(
+    doc: &Document,
+    base_dir: &Path,
+    catalog: &dyn BehaviourCatalog,
+) -> Result<Mission, MissionError> {
+    let ctx = Ctx {
+        file: &doc.file,
+        base_dir,
+        catalog,
+    };
+    for section in &doc.sections {
+        if !SECTIONS
+            .iter()
+            .any(|s| s.eq_ignore_ascii_case(&section.name))
+        {
+            return Err(MissionError::UnknownSection {
+                file: doc.file.clone(),
+                line: section.line,
+                section: section.name.clone(),
+                expected: SECTIONS.map(|s| format!("[{s}]")).join(", "),
+            });
+        }
+    }
+    let global = doc
+        .section("Global")
+        .ok_or_else(|| MissionError::MissingSection {
+            file: doc.file.clone(),
+            section: "Global".into(),
+            expected: "missionType and the run's parameters (seed, duration, ...)".into(),
+        })?;
+    for entry in &global.entries {
+        if !GLOBAL_KEYS
+            .iter()
+            .any(|k| k.eq_ignore_ascii_case(&entry.key))
+        {
+            return Err(ctx.unknown_key(At::of(global, entry), &GLOBAL_KEYS));
+        }
+    }
+    let get = |key: &str| {
+        global
+            .get(key)
+            .map(|e| (At::of(global, e), e.value.as_str()))
+    };
+
+    let mission_type = get("missionType")
+        .map(|(_, v)| v.to_string())
+        .unwrap_or_default();
+    let auto_start = match get("autoStart") {
+        Some((at, v)) => values::boolean(v).ok_or_else(|| ctx.invalid(at, "true or false", v))?,
+        None => true,
+    };
+    let seed = match get("seed") {
+        Some((at, v)) => values::unsigned(v)
+            .ok_or_else(|| ctx.invalid(at, "a whole number from 0 to 18446744073709551615", v))?,
+        None => 1,
+    };
+    let duration_s = match get("duration") {
+        Some((at, v)) => ctx.positive(at, v, "seconds")?,
+        None => 60.0,
+    };
+    let watchdog_s = match get("watchdog") {
+        Some((at, v)) => ctx.positive(at, v, "seconds")?,
+        None => 2.0,
+    };
+    let startup_timeout_s = match get("startupTimeout") {
+        Some((at, v)) => ctx.positive(at, v, "seconds")?,
+        None => 30.0,
+    };
+    let sample_interval_s = match get("sampleInterval") {
+        Some((at, v)) => values::number(v)
+            .filter(|x| *x >= protocol::TICK_S)
+            .ok_or_else(|| {
+                ctx.invalid(at, "a number of seconds of at least 0.0025 (one tick)", v)
+            })?,
+        None => 0.1,
+    };
+    let gravity_m_s2 = match get("gravity") {
+        Some((at, v)) => values::number(v)
+            .filter(|x| *x >= 0.0)
+            .ok_or_else(|| ctx.invalid(at, "a non-negative acceleration in m/s²", v))?,
+        None => STANDARD_GRAVITY_M_S2,
+    };
+    let default_model = match global.get("model") {
+        Some(e) => {
+            ctx.model(At::of(global, e), &e.value)?;
+            Some((At::of(global, e), e.value.clone()))
+        }
+        None => None,
+    };
+    let default_behaviour = DefaultBehaviour {
+        entry: global
+            .get("behaviour")
+            .or_else(|| global.get("missionType"))
+            .map(|e| (global, e)),
+        from_mission_type: global.get("behaviour").is_none(),
+    };
+
+    let agents_section = doc
+        .section("UavAgents")
+        .ok_or_else(|| MissionError::MissingSection {
+            file: doc.file.clone(),
+            section: "UavAgents".into(),
+            expected:
+                "an array of UAVs: size=N, then 1\\agentId=..., 1\\initialPos=@Point(x y), ..."
+                    .into(),
+        })?;
+    let behaviour_section = doc.section("Behaviour");
+    let agents = resolve_agents(
+        &ctx,
+        agents_section,
+        behaviour_section,
+        &default_behaviour,
+        default_model.as_ref(),
+    )?;
+    let areas = match doc.section("AreasToExplore") {
+        Some(section) => resolve_areas(&ctx, section)?,
+        None => Vec::new(),
+    };
+
+    Ok(Mission {
+        source: doc.file.clone(),
+        mission_type,
+        auto_start,
+        seed,
+        duration_s,
+        watchdog_s,
+        startup_timeout_s,
+        sample_interval_s,
+        gravity_m_s2,
+        agents,
+        areas,
+    })
+}
+
+/// One entry of a QSettings array: its 1-based index and its fields.
+struct ArrayEntry<'a> {
+    index: usize,
+    first_line: usize,
+    fields: Vec<(&'a str, &'a Entry)>,
+}
+
+impl<'a> ArrayEntry<'a> {
+    fn get(&self, field: &str) -> Option<&'a Entry> {
+        self.fields
+            .iter()
+            .find(|(f, _)| f.eq_ignore_ascii_case(field))
+            .map(|(_, e)| *e)
+    }
+}
+
+/// Splits `size=N` and `i\field=value` keys into entries 1..=N; refuses holes and strays.
+fn array<'a>(
+    ctx: &Ctx,
+    section: &'a Section,
+    first_key: &str,
+    fields: &[&str],
+) -> Result<Vec<ArrayEntry<'a>>, MissionError> {
+    let size_entry = section.get("size").ok_or_else(|| {
+        ctx.missing_key(
+            &section.name,
+            section.line,
+            "size",
+            "the number of entries (size=N)",
+        )
+    })?;
+    let size = values::unsigned(&size_entry.value)
+        .and_then(|v| usize::try_from(v).ok())
+        .filter(|v| *v >= 1)
+        .ok_or_else(|| {
+            ctx.invalid(
+                At::of(section, size_entry),
+                "a whole number of at least 1",
+                &size_entry.value,
+            )
+        })?;
+    let mut by_index: BTreeMap<usize, ArrayEntry<'a>> = BTreeMap::new();
+    for entry in &section.entries {
+        if entry.key.eq_ignore_ascii_case("size") {
+            continue;
+        }
+        let parsed = entry
+            .key
+            .split_once('\\')
+            .and_then(|(i, field)| i.parse::<usize>().ok().map(|i| (i, field)));
+        let Some((index, field)) = parsed else {
+            let expected: Vec<String> = std::iter::once("size".to_string())
+                .chain(fields.iter().map(|f| format!("N\\{f}")))
+                .collect();
+            return Err(ctx.unknown_key(
+                At::of(section, entry),
+                &expected.iter().map(String::as_str).collect::<Vec<_>>(),
+            ));
+        };
+        if index == 0 || index > size {
+            return Err(MissionError::EntryOutOfRange {
+                file: ctx.file.to_string(),
+                line: entry.line,
+                section: section.name.clone(),
+                key: entry.key.clone(),
+                index,
+                size,
+            });
+        }
+        let slot = by_index.entry(index).or_insert(ArrayEntry {
+            index,
+            first_line: entry.line,
+            fields: Vec::new(),
+        });
+        slot.fields.push((field, entry));
+    }
+    let missing: Vec<usize> = (1..=size).filter(|i| !by_index.contains_key(i)).collect();
+    if !missing.is_empty() {
+        return Err(MissionError::MissingEntries {
+            file: ctx.file.to_string(),
+            line: size_entry.line,
+            section: section.name.clone(),
+            size,
+            missing,
+            first_key: first_key.to_string(),
+        });
+    }
+    Ok(by_index.into_values().collect())
+}
+
+fn required<'a>(
+    ctx: &Ctx,
+    section: &Section,
+    item: &ArrayEntry<'a>,
+    field: &str,
+    expected: &str,
+) -> Result<&'a Entry, MissionError> {
+    item.get(field).ok_or_else(|| {
+        ctx.missing_key(
+            &section.name,
+            item.first_line,
+            &format!("{}\\{field}", item.index),
+            expected,
+        )
+    })
+}
+
+fn resolve_behaviour(
+    ctx: &Ctx,
+    at: At,
+    name: &str,
+    from_mission_type: bool,
+) -> Result<Behaviour, MissionError> {
+    // missionType names a mission kind the paper's way, `uav/<Behaviour>`.
+    let name = if from_mission_type {
+        name.rsplit('/').next().unwrap_or(name)
+    } else {
+        name
+    };
+    if name.contains('/') {
+        let path = ctx.base_dir.join(name);
+        let bad = |problem: &str| MissionError::BadExecutable {
+            file: ctx.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            path: path.display().to_string(),
+            problem: problem.to_string(),
+        };
+        let meta = std::fs::metadata(&path).map_err(|e| bad(&format!("cannot be read: {e}")))?;
+        use std::os::unix::fs::PermissionsExt;
+        if !meta.is_file() {
+            return Err(bad("is not a file"));
+        }
+        if meta.permissions().mode() & 0o111 == 0 {
+            return Err(bad("is not executable"));
+        }
+        return Ok(Behaviour::Executable(path));
+    }
+    ctx.catalog
+        .params_of(name)
+        .map(Behaviour::Builtin)
+        .ok_or_else(|| MissionError::UnknownBehaviour {
+            file: ctx.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            behaviour: name.to_string(),
+            known: ctx.catalog.names().join(", "),
+        })
+}
+
+fn typed_param(
+    ctx: &Ctx,
+    at: At,
+    kind: ParamKind,
+    value: &str,
+) -> Result<ParamValue, MissionError> {
+    match kind {
+        ParamKind::Bool => values::boolean(value)
+            .map(ParamValue::Bool)
+            .ok_or_else(|| ctx.invalid(at, "true or false", value)),
+        ParamKind::Number => values::number(value)
+            .map(ParamValue::Number)
+            .ok_or_else(|| ctx.invalid(at, "a number", value)),
+        ParamKind::PositiveNumber => values::number(value)
+            .filter(|v| *v > 0.0)
+            .map(ParamValue::Number)
+            .ok_or_else(|| ctx.invalid(at, "a positive number", value)),
+        ParamKind::Points => values::points3(value)
+            .map(ParamValue::Points)
+            .ok_or_else(|| ctx.invalid(at, "points 'x y z, x y z, ...' in metres", value)),
+    }
+}
+
+/// A value for a user's executable: typed when it reads as one, else text.
+fn inferred_param(value: &str) -> ParamValue {
+    if let Some(b) = values::boolean(value) {
+        ParamValue::Bool(b)
+    } else if let Some(x) = values::number(value) {
+        ParamValue::Number(x)
+    } else if let Some(p) = values::points3(value) {
+        ParamValue::Points(p)
+    } else {
+        ParamValue::Text(value.to_string())
+    }
+}
+
+fn resolve_agents(
+    ctx: &Ctx,
+    section: &Section,
+    behaviour_section: Option<&Section>,
+    default_behaviour: &DefaultBehaviour,
+    default_model: Option<&(At, String)>,
+) -> Result<Vec<AgentSpec>, MissionError> {
+    let items = array(ctx, section, "agentId", &AGENT_KEYS)?;
+    let mut first_line_of_id: HashMap<u32, usize> = HashMap::new();
+    let mut agents = Vec::with_capacity(items.len());
+    // Which [Behaviour] keys some agent used, to refuse the ones nobody takes.
+    let mut used_defaults: Vec<String> = Vec::new();
+    let mut any_executable = false;
+    let mut default_cache: Option<Behaviour> = None;
+
+    for item in &items {
+        let id_entry = required(
+            ctx,
+            section,
+            item,
+            "agentId",
+            "the agent's id (a whole number)",
+        )?;
+        let id = ctx.id(At::of(section, id_entry), &id_entry.value)?;
+        if let Some(first_line) = first_line_of_id.insert(id, id_entry.line) {
+            return Err(MissionError::DuplicateId {
+                file: ctx.file.to_string(),
+                line: id_entry.line,
+                section: section.name.clone(),
+                key: id_entry.key.clone(),
+                id,
+                first_line,
+            });
+        }
+        let pos_entry = required(
+            ctx,
+            section,
+            item,
+            "initialPos",
+            "the start position @Point(x y) in metres",
+        )?;
+        let [x, y] = values::point(&pos_entry.value).ok_or_else(|| {
+            ctx.invalid(
+                At::of(section, pos_entry),
+                "@Point(x y) with two numbers in metres",
+                &pos_entry.value,
+            )
+        })?;
+        let heading = match item.get("initialHeading") {
+            Some(e) => ctx.number(At::of(section, e), &e.value)?,
+            None => 0.0,
+        };
+        let altitude = match item.get("initialAltitude") {
+            Some(e) => values::number(&e.value)
+                .filter(|z| *z >= 0.0)
+                .ok_or_else(|| {
+                    ctx.invalid(
+                        At::of(section, e),
+                        "a height above the ground of at least 0 m",
+                        &e.value,
+                    )
+                })?,
+            None => 0.0,
+        };
+        let (model, airframe) = match (item.get("model"), default_model) {
+            (Some(e), _) => (e.value.clone(), ctx.model(At::of(section, e), &e.value)?),
+            (None, Some((at, name))) => (name.clone(), ctx.model(*at, name)?),
+            (None, None) => ("crazyflie".to_string(), Airframe::crazyflie()),
+        };
+        let (behaviour_name, behaviour) = match item.get("behaviour") {
+            Some(e) => (
+                e.value.clone(),
+                resolve_behaviour(ctx, At::of(section, e), &e.value, false)?,
+            ),
+            None => {
+                let (gsec, gentry) = default_behaviour.entry.ok_or_else(|| {
+                    ctx.missing_key(
+                        &section.name,
+                        item.first_line,
+                        &format!("{}\\behaviour", item.index),
+                        "a behaviour here, or [Global] behaviour or missionType",
+                    )
+                })?;
+                let behaviour = match &default_cache {
+                    Some(b) => b.clone(),
+                    None => {
+                        let b = resolve_behaviour(
+                            ctx,
+                            At::of(gsec, gentry),
+                            &gentry.value,
+                            default_behaviour.from_mission_type,
+                        )?;
+                        default_cache = Some(b.clone());
+                        b
+                    }
+                };
+                let name = if default_behaviour.from_mission_type {
+                    gentry
+                        .value
+                        .rsplit('/')
+                        .next()
+                        .unwrap_or(&gentry.value)
+                        .to_string()
+                } else {
+                    gentry.value.clone()
+                };
+                (name, behaviour)
+            }
+        };
+
+        let own_params: Vec<(&str, &Entry)> = item
+            .fields
+            .iter()
+            .filter(|(f, _)| !AGENT_KEYS.iter().any(|k| k.eq_ignore_ascii_case(f)))
+            .copied()
+            .collect();
+        let defaults: Vec<&Entry> = behaviour_section
+            .map(|s| s.entries.iter().collect())
+            .unwrap_or_default();
+        let mut params = BTreeMap::new();
+        let executable = match &behaviour {
+            Behaviour::Builtin(specs) => {
+                for (field, entry) in &own_params {
+                    if !specs.iter().any(|s| s.name.eq_ignore_ascii_case(field)) {
+                        let expected: Vec<String> = AGENT_KEYS
+                            .iter()
+                            .map(|k| k.to_string())
+                            .chain(specs.iter().map(|s| s.name.to_string()))
+                            .map(|k| format!("{}\\{k}", item.index))
+                            .collect();
+                        return Err(ctx.unknown_key(
+                            At::of(section, entry),
+                            &expected.iter().map(String::as_str).collect::<Vec<_>>(),
+                        ));
+                    }
+                }
+                for spec in specs.iter() {
+                    let own = own_params
+                        .iter()
+                        .find(|(f, _)| f.eq_ignore_ascii_case(spec.name));
+                    let value = if let Some((_, entry)) = own {
+                        typed_param(ctx, At::of(section, entry), spec.kind, &entry.value)?
+                    } else if let Some(entry) = defaults
+                        .iter()
+                        .find(|e| e.key.eq_ignore_ascii_case(spec.name))
+                    {
+                        used_defaults.push(entry.key.to_lowercase());
+                        let bsec = behaviour_section.unwrap_or(section);
+                        typed_param(ctx, At::of(bsec, entry), spec.kind, &entry.value)?
+                    } else if let Some(default) = spec.default {
+                        let at = At {
+                            section: "Behaviour",
+                            key: spec.name,
+                            line: item.first_line,
+                        };
+                        typed_param(ctx, at, spec.kind, default)?
+                    } else {
+                        return Err(ctx.missing_key(
+                            &section.name,
+                            item.first_line,
+                            &format!("{}\\{}", item.index, spec.name),
+                            &format!("{} (required by behaviour '{behaviour_name}'; or set it in [Behaviour])", spec.doc),
+                        ));
+                    };
+                    params.insert(spec.name.to_string(), value);
+                }
+                None
+            }
+            Behaviour::Executable(path) => {
+                any_executable = true;
+                for entry in &defaults {
+                    params.insert(entry.key.clone(), inferred_param(&entry.value));
+                }
+                for (field, entry) in &own_params {
+                    params.insert(field.to_string(), inferred_param(&entry.value));
+                }
+                Some(path.display().to_string())
+            }
+        };
+
+        agents.push(AgentSpec {
+            id,
+            initial_pos_m: [x, y, altitude],
+            initial_heading_deg: heading,
+            behaviour: behaviour_name,
+            executable,
+            model,
+            airframe,
+            params,
+        });
+    }
+
+    if let (Some(bsec), false) = (behaviour_section, any_executable) {
+        for entry in &bsec.entries {
+            if !used_defaults.contains(&entry.key.to_lowercase()) {
+                let mut expected: Vec<&str> = Vec::new();
+                for name in ctx.catalog.names() {
+                    let used = agents.iter().any(|a| a.behaviour == name);
+                    if let (true, Some(specs)) = (used, ctx.catalog.params_of(name)) {
+                        expected.extend(specs.iter().map(|s| s.name));
+                    }
+                }
+                expected.sort();
+                expected.dedup();
+                return Err(ctx.unknown_key(At::of(bsec, entry), &expected));
+            }
+        }
+    }
+    Ok(agents)
+}
+
+fn resolve_areas(ctx: &Ctx, section: &Section) -> Result<Vec<Area>, MissionError> {
+    let items = array(ctx, section, "areaId", &AREA_KEYS)?;
+    let mut first_line_of_id: HashMap<u32, usize> = HashMap::new();
+    let mut areas = Vec::with_capacity(items.len());
+    for item in &items {
+        for (field, entry) in &item.fields {
+            if !AREA_KEYS.iter().any(|k| k.eq_ignore_ascii_case(field)) {
+                let expected: Vec<String> = AREA_KEYS
+                    .iter()
+                    .map(|k| format!("{}\\{k}", item.index))
+                    .collect();
+                return Err(ctx.unknown_key(
+                    At::of(section, entry),
+                    &expected.iter().map(String::as_str).collect::<Vec<_>>(),
+                ));
+            }
+        }
+        let id_entry = required(
+            ctx,
+            section,
+            item,
+            "areaId",
+            "the area's id (a whole number)",
+        )?;
+        let id = ctx.id(At::of(section, id_entry), &id_entry.value)?;
+        if let Some(first_line) = first_line_of_id.insert(id, id_entry.line) {
+            return Err(MissionError::DuplicateId {
+                file: ctx.file.to_string(),
+                line: id_entry.line,
+                section: section.name.clone(),
+                key: id_entry.key.clone(),
+                id,
+                first_line,
+            });
+        }
+        let center = required(
+            ctx,
+            section,
+            item,
+            "rectCenter",
+            "the centre @Point(x y) in metres",
+        )?;
+        let center_m = values::point(&center.value).ok_or_else(|| {
+            ctx.invalid(
+                At::of(section, center),
+                "@Point(x y) with two numbers in metres",
+                &center.value,
+            )
+        })?;
+        let size = required(
+            ctx,
+            section,
+            item,
+            "rectSize",
+            "the size @Size(width height) in metres",
+        )?;
+        let size_m = values::size(&size.value)
+            .filter(|[w, h]| *w > 0.0 && *h > 0.0)
+            .ok_or_else(|| {
+                ctx.invalid(
+                    At::of(section, size),
+                    "@Size(width height) with two positive numbers in metres",
+                    &size.value,
+                )
+            })?;
+        let heading_deg = match item.get("rectHeading") {
+            Some(e) => ctx.number(At::of(section, e), &e.value)?,
+            None => 0.0,
+        };
+        areas.push(Area {
+            id,
+            center_m,
+            size_m,
+            heading_deg,
+        });
+    }
+    Ok(areas)
+}

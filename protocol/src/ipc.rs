@@ -1,0 +1,191 @@
+//! iceoryx2 configuration shared by every process of a run, and cleanup of what dead
+//! processes leave behind.
+//!
+//! All uavsim processes use one iceoryx2 prefix (default [`DEFAULT_PREFIX`], or the value of
+//! [`PREFIX_ENV`]), so iceoryx2 keeps one `<prefix>...global_mgmt` file in `/dev/shm`, not one
+//! per run. Runs are kept apart by their service names instead ([`crate::services`]).
+//! Automatic dead-node scans on every node and service creation are switched off: with a
+//! hundred agents they cost O(N²) file operations at start-up. The world scans once when it
+//! starts, after an agent dies, and when it ends ([`cleanup_dead_nodes`]).
+
+use iceoryx2::config::Config;
+use iceoryx2::node::{NodeState, NodeView};
+use iceoryx2::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// The iceoryx2 prefix used when [`PREFIX_ENV`] is not set.
+pub const DEFAULT_PREFIX: &str = "uavsim_";
+
+/// Environment variable that overrides the prefix (tests give each run its own).
+pub const PREFIX_ENV: &str = "UAVSIM_IPC_PREFIX";
+
+/// Where iceoryx2 keeps shared memory on Linux.
+pub const SHM_DIR: &str = "/dev/shm";
+
+/// Errors of [`config`].
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The prefix is not a valid file name part (letters, digits, `_`, `-`, `.`; at most 32).
+    #[error("invalid iceoryx2 prefix '{0}': use up to 32 letters, digits, '_', '-' or '.'")]
+    InvalidPrefix(String),
+}
+
+/// Errors of [`create_node`].
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// The node name is too long or holds characters iceoryx2 refuses.
+    #[error("invalid node name '{0}'")]
+    InvalidName(String),
+    /// iceoryx2 could not create the node.
+    #[error("cannot create iceoryx2 node '{name}': {source:?}")]
+    Create {
+        /// The node's name.
+        name: String,
+        /// What iceoryx2 reported.
+        source: iceoryx2::node::NodeCreationFailure,
+    },
+}
+
+/// The prefix from [`PREFIX_ENV`], or [`DEFAULT_PREFIX`].
+pub fn prefix_from_env() -> String {
+    std::env::var(PREFIX_ENV).unwrap_or_else(|_| DEFAULT_PREFIX.to_string())
+}
+
+/// The iceoryx2 configuration every process of a run uses.
+pub fn config(prefix: &str) -> Result<Config, ConfigError> {
+    let valid = !prefix.is_empty()
+        && prefix.len() <= 32
+        && prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if !valid {
+        return Err(ConfigError::InvalidPrefix(prefix.to_string()));
+    }
+    let mut config = Config::default();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|_| ConfigError::InvalidPrefix(prefix.into()))?;
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
+    Ok(config)
+}
+
+/// Creates a node named `name` (shown by iceoryx2's tools) without iceoryx2's own signal
+/// handling: [`crate::signals`] owns SIGINT and SIGTERM.
+pub fn create_node(config: &Config, name: &str) -> Result<Node<ipc::Service>, NodeError> {
+    let node_name = NodeName::new(name).map_err(|_| NodeError::InvalidName(name.to_string()))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|source| NodeError::Create {
+            name: name.to_string(),
+            source,
+        })
+}
+
+/// What [`cleanup_dead_nodes`] did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct CleanupReport {
+    /// Names of dead nodes whose resources were removed.
+    pub removed: Vec<String>,
+    /// Names of dead nodes that could not be cleaned (another process is at it, or no
+    /// permission).
+    pub failed: Vec<String>,
+}
+
+impl CleanupReport {
+    /// True when nothing was found.
+    pub fn is_empty(&self) -> bool {
+        self.removed.is_empty() && self.failed.is_empty()
+    }
+}
+
+/// Removes the shared memory, ports and services of every dead node under `config`'s prefix.
+/// Nodes whose name starts with `only_names_starting_with` are considered; pass `""` for all.
+pub fn cleanup_dead_nodes(config: &Config, only_names_starting_with: &str) -> CleanupReport {
+    let mut dead = Vec::new();
+    // A listing error leaves the report empty: cleanup is best effort and runs again later.
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Dead(view) = state {
+            let name = view
+                .details()
+                .as_ref()
+                .map(|d| d.name().as_str().to_string())
+                .unwrap_or_default();
+            if name.starts_with(only_names_starting_with) {
+                dead.push((name, view));
+            }
+        }
+        CallbackProgression::Continue
+    });
+    let mut report = CleanupReport::default();
+    for (name, view) in dead {
+        match view.try_remove_stale_resources() {
+            Ok(()) => report.removed.push(name),
+            Err(_) => report.failed.push(name),
+        }
+    }
+    report
+}
+
+/// Files in `/dev/shm` that belong to `prefix`, iceoryx2's one `global_mgmt` file aside.
+/// Tests use it to show that a run left nothing behind.
+pub fn shm_files(prefix: &str) -> Vec<PathBuf> {
+    shm_files_in(Path::new(SHM_DIR), prefix)
+}
+
+fn shm_files_in(dir: &Path, prefix: &str) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            name.starts_with(prefix) && !name.ends_with("global_mgmt")
+        })
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    files
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefixes_are_checked() {
+        assert!(config("uavsim_").is_ok());
+        assert!(config("t-1.2_").is_ok());
+        for bad in ["", "a/b", "sp ace", &"p".repeat(33)] {
+            assert!(
+                matches!(config(bad), Err(ConfigError::InvalidPrefix(_))),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn config_disables_automatic_scans() {
+        let c = config("x_").unwrap();
+        assert_eq!(c.global.prefix.as_bytes(), b"x_");
+        assert!(!c.global.node.cleanup_dead_nodes_on_creation);
+        assert!(!c.global.service.cleanup_dead_nodes_on_open);
+    }
+
+    #[test]
+    fn shm_listing_skips_global_mgmt_and_other_prefixes() {
+        let dir = std::env::temp_dir().join(format!("uavsim-shm-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["p_a.data", "p_node.global_mgmt", "q_b.data"] {
+            std::fs::write(dir.join(f), b"").unwrap();
+        }
+        let found = shm_files_in(&dir, "p_");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(found, vec![dir.join("p_a.data")]);
+    }
+}

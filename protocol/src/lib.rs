@@ -1,0 +1,34 @@
+//! What every uavsim process must agree on.
+//!
+//! - [`wire`]: the `#[repr(C)]` payloads that travel through shared memory;
+//! - [`services`]: the run namespace and the name and size of every service;
+//! - [`ipc`]: the iceoryx2 configuration (prefix) and dead-node cleanup;
+//! - [`lockstep`]: the world's and the agents' ends of the tick barrier;
+//! - [`mission`] and [`airframe`]: the resolved mission that the world hands to each agent;
+//! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
+//!
+//! The tick protocol itself is written down in `docs/protocol.md`.
+
+pub mod airframe;
+pub mod frames;
+pub mod ipc;
+pub mod lockstep;
+pub mod mission;
+pub mod rng;
+pub mod services;
+pub mod signals;
+pub mod wire;
+
+/// The fixed physics and control period: 2.5 ms, the sampling time of multirotor flight
+/// controllers (the paper's footnote 2).
+pub const TICK_S: f64 = 0.0025;
+
+/// Simulated time of a tick, in seconds.
+pub fn sim_time_s(tick: u64) -> f64 {
+    tick as f64 * TICK_S
+}
+
+/// The number of whole ticks in `seconds`, rounded to the nearest tick.
+pub fn ticks_in(seconds: f64) -> u64 {
+    (seconds / TICK_S).round().max(0.0) as u64
+}

@@ -1,0 +1,399 @@
+//! Both ends of the tick barrier. The step order they implement is written down once, in
+//! `docs/protocol.md`:
+//!
+//! 1. the world publishes `state(n)` and notifies the tick event;
+//! 2. each agent wakes, reads the newest state, and publishes its command for tick n, then
+//!    notifies the done event;
+//! 3. the world collects commands until every live agent answered tick n, or a deadline.
+//!
+//! Events only wake; the truth is in the samples, which carry their tick. A process re-checks
+//! the samples after every wake, so a merged or missed event costs nothing but a wait slice.
+//! No port here ever blocks on a receiver: both publishers overflow.
+
+use crate::services::{RunNamespace, ServiceSizes};
+use crate::wire::{AgentCommand, BodyState, StateHeader};
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+type StateService = publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
+type CommandService = publish_subscribe::PortFactory<ipc::Service, AgentCommand, ()>;
+type EventService = event::PortFactory<ipc::Service>;
+
+/// A world state sample: header plus one [`BodyState`] per UAV.
+pub type StateSample = Sample<ipc::Service, [BodyState], StateHeader>;
+
+/// Errors of [`WorldLink::create`].
+#[derive(Debug, thiserror::Error)]
+pub enum CreateError {
+    /// The namespace gave an invalid service name.
+    #[error(transparent)]
+    Namespace(#[from] crate::services::NamespaceError),
+    /// A live run already uses this run name.
+    #[error("a run named '{0}' is already running")]
+    RunNameTaken(String),
+    /// iceoryx2 could not create a service.
+    #[error("cannot create service {service}: {detail}")]
+    Service {
+        /// The service's name.
+        service: String,
+        /// What iceoryx2 reported.
+        detail: String,
+    },
+    /// iceoryx2 could not create a port.
+    #[error("cannot create a port of {service}: {detail}")]
+    Port {
+        /// The service's name.
+        service: String,
+        /// What iceoryx2 reported.
+        detail: String,
+    },
+}
+
+/// Errors of [`AgentLink::open`] and [`StateObserver::open`].
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The namespace gave an invalid service name.
+    #[error(transparent)]
+    Namespace(#[from] crate::services::NamespaceError),
+    /// The service does not exist (the run is not running) or has another layout.
+    #[error("cannot open service {service}: {detail}")]
+    Service {
+        /// The service's name.
+        service: String,
+        /// What iceoryx2 reported.
+        detail: String,
+    },
+    /// iceoryx2 could not create a port (for instance, too many observers).
+    #[error("cannot create a port of {service}: {detail}")]
+    Port {
+        /// The service's name.
+        service: String,
+        /// What iceoryx2 reported.
+        detail: String,
+    },
+}
+
+/// Errors while the barrier runs.
+#[derive(Debug, thiserror::Error)]
+pub enum TransferError {
+    /// No shared memory left to loan a sample.
+    #[error("cannot loan a sample: {0}")]
+    Loan(#[from] iceoryx2::port::LoanError),
+    /// A sample could not be delivered.
+    #[error("cannot send: {0}")]
+    Send(#[from] iceoryx2::port::SendError),
+    /// Samples could not be received.
+    #[error("cannot receive: {0}")]
+    Receive(#[from] iceoryx2::port::ReceiveError),
+    /// An event could not be sent.
+    #[error("cannot notify: {0:?}")]
+    Notify(iceoryx2::port::notifier::NotifierNotifyError),
+    /// Waiting on an event failed.
+    #[error("cannot wait for an event: {0}")]
+    Wait(iceoryx2::port::listener::ListenerWaitError),
+    /// The body slice does not match the run's size.
+    #[error("state holds {given} bodies but the run has {expected}")]
+    BodyCount {
+        /// Bodies given.
+        given: usize,
+        /// Bodies the run was created with.
+        expected: usize,
+    },
+}
+
+fn describe(e: impl core::fmt::Debug) -> String {
+    format!("{e:?}")
+}
+
+/// Waits on `listener` for up to `timeout`; true when woken by an event (or a signal).
+fn wait_on(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, TransferError> {
+    use iceoryx2::port::listener::ListenerWaitError;
+    match listener.timed_wait(|_| {}, timeout) {
+        Ok(n) => Ok(n > 0),
+        // A signal ends the wait early: the caller checks for termination requests.
+        Err(ListenerWaitError::InterruptSignal) => Ok(true),
+        Err(e) => Err(TransferError::Wait(e)),
+    }
+}
+
+/// The world's end: publishes state, wakes agents, collects commands.
+pub struct WorldLink {
+    state: Publisher<ipc::Service, [BodyState], StateHeader>,
+    tick: Notifier<ipc::Service>,
+    commands: Subscriber<ipc::Service, AgentCommand, ()>,
+    done: Listener<ipc::Service>,
+    body_count: usize,
+    // Ports keep their services alive, but holding the factories makes that explicit.
+    _services: (StateService, CommandService, EventService, EventService),
+}
+
+impl WorldLink {
+    /// Creates the run's services; fails with [`CreateError::RunNameTaken`] when another live
+    /// run holds the name.
+    pub fn create(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        sizes: ServiceSizes,
+    ) -> Result<Self, CreateError> {
+        let taken = || CreateError::RunNameTaken(ns.run_name().to_string());
+        let state_name = ns.state()?;
+        let state_service = node
+            .service_builder(&state_name)
+            .publish_subscribe::<[BodyState]>()
+            .user_header::<StateHeader>()
+            .max_publishers(1)
+            .max_subscribers(sizes.state_subscribers())
+            .max_nodes(sizes.nodes())
+            .history_size(1)
+            .subscriber_max_buffer_size(2)
+            .subscriber_max_borrowed_samples(2)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
+                e => CreateError::Service { service: state_name.to_string(), detail: describe(e) },
+            })?;
+        let commands_name = ns.commands()?;
+        let command_service = node
+            .service_builder(&commands_name)
+            .publish_subscribe::<AgentCommand>()
+            .max_publishers(sizes.agent_ports())
+            .max_subscribers(2)
+            .max_nodes(sizes.nodes())
+            .history_size(0)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
+                e => CreateError::Service { service: commands_name.to_string(), detail: describe(e) },
+            })?;
+        let tick_name = ns.tick_event()?;
+        let tick_service = node
+            .service_builder(&tick_name)
+            .event()
+            .max_notifiers(2)
+            .max_listeners(sizes.tick_listeners())
+            .max_nodes(sizes.nodes())
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::service::builder::event::EventCreateError::AlreadyExists => taken(),
+                e => CreateError::Service {
+                    service: tick_name.to_string(),
+                    detail: describe(e),
+                },
+            })?;
+        let done_name = ns.done_event()?;
+        let done_service = node
+            .service_builder(&done_name)
+            .event()
+            .max_notifiers(sizes.agent_ports())
+            .max_listeners(2)
+            .max_nodes(sizes.nodes())
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::service::builder::event::EventCreateError::AlreadyExists => taken(),
+                e => CreateError::Service {
+                    service: done_name.to_string(),
+                    detail: describe(e),
+                },
+            })?;
+
+        let port = |service: &ServiceName, e: String| CreateError::Port {
+            service: service.to_string(),
+            detail: e,
+        };
+        let state = state_service
+            .publisher_builder()
+            .initial_max_slice_len(sizes.agents.max(1))
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| port(&state_name, describe(e)))?;
+        let tick = tick_service
+            .notifier_builder()
+            .create()
+            .map_err(|e| port(&tick_name, describe(e)))?;
+        let commands = command_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port(&commands_name, describe(e)))?;
+        let done = done_service
+            .listener_builder()
+            .create()
+            .map_err(|e| port(&done_name, describe(e)))?;
+        Ok(Self {
+            state,
+            tick,
+            commands,
+            done,
+            body_count: sizes.agents,
+            _services: (state_service, command_service, tick_service, done_service),
+        })
+    }
+
+    /// Publishes `state(n)` and wakes every agent (step 1).
+    pub fn publish(&self, header: StateHeader, bodies: &[BodyState]) -> Result<(), TransferError> {
+        if bodies.len() != self.body_count {
+            return Err(TransferError::BodyCount {
+                given: bodies.len(),
+                expected: self.body_count,
+            });
+        }
+        let mut sample = self.state.loan_slice_uninit(bodies.len())?;
+        *sample.user_header_mut() = header;
+        let sample = sample.write_from_fn(|i| bodies[i]);
+        sample.send()?;
+        self.tick.notify().map_err(TransferError::Notify)?;
+        Ok(())
+    }
+
+    /// Blocks until an agent signals, or `timeout`; true when woken.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
+        wait_on(&self.done, timeout)
+    }
+
+    /// Hands every command received so far to `f` (step 3).
+    pub fn drain(&self, mut f: impl FnMut(&AgentCommand)) -> Result<(), TransferError> {
+        // Pending wake-ups are consumed with the samples they announced.
+        self.done.try_wait(|_| {}).map_err(TransferError::Wait)?;
+        while let Some(sample) = self.commands.receive()? {
+            f(sample.payload());
+        }
+        Ok(())
+    }
+}
+
+fn open_state(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<StateService, OpenError> {
+    let name = ns.state()?;
+    node.service_builder(&name)
+        .publish_subscribe::<[BodyState]>()
+        .user_header::<StateHeader>()
+        .open()
+        .map_err(|e| OpenError::Service {
+            service: name.to_string(),
+            detail: describe(e),
+        })
+}
+
+fn open_event(node: &Node<ipc::Service>, name: ServiceName) -> Result<EventService, OpenError> {
+    node.service_builder(&name)
+        .event()
+        .open()
+        .map_err(|e| OpenError::Service {
+            service: name.to_string(),
+            detail: describe(e),
+        })
+}
+
+/// An agent's end: waits for ticks, reads state, answers.
+pub struct AgentLink {
+    state: Subscriber<ipc::Service, [BodyState], StateHeader>,
+    tick: Listener<ipc::Service>,
+    commands: Publisher<ipc::Service, AgentCommand, ()>,
+    done: Notifier<ipc::Service>,
+    _services: (StateService, CommandService, EventService, EventService),
+}
+
+impl AgentLink {
+    /// Opens the services of a running world.
+    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
+        let state_service = open_state(node, ns)?;
+        let commands_name = ns.commands()?;
+        let command_service = node
+            .service_builder(&commands_name)
+            .publish_subscribe::<AgentCommand>()
+            .open()
+            .map_err(|e| OpenError::Service {
+                service: commands_name.to_string(),
+                detail: describe(e),
+            })?;
+        let tick_service = open_event(node, ns.tick_event()?)?;
+        let done_service = open_event(node, ns.done_event()?)?;
+        let port = |service: String, e: String| OpenError::Port { service, detail: e };
+        let state = state_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port(ns.root() + "/world/state", describe(e)))?;
+        let tick = tick_service
+            .listener_builder()
+            .create()
+            .map_err(|e| port(ns.root() + "/world/tick", describe(e)))?;
+        let commands = command_service
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| port(commands_name.to_string(), describe(e)))?;
+        let done = done_service
+            .notifier_builder()
+            .create()
+            .map_err(|e| port(ns.root() + "/agents/done", describe(e)))?;
+        Ok(Self {
+            state,
+            tick,
+            commands,
+            done,
+            _services: (state_service, command_service, tick_service, done_service),
+        })
+    }
+
+    /// Blocks until the world signals a tick, or `timeout`; true when woken.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
+        wait_on(&self.tick, timeout)
+    }
+
+    /// The newest state received, dropping older ones.
+    pub fn latest_state(&self) -> Result<Option<StateSample>, TransferError> {
+        self.tick.try_wait(|_| {}).map_err(TransferError::Wait)?;
+        let mut latest = None;
+        while let Some(sample) = self.state.receive()? {
+            latest = Some(sample);
+        }
+        Ok(latest)
+    }
+
+    /// Publishes a command and wakes the world (step 2).
+    pub fn send(&self, command: AgentCommand) -> Result<(), TransferError> {
+        self.commands.send_copy(command)?;
+        self.done.notify().map_err(TransferError::Notify)?;
+        Ok(())
+    }
+}
+
+/// A read-only observer of a run's state (a viewer, `uavsim ctl`): never part of the barrier.
+pub struct StateObserver {
+    state: Subscriber<ipc::Service, [BodyState], StateHeader>,
+    _service: StateService,
+}
+
+impl StateObserver {
+    /// Subscribes to a running world's state; the newest state arrives at once (history 1).
+    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
+        let service = open_state(node, ns)?;
+        let state = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| OpenError::Port {
+                service: ns.root() + "/world/state",
+                detail: describe(e),
+            })?;
+        Ok(Self {
+            state,
+            _service: service,
+        })
+    }
+
+    /// The newest state received so far.
+    pub fn latest_state(&self) -> Result<Option<StateSample>, TransferError> {
+        let mut latest = None;
+        while let Some(sample) = self.state.receive()? {
+            latest = Some(sample);
+        }
+        Ok(latest)
+    }
+}

@@ -1,0 +1,186 @@
+//! The resolved mission: what the world runs and what each agent is handed. The `mission`
+//! crate builds it from an INI file; `uavsim check` prints it as JSON.
+
+use crate::airframe::Airframe;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Standard gravity, m/s².
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+
+/// A whole mission, every default filled in. Values are in the mission file's units
+/// (headings in degrees clockwise from north).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mission {
+    /// The mission file it came from, as given.
+    pub source: String,
+    /// `[Global] missionType`, as written.
+    pub mission_type: String,
+    /// `[Global] autoStart`: start stepping at once, or wait for a start request.
+    pub auto_start: bool,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// Wall-clock time an agent may take to answer one tick before it is killed as hung, s.
+    pub watchdog_s: f64,
+    /// Wall-clock time every agent process has to start and connect, s.
+    pub startup_timeout_s: f64,
+    /// Simulated interval between rows of the results time series, s.
+    pub sample_interval_s: f64,
+    /// Gravity, m/s² (down the world z axis).
+    pub gravity_m_s2: f64,
+    /// The UAVs, in file order (their slot is their index here).
+    pub agents: Vec<AgentSpec>,
+    /// `[AreasToExplore]`.
+    pub areas: Vec<Area>,
+}
+
+/// One UAV of the mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentSpec {
+    /// `agentId`: unique in the mission.
+    pub id: u32,
+    /// Start position (x east, y north, z up), m; z is the height of the frame's bottom above
+    /// the ground, 0 for a UAV standing on it.
+    pub initial_pos_m: [f64; 3],
+    /// Start heading, degrees clockwise from north.
+    pub initial_heading_deg: f64,
+    /// Behaviour: a built-in name, or the path of the user's agent executable as written.
+    pub behaviour: String,
+    /// The agent executable, resolved against the mission file's folder, when `behaviour`
+    /// is a path; `None` for a built-in behaviour.
+    pub executable: Option<String>,
+    /// Airframe preset name.
+    pub model: String,
+    /// The airframe's parameters.
+    pub airframe: Airframe,
+    /// Behaviour parameters (`[Behaviour]` defaults overridden per agent).
+    pub params: BTreeMap<String, ParamValue>,
+}
+
+/// A rectangle to explore.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Area {
+    /// `areaId`.
+    pub id: u32,
+    /// Centre (x east, y north), m.
+    pub center_m: [f64; 2],
+    /// Width and height, m (width across `heading_deg`, height along it).
+    pub size_m: [f64; 2],
+    /// Direction of the long sweep lanes, degrees clockwise from north.
+    pub heading_deg: f64,
+}
+
+/// A behaviour parameter's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    /// `true` or `false`.
+    Bool(bool),
+    /// A number.
+    Number(f64),
+    /// A list of points `x y z, x y z, ...`, m.
+    Points(Vec<[f64; 3]>),
+    /// Anything else, as written (what a user's executable receives for keys it defines).
+    Text(String),
+}
+
+/// The kind of value a parameter takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamKind {
+    /// `true`/`false`.
+    Bool,
+    /// A finite number.
+    Number,
+    /// A finite number greater than zero.
+    PositiveNumber,
+    /// One or more points `x y z`, separated by commas.
+    Points,
+}
+
+/// A parameter a built-in behaviour accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParamSpec {
+    /// Key, as written in the mission file.
+    pub name: &'static str,
+    /// What it takes.
+    pub kind: ParamKind,
+    /// Default, written as in a mission file; `None` when the key is required.
+    pub default: Option<&'static str>,
+    /// One line for the documentation and error messages, with the unit.
+    pub doc: &'static str,
+}
+
+/// What the mission reader needs to know about behaviours.
+pub trait BehaviourCatalog {
+    /// The parameters of the built-in behaviour `name`; `None` when there is none.
+    fn params_of(&self, name: &str) -> Option<&'static [ParamSpec]>;
+    /// Every built-in behaviour's name.
+    fn names(&self) -> Vec<&'static str>;
+}
+
+impl AgentSpec {
+    /// A number parameter.
+    pub fn number(&self, name: &str) -> Option<f64> {
+        match self.params.get(name) {
+            Some(ParamValue::Number(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
+    /// A boolean parameter.
+    pub fn flag(&self, name: &str) -> Option<bool> {
+        match self.params.get(name) {
+            Some(ParamValue::Bool(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
+    /// A point-list parameter.
+    pub fn points(&self, name: &str) -> Option<&[[f64; 3]]> {
+        match self.params.get(name) {
+            Some(ParamValue::Points(v)) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// What the world hands an agent process on its standard input, as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentLaunch {
+    /// The run, which names its services.
+    pub run_name: String,
+    /// The iceoryx2 prefix of the run.
+    pub ipc_prefix: String,
+    /// This agent's index in the state and its command's slot.
+    pub slot: u32,
+    /// Number of UAVs in the run (sizes the services).
+    pub agent_count: u32,
+    /// The mission seed.
+    pub seed: u64,
+    /// Gravity, m/s².
+    pub gravity_m_s2: f64,
+    /// No physics and no control: answer each tick at once (the benchmark's floor).
+    pub bare: bool,
+    /// The agent itself.
+    pub agent: AgentSpec,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn param_values_round_trip_through_json() {
+        let mut params = BTreeMap::new();
+        params.insert("a".to_string(), ParamValue::Number(2.5));
+        params.insert("b".to_string(), ParamValue::Bool(true));
+        params.insert("c".to_string(), ParamValue::Points(vec![[1.0, 2.0, 3.0]]));
+        params.insert("d".to_string(), ParamValue::Text("x y".into()));
+        let json = serde_json::to_string(&params).unwrap();
+        assert_eq!(json, r#"{"a":2.5,"b":true,"c":[[1.0,2.0,3.0]],"d":"x y"}"#);
+        let back: BTreeMap<String, ParamValue> = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, params);
+    }
+}

@@ -1,0 +1,136 @@
+//! The run namespace and every service name, in one place.
+//!
+//! A run named `hover-1a2b` owns the services `uavsim/hover-1a2b/...`. Two runs never
+//! share a service, even under the same iceoryx2 prefix.
+
+use iceoryx2::prelude::ServiceName;
+
+/// How many viewers (or other read-only observers) may subscribe to a run's state at once.
+pub const MAX_OBSERVERS: usize = 8;
+
+/// Errors of [`RunNamespace::new`].
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum NamespaceError {
+    /// A run name is 1 to 64 characters of letters, digits, `-`, `_` and `.`.
+    #[error("invalid run name '{0}': use 1 to 64 letters, digits, '-', '_' or '.'")]
+    InvalidRunName(String),
+    /// iceoryx2 refused the composed service name.
+    #[error("invalid service name '{0}'")]
+    InvalidServiceName(String),
+}
+
+/// The services of one run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunNamespace {
+    run_name: String,
+}
+
+impl RunNamespace {
+    /// The namespace of the run `run_name`.
+    pub fn new(run_name: &str) -> Result<Self, NamespaceError> {
+        let valid = !run_name.is_empty()
+            && run_name.len() <= 64
+            && run_name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+        if !valid {
+            return Err(NamespaceError::InvalidRunName(run_name.to_string()));
+        }
+        Ok(Self {
+            run_name: run_name.to_string(),
+        })
+    }
+
+    /// The run's name.
+    pub fn run_name(&self) -> &str {
+        &self.run_name
+    }
+
+    /// The root every service name of this run starts with.
+    pub fn root(&self) -> String {
+        format!("uavsim/{}", self.run_name)
+    }
+
+    fn service(&self, leaf: &str) -> Result<ServiceName, NamespaceError> {
+        let name = format!("{}/{leaf}", self.root());
+        ServiceName::new(&name).map_err(|_| NamespaceError::InvalidServiceName(name))
+    }
+
+    /// Publish-subscribe `[BodyState]` with `StateHeader`: the world's state every tick.
+    pub fn state(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("world/state")
+    }
+
+    /// Event: the world wakes the agents once `state(n)` is published.
+    pub fn tick_event(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("world/tick")
+    }
+
+    /// Publish-subscribe `AgentCommand`: every agent's answer for tick n.
+    pub fn commands(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("agents/commands")
+    }
+
+    /// Event: an agent wakes the world once its command is published.
+    pub fn done_event(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("agents/done")
+    }
+}
+
+/// Sizes every service of a run for `agents` UAVs (iceoryx2's defaults are far smaller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ServiceSizes {
+    /// Number of agent processes taking part in the barrier.
+    pub agents: usize,
+}
+
+impl ServiceSizes {
+    /// Subscribers of the state: every agent and the observers.
+    pub fn state_subscribers(&self) -> usize {
+        self.agents + MAX_OBSERVERS
+    }
+
+    /// Nodes that may open a service: the world, every agent, the observers, and slack for
+    /// tools such as `uavsim ctl`.
+    pub fn nodes(&self) -> usize {
+        self.agents + MAX_OBSERVERS + 4
+    }
+
+    /// Listeners of the tick event: every agent and the observers.
+    pub fn tick_listeners(&self) -> usize {
+        self.agents + MAX_OBSERVERS
+    }
+
+    /// Publishers of commands and notifiers of the done event: every agent.
+    pub fn agent_ports(&self) -> usize {
+        self.agents.max(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_names_are_checked() {
+        assert!(RunNamespace::new("hover-1a2b").is_ok());
+        assert!(RunNamespace::new("a.b_c-9").is_ok());
+        for bad in ["", "a/b", "with space", &"x".repeat(65)] {
+            assert_eq!(
+                RunNamespace::new(bad),
+                Err(NamespaceError::InvalidRunName(bad.to_string()))
+            );
+        }
+    }
+
+    #[test]
+    fn services_live_under_the_run_root() {
+        let ns = RunNamespace::new("r1").unwrap();
+        assert_eq!(ns.state().unwrap().as_str(), "uavsim/r1/world/state");
+        assert_eq!(ns.commands().unwrap().as_str(), "uavsim/r1/agents/commands");
+        assert_ne!(
+            RunNamespace::new("r2").unwrap().state().unwrap(),
+            ns.state().unwrap()
+        );
+    }
+}

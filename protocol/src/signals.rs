@@ -1,0 +1,66 @@
+//! Termination signals, owned by uavsim rather than iceoryx2.
+//!
+//! The handler only records the signal, so that the process finishes its tick, writes what
+//! it must and drops its iceoryx2 ports (which removes their shared memory). It is installed
+//! without `SA_RESTART`, so a blocking wait returns early and the loop sees the request.
+
+use std::sync::atomic::{AtomicI32, Ordering};
+
+static LAST_SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+extern "C" fn record_signal(signal: libc::c_int) {
+    LAST_SIGNAL.store(signal, Ordering::SeqCst);
+}
+
+/// Records SIGINT and SIGTERM instead of dying on them; see [`termination_signal`].
+pub fn install_termination_handlers() -> std::io::Result<()> {
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: sigaction with a zeroed struct, an empty mask and a handler that only
+        // stores to an atomic, which is async-signal-safe.
+        let result = unsafe {
+            let mut action: libc::sigaction = core::mem::zeroed();
+            action.sa_sigaction = record_signal as *const () as libc::sighandler_t;
+            libc::sigemptyset(&mut action.sa_mask);
+            action.sa_flags = 0;
+            libc::sigaction(signal, &action, core::ptr::null_mut())
+        };
+        if result != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}
+
+/// The termination signal received so far (SIGINT or SIGTERM), if any.
+pub fn termination_signal() -> Option<i32> {
+    match LAST_SIGNAL.load(Ordering::SeqCst) {
+        0 => None,
+        signal => Some(signal),
+    }
+}
+
+/// Asks the kernel to send SIGTERM to this process when its parent exits (Linux).
+/// Returns false when the parent is already gone (the signal would never come).
+pub fn terminate_with_parent(expected_parent: u32) -> std::io::Result<bool> {
+    // SAFETY: prctl(PR_SET_PDEATHSIG) takes a signal number and has no memory effects.
+    let result = unsafe {
+        libc::prctl(
+            libc::PR_SET_PDEATHSIG,
+            libc::SIGTERM as libc::c_ulong,
+            0,
+            0,
+            0,
+        )
+    };
+    if result != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // The parent may have died between our start and the prctl call.
+    Ok(parent_pid() == expected_parent)
+}
+
+/// This process's parent process id.
+pub fn parent_pid() -> u32 {
+    // SAFETY: getppid has no failure modes.
+    unsafe { libc::getppid() as u32 }
+}

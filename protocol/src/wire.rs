@@ -1,0 +1,170 @@
+//! Shared-memory payloads. Every type is `#[repr(C)]` with explicit padding and a stable
+//! type name, so that a program in another language can map it from `docs/protocol.md`.
+//! Change a layout only together with its type name's version suffix.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Phase of a run, carried in every [`StateHeader`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RunPhase {
+    /// Ticks are being stepped; agents answer every tick.
+    Running = 1,
+    /// The mission reached its duration; agents must exit.
+    Finished = 2,
+    /// The world stops early (interrupted or failed); agents must exit.
+    Aborted = 3,
+}
+
+impl RunPhase {
+    /// Decodes the wire value; `None` for a value this version does not know.
+    pub fn from_wire(value: u32) -> Option<Self> {
+        match value {
+            1 => Some(Self::Running),
+            2 => Some(Self::Finished),
+            3 => Some(Self::Aborted),
+            _ => None,
+        }
+    }
+}
+
+/// Status of one UAV, as published by the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[repr(u8)]
+pub enum AgentStatus {
+    /// Flying (or standing) and answering every tick.
+    Alive = 0,
+    /// The agent process exited or was killed; it left the barrier.
+    Crashed = 1,
+    /// The agent missed the watchdog; the world killed it.
+    Hung = 2,
+}
+
+impl AgentStatus {
+    /// Decodes the wire value; `None` for a value this version does not know.
+    pub fn from_wire(value: u8) -> Option<Self> {
+        match value {
+            0 => Some(Self::Alive),
+            1 => Some(Self::Crashed),
+            2 => Some(Self::Hung),
+            _ => None,
+        }
+    }
+
+    /// The name used in results files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Alive => "alive",
+            Self::Crashed => "crashed",
+            Self::Hung => "hung",
+        }
+    }
+}
+
+/// User header of every world state sample (service `state`). 24 bytes.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[type_name("uavsim.StateHeader.v1")]
+#[repr(C)]
+pub struct StateHeader {
+    /// Tick number n of this state; simulated time is n × 2.5 ms.
+    pub tick: u64,
+    /// Simulated time in seconds (tick × 0.0025), for readers that do not want to multiply.
+    pub sim_time_s: f64,
+    /// A [`RunPhase`] value.
+    pub phase: u32,
+    /// Number of [`BodyState`] entries in the payload (equals the number of UAVs).
+    pub body_count: u32,
+}
+
+/// One UAV in the world state, in mission order (the slot). 128 bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("uavsim.BodyState.v1")]
+#[repr(C)]
+pub struct BodyState {
+    /// The mission's agent id.
+    pub agent_id: u32,
+    /// An [`AgentStatus`] value.
+    pub status: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 3],
+    /// Position of the body origin (centre of mass) in the world frame (ENU), m.
+    pub position_m: [f64; 3],
+    /// Orientation `world_from_body` as a unit quaternion (x, y, z, w); body frame FLU.
+    pub world_from_body_xyzw: [f64; 4],
+    /// Linear velocity in the world frame, m/s.
+    pub vel_in_world_m_s: [f64; 3],
+    /// Angular velocity in the body frame (what a gyro measures), rad/s.
+    pub rate_in_body_rad_s: [f64; 3],
+    /// Thrust each motor produces now (after the motor lag), N, in airframe motor order.
+    pub motor_thrust_n: [f32; 4],
+}
+
+impl BodyState {
+    /// The decoded status; an unknown value reads as crashed (never as alive).
+    pub fn status(&self) -> AgentStatus {
+        AgentStatus::from_wire(self.status).unwrap_or(AgentStatus::Crashed)
+    }
+}
+
+/// What an agent's [`AgentCommand`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum CommandKind {
+    /// The agent has opened every port and waits for tick 0.
+    Ready = 1,
+    /// Motor commands for the tick named in the sample.
+    Motors = 2,
+}
+
+/// An agent's answer for one tick (service `commands`). 56 bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("uavsim.AgentCommand.v1")]
+#[repr(C)]
+pub struct AgentCommand {
+    /// The tick this command answers.
+    pub tick: u64,
+    /// The agent's slot: its index in the mission's agent list.
+    pub slot: u32,
+    /// A [`CommandKind`] value.
+    pub kind: u32,
+    /// Normalised motor commands 0..1 in airframe motor order; the world clips them.
+    pub motors: [f32; 4],
+    /// The control mode of the setpoint behind these commands (`ControlMode` in agent_proc).
+    pub mode: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// The setpoint's four values, for logging and the viewer (meaning depends on `mode`).
+    pub setpoint: [f32; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_match_the_protocol_document() {
+        assert_eq!(core::mem::size_of::<StateHeader>(), 24);
+        assert_eq!(core::mem::align_of::<StateHeader>(), 8);
+        assert_eq!(core::mem::size_of::<BodyState>(), 128);
+        assert_eq!(core::mem::align_of::<BodyState>(), 8);
+        assert_eq!(core::mem::size_of::<AgentCommand>(), 56);
+        assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);
+        assert_eq!(core::mem::offset_of!(BodyState, world_from_body_xyzw), 32);
+        assert_eq!(core::mem::offset_of!(BodyState, vel_in_world_m_s), 64);
+        assert_eq!(core::mem::offset_of!(BodyState, rate_in_body_rad_s), 88);
+        assert_eq!(core::mem::offset_of!(BodyState, motor_thrust_n), 112);
+        assert_eq!(core::mem::offset_of!(AgentCommand, motors), 16);
+        assert_eq!(core::mem::offset_of!(AgentCommand, mode), 32);
+        assert_eq!(core::mem::offset_of!(AgentCommand, setpoint), 40);
+    }
+
+    #[test]
+    fn unknown_status_never_reads_as_alive() {
+        let body = BodyState {
+            status: 200,
+            ..Default::default()
+        };
+        assert_eq!(body.status(), AgentStatus::Crashed);
+    }
+}

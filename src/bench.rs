@@ -1,0 +1,7 @@
+//! `uavsim bench`: filled in below.
+use clap::Args;
+#[derive(Args, Clone)]
+pub struct BenchArgs {}
+pub fn run(_args: &BenchArgs) -> anyhow::Result<()> {
+    Ok(())
+}

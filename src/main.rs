@@ -1,0 +1,297 @@
+//! `uavsim`: the command line of the simulator. Every process of a run is this one binary:
+//! `uavsim run` becomes the world (`uavsim world`), which starts one `uavsim agent` per UAV.
+
+mod bench;
+
+use anyhow::Context as _;
+use clap::{Args, Parser, Subcommand};
+use protocol::ipc;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit code for bad input: a mission file, a flag or a run name that cannot be used.
+const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells do).
+const EXIT_INTERRUPTED: u8 = 130;
+
+#[derive(Parser)]
+#[command(
+    name = "uavsim",
+    version,
+    about = "A simulator for swarms of quadrotor UAVs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly a mission headless and write its results.
+    Run(RunArgs),
+    /// Check a mission file and print the resolved mission as JSON.
+    Check {
+        /// The mission file (INI).
+        file: PathBuf,
+    },
+    /// Measure the cost of a tick against the bare lockstep floor.
+    Bench(bench::BenchArgs),
+    /// Remove what dead uavsim processes left in shared memory.
+    Clean,
+    /// The world process (what `uavsim run` becomes).
+    #[command(hide = true)]
+    World(RunArgs),
+    /// One agent process, started by the world with its launch description on stdin.
+    #[command(hide = true)]
+    Agent {
+        /// The run (shown by `ps`; the launch description is authoritative).
+        #[arg(long)]
+        run: Option<String>,
+        /// The agent's id (shown by `ps`).
+        #[arg(long)]
+        id: Option<u32>,
+    },
+}
+
+#[derive(Args, Clone)]
+struct RunArgs {
+    /// The mission file (INI).
+    file: PathBuf,
+    /// Results folder [default: results/RUN-NAME].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulated duration in seconds, instead of the mission's.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Seed, instead of the mission's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Name of the run, unique among running simulations [default: file stem and a suffix].
+    #[arg(long)]
+    name: Option<String>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+    /// Benchmark floor: no physics and no control, agents answer at once.
+    #[arg(long, hide = true)]
+    bare: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Agent { .. } => agent_proc::run_builtin(),
+        Command::Check { file } => match load_mission(&file) {
+            Ok(mission) => match serde_json::to_string_pretty(&mission) {
+                Ok(json) => {
+                    println!("{json}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e.into()),
+            },
+            Err(code) => code,
+        },
+        Command::Run(args) => run(args),
+        Command::World(args) => world(args),
+        Command::Bench(args) => match bench::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e),
+        },
+        Command::Clean => clean(),
+    }
+}
+
+fn fail(e: &anyhow::Error) -> ExitCode {
+    eprintln!("uavsim: error: {e:#}");
+    ExitCode::FAILURE
+}
+
+fn bad_input(message: &str) -> ExitCode {
+    eprintln!("uavsim: error: {message}");
+    ExitCode::from(EXIT_BAD_INPUT)
+}
+
+/// Reads and resolves a mission file; a refusal is printed and becomes exit code 2.
+fn load_mission(file: &Path) -> Result<protocol::mission::Mission, ExitCode> {
+    mission::load(file, &agent_proc::behaviours::Catalog).map_err(|e| bad_input(&e.to_string()))
+}
+
+/// The mission with the command line's overrides, or the reason they are refused.
+fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
+    let mut mission = load_mission(&args.file)?;
+    if let Some(duration) = args.duration {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(bad_input(&format!(
+                "--duration: expected a positive number of seconds, found {duration}"
+            )));
+        }
+        mission.duration_s = duration;
+    }
+    if let Some(seed) = args.seed {
+        mission.seed = seed;
+    }
+    Ok(mission)
+}
+
+/// A run name from the mission file's stem and a suffix no other running run has.
+fn default_run_name(file: &Path) -> String {
+    let stem: String = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into())
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '-'
+            }
+        })
+        .take(40)
+        .collect();
+    // The wall clock only picks a name here; nothing simulated depends on it.
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    let suffix = (std::process::id().wrapping_mul(2_654_435_761) ^ nanos) & 0xff_ffff;
+    format!("{stem}-{suffix:06x}")
+}
+
+/// `uavsim run`: checks everything, then becomes the world process.
+fn run(mut args: RunArgs) -> ExitCode {
+    if let Err(code) = resolved(&args) {
+        return code;
+    }
+    let name = args
+        .name
+        .clone()
+        .unwrap_or_else(|| default_run_name(&args.file));
+    if let Err(e) = protocol::services::RunNamespace::new(&name) {
+        return bad_input(&format!("--name: {e}"));
+    }
+    args.name = Some(name);
+    let exe = match std::env::current_exe() {
+        Ok(exe) => exe,
+        Err(e) => return fail(&anyhow::Error::new(e).context("cannot find the uavsim executable")),
+    };
+    let mut world = std::process::Command::new(exe);
+    world.arg("world").args(world_args(&args));
+    // exec only returns on failure; on success this process is the world.
+    let e = world.exec();
+    fail(&anyhow::Error::new(e).context("cannot start the world process"))
+}
+
+fn world_args(args: &RunArgs) -> Vec<String> {
+    let mut out = vec![args.file.display().to_string()];
+    let mut flag = |name: &str, value: Option<String>| {
+        if let Some(v) = value {
+            out.push(format!("--{name}"));
+            out.push(v);
+        }
+    };
+    flag("out", args.out.as_ref().map(|p| p.display().to_string()));
+    flag("duration", args.duration.map(|d| d.to_string()));
+    flag("seed", args.seed.map(|s| s.to_string()));
+    flag("name", args.name.clone());
+    if args.quiet {
+        out.push("--quiet".into());
+    }
+    if args.bare {
+        out.push("--bare".into());
+    }
+    out
+}
+
+/// `uavsim world`: flies the mission.
+fn world(args: RunArgs) -> ExitCode {
+    let mission = match resolved(&args) {
+        Ok(m) => m,
+        Err(code) => return code,
+    };
+    let name = args
+        .name
+        .clone()
+        .unwrap_or_else(|| default_run_name(&args.file));
+    if let Err(e) = protocol::services::RunNamespace::new(&name) {
+        return bad_input(&format!("--name: {e}"));
+    }
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&name));
+    let uavsim_exe = match std::env::current_exe().context("cannot find the uavsim executable") {
+        Ok(exe) => exe,
+        Err(e) => return fail(&e),
+    };
+    let options = world_proc::WorldOptions {
+        run_name: name.clone(),
+        ipc_prefix: ipc::prefix_from_env(),
+        uavsim_exe,
+        out_dir: Some(out_dir.clone()),
+        bare: args.bare,
+        progress: if args.quiet {
+            world_proc::ProgressMode::Quiet
+        } else {
+            world_proc::ProgressMode::Auto
+        },
+    };
+    println!(
+        "uavsim: run {name}: {} UAV(s), {} s simulated, results in {}",
+        mission.agents.len(),
+        mission.duration_s,
+        out_dir.display()
+    );
+    match world_proc::run(&mission, &options) {
+        Ok(report) => {
+            let s = &report.summary;
+            let t = &report.timing;
+            eprintln!(
+                "uavsim: {name} {}: {:.1} s simulated in {:.1} s (RTF {:.1}), {}/{} UAV(s) alive",
+                if s.end == world_proc::results::RunEnd::Completed {
+                    "completed"
+                } else {
+                    "interrupted"
+                },
+                s.sim_time_s,
+                t.wall_s,
+                t.real_time_factor,
+                s.agents_alive,
+                s.agents.len()
+            );
+            match s.end {
+                world_proc::results::RunEnd::Completed => ExitCode::SUCCESS,
+                world_proc::results::RunEnd::Interrupted => ExitCode::from(EXIT_INTERRUPTED),
+            }
+        }
+        Err(e @ world_proc::WorldError::Link(protocol::lockstep::CreateError::RunNameTaken(_))) => {
+            bad_input(&e.to_string())
+        }
+        Err(e) => fail(&e.into()),
+    }
+}
+
+/// `uavsim clean`: removes what dead processes left under this prefix.
+fn clean() -> ExitCode {
+    let prefix = ipc::prefix_from_env();
+    let config = match ipc::config(&prefix) {
+        Ok(c) => c,
+        Err(e) => return bad_input(&e.to_string()),
+    };
+    let report = ipc::cleanup_dead_nodes(&config, world_proc::world::NODE_NAME_PREFIX);
+    println!(
+        "uavsim: removed what {} dead process(es) left{}",
+        report.removed.len(),
+        if report.removed.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", report.removed.join(", "))
+        }
+    );
+    if !report.failed.is_empty() {
+        eprintln!("uavsim: could not clean: {}", report.failed.join(", "));
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,20 @@
+//! The world process: it owns the mission, steps rapier physics of every quadrotor at the
+//! fixed 2.5 ms tick, runs the lockstep barrier with the agent processes, supervises them,
+//! and writes the results.
+//!
+//! - [`physics`] and [`quadrotor`]: the plant;
+//! - [`supervisor`]: the agent processes;
+//! - [`world`]: the tick loop, in the step order of `docs/protocol.md`;
+//! - [`results`] and [`plot`]: what a run leaves behind;
+//! - [`progress`]: what a person sees while it runs.
+
+pub mod physics;
+pub mod plot;
+pub mod progress;
+pub mod quadrotor;
+pub mod results;
+pub mod supervisor;
+pub mod world;
+
+pub use progress::ProgressMode;
+pub use world::{RunReport, WorldError, WorldOptions, run};
