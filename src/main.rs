@@ -279,7 +279,7 @@ fn clean() -> ExitCode {
         Ok(c) => c,
         Err(e) => return bad_input(&e.to_string()),
     };
-    let report = ipc::cleanup_dead_nodes(&config, world_proc::world::NODE_NAME_PREFIX);
+    let report = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
     println!(
         "uavsim: removed what {} dead process(es) left{}",
         report.removed.len(),

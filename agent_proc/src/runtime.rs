@@ -100,7 +100,7 @@ where
         return Ok(());
     }
     let config = ipc::config(&launch.ipc_prefix)?;
-    let node = ipc::create_node(&config, &format!("uavsim-agent-{}", launch.agent.id))?;
+    let node = ipc::create_node(&config, &ipc::agent_node_name(launch.agent.id))?;
     let link = AgentLink::open(&node, &RunNamespace::new(&launch.run_name)?)?;
 
     let agent = &launch.agent;
@@ -126,10 +126,20 @@ where
     })?;
 
     loop {
-        if signals::termination_signal().is_some() || signals::parent_pid() != parent {
+        // The parent is checked only when a wait ends without a tick or a signal arrives
+        // (the kernel sends SIGTERM when the world dies): no system call on the fast path.
+        let woken = link.wait(WAIT_SLICE)?;
+        let signalled = signals::termination_signal().is_some();
+        if (!woken || signalled) && signals::parent_pid() != parent {
+            // The world died without ending the run: remove what it left behind (every
+            // orphaned agent tries; iceoryx2 lets one of them do it).
+            drop(link);
+            ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
             return Ok(());
         }
-        link.wait(WAIT_SLICE)?;
+        if signalled {
+            return Ok(());
+        }
         let Some(sample) = link.latest_state()? else {
             continue;
         };

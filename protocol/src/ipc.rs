@@ -16,6 +16,19 @@ use std::path::{Path, PathBuf};
 /// The iceoryx2 prefix used when [`PREFIX_ENV`] is not set.
 pub const DEFAULT_PREFIX: &str = "uavsim_";
 
+/// Every uavsim node's name starts with this; cleanup looks only at these.
+pub const NODE_NAME_PREFIX: &str = "uavsim-";
+
+/// The node name of the world of run `run_name`.
+pub fn world_node_name(run_name: &str) -> String {
+    format!("{NODE_NAME_PREFIX}world-{run_name}")
+}
+
+/// The node name of agent `id`.
+pub fn agent_node_name(id: u32) -> String {
+    format!("{NODE_NAME_PREFIX}agent-{id}")
+}
+
 /// Environment variable that overrides the prefix (tests give each run its own).
 pub const PREFIX_ENV: &str = "UAVSIM_IPC_PREFIX";
 

@@ -17,6 +17,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::FileDescriptorBased;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
@@ -24,6 +25,11 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 type StateService = publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
 type CommandService = publish_subscribe::PortFactory<ipc::Service, AgentCommand, ()>;
 type EventService = event::PortFactory<ipc::Service>;
+
+/// The events carry no information but the wake-up itself, so one id suffices. Every wait
+/// drains a counter per possible id: iceoryx2's default of 256 ids cost a sixth of the
+/// lockstep's time at 100 agents.
+const EVENT_ID_MAX: usize = 0;
 
 /// A world state sample: header plus one [`BodyState`] per UAV.
 pub type StateSample = Sample<ipc::Service, [BodyState], StateHeader>;
@@ -97,6 +103,9 @@ pub enum TransferError {
     /// Waiting on an event failed.
     #[error("cannot wait for an event: {0}")]
     Wait(iceoryx2::port::listener::ListenerWaitError),
+    /// Polling an event's socket failed.
+    #[error("cannot poll for an event: {0}")]
+    Poll(std::io::Error),
     /// The body slice does not match the run's size.
     #[error("state holds {given} bodies but the run has {expected}")]
     BodyCount {
@@ -112,14 +121,49 @@ fn describe(e: impl core::fmt::Debug) -> String {
 }
 
 /// Waits on `listener` for up to `timeout`; true when woken by an event (or a signal).
+///
+/// iceoryx2's own `timed_wait` switches the socket between blocking and non-blocking and
+/// sets a receive timeout on every call: seven system calls per wait. Polling the socket
+/// instead keeps it non-blocking for good, which takes two to four, and a process that
+/// waits every tick feels the difference.
 fn wait_on(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, TransferError> {
     use iceoryx2::port::listener::ListenerWaitError;
-    match listener.timed_wait(|_| {}, timeout) {
+    let take = || match listener.try_wait(|_| {}) {
         Ok(n) => Ok(n > 0),
-        // A signal ends the wait early: the caller checks for termination requests.
         Err(ListenerWaitError::InterruptSignal) => Ok(true),
         Err(e) => Err(TransferError::Wait(e)),
+    };
+    // iceoryx2 merges notifications: one may be pending without a datagram to poll for.
+    if take()? {
+        return Ok(true);
     }
+    // SAFETY: the descriptor belongs to the listener, which outlives this call; poll only
+    // reads it.
+    let fd = unsafe { listener.file_descriptor().native_handle() };
+    let mut pfd = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
+    let ready = unsafe { libc::ppoll(&mut pfd, 1, &ts, core::ptr::null()) };
+    if ready < 0 {
+        let error = std::io::Error::last_os_error();
+        return match error.raw_os_error() {
+            // A signal ends the wait early: the caller checks for termination requests.
+            Some(libc::EINTR) => Ok(true),
+            _ => Err(TransferError::Poll(error)),
+        };
+    }
+    if ready == 0 {
+        return Ok(false);
+    }
+    take()?;
+    Ok(true)
 }
 
 /// The world's end: publishes state, wakes agents, collects commands.
@@ -178,6 +222,7 @@ impl WorldLink {
         let tick_service = node
             .service_builder(&tick_name)
             .event()
+            .event_id_max_value(EVENT_ID_MAX)
             .max_notifiers(2)
             .max_listeners(sizes.tick_listeners())
             .max_nodes(sizes.nodes())
@@ -193,6 +238,7 @@ impl WorldLink {
         let done_service = node
             .service_builder(&done_name)
             .event()
+            .event_id_max_value(EVENT_ID_MAX)
             .max_notifiers(sizes.agent_ports())
             .max_listeners(2)
             .max_nodes(sizes.nodes())
@@ -260,8 +306,6 @@ impl WorldLink {
 
     /// Hands every command received so far to `f` (step 3).
     pub fn drain(&self, mut f: impl FnMut(&AgentCommand)) -> Result<(), TransferError> {
-        // Pending wake-ups are consumed with the samples they announced.
-        self.done.try_wait(|_| {}).map_err(TransferError::Wait)?;
         while let Some(sample) = self.commands.receive()? {
             f(sample.payload());
         }
@@ -349,7 +393,6 @@ impl AgentLink {
 
     /// The newest state received, dropping older ones.
     pub fn latest_state(&self) -> Result<Option<StateSample>, TransferError> {
-        self.tick.try_wait(|_| {}).map_err(TransferError::Wait)?;
         let mut latest = None;
         while let Some(sample) = self.state.receive()? {
             latest = Some(sample);

@@ -96,16 +96,57 @@ pub struct Timing {
     pub per_tick_us: f64,
     /// Simulated seconds per wall second.
     pub real_time_factor: f64,
+    /// Where a tick's time goes, µs per tick on average.
+    pub per_tick_breakdown_us: TickCost,
     /// Peak resident memory of the world process, bytes.
     pub world_peak_rss_bytes: u64,
     /// Peak resident memory of the largest agent process, bytes.
     pub agent_peak_rss_bytes: u64,
 }
 
+/// Wall time of the parts of a tick, µs (totals while running, per tick in `timing.json`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct TickCost {
+    /// Step 1: copying and publishing the state, waking the agents.
+    pub state_us: f64,
+    /// Step 3: waiting for every agent's command (the agents' own work happens here).
+    pub barrier_us: f64,
+    /// Step 4: motors and rapier.
+    pub physics_us: f64,
+}
+
+impl TickCost {
+    /// Totals divided by `ticks`.
+    pub fn per_tick(&self, ticks: u64) -> Self {
+        let n = ticks.max(1) as f64;
+        Self {
+            state_us: self.state_us / n,
+            barrier_us: self.barrier_us / n,
+            physics_us: self.physics_us / n,
+        }
+    }
+}
+
 /// Rounds to micrometres (or micro-units) so files read well; the value is deterministic
 /// either way.
 fn micro(x: f64) -> f64 {
-    (x * 1e6).round() / 1e6
+    // Adding zero turns a rounded -0.0 into 0.0.
+    (x * 1e6).round() / 1e6 + 0.0
+}
+
+/// A heading in [0, 360) that stays below 360 once printed with two decimals.
+fn heading_2dp(heading_deg: f64) -> f64 {
+    if heading_deg >= 359.995 {
+        0.0
+    } else {
+        heading_deg
+    }
+}
+
+/// `x` with `decimals` digits, never as "-0.00".
+fn fixed(x: f64, decimals: usize) -> String {
+    let scale = 10f64.powi(decimals as i32);
+    format!("{:.*}", decimals, (x * scale).round() / scale + 0.0)
 }
 
 /// Records the trajectory rows and per-agent distances while the run flies.
@@ -155,18 +196,18 @@ impl Recorder {
         // Writing to a String cannot fail.
         let _ = writeln!(
             self.csv,
-            "{:.4},{id},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2},{:.2},{:.2}",
-            protocol::sim_time_s(tick),
+            "{},{id},{},{},{},{},{},{},{},{},{},{}",
+            fixed(protocol::sim_time_s(tick), 4),
             status.as_str(),
-            p.x,
-            p.y,
-            p.z,
-            v.x,
-            v.y,
-            v.z,
-            roll.to_degrees(),
-            pitch.to_degrees(),
-            heading_deg_from_yaw(yaw),
+            fixed(p.x, 4),
+            fixed(p.y, 4),
+            fixed(p.z, 4),
+            fixed(v.x, 4),
+            fixed(v.y, 4),
+            fixed(v.z, 4),
+            fixed(roll.to_degrees(), 2),
+            fixed(pitch.to_degrees(), 2),
+            fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
         );
         self.tracks[slot].push((p.x, p.y));
     }
@@ -226,4 +267,17 @@ pub fn write_all(
         }
     })?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_never_print_as_negative_zero() {
+        assert_eq!(fixed(-0.00001, 4), "0.0000");
+        assert_eq!(fixed(-0.5, 2), "-0.50");
+        assert_eq!(micro(-1e-9).to_string(), "0");
+        assert_eq!(fixed(heading_2dp(359.999), 2), "0.00");
+    }
 }

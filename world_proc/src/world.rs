@@ -10,7 +10,9 @@
 
 use crate::physics::{Physics, PhysicsParams, UavState};
 use crate::progress::{Progress, ProgressMode};
-use crate::results::{self, AgentRecord, Recorder, ResultsError, RunEnd, Summary, Timing};
+use crate::results::{
+    self, AgentRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
+};
 use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
 use protocol::frames::yaw_from_heading_deg;
@@ -27,8 +29,6 @@ use std::time::Instant;
 const REAP_SLICE: Duration = Duration::from_millis(10);
 /// How long agents have to exit on their own once the run is over.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
-/// Names of the nodes of uavsim processes, for cleanup.
-pub const NODE_NAME_PREFIX: &str = "uavsim-";
 
 /// How to run a mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,6 +112,7 @@ struct World<'a> {
     inbox: Vec<AgentCommand>,
     recorder: Recorder,
     last_recorded: Option<u64>,
+    cost: TickCost,
 }
 
 /// Runs `mission` to its end (or to an interruption) and writes the results.
@@ -119,12 +120,9 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let started = Instant::now();
     signals::install_termination_handlers().map_err(WorldError::Signals)?;
     let config = ipc::config(&opts.ipc_prefix)?;
-    let stale = ipc::cleanup_dead_nodes(&config, NODE_NAME_PREFIX);
+    let stale = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
     report_stale(&stale);
-    let node = ipc::create_node(
-        &config,
-        &format!("{NODE_NAME_PREFIX}world-{}", opts.run_name),
-    )?;
+    let node = ipc::create_node(&config, &ipc::world_node_name(&opts.run_name))?;
     let ns = RunNamespace::new(&opts.run_name)?;
     let link = WorldLink::create(
         &node,
@@ -168,19 +166,21 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         inbox: Vec::with_capacity(mission.agents.len() * 2),
         recorder: Recorder::new(mission.agents.len(), interval_ticks),
         last_recorded: None,
+        cost: TickCost::default(),
     };
     world.refresh_bodies();
     world.spawn_agents()?;
     let outcome = world.fly(started);
     // Whatever happened, every agent goes and what they left is cleaned.
     world.supervisor.stop_all(EXIT_GRACE);
-    ipc::cleanup_dead_nodes(&world.config, NODE_NAME_PREFIX);
+    ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
     let (end, ticks, startup_s, wall_s) = outcome?;
     let World {
         recorder,
         slots,
         bodies,
         link,
+        cost,
         ..
     } = world;
     drop(link);
@@ -227,6 +227,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         } else {
             0.0
         },
+        per_tick_breakdown_us: cost.per_tick(ticks),
         world_peak_rss_bytes: world_rss,
         agent_peak_rss_bytes: agent_rss,
     };
@@ -313,19 +314,26 @@ impl World<'_> {
             } else {
                 RunPhase::Running
             };
+            let t_publish = Instant::now();
             self.publish(tick, phase)?;
+            let t_barrier = Instant::now();
+            self.cost.state_us += (t_barrier - t_publish).as_secs_f64() * 1e6;
             match phase {
                 RunPhase::Aborted => break RunEnd::Interrupted,
                 RunPhase::Finished => break RunEnd::Completed,
                 RunPhase::Running => {}
             }
-            if let Barrier::Interrupted = self.barrier(tick)? {
+            let barrier = self.barrier(tick)?;
+            let t_physics = Instant::now();
+            self.cost.barrier_us += (t_physics - t_barrier).as_secs_f64() * 1e6;
+            if let Barrier::Interrupted = barrier {
                 interrupted = true;
                 continue;
             }
             if !self.opts.bare {
                 self.physics.step();
             }
+            self.cost.physics_us += t_physics.elapsed().as_secs_f64() * 1e6;
             tick += 1;
             progress.update(tick, self.alive(), self.slots.len());
         };
@@ -517,7 +525,7 @@ impl World<'_> {
         body.rate_in_body_rad_s = [0.0; 3];
         body.motor_thrust_n = [0.0; 4];
         // The dead process's ports would otherwise stay registered until the run ends.
-        ipc::cleanup_dead_nodes(&self.config, NODE_NAME_PREFIX);
+        ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
     }
 }
 
