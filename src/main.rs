@@ -62,7 +62,7 @@ struct RunArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Simulated duration in seconds, instead of the mission's.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Seed, instead of the mission's.
     #[arg(long)]

@@ -89,9 +89,37 @@ pub fn clean_value(raw: &str) -> String {
     }
 }
 
+/// Lines rust-ini would misreport (an unclosed header runs on to the end of the file) or
+/// take silently.
+fn refuse_malformed_lines(text: &str, file: &str) -> Result<(), MissionError> {
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        let problem = if line.is_empty() || line.starts_with(';') || line.starts_with('#') {
+            None
+        } else if line.starts_with('[') {
+            (!line.ends_with(']')).then_some("a section header: expected '[Name]'")
+        } else if !line.contains('=') {
+            Some("expected 'key=value', a '[Section]' header or a '; comment'")
+        } else if line.starts_with('=') {
+            Some("a value without a key: expected 'key=value'")
+        } else {
+            None
+        };
+        if let Some(detail) = problem {
+            return Err(MissionError::Syntax {
+                file: file.to_string(),
+                line: i + 1,
+                detail: format!("not a valid INI line, {detail}: '{line}'"),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Document {
     /// Parses `text` (the contents of `file`).
     pub fn parse(text: &str, file: &str) -> Result<Self, MissionError> {
+        refuse_malformed_lines(text, file)?;
         let options = ini::ParseOption {
             enabled_quote: false,
             enabled_escape: false,

@@ -386,7 +386,11 @@ fn resolve_behaviour(
         name
     };
     if name.contains('/') {
-        let path = ctx.base_dir.join(name);
+        let path = if ctx.base_dir == Path::new(".") {
+            PathBuf::from(name)
+        } else {
+            ctx.base_dir.join(name)
+        };
         let bad = |problem: &str| MissionError::BadExecutable {
             file: ctx.file.to_string(),
             line: at.line,

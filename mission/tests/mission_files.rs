@@ -1,0 +1,327 @@
+//! Mission files: the paper's Listing 1, the QSettings dialect, and every refusal.
+
+#![allow(clippy::result_large_err)]
+
+use mission::MissionError;
+use protocol::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue};
+use std::path::Path;
+
+/// A catalog like the real one (agent_proc's), plus the paper's behaviour by name, so that
+/// these tests exercise the reader alone.
+struct Catalog;
+
+const HOVER: &[ParamSpec] = &[ParamSpec {
+    name: "altitude",
+    kind: ParamKind::PositiveNumber,
+    default: Some("1.0"),
+    doc: "m",
+}];
+const WAYPOINTS: &[ParamSpec] = &[
+    ParamSpec {
+        name: "waypoints",
+        kind: ParamKind::Points,
+        default: None,
+        doc: "points",
+    },
+    ParamSpec {
+        name: "speed",
+        kind: ParamKind::PositiveNumber,
+        default: Some("1.0"),
+        doc: "m/s",
+    },
+    ParamSpec {
+        name: "loop",
+        kind: ParamKind::Bool,
+        default: Some("false"),
+        doc: "flag",
+    },
+];
+
+impl BehaviourCatalog for Catalog {
+    fn params_of(&self, name: &str) -> Option<&'static [ParamSpec]> {
+        match name {
+            "hover" => Some(HOVER),
+            "waypoints" => Some(WAYPOINTS),
+            "FullAgentWithBaseStation" => Some(&[]),
+            _ => None,
+        }
+    }
+    fn names(&self) -> Vec<&'static str> {
+        vec!["hover", "waypoints", "FullAgentWithBaseStation"]
+    }
+}
+
+fn parse(text: &str) -> Result<Mission, MissionError> {
+    mission::parse(text, "m.ini", Path::new("."), &Catalog)
+}
+
+fn refusal(text: &str) -> String {
+    parse(text).expect_err("should be refused").to_string()
+}
+
+const AGENTS: &str = "[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n";
+
+fn with_global(global: &str) -> String {
+    format!("[Global]\nmissionType=uav/hover\n{global}\n{AGENTS}")
+}
+
+#[test]
+fn the_papers_listing_filled_in_parses() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/paper_listing1.ini");
+    let m = mission::load(&path, &Catalog).unwrap();
+    assert_eq!(m.mission_type, "uav/FullAgentWithBaseStation");
+    assert!(!m.auto_start);
+    assert_eq!(m.agents.len(), 10);
+    assert_eq!(m.agents[0].id, 1);
+    assert_eq!(m.agents[0].behaviour, "FullAgentWithBaseStation");
+    assert_eq!(m.agents[1].initial_pos_m, [2.0, 2.0, 0.0]);
+    assert_eq!(m.agents[9].id, 10);
+    assert_eq!(m.areas.len(), 1);
+    let area = &m.areas[0];
+    assert_eq!(
+        (area.id, area.center_m, area.size_m, area.heading_deg),
+        (1, [50.0, 50.0], [80.0, 100.0], 60.0)
+    );
+}
+
+#[test]
+fn the_listing_exactly_as_printed_is_refused_naming_the_missing_entries() {
+    let printed = "[Global]\nmissionType=uav/FullAgentWithBaseStation\nautoStart=false ; start simulation automatically\n\n\
+        [UavAgents]\nsize=10 ; Total number of UAVs\n1\\agentId=1;\n1\\initialPos=@Point(0 0)\n1\\initialHeading=0\n\
+        2\\agentId=2\n2\\initialPos=@Point(2 2)\n2\\initialHeading=0\n; ...\n";
+    assert_eq!(
+        refusal(printed),
+        "m.ini:6: [UavAgents] size=10 but entries 3, 4, 5, 6, 7, 8, 9, 10 are missing: expected keys \
+         such as 3\\agentId for each of 1..=10"
+    );
+}
+
+#[test]
+fn qt_arrays_values_and_comments() {
+    let m = parse(
+        "; a comment line\n[Global]\nmissionType=uav/hover ; trailing comment\nautoStart=true\nseed=9\nduration=2.5\n\
+         model=iris\n\n[Behaviour]\naltitude=2\n\n[UavAgents]\nsize=2\n2\\agentId=20\n2\\initialPos=@PointF(1.5 -2)\n\
+         2\\initialHeading=90\n2\\initialAltitude=0.5\n1\\agentId=10\n1\\initialPos=@Point(0 0)\n1\\altitude=3\n1\\model=crazyflie\n",
+    )
+    .unwrap();
+    assert_eq!((m.seed, m.duration_s, m.auto_start), (9, 2.5, true));
+    // Entries come in index order, not file order.
+    assert_eq!(m.agents.iter().map(|a| a.id).collect::<Vec<_>>(), [10, 20]);
+    assert_eq!(m.agents[1].initial_pos_m, [1.5, -2.0, 0.5]);
+    assert_eq!(m.agents[1].initial_heading_deg, 90.0);
+    assert_eq!(m.agents[1].model, "iris");
+    assert_eq!(m.agents[0].model, "crazyflie");
+    assert_eq!(m.agents[0].params["altitude"], ParamValue::Number(3.0));
+    assert_eq!(m.agents[1].params["altitude"], ParamValue::Number(2.0));
+    assert_eq!(m.agents[0].behaviour, "hover");
+}
+
+#[test]
+fn defaults_are_filled_in() {
+    let m = parse(&with_global("")).unwrap();
+    assert_eq!(
+        (m.seed, m.duration_s, m.watchdog_s, m.sample_interval_s),
+        (1, 60.0, 2.0, 0.1)
+    );
+    assert!(m.auto_start);
+    assert_eq!(m.agents[0].model, "crazyflie");
+    assert_eq!(m.agents[0].params["altitude"], ParamValue::Number(1.0));
+    assert_eq!(m.agents[0].initial_heading_deg, 0.0);
+    assert!(m.areas.is_empty());
+}
+
+#[test]
+fn behaviour_parameters_are_typed_and_checked() {
+    let m = parse(
+        "[Global]\nbehaviour=waypoints\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n\
+         1\\waypoints=0 0 1, 2 0 1\n1\\loop=true\n",
+    )
+    .unwrap();
+    assert_eq!(
+        m.agents[0].params["waypoints"],
+        ParamValue::Points(vec![[0.0, 0.0, 1.0], [2.0, 0.0, 1.0]])
+    );
+    assert_eq!(m.agents[0].params["loop"], ParamValue::Bool(true));
+    assert_eq!(m.agents[0].params["speed"], ParamValue::Number(1.0));
+    assert_eq!(
+        refusal(
+            "[Global]\nbehaviour=waypoints\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n"
+        ),
+        "m.ini:5: [UavAgents] has no 1\\waypoints: expected points (required by behaviour 'waypoints'; or set it in [Behaviour])"
+    );
+    assert_eq!(
+        refusal(
+            "[Global]\nbehaviour=waypoints\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints=0 0\n"
+        ),
+        "m.ini:7: [UavAgents] 1\\waypoints: expected points 'x y z, x y z, ...' in metres, found '0 0'"
+    );
+    assert_eq!(
+        refusal(&format!("{}1\\altitud=2\n", with_global(""))),
+        "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
+         1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\altitude"
+    );
+    assert_eq!(
+        refusal(&format!(
+            "[Global]\nmissionType=uav/hover\n[Behaviour]\nspeed=2\n{AGENTS}"
+        )),
+        "m.ini:4: [Behaviour] unknown key 'speed': expected one of altitude"
+    );
+}
+
+#[test]
+fn a_missing_section_is_refused() {
+    assert_eq!(
+        refusal("[Global]\nmissionType=uav/hover\n"),
+        "m.ini: missing section [UavAgents]: expected an array of UAVs: size=N, then 1\\agentId=..., \
+         1\\initialPos=@Point(x y), ..."
+    );
+    assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
+    assert_eq!(
+        refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [AreasToExplore]"
+    );
+}
+
+#[test]
+fn a_bad_point_is_refused() {
+    for bad in [
+        "@Point(0,0)",
+        "@Point(0)",
+        "(0 0)",
+        "@Point(a 0)",
+        "@Size(1 2)",
+    ] {
+        let text = format!(
+            "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos={bad}\n"
+        );
+        assert_eq!(
+            refusal(&text),
+            format!(
+                "m.ini:6: [UavAgents] 1\\initialPos: expected @Point(x y) with two numbers in metres, found '{bad}'"
+            )
+        );
+    }
+    let area = "[AreasToExplore]\nsize=1\n1\\areaId=1\n1\\rectCenter=@Point(0 0)\n1\\rectSize=@Size(0 5)\n";
+    assert_eq!(
+        refusal(&format!("{}{area}", with_global(""))),
+        "m.ini:12: [AreasToExplore] 1\\rectSize: expected @Size(width height) with two positive numbers in metres, found '@Size(0 5)'"
+    );
+}
+
+#[test]
+fn size_larger_or_smaller_than_the_entries_is_refused() {
+    let text = "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=3\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n";
+    assert!(refusal(text).starts_with("m.ini:4: [UavAgents] size=3 but entries 2, 3 are missing"));
+    let text = format!("{AGENTS}2\\agentId=2\n");
+    assert_eq!(
+        refusal(&format!("[Global]\nmissionType=uav/hover\n{text}")),
+        "m.ini:7: [UavAgents] 2\\agentId: entry 2 is outside 1..=1 (size=1)"
+    );
+    let text = "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=1\n1\\initialPos=@Point(0 0)\n";
+    assert_eq!(
+        refusal(text),
+        "m.ini:5: [UavAgents] has no 1\\agentId: expected the agent's id (a whole number)"
+    );
+    let text = "[Global]\nmissionType=uav/hover\n[UavAgents]\n1\\agentId=1\n";
+    assert_eq!(
+        refusal(text),
+        "m.ini:3: [UavAgents] has no size: expected the number of entries (size=N)"
+    );
+}
+
+#[test]
+fn a_duplicate_agent_id_is_refused() {
+    let text = "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=2\n1\\agentId=5\n1\\initialPos=@Point(0 0)\n\
+         2\\agentId=5\n2\\initialPos=@Point(1 0)\n".to_string();
+    assert_eq!(
+        refusal(&text),
+        "m.ini:7: [UavAgents] 2\\agentId: id 5 is already used on line 5"
+    );
+}
+
+#[test]
+fn non_numeric_and_out_of_range_values_are_refused() {
+    assert_eq!(
+        refusal(&with_global("seed=abc")),
+        "m.ini:3: [Global] seed: expected a whole number from 0 to 18446744073709551615, found 'abc'"
+    );
+    assert_eq!(
+        refusal(&with_global("duration=-5")),
+        "m.ini:3: [Global] duration: expected a positive number of seconds, found '-5'"
+    );
+    assert_eq!(
+        refusal(&with_global("autoStart=maybe")),
+        "m.ini:3: [Global] autoStart: expected true or false, found 'maybe'"
+    );
+    assert_eq!(
+        refusal(&format!(
+            "[Global]\nmissionType=uav/hover\n{AGENTS}1\\initialHeading=north\n"
+        )),
+        "m.ini:7: [UavAgents] 1\\initialHeading: expected a number, found 'north'"
+    );
+    assert_eq!(
+        refusal(&with_global("watchdog=0")),
+        "m.ini:3: [Global] watchdog: expected a positive number of seconds, found '0'"
+    );
+    assert!(refusal(&with_global("sampleInterval=0.001")).contains("at least 0.0025"));
+    assert!(
+        refusal(&with_global("colour=red")).starts_with("m.ini:3: [Global] unknown key 'colour'")
+    );
+    assert_eq!(
+        refusal(&with_global("seed=1\nseed=2")),
+        "m.ini:4: [Global] seed is already set on line 3"
+    );
+}
+
+#[test]
+fn unknown_models_and_behaviours_are_refused() {
+    assert_eq!(
+        refusal(&with_global("model=bumblebee")),
+        "m.ini:3: [Global] model: unknown model 'bumblebee': expected one of crazyflie, iris"
+    );
+    assert_eq!(
+        refusal(&format!(
+            "[Global]\nmissionType=uav/hover\n{AGENTS}1\\model=x500\n"
+        )),
+        "m.ini:7: [UavAgents] 1\\model: unknown model 'x500': expected one of crazyflie, iris"
+    );
+    assert_eq!(
+        refusal(&format!("[Global]\nmissionType=uav/Flocking\n{AGENTS}")),
+        "m.ini:2: [Global] missionType: unknown behaviour 'Flocking': expected one of hover, waypoints, \
+         FullAgentWithBaseStation, or the path of an agent executable (containing '/')"
+    );
+    assert!(
+        refusal(&format!("[Global]\n{AGENTS}"))
+            .starts_with("m.ini:4: [UavAgents] has no 1\\behaviour")
+    );
+    let missing = refusal(&format!(
+        "[Global]\nmissionType=uav/hover\n{AGENTS}1\\behaviour=./no/such/agent\n"
+    ));
+    assert!(
+        missing.starts_with(
+            "m.ini:7: [UavAgents] 1\\behaviour: agent executable './no/such/agent' cannot be read"
+        ),
+        "{missing}"
+    );
+    let not_exe = refusal(&format!(
+        "[Global]\nmissionType=uav/hover\n{AGENTS}1\\behaviour=./Cargo.toml\n"
+    ));
+    assert!(not_exe.ends_with("is not executable"), "{not_exe}");
+}
+
+#[test]
+fn a_missing_file_is_refused_with_its_name() {
+    let err = mission::load(Path::new("/no/such/mission.ini"), &Catalog)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        err,
+        "/no/such/mission.ini: cannot read the mission file: No such file or directory (os error 2)"
+    );
+}
+
+#[test]
+fn broken_ini_is_refused_with_its_line() {
+    let err = refusal("[Global]\nmissionType=uav/hover\n[UavAgents\nsize=1\n");
+    assert!(err.starts_with("m.ini:3: not a valid INI line"), "{err}");
+}

@@ -1,0 +1,288 @@
+//! The command line: `check` prints the resolved mission; bad input is refused with the file,
+//! the line and what was expected, exit code 2, and nothing started; `bench` prints its table.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn repo(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+#[test]
+fn check_prints_the_resolved_mission_as_json() {
+    let sb = Sandbox::new("check");
+    let out = sb
+        .uavsim()
+        .arg("check")
+        .arg(repo("configs/hover.ini"))
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(m["mission_type"], "uav/hover");
+    assert_eq!(m["seed"], 1);
+    assert_eq!(m["duration_s"], 10.0);
+    let agents = m["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 4);
+    assert_eq!(agents[1]["id"], 2);
+    assert_eq!(
+        agents[1]["initial_pos_m"],
+        serde_json::json!([2.0, 0.0, 0.0])
+    );
+    assert_eq!(agents[1]["initial_heading_deg"], 90.0);
+    assert_eq!(agents[1]["behaviour"], "hover");
+    assert_eq!(agents[1]["model"], "crazyflie");
+    assert_eq!(agents[2]["params"]["altitude"], 1.5);
+    assert!(m["areas"].as_array().unwrap().is_empty());
+
+    let out = sb
+        .uavsim()
+        .arg("check")
+        .arg(repo("configs/waypoints.ini"))
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(m["agents"][1]["model"], "iris");
+    assert_eq!(m["agents"][1]["airframe"]["mass_kg"], 1.5);
+}
+
+#[test]
+fn check_prints_areas_in_the_files_units() {
+    let sb = Sandbox::new("areas");
+    let text = format!(
+        "{}\n[AreasToExplore]\nsize=2\n1\\areaId=4\n1\\rectCenter=@Point(50 50)\n1\\rectSize=@Size(80 100)\n\
+         1\\rectHeading=60\n2\\areaId=5\n2\\rectCenter=@Point(-10 0)\n2\\rectSize=@Size(5 5)\n",
+        hover_mission(1, 1.0, 1.0, "")
+    );
+    let mission = sb.mission("a.ini", &text);
+    let out = sb.uavsim().arg("check").arg(&mission).output().unwrap();
+    assert_success(&out);
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        m["areas"],
+        serde_json::json!([
+            {"id": 4, "center_m": [50.0, 50.0], "size_m": [80.0, 100.0], "heading_deg": 60.0},
+            {"id": 5, "center_m": [-10.0, 0.0], "size_m": [5.0, 5.0], "heading_deg": 0.0}
+        ])
+    );
+}
+
+/// Refusals by the real binary, with the real behaviour catalog.
+#[test]
+fn bad_missions_are_refused_with_file_line_and_exit_code_2_and_nothing_is_started() {
+    let sb = Sandbox::new("bad");
+    let agents = "[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n";
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "no-section.ini",
+            "[Global]\nmissionType=uav/hover\n".into(),
+            "missing section [UavAgents]",
+        ),
+        (
+            "bad-point.ini",
+            "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0;0)\n".to_string(),
+            ":6: [UavAgents] 1\\initialPos: expected @Point(x y)",
+        ),
+        (
+            "size.ini",
+            "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=3\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n".to_string(),
+            ":4: [UavAgents] size=3 but entries 2, 3 are missing",
+        ),
+        (
+            "dup.ini",
+            format!(
+                "[Global]\nmissionType=uav/hover\n{agents}2\\agentId=1\n2\\initialPos=@Point(1 1)\n"
+            )
+            .replace("size=1", "size=2"),
+            ":7: [UavAgents] 2\\agentId: id 1 is already used on line 5",
+        ),
+        (
+            "nan.ini",
+            format!("[Global]\nmissionType=uav/hover\nseed=twelve\n{agents}"),
+            ":3: [Global] seed: expected a whole number",
+        ),
+        (
+            "model.ini",
+            format!("[Global]\nmissionType=uav/hover\nmodel=blimp\n{agents}"),
+            ":3: [Global] model: unknown model 'blimp': expected one of crazyflie, iris",
+        ),
+        (
+            "behaviour.ini",
+            format!("[Global]\nbehaviour=dance\n{agents}"),
+            ":2: [Global] behaviour: unknown behaviour 'dance': expected one of hover, waypoints",
+        ),
+        (
+            "duration.ini",
+            format!("[Global]\nmissionType=uav/hover\nduration=-5\n{agents}"),
+            ":3: [Global] duration: expected a positive number of seconds, found '-5'",
+        ),
+        (
+            "param.ini",
+            format!("[Global]\nmissionType=uav/hover\n{agents}1\\altitude=high\n"),
+            ":7: [UavAgents] 1\\altitude: expected a positive number, found 'high'",
+        ),
+    ];
+    for (file, text, expected) in &cases {
+        let mission = sb.mission(file, text);
+        for command in ["check", "run"] {
+            let out = sb
+                .uavsim()
+                .arg(command)
+                .arg(&mission)
+                .arg("--help")
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{command} --help");
+            let mut c = sb.uavsim();
+            c.arg(command).arg(&mission);
+            if command == "run" {
+                c.arg("--out").arg(sb.out("never"));
+            }
+            let out = c.output().unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{command} {file}: {stderr}");
+            assert!(
+                stderr.contains(&format!("{}", mission.display())),
+                "{command} {file}: {stderr}"
+            );
+            assert!(
+                stderr.contains(expected),
+                "{command} {file}: expected '{expected}' in: {stderr}"
+            );
+            assert!(
+                out.stdout.is_empty(),
+                "{command} {file} printed: {}",
+                String::from_utf8_lossy(&out.stdout)
+            );
+        }
+    }
+    // Nothing was started: no results, nothing in shared memory.
+    assert!(!sb.out("never").exists());
+    sb.assert_nothing_left();
+    assert!(protocol::ipc::shm_files(&sb.prefix).is_empty());
+    let global_mgmt = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().starts_with(&sb.prefix));
+    assert!(!global_mgmt, "a refused run created iceoryx2 state");
+}
+
+#[test]
+fn a_missing_file_and_bad_flags_are_refused() {
+    let sb = Sandbox::new("flags");
+    let out = sb
+        .uavsim()
+        .args(["check", "/no/such.ini"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("/no/such.ini: cannot read the mission file: No such file"),
+        "{stderr}"
+    );
+
+    let mission = sb.mission("h.ini", &hover_mission(1, 1.0, 1.0, ""));
+    for (flags, expected) in [
+        (
+            vec!["--duration", "-1"],
+            "--duration: expected a positive number of seconds",
+        ),
+        (
+            vec!["--name", "bad/name"],
+            "--name: invalid run name 'bad/name'",
+        ),
+        (vec!["--seed", "x"], "invalid value 'x' for '--seed"),
+    ] {
+        let out = sb
+            .uavsim()
+            .arg("run")
+            .arg(&mission)
+            .args(&flags)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flags:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(expected), "{flags:?}: {stderr}");
+    }
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn overrides_change_duration_and_seed() {
+    let sb = Sandbox::new("overrides");
+    let mission = sb.mission("h.ini", &hover_mission(1, 1.0, 30.0, ""));
+    let out = sb
+        .uavsim()
+        .arg("run")
+        .arg(&mission)
+        .args([
+            "--duration",
+            "0.5",
+            "--seed",
+            "77",
+            "--quiet",
+            "--name",
+            "ovr",
+        ])
+        .arg("--out")
+        .arg(sb.out("r"))
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let s = sb.summary("r");
+    assert_eq!(
+        (s["ticks"].as_u64(), s["seed"].as_u64()),
+        (Some(200), Some(77))
+    );
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn bench_prints_a_row_per_swarm_size() {
+    let sb = Sandbox::new("bench");
+    let out = sb
+        .uavsim()
+        .args(["bench", "--agents", "1,2", "--seconds", "0.5"])
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let header = stdout
+        .lines()
+        .find(|l| l.contains("floor/sim"))
+        .expect(&stdout);
+    for column in [
+        "N",
+        "floor µs/t",
+        "sim µs/t",
+        "sim RTF",
+        "physics µs",
+        "world MB",
+        "agent MB",
+    ] {
+        assert!(header.contains(column), "{header}");
+    }
+    let rows: Vec<Vec<f64>> = stdout
+        .lines()
+        .filter_map(|l| {
+            l.split_whitespace()
+                .map(|w| w.parse::<f64>().ok())
+                .collect::<Option<Vec<_>>>()
+        })
+        .filter(|r| r.len() == 9)
+        .collect();
+    assert_eq!(
+        rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+        [1.0, 2.0],
+        "{stdout}"
+    );
+    for r in &rows {
+        assert!(r[1..].iter().all(|x| *x > 0.0), "{stdout}");
+    }
+    assert!(stdout.contains("cores"));
+    sb.assert_nothing_left();
+}

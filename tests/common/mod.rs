@@ -1,0 +1,225 @@
+//! Helpers for tests that drive the real `uavsim` binary: a private iceoryx2 prefix and
+//! folder per test, missions written on the fly, processes found through /proc, and a check
+//! that nothing is left in /dev/shm.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+static COUNTER: AtomicU32 = AtomicU32::new(0);
+
+/// One test's sandbox: its own iceoryx2 prefix (so parallel tests never meet) and folder.
+pub struct Sandbox {
+    pub prefix: String,
+    pub dir: PathBuf,
+}
+
+impl Sandbox {
+    pub fn new(name: &str) -> Self {
+        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+        let prefix = format!("ut{}x{n}_", std::process::id());
+        let dir =
+            std::env::temp_dir().join(format!("uavsim-test-{}-{n}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self { prefix, dir }
+    }
+
+    /// `uavsim` with this sandbox's prefix.
+    pub fn uavsim(&self) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_uavsim"));
+        c.env(protocol::ipc::PREFIX_ENV, &self.prefix);
+        c
+    }
+
+    /// Writes a mission file into the sandbox.
+    pub fn mission(&self, name: &str, text: &str) -> PathBuf {
+        let path = self.dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    /// `uavsim run FILE --out DIR --name NAME --quiet`, waited for (at most `limit_s`).
+    pub fn run(&self, mission: &Path, out: &str, name: &str, limit_s: u64) -> Output {
+        let child = self.spawn_run(mission, out, name, &[]);
+        wait_output(child, limit_s)
+    }
+
+    /// Starts `uavsim run` without waiting.
+    pub fn spawn_run(&self, mission: &Path, out: &str, name: &str, extra: &[&str]) -> Child {
+        self.uavsim()
+            .arg("run")
+            .arg(mission)
+            .arg("--out")
+            .arg(self.dir.join(out))
+            .args(["--name", name, "--quiet"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    pub fn out(&self, out: &str) -> PathBuf {
+        self.dir.join(out)
+    }
+
+    /// The results folder's `summary.json`.
+    pub fn summary(&self, out: &str) -> serde_json::Value {
+        let text = std::fs::read_to_string(self.dir.join(out).join("summary.json")).unwrap();
+        serde_json::from_str(&text).unwrap()
+    }
+
+    /// Files of this prefix left in /dev/shm (iceoryx2's one global_mgmt file aside).
+    pub fn shm_leftovers(&self) -> Vec<PathBuf> {
+        protocol::ipc::shm_files(&self.prefix)
+    }
+
+    pub fn assert_nothing_left(&self) {
+        let left = self.shm_leftovers();
+        assert!(left.is_empty(), "left in /dev/shm: {left:?}");
+    }
+}
+
+impl Drop for Sandbox {
+    fn drop(&mut self) {
+        // The one file iceoryx2 keeps per prefix for good: a test prefix is used once.
+        if let Ok(entries) = std::fs::read_dir(protocol::ipc::SHM_DIR) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with(&self.prefix) && name.ends_with("global_mgmt") {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+/// Waits for `child` at most `limit_s` seconds; kills it and fails the test after that.
+pub fn wait_output(mut child: Child, limit_s: u64) -> Output {
+    let deadline = Instant::now() + Duration::from_secs(limit_s);
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "uavsim did not finish within {limit_s} s\nstdout: {}\nstderr: {}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "uavsim failed: {}\nstdout: {}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Live (not zombie) processes whose command line contains every one of `needles`.
+pub fn processes_with(needles: &[&str]) -> Vec<u32> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return found;
+    };
+    for e in entries.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(cmdline) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
+            continue;
+        };
+        let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        let zombie = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .map(|s| {
+                s.rsplit(')')
+                    .next()
+                    .unwrap_or("")
+                    .trim_start()
+                    .starts_with('Z')
+            })
+            .unwrap_or(true);
+        if !zombie && needles.iter().all(|n| cmdline.contains(n)) {
+            found.push(pid);
+        }
+    }
+    found
+}
+
+/// Waits until a process matching `needles` exists; returns its pid.
+pub fn wait_for_process(needles: &[&str], limit: Duration) -> u32 {
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(pid) = processes_with(needles).first() {
+            return *pid;
+        }
+        assert!(Instant::now() < deadline, "no process with {needles:?}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+pub fn signal(pid: u32, signal: i32) {
+    // SAFETY: kill(2) with a pid this test found.
+    assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0, "kill {pid}");
+}
+
+/// The agents of the run whose name is `run`, with their ids.
+pub fn agent_pid(run: &str, id: u32) -> u32 {
+    wait_for_process(
+        &["agent", "--run", run, &format!("--id {id}")],
+        Duration::from_secs(10),
+    )
+}
+
+pub fn exit_code(status: ExitStatus) -> Option<i32> {
+    status.code()
+}
+
+/// A hover mission of `n` Crazyflies 2 m apart at `altitude` for `duration` s.
+pub fn hover_mission(n: usize, altitude: f64, duration: f64, extra_global: &str) -> String {
+    let mut s = format!(
+        "[Global]\nmissionType=uav/hover\nseed=3\nduration={duration}\n{extra_global}\n\
+         [Behaviour]\naltitude={altitude}\n\n[UavAgents]\nsize={n}\n"
+    );
+    for i in 1..=n {
+        s += &format!(
+            "{i}\\agentId={i}\n{i}\\initialPos=@Point({} 0)\n",
+            2 * (i - 1)
+        );
+    }
+    s
+}
+
+/// Rows of `trajectories.csv` as (time, id, status, x, y, z).
+pub fn trajectory(dir: &Path) -> Vec<(f64, u32, String, f64, f64, f64)> {
+    let text = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].parse().unwrap(),
+                f[1].parse().unwrap(),
+                f[2].to_string(),
+                f[3].parse().unwrap(),
+                f[4].parse().unwrap(),
+                f[5].parse().unwrap(),
+            )
+        })
+        .collect()
+}

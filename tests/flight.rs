@@ -1,0 +1,237 @@
+//! End to end, with real processes: UAVs take off, hover, fly waypoints, a user's own agent
+//! executable flies, results are deterministic, and two runs at once do not interfere.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .filter(|(name, _)| name != "timing.json")
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn four_uavs_hover_for_ten_seconds_within_five_centimetres() {
+    let sb = Sandbox::new("hover");
+    let mut text = hover_mission(4, 1.0, 10.0, "");
+    text += "3\\altitude=1.5\n";
+    let mission = sb.mission("hover.ini", &text);
+    let out = sb.run(&mission, "r", "hover-a", 60);
+    assert_success(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("run hover-a"), "{stdout}");
+
+    let summary = sb.summary("r");
+    assert_eq!(summary["end"], "completed");
+    assert_eq!(summary["ticks"], 4000);
+    assert_eq!(summary["sim_time_s"], 10.0);
+    assert_eq!(summary["agents_alive"], 4);
+    for agent in summary["agents"].as_array().unwrap() {
+        let id = agent["id"].as_u64().unwrap();
+        assert_eq!(agent["status"], "alive", "{agent}");
+        assert!(agent["cause"].is_null() && agent["death_tick"].is_null());
+        let target = if id == 3 { 1.5 } else { 1.0 };
+        let p = agent["final_position_m"].as_array().unwrap();
+        let z = p[2].as_f64().unwrap();
+        assert!(
+            (z - target).abs() < 0.05,
+            "agent {id} at z = {z}, target {target}"
+        );
+        let x = p[0].as_f64().unwrap();
+        assert!(
+            (x - 2.0 * (id - 1) as f64).abs() < 0.05,
+            "agent {id} drifted to x = {x}"
+        );
+    }
+
+    // Every agent every 0.1 s from 0 to 10 s: 101 rows each.
+    let rows = trajectory(&sb.out("r"));
+    assert_eq!(rows.len(), 4 * 101);
+    assert_eq!(rows.iter().filter(|r| r.1 == 2).count(), 101);
+    assert_eq!(rows.last().unwrap().0, 10.0);
+    let png = std::fs::read(sb.out("r").join("trajectories.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let timing: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sb.out("r").join("timing.json")).unwrap())
+            .unwrap();
+    assert_eq!(timing["ticks"], 4000);
+    assert!(timing["real_time_factor"].as_f64().unwrap() > 0.0);
+
+    // mission.json is what `uavsim check` prints.
+    let check = sb.uavsim().arg("check").arg(&mission).output().unwrap();
+    assert_success(&check);
+    let checked: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sb.out("r").join("mission.json")).unwrap())
+            .unwrap();
+    assert_eq!(checked, written);
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn waypoints_are_reached_in_order() {
+    let sb = Sandbox::new("waypoints");
+    let waypoints = [
+        [0.0, 0.0, 1.5],
+        [3.0, 0.0, 1.5],
+        [3.0, 3.0, 2.0],
+        [0.0, 3.0, 1.0],
+    ];
+    let list: Vec<String> = waypoints
+        .iter()
+        .map(|w| format!("{} {} {}", w[0], w[1], w[2]))
+        .collect();
+    let text = format!(
+        "[Global]\nbehaviour=waypoints\nduration=25\n\n[UavAgents]\nsize=2\n\
+         1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints={}\n1\\speed=1.5\n\
+         2\\agentId=2\n2\\initialPos=@Point(0 -3)\n2\\model=iris\n2\\waypoints=0 -3 2, 4 -3 2\n",
+        list.join(", ")
+    );
+    let mission = sb.mission("wp.ini", &text);
+    let out = sb.run(&mission, "r", "wp-a", 60);
+    assert_success(&out);
+    let rows = trajectory(&sb.out("r"));
+    // Agent 1 passes within 0.3 m of each waypoint, in order, and ends at the last one.
+    let mut next = 0;
+    for (_, id, _, x, y, z) in rows.iter().filter(|r| r.1 == 1) {
+        let w = waypoints[next];
+        if ((x - w[0]).powi(2) + (y - w[1]).powi(2) + (z - w[2]).powi(2)).sqrt() < 0.3 {
+            next += 1;
+            if next == waypoints.len() {
+                break;
+            }
+        }
+        assert_eq!(*id, 1);
+    }
+    assert_eq!(next, waypoints.len(), "reached only {next} waypoints");
+    let summary = sb.summary("r");
+    let end = summary["agents"][0]["final_position_m"].as_array().unwrap();
+    let d: f64 = end
+        .iter()
+        .zip(waypoints[3])
+        .map(|(a, b)| (a.as_f64().unwrap() - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(d < 0.2, "agent 1 ended {d} m from its last waypoint");
+    let iris = summary["agents"][1]["final_position_m"].as_array().unwrap();
+    assert!(
+        (iris[0].as_f64().unwrap() - 4.0).abs() < 0.2
+            && (iris[2].as_f64().unwrap() - 2.0).abs() < 0.1,
+        "{iris:?}"
+    );
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn same_mission_and_seed_give_byte_identical_results() {
+    let sb = Sandbox::new("determinism");
+    let text = "[Global]\nbehaviour=waypoints\nduration=6\nseed=42\n\n[UavAgents]\nsize=3\n\
+        1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints=0 0 1, 2 1 1.5\n\
+        2\\agentId=7\n2\\initialPos=@Point(3 0)\n2\\initialHeading=30\n2\\waypoints=3 0 2, 0 3 1\n\
+        3\\agentId=9\n3\\initialPos=@Point(0 3)\n3\\model=iris\n3\\waypoints=0 3 1, 3 3 1\n";
+    let mission = sb.mission("det.ini", text);
+    assert_success(&sb.run(&mission, "a", "det-a", 60));
+    assert_success(&sb.run(&mission, "b", "det-b", 60));
+    let (a, b) = (files_of(&sb.out("a")), files_of(&sb.out("b")));
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        [
+            "mission.json",
+            "summary.json",
+            "trajectories.csv",
+            "trajectories.png"
+        ]
+    );
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(
+            x == y,
+            "{name} differs between two runs of the same mission and seed"
+        );
+    }
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn two_runs_at_the_same_time_do_not_interfere() {
+    let sb = Sandbox::new("parallel");
+    let mission = sb.mission("h.ini", &hover_mission(3, 1.2, 8.0, ""));
+    let other = sb.mission(
+        "w.ini",
+        "[Global]\nbehaviour=waypoints\nduration=8\n\n[UavAgents]\nsize=2\n\
+        1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints=0 0 2, 3 0 2\n\
+        2\\agentId=2\n2\\initialPos=@Point(2 0)\n2\\waypoints=2 0 1, 2 3 1\n",
+    );
+    // Alone first, then both at once under the same prefix: the same bytes.
+    assert_success(&sb.run(&mission, "solo", "solo", 60));
+    let a = sb.spawn_run(&mission, "a", "par-a", &[]);
+    let b = sb.spawn_run(&other, "b", "par-b", &[]);
+    assert_success(&wait_output(a, 60));
+    assert_success(&wait_output(b, 60));
+    for (file, x) in files_of(&sb.out("solo")) {
+        if file == "mission.json" || file == "summary.json" || file == "trajectories.csv" {
+            let y = std::fs::read(sb.out("a").join(&file)).unwrap();
+            assert!(
+                x == y,
+                "{file} of a run beside another differs from the run alone"
+            );
+        }
+    }
+    assert_eq!(sb.summary("b")["agents_alive"], 2);
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn a_users_own_agent_executable_flies() {
+    let sb = Sandbox::new("user-agent");
+    let exe = Path::new(env!("CARGO_BIN_EXE_uavsim")).with_file_name("spiral_agent");
+    assert!(
+        exe.exists(),
+        "{} is missing: the example is built by `cargo test --workspace --release` (or `cargo build -p spiral_agent --release`)",
+        exe.display()
+    );
+    let text = format!(
+        "[Global]\nmissionType=spiral\nduration=12\n\n[UavAgents]\nsize=2\n\
+         1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\behaviour={exe}\n1\\speed=1.0\n1\\turnRate=60\n\
+         2\\agentId=2\n2\\initialPos=@Point(5 0)\n2\\behaviour=hover\n2\\altitude=1.0\n",
+        exe = exe.display()
+    );
+    let mission = sb.mission("spiral.ini", &text);
+    let check = sb.uavsim().arg("check").arg(&mission).output().unwrap();
+    assert_success(&check);
+    let checked: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    assert_eq!(
+        checked["agents"][0]["executable"],
+        exe.display().to_string()
+    );
+    assert_eq!(checked["agents"][0]["params"]["turnRate"], 60.0);
+
+    assert_success(&sb.run(&mission, "r", "spiral-a", 60));
+    let summary = sb.summary("r");
+    let spiral = &summary["agents"][0];
+    assert_eq!(spiral["status"], "alive");
+    // Climbing at 0.2 m/s up to 3 m while circling: high up, near the start, far flown.
+    let p = spiral["final_position_m"].as_array().unwrap();
+    assert!(p[2].as_f64().unwrap() > 2.5, "{p:?}");
+    assert!(
+        p[0].as_f64().unwrap().hypot(p[1].as_f64().unwrap()) < 2.5,
+        "{p:?}"
+    );
+    assert!(
+        spiral["distance_flown_m"].as_f64().unwrap() > 8.0,
+        "{spiral}"
+    );
+    assert_eq!(summary["agents"][1]["status"], "alive");
+    sb.assert_nothing_left();
+}
