@@ -42,6 +42,13 @@ enum Command {
     /// The world process (what `uavsim run` becomes).
     #[command(hide = true)]
     World(RunArgs),
+    /// The radio process, started by the world with its launch description on stdin.
+    #[command(hide = true)]
+    Radio {
+        /// The run (shown by `ps`; the launch description is authoritative).
+        #[arg(long)]
+        run: Option<String>,
+    },
     /// One agent process, started by the world with its launch description on stdin.
     #[command(hide = true)]
     Agent {
@@ -82,6 +89,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Agent { .. } => agent_proc::run_builtin(),
+        Command::Radio { .. } => radio_proc::run(),
         Command::Check { file } => match load_mission(&file) {
             Ok(mission) => match serde_json::to_string_pretty(&mission) {
                 Ok(json) => {
@@ -263,6 +271,7 @@ fn world(args: RunArgs) -> ExitCode {
             match s.end {
                 world_proc::results::RunEnd::Completed => ExitCode::SUCCESS,
                 world_proc::results::RunEnd::Interrupted => ExitCode::from(EXIT_INTERRUPTED),
+                world_proc::results::RunEnd::Failed => ExitCode::FAILURE,
             }
         }
         Err(e @ world_proc::WorldError::Link(protocol::lockstep::CreateError::RunNameTaken(_))) => {

@@ -96,7 +96,7 @@ fn when_the_world_is_killed_every_agent_exits_within_two_seconds() {
     signal(run.id(), libc::SIGKILL);
     run.wait().unwrap();
     let killed = Instant::now();
-    while !processes_with(&["agent", "killw-a"]).is_empty() {
+    while !processes_with(&["killw-a"]).is_empty() {
         assert!(
             killed.elapsed() < Duration::from_secs(2),
             "agents outlived the world by 2 s"
@@ -116,9 +116,10 @@ fn the_next_run_cleans_what_a_killed_world_left_and_says_so() {
     let sb = Sandbox::new("stale");
     let mission = sb.mission("w.ini", &hover_mission(2, 1.0, LONG_S, ""));
     let mut run = sb.spawn_run(&mission, "r", "stale-a", &[]);
-    let agents: Vec<u32> = (1..=2).map(|id| agent_pid("stale-a", id)).collect();
+    let mut agents: Vec<u32> = (1..=2).map(|id| agent_pid("stale-a", id)).collect();
+    agents.push(radio_pid("stale-a"));
     std::thread::sleep(Duration::from_millis(300));
-    // Stop the agents first so they cannot clean up, then kill everything.
+    // Stop the children first so they cannot clean up, then kill everything.
     for pid in &agents {
         signal(*pid, libc::SIGSTOP);
     }

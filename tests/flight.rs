@@ -149,6 +149,7 @@ fn same_mission_and_seed_give_byte_identical_results() {
         a.iter().map(|f| &f.0).collect::<Vec<_>>(),
         [
             "mission.json",
+            "radio_traffic.csv",
             "summary.json",
             "trajectories.csv",
             "trajectories.png"

@@ -6,7 +6,8 @@
 //! flight controller does the rest.
 
 use crate::control::{Setpoint, VehicleState};
-use protocol::mission::AgentSpec;
+use crate::radio::Radio;
+use protocol::mission::{AgentRole, AgentSpec};
 use protocol::rng::Rng;
 
 /// Everything a behaviour may look at during one tick.
@@ -21,6 +22,11 @@ pub struct Context<'a> {
     pub rng: &'a mut Rng,
     /// This agent's entry of the mission: id, start pose, parameters.
     pub agent: &'a AgentSpec,
+    /// A UAV, or the base station (which has no body: its state is its fixed position, and
+    /// the setpoints it returns are not used).
+    pub role: AgentRole,
+    /// This agent's radio: this tick's inbox, and sending.
+    pub radio: &'a mut Radio,
 }
 
 /// Why a behaviour could not start or go on.
@@ -52,6 +58,10 @@ pub trait Behaviour {
 
     /// Forget everything learnt since `init`; the next tick calls `init` again.
     fn reset(&mut self) {}
+
+    /// Called once when the run reaches its end (not when it is interrupted), with the last
+    /// state; a place to log what the behaviour gathered.
+    fn finish(&mut self, _ctx: &mut Context<'_>) {}
 }
 
 impl<B: Behaviour + ?Sized> Behaviour for Box<B> {
@@ -66,6 +76,21 @@ impl<B: Behaviour + ?Sized> Behaviour for Box<B> {
     fn reset(&mut self) {
         (**self).reset()
     }
+
+    fn finish(&mut self, ctx: &mut Context<'_>) {
+        (**self).finish(ctx)
+    }
+}
+
+/// Writes one line to stderr in a single write, so that lines of agents that log at the same
+/// moment do not interleave (Rust's stderr is unbuffered: `eprintln!` writes piece by piece).
+pub fn log_line(line: &str) {
+    use std::io::Write;
+    let mut text = String::with_capacity(line.len() + 1);
+    text.push_str(line);
+    text.push('\n');
+    // A log line that cannot be written is not worth failing the agent for.
+    let _ = std::io::stderr().write_all(text.as_bytes());
 }
 
 /// A number parameter of `agent`, or an error that names it.

@@ -24,8 +24,10 @@
 pub mod behaviour;
 pub mod behaviours;
 pub mod control;
+pub mod radio;
 pub mod runtime;
 
 pub use behaviour::{Behaviour, BehaviourError, Context};
 pub use control::{ControlMode, Setpoint, VehicleState};
+pub use radio::{DecodeError, Message, Radio, SendError};
 pub use runtime::{run, run_builtin};

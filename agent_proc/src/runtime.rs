@@ -7,9 +7,11 @@
 use crate::behaviour::{Behaviour, BehaviourError, Context};
 use crate::behaviours;
 use crate::control::{ControllerParams, FlightController, VehicleState};
+use crate::radio::Radio;
 use core::time::Duration;
 use protocol::lockstep::AgentLink;
-use protocol::mission::AgentLaunch;
+use protocol::mission::{AgentLaunch, AgentRole};
+use protocol::radio_link::{AgentRadioLink, RadioSizes};
 use protocol::rng::Rng;
 use protocol::services::RunNamespace;
 use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
@@ -101,7 +103,16 @@ where
     }
     let config = ipc::config(&launch.ipc_prefix)?;
     let node = ipc::create_node(&config, &ipc::agent_node_name(launch.agent.id))?;
-    let link = AgentLink::open(&node, &RunNamespace::new(&launch.run_name)?)?;
+    let ns = RunNamespace::new(&launch.run_name)?;
+    let link = AgentLink::open(&node, &ns)?;
+    let radio_link = if launch.radio.enabled {
+        let sizes = RadioSizes {
+            max_uplink_bytes: launch.radio.max_uplink_bytes(),
+        };
+        Some(AgentRadioLink::open(&node, &ns, sizes)?)
+    } else {
+        None
+    };
 
     let agent = &launch.agent;
     let slot = launch.slot as usize;
@@ -116,6 +127,9 @@ where
         launch.gravity_m_s2,
     );
     let mut rng = Rng::for_stream(launch.seed, u64::from(agent.id));
+    let mut radio = Radio::new(launch.radio, launch.role, launch.base_station_id);
+    let station_state = VehicleState::at_rest(glam::DVec3::from_array(agent.initial_pos_m), 0.0);
+    let mut last_state = station_state;
     let mut initialised = false;
     let mut last_tick: Option<u64> = None;
 
@@ -134,6 +148,7 @@ where
             // The world died without ending the run: remove what it left behind (every
             // orphaned agent tries; iceoryx2 lets one of them do it).
             drop(link);
+            drop(radio_link);
             ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
             return Ok(());
         }
@@ -144,46 +159,100 @@ where
             continue;
         };
         let header = *sample.user_header();
-        if RunPhase::from_wire(header.phase) != Some(RunPhase::Running) {
-            return Ok(());
+        match RunPhase::from_wire(header.phase) {
+            Some(RunPhase::Running) => {}
+            Some(RunPhase::Finished) => {
+                if let (Some(behaviour), true) = (behaviour.as_mut(), initialised) {
+                    radio.inbox_buffer().clear();
+                    radio.begin_tick();
+                    let mut ctx = Context {
+                        tick: header.tick,
+                        sim_time_s: header.sim_time_s,
+                        state: &last_state,
+                        rng: &mut rng,
+                        agent,
+                        role: launch.role,
+                        radio: &mut radio,
+                    };
+                    behaviour.finish(&mut ctx);
+                }
+                return Ok(());
+            }
+            _ => return Ok(()),
         }
         if last_tick.is_some_and(|t| header.tick <= t) {
             continue;
         }
-        let Some(body) = sample.payload().get(slot).copied() else {
-            return Ok(());
+        let state = match launch.role {
+            AgentRole::Uav => {
+                let Some(body) = sample.payload().get(slot).copied() else {
+                    return Ok(());
+                };
+                if body.status() != AgentStatus::Alive {
+                    return Ok(());
+                }
+                VehicleState::from_body(&body)
+            }
+            AgentRole::BaseStation => {
+                if AgentStatus::from_wire(header.base_station as u8) != Some(AgentStatus::Alive) {
+                    return Ok(());
+                }
+                station_state
+            }
         };
         drop(sample);
-        if body.status() != AgentStatus::Alive {
-            return Ok(());
-        }
         let mut command = AgentCommand {
             tick: header.tick,
             slot: launch.slot,
-            kind: CommandKind::Motors as u32,
+            kind: match launch.role {
+                AgentRole::Uav => CommandKind::Motors as u32,
+                AgentRole::BaseStation => CommandKind::Done as u32,
+            },
             ..Default::default()
         };
         if let Some(behaviour) = behaviour.as_mut() {
+            match &radio_link {
+                Some(r) => {
+                    if r.take_inbox(header.tick, launch.slot, radio.inbox_buffer())?
+                        .is_err()
+                    {
+                        radio.count_malformed();
+                    }
+                }
+                None => radio.inbox_buffer().clear(),
+            }
+            radio.begin_tick();
             let dt_s = last_tick.map_or(TICK_S, |t| (header.tick - t) as f64 * TICK_S);
-            let state = VehicleState::from_body(&body);
             let mut ctx = Context {
                 tick: header.tick,
                 sim_time_s: header.sim_time_s,
                 state: &state,
                 rng: &mut rng,
                 agent,
+                role: launch.role,
+                radio: &mut radio,
             };
             if !initialised {
                 behaviour.init(&mut ctx)?;
                 initialised = true;
             }
             let setpoint = behaviour.step(&mut ctx);
-            let out = controller.update(&state, &setpoint, dt_s);
-            command.motors = out.motors.map(|m| m as f32);
-            command.mode = out.mode as u32;
-            command.setpoint = setpoint.values().map(|v| v as f32);
+            if launch.role == AgentRole::Uav {
+                let out = controller.update(&state, &setpoint, dt_s);
+                command.motors = out.motors.map(|m| m as f32);
+                command.mode = out.mode as u32;
+                command.setpoint = setpoint.values().map(|v| v as f32);
+            }
+            // Frames leave before the command: the radio sees them once the world moves on.
+            if let (Some(r), Some((uplink, payload))) =
+                (&radio_link, radio.end_tick(header.tick, launch.slot))
+            {
+                r.send(uplink, &payload)?;
+                command.uplink = 1;
+            }
         }
         link.send(command)?;
+        last_state = state;
         last_tick = Some(header.tick);
     }
 }

@@ -190,6 +190,20 @@ pub enum MissionError {
         /// The built-in behaviours.
         known: String,
     },
+    /// A built-in behaviour set on the wrong kind of agent (a base-station behaviour on a UAV).
+    #[error("{file}:{line}: [{section}] behaviour '{behaviour}' runs only on {runs_on}")]
+    WrongRole {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The behaviour.
+        behaviour: String,
+        /// Where it runs.
+        runs_on: String,
+    },
     /// The behaviour names an agent executable that is not there or cannot be run.
     #[error("{file}:{line}: [{section}] {key}: agent executable '{path}' {problem}")]
     BadExecutable {

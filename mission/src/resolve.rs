@@ -5,14 +5,23 @@ use crate::document::{Document, Entry, Section};
 use crate::values;
 use protocol::airframe::{Airframe, PRESETS};
 use protocol::mission::{
-    AgentSpec, Area, BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue,
-    STANDARD_GRAVITY_M_S2,
+    AgentSpec, Area, BaseStationSpec, BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue,
+    RadioParams, RunsOn, STANDARD_GRAVITY_M_S2,
 };
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-const SECTIONS: [&str; 4] = ["Global", "Behaviour", "UavAgents", "AreasToExplore"];
-const GLOBAL_KEYS: [&str; 10] = [
+const SECTIONS: [&str; 5] = [
+    "Global",
+    "Behaviour",
+    "UavAgents",
+    "BaseStation",
+    "AreasToExplore",
+];
+const BASE_KEYS: [&str; 4] = ["agentId", "position", "height", "behaviour"];
+/// The base station's behaviour when `[BaseStation]` names none.
+const DEFAULT_BASE_BEHAVIOUR: &str = "logger";
+const GLOBAL_KEYS: [&str; 18] = [
     "missionType",
     "autoStart",
     "seed",
@@ -23,6 +32,14 @@ const GLOBAL_KEYS: [&str; 10] = [
     "startupTimeout",
     "sampleInterval",
     "gravity",
+    "radio",
+    "shortRange",
+    "shortLatency",
+    "shortLoss",
+    "longLatency",
+    "longLoss",
+    "maxFrameSize",
+    "maxFramesPerTick",
 ];
 const AGENT_KEYS: [&str; 6] = [
     "agentId",
@@ -239,13 +256,26 @@ pub fn resolve(
                     .into(),
         })?;
     let behaviour_section = doc.section("Behaviour");
-    let agents = resolve_agents(
+    let (agents, mut behaviour_use) = resolve_agents(
         &ctx,
         agents_section,
         behaviour_section,
         &default_behaviour,
         default_model.as_ref(),
     )?;
+    let base_station = match doc.section("BaseStation") {
+        Some(section) => Some(resolve_base_station(
+            &ctx,
+            section,
+            behaviour_section,
+            &agents,
+            agents_section,
+            &mut behaviour_use,
+        )?),
+        None => None,
+    };
+    behaviour_use.refuse_unused(&ctx, behaviour_section)?;
+    let radio = resolve_radio(&ctx, global)?;
     let areas = match doc.section("AreasToExplore") {
         Some(section) => resolve_areas(&ctx, section)?,
         None => Vec::new(),
@@ -261,8 +291,184 @@ pub fn resolve(
         startup_timeout_s,
         sample_interval_s,
         gravity_m_s2,
+        radio,
         agents,
+        base_station,
         areas,
+    })
+}
+
+fn resolve_radio(ctx: &Ctx, global: &Section) -> Result<RadioParams, MissionError> {
+    let defaults = RadioParams::default();
+    let get = |key: &str| {
+        global
+            .get(key)
+            .map(|e| (At::of(global, e), e.value.as_str()))
+    };
+    let probability = |key: &str, default: f64| match get(key) {
+        Some((at, v)) => values::number(v)
+            .filter(|p| (0.0..=1.0).contains(p))
+            .ok_or_else(|| ctx.invalid(at, "a probability from 0 to 1", v)),
+        None => Ok(default),
+    };
+    let seconds = |key: &str, default: f64| match get(key) {
+        Some((at, v)) => values::number(v).filter(|s| *s >= 0.0).ok_or_else(|| {
+            ctx.invalid(
+                at,
+                "a latency of at least 0 s (rounded to whole ticks, at least one)",
+                v,
+            )
+        }),
+        None => Ok(default),
+    };
+    let count = |key: &str, default: u32, what: &str| match get(key) {
+        Some((at, v)) => values::unsigned(v)
+            .and_then(|n| u32::try_from(n).ok())
+            .filter(|n| *n >= 1)
+            .ok_or_else(|| ctx.invalid(at, what, v)),
+        None => Ok(default),
+    };
+    Ok(RadioParams {
+        enabled: match get("radio") {
+            Some((at, v)) => {
+                values::boolean(v).ok_or_else(|| ctx.invalid(at, "true or false", v))?
+            }
+            None => defaults.enabled,
+        },
+        short_range_m: match get("shortRange") {
+            Some((at, v)) => ctx.positive(at, v, "metres")?,
+            None => defaults.short_range_m,
+        },
+        short_latency_s: seconds("shortLatency", defaults.short_latency_s)?,
+        short_loss: probability("shortLoss", defaults.short_loss)?,
+        long_latency_s: seconds("longLatency", defaults.long_latency_s)?,
+        long_loss: probability("longLoss", defaults.long_loss)?,
+        max_frame_bytes: count(
+            "maxFrameSize",
+            defaults.max_frame_bytes,
+            "a whole number of bytes of at least 1",
+        )?,
+        max_frames_per_tick: count(
+            "maxFramesPerTick",
+            defaults.max_frames_per_tick,
+            "a whole number of frames of at least 1",
+        )?,
+    })
+}
+
+fn resolve_base_station(
+    ctx: &Ctx,
+    section: &Section,
+    behaviour_section: Option<&Section>,
+    agents: &[AgentSpec],
+    agents_section: &Section,
+    behaviour_use: &mut BehaviourUse,
+) -> Result<BaseStationSpec, MissionError> {
+    let id = match section.get("agentId") {
+        Some(e) => ctx.id(At::of(section, e), &e.value)?,
+        None => 0,
+    };
+    if agents.iter().any(|a| a.id == id) {
+        let first_line = agents_section
+            .entries
+            .iter()
+            .find(|e| {
+                e.key.to_lowercase().ends_with("\\agentid")
+                    && values::unsigned(&e.value) == Some(u64::from(id))
+            })
+            .map(|e| e.line)
+            .unwrap_or(agents_section.line);
+        return Err(MissionError::DuplicateId {
+            file: ctx.file.to_string(),
+            line: section
+                .get("agentId")
+                .map(|e| e.line)
+                .unwrap_or(section.line),
+            section: section.name.clone(),
+            key: "agentId".into(),
+            id,
+            first_line,
+        });
+    }
+    let position = section.get("position").ok_or_else(|| {
+        ctx.missing_key(
+            &section.name,
+            section.line,
+            "position",
+            "the base station's position @Point(x y) in metres",
+        )
+    })?;
+    let [x, y] = values::point(&position.value).ok_or_else(|| {
+        ctx.invalid(
+            At::of(section, position),
+            "@Point(x y) with two numbers in metres",
+            &position.value,
+        )
+    })?;
+    let height = match section.get("height") {
+        Some(e) => values::number(&e.value)
+            .filter(|z| *z >= 0.0)
+            .ok_or_else(|| {
+                ctx.invalid(
+                    At::of(section, e),
+                    "a height above the ground of at least 0 m",
+                    &e.value,
+                )
+            })?,
+        None => 0.0,
+    };
+    let (behaviour_name, behaviour) = match section.get("behaviour") {
+        Some(e) => (
+            e.value.clone(),
+            resolve_behaviour(ctx, At::of(section, e), &e.value, false)?,
+        ),
+        None => {
+            let at = At {
+                section: &section.name,
+                key: "behaviour",
+                line: section.line,
+            };
+            (
+                DEFAULT_BASE_BEHAVIOUR.to_string(),
+                resolve_behaviour(ctx, at, DEFAULT_BASE_BEHAVIOUR, false)?,
+            )
+        }
+    };
+    let owner = Owner {
+        section,
+        line: section.line,
+        prefix: String::new(),
+        core_keys: &BASE_KEYS,
+        own: section
+            .entries
+            .iter()
+            .filter(|e| !BASE_KEYS.iter().any(|k| k.eq_ignore_ascii_case(&e.key)))
+            .map(|e| (e.key.as_str(), e))
+            .collect(),
+    };
+    let (params, executable) = behaviour_params(
+        ctx,
+        &behaviour,
+        &behaviour_name,
+        &owner,
+        behaviour_section,
+        &mut behaviour_use.used_defaults,
+    )?;
+    behaviour_use.any_executable |= executable.is_some();
+    check_role(
+        ctx,
+        &owner,
+        &behaviour,
+        &behaviour_name,
+        RunsOn::BaseStation,
+    )?;
+    behaviour_use.behaviours.push(behaviour_name.clone());
+    Ok(BaseStationSpec {
+        id,
+        position_m: [x, y, height],
+        behaviour: behaviour_name,
+        executable,
+        params,
     })
 }
 
@@ -464,13 +670,14 @@ fn resolve_agents(
     behaviour_section: Option<&Section>,
     default_behaviour: &DefaultBehaviour,
     default_model: Option<&(At, String)>,
-) -> Result<Vec<AgentSpec>, MissionError> {
+) -> Result<(Vec<AgentSpec>, BehaviourUse), MissionError> {
     let items = array(ctx, section, "agentId", &AGENT_KEYS)?;
     let mut first_line_of_id: HashMap<u32, usize> = HashMap::new();
     let mut agents = Vec::with_capacity(items.len());
     // Which [Behaviour] keys some agent used, to refuse the ones nobody takes.
     let mut used_defaults: Vec<String> = Vec::new();
     let mut any_executable = false;
+    let mut behaviours_used: Vec<String> = Vec::new();
     let mut default_cache: Option<Behaviour> = None;
 
     for item in &items {
@@ -568,75 +775,29 @@ fn resolve_agents(
             }
         };
 
-        let own_params: Vec<(&str, &Entry)> = item
-            .fields
-            .iter()
-            .filter(|(f, _)| !AGENT_KEYS.iter().any(|k| k.eq_ignore_ascii_case(f)))
-            .copied()
-            .collect();
-        let defaults: Vec<&Entry> = behaviour_section
-            .map(|s| s.entries.iter().collect())
-            .unwrap_or_default();
-        let mut params = BTreeMap::new();
-        let executable = match &behaviour {
-            Behaviour::Builtin(specs) => {
-                for (field, entry) in &own_params {
-                    if !specs.iter().any(|s| s.name.eq_ignore_ascii_case(field)) {
-                        let expected: Vec<String> = AGENT_KEYS
-                            .iter()
-                            .map(|k| k.to_string())
-                            .chain(specs.iter().map(|s| s.name.to_string()))
-                            .map(|k| format!("{}\\{k}", item.index))
-                            .collect();
-                        return Err(ctx.unknown_key(
-                            At::of(section, entry),
-                            &expected.iter().map(String::as_str).collect::<Vec<_>>(),
-                        ));
-                    }
-                }
-                for spec in specs.iter() {
-                    let own = own_params
-                        .iter()
-                        .find(|(f, _)| f.eq_ignore_ascii_case(spec.name));
-                    let value = if let Some((_, entry)) = own {
-                        typed_param(ctx, At::of(section, entry), spec.kind, &entry.value)?
-                    } else if let Some(entry) = defaults
-                        .iter()
-                        .find(|e| e.key.eq_ignore_ascii_case(spec.name))
-                    {
-                        used_defaults.push(entry.key.to_lowercase());
-                        let bsec = behaviour_section.unwrap_or(section);
-                        typed_param(ctx, At::of(bsec, entry), spec.kind, &entry.value)?
-                    } else if let Some(default) = spec.default {
-                        let at = At {
-                            section: "Behaviour",
-                            key: spec.name,
-                            line: item.first_line,
-                        };
-                        typed_param(ctx, at, spec.kind, default)?
-                    } else {
-                        return Err(ctx.missing_key(
-                            &section.name,
-                            item.first_line,
-                            &format!("{}\\{}", item.index, spec.name),
-                            &format!("{} (required by behaviour '{behaviour_name}'; or set it in [Behaviour])", spec.doc),
-                        ));
-                    };
-                    params.insert(spec.name.to_string(), value);
-                }
-                None
-            }
-            Behaviour::Executable(path) => {
-                any_executable = true;
-                for entry in &defaults {
-                    params.insert(entry.key.clone(), inferred_param(&entry.value));
-                }
-                for (field, entry) in &own_params {
-                    params.insert(field.to_string(), inferred_param(&entry.value));
-                }
-                Some(path.display().to_string())
-            }
+        let owner = Owner {
+            section,
+            line: item.first_line,
+            prefix: format!("{}\\", item.index),
+            core_keys: &AGENT_KEYS,
+            own: item
+                .fields
+                .iter()
+                .filter(|(f, _)| !AGENT_KEYS.iter().any(|k| k.eq_ignore_ascii_case(f)))
+                .copied()
+                .collect(),
         };
+        let (params, executable) = behaviour_params(
+            ctx,
+            &behaviour,
+            &behaviour_name,
+            &owner,
+            behaviour_section,
+            &mut used_defaults,
+        )?;
+        any_executable |= executable.is_some();
+        check_role(ctx, &owner, &behaviour, &behaviour_name, RunsOn::Uav)?;
+        behaviours_used.push(behaviour_name.clone());
 
         agents.push(AgentSpec {
             id,
@@ -650,12 +811,41 @@ fn resolve_agents(
         });
     }
 
-    if let (Some(bsec), false) = (behaviour_section, any_executable) {
+    Ok((
+        agents,
+        BehaviourUse {
+            used_defaults,
+            any_executable,
+            behaviours: behaviours_used,
+        },
+    ))
+}
+
+/// Which `[Behaviour]` keys the agents took, to refuse the ones nobody takes.
+#[derive(Default)]
+struct BehaviourUse {
+    used_defaults: Vec<String>,
+    any_executable: bool,
+    behaviours: Vec<String>,
+}
+
+impl BehaviourUse {
+    fn refuse_unused(
+        &self,
+        ctx: &Ctx,
+        behaviour_section: Option<&Section>,
+    ) -> Result<(), MissionError> {
+        let Some(bsec) = behaviour_section else {
+            return Ok(());
+        };
+        if self.any_executable {
+            return Ok(());
+        }
         for entry in &bsec.entries {
-            if !used_defaults.contains(&entry.key.to_lowercase()) {
+            if !self.used_defaults.contains(&entry.key.to_lowercase()) {
                 let mut expected: Vec<&str> = Vec::new();
                 for name in ctx.catalog.names() {
-                    let used = agents.iter().any(|a| a.behaviour == name);
+                    let used = self.behaviours.iter().any(|b| b == name);
                     if let (true, Some(specs)) = (used, ctx.catalog.params_of(name)) {
                         expected.extend(specs.iter().map(|s| s.name));
                     }
@@ -665,8 +855,137 @@ fn resolve_agents(
                 return Err(ctx.unknown_key(At::of(bsec, entry), &expected));
             }
         }
+        Ok(())
     }
-    Ok(agents)
+}
+
+/// Where a behaviour's own keys sit: an entry of `[UavAgents]`, or `[BaseStation]`.
+struct Owner<'a> {
+    section: &'a Section,
+    /// The entry's first line (for keys it lacks).
+    line: usize,
+    /// `3\` for an array entry, empty for a section.
+    prefix: String,
+    /// The keys that are not behaviour parameters.
+    core_keys: &'a [&'a str],
+    /// The other keys: behaviour parameters.
+    own: Vec<(&'a str, &'a Entry)>,
+}
+
+/// The parameters of one agent's behaviour: its own keys, then `[Behaviour]`, then the
+/// behaviour's defaults; and the executable's path for a user's behaviour.
+fn behaviour_params(
+    ctx: &Ctx,
+    behaviour: &Behaviour,
+    behaviour_name: &str,
+    owner: &Owner,
+    behaviour_section: Option<&Section>,
+    used_defaults: &mut Vec<String>,
+) -> Result<(BTreeMap<String, ParamValue>, Option<String>), MissionError> {
+    let section = owner.section;
+    let defaults: Vec<&Entry> = behaviour_section
+        .map(|s| s.entries.iter().collect())
+        .unwrap_or_default();
+    let mut params = BTreeMap::new();
+    match behaviour {
+        Behaviour::Builtin(specs) => {
+            for (field, entry) in &owner.own {
+                if !specs.iter().any(|s| s.name.eq_ignore_ascii_case(field)) {
+                    let expected: Vec<String> = owner
+                        .core_keys
+                        .iter()
+                        .map(|k| k.to_string())
+                        .chain(specs.iter().map(|s| s.name.to_string()))
+                        .map(|k| format!("{}{k}", owner.prefix))
+                        .collect();
+                    return Err(ctx.unknown_key(
+                        At::of(section, entry),
+                        &expected.iter().map(String::as_str).collect::<Vec<_>>(),
+                    ));
+                }
+            }
+            for spec in specs.iter() {
+                let own = owner
+                    .own
+                    .iter()
+                    .find(|(f, _)| f.eq_ignore_ascii_case(spec.name));
+                let value = if let Some((_, entry)) = own {
+                    typed_param(ctx, At::of(section, entry), spec.kind, &entry.value)?
+                } else if let Some(entry) = defaults
+                    .iter()
+                    .find(|e| e.key.eq_ignore_ascii_case(spec.name))
+                {
+                    used_defaults.push(entry.key.to_lowercase());
+                    let bsec = behaviour_section.unwrap_or(section);
+                    typed_param(ctx, At::of(bsec, entry), spec.kind, &entry.value)?
+                } else if spec.default == Some("") {
+                    continue;
+                } else if let Some(default) = spec.default {
+                    let at = At {
+                        section: "Behaviour",
+                        key: spec.name,
+                        line: owner.line,
+                    };
+                    typed_param(ctx, at, spec.kind, default)?
+                } else {
+                    return Err(ctx.missing_key(
+                        &section.name,
+                        owner.line,
+                        &format!("{}{}", owner.prefix, spec.name),
+                        &format!(
+                            "{} (required by behaviour '{behaviour_name}'; or set it in [Behaviour])",
+                            spec.doc
+                        ),
+                    ));
+                };
+                params.insert(spec.name.to_string(), value);
+            }
+            Ok((params, None))
+        }
+        Behaviour::Executable(path) => {
+            for entry in &defaults {
+                params.insert(entry.key.clone(), inferred_param(&entry.value));
+            }
+            for (field, entry) in &owner.own {
+                params.insert(field.to_string(), inferred_param(&entry.value));
+            }
+            Ok((params, Some(path.display().to_string())))
+        }
+    }
+}
+
+/// Refuses a built-in behaviour on the wrong kind of agent.
+fn check_role(
+    ctx: &Ctx,
+    owner: &Owner,
+    behaviour: &Behaviour,
+    name: &str,
+    role: RunsOn,
+) -> Result<(), MissionError> {
+    let Behaviour::Builtin(_) = behaviour else {
+        return Ok(());
+    };
+    let runs_on = ctx.catalog.runs_on(name);
+    let fits = runs_on == RunsOn::Both || runs_on == role;
+    if fits {
+        return Ok(());
+    }
+    let key = format!("{}behaviour", owner.prefix);
+    let line = owner
+        .section
+        .get(&key)
+        .map(|e| e.line)
+        .unwrap_or(owner.line);
+    Err(MissionError::WrongRole {
+        file: ctx.file.to_string(),
+        line,
+        section: owner.section.name.clone(),
+        behaviour: name.to_string(),
+        runs_on: match runs_on {
+            RunsOn::Uav => "UAVs".to_string(),
+            _ => "the base station".to_string(),
+        },
+    })
 }
 
 fn resolve_areas(ctx: &Ctx, section: &Section) -> Result<Vec<Area>, MissionError> {

@@ -178,7 +178,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [AreasToExplore]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [AreasToExplore]"
     );
 }
 
@@ -324,4 +324,158 @@ fn a_missing_file_is_refused_with_its_name() {
 fn broken_ini_is_refused_with_its_line() {
     let err = refusal("[Global]\nmissionType=uav/hover\n[UavAgents\nsize=1\n");
     assert!(err.starts_with("m.ini:3: not a valid INI line"), "{err}");
+}
+
+#[test]
+fn radio_keys_and_their_defaults() {
+    let m = parse(&with_global("")).unwrap();
+    assert_eq!(m.radio, protocol::mission::RadioParams::default());
+    assert!(m.radio.enabled);
+    let m = parse(&with_global(
+        "radio=false\nshortRange=12.5\nshortLatency=0.02\nshortLoss=0.1\nlongLatency=0.2\nlongLoss=1\nmaxFrameSize=64\nmaxFramesPerTick=2",
+    ))
+    .unwrap();
+    let r = m.radio;
+    assert!(!r.enabled);
+    assert_eq!(
+        (r.short_range_m, r.short_latency_s, r.short_loss),
+        (12.5, 0.02, 0.1)
+    );
+    assert_eq!(
+        (
+            r.long_latency_s,
+            r.long_loss,
+            r.max_frame_bytes,
+            r.max_frames_per_tick
+        ),
+        (0.2, 1.0, 64, 2)
+    );
+    assert_eq!(protocol::mission::RadioParams::latency_ticks(0.02), 8);
+    assert_eq!(protocol::mission::RadioParams::latency_ticks(0.0), 1);
+    assert_eq!(
+        refusal(&with_global("shortLoss=1.5")),
+        "m.ini:3: [Global] shortLoss: expected a probability from 0 to 1, found '1.5'"
+    );
+    assert!(refusal(&with_global("shortRange=0")).contains("expected a positive number of metres"));
+    assert!(refusal(&with_global("longLatency=-1")).contains("expected a latency of at least 0 s"));
+    assert!(
+        refusal(&with_global("maxFramesPerTick=0"))
+            .contains("a whole number of frames of at least 1")
+    );
+    assert!(refusal(&with_global("radio=maybe")).contains("expected true or false"));
+}
+
+#[test]
+fn the_base_station_section() {
+    let base = "[BaseStation]\nagentId=100\nposition=@Point(-5 3)\nheight=2\nbehaviour=hover\n";
+    let m = parse(&format!("{}\n{base}", with_global(""))).unwrap();
+    let b = m.base_station.unwrap();
+    assert_eq!(
+        (b.id, b.position_m, b.behaviour.as_str()),
+        (100, [-5.0, 3.0, 2.0], "hover")
+    );
+    assert_eq!(b.as_agent().model, protocol::mission::BASE_STATION_MODEL);
+    assert!(parse(&with_global("")).unwrap().base_station.is_none());
+    assert_eq!(
+        refusal(&format!(
+            "{}\n[BaseStation]\nagentId=1\nposition=@Point(0 0)\n",
+            with_global("")
+        )),
+        "m.ini:10: [BaseStation] agentId: id 1 is already used on line 6"
+    );
+    assert_eq!(
+        refusal(&format!("{}\n[BaseStation]\nagentId=7\n", with_global(""))),
+        "m.ini:9: [BaseStation] has no position: expected the base station's position @Point(x y) in metres"
+    );
+    assert!(
+        refusal(&format!(
+            "{}\n[BaseStation]\nposition=@Point(0 0)\nbehaviour=hover\nwhatever=1\n",
+            with_global("")
+        ))
+        .contains("[BaseStation] unknown key 'whatever'")
+    );
+}
+
+/// A catalog with role restrictions, as agent_proc's has.
+struct RoleCatalog;
+
+impl BehaviourCatalog for RoleCatalog {
+    fn params_of(&self, name: &str) -> Option<&'static [ParamSpec]> {
+        Catalog
+            .params_of(name)
+            .or((name == "logger").then_some(&[][..]))
+    }
+    fn names(&self) -> Vec<&'static str> {
+        vec!["hover", "logger"]
+    }
+    fn runs_on(&self, name: &str) -> protocol::mission::RunsOn {
+        match name {
+            "logger" => protocol::mission::RunsOn::BaseStation,
+            _ => protocol::mission::RunsOn::Uav,
+        }
+    }
+}
+
+#[test]
+fn behaviours_run_only_where_they_can() {
+    let roles = |text: &str| mission::parse(text, "m.ini", Path::new("."), &RoleCatalog);
+    let ok = format!("{}\n[BaseStation]\nposition=@Point(0 0)\n", with_global(""));
+    let m = roles(&ok).unwrap();
+    assert_eq!(
+        m.base_station.unwrap().behaviour,
+        "logger",
+        "the default base-station behaviour"
+    );
+    let err = roles(&format!(
+        "{}\n[BaseStation]\nposition=@Point(0 0)\nbehaviour=hover\n",
+        with_global("")
+    ))
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "m.ini:11: [BaseStation] behaviour 'hover' runs only on UAVs"
+    );
+    let err = roles(&format!("{}1\\behaviour=logger\n", with_global(""))).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "m.ini:8: [UavAgents] behaviour 'logger' runs only on the base station"
+    );
+}
+
+#[test]
+fn optional_parameters_without_a_default_stay_absent() {
+    struct Optional;
+    const SPECS: &[ParamSpec] = &[ParamSpec {
+        name: "route",
+        kind: ParamKind::Points,
+        default: Some(""),
+        doc: "points",
+    }];
+    impl BehaviourCatalog for Optional {
+        fn params_of(&self, _: &str) -> Option<&'static [ParamSpec]> {
+            Some(SPECS)
+        }
+        fn names(&self) -> Vec<&'static str> {
+            vec!["x"]
+        }
+    }
+    let m = mission::parse(
+        &format!("[Global]\nbehaviour=x\n{AGENTS}"),
+        "m.ini",
+        Path::new("."),
+        &Optional,
+    )
+    .unwrap();
+    assert!(m.agents[0].params.is_empty());
+    let m = mission::parse(
+        &format!("[Global]\nbehaviour=x\n{AGENTS}1\\route=1 2 3\n"),
+        "m.ini",
+        Path::new("."),
+        &Optional,
+    )
+    .unwrap();
+    assert_eq!(
+        m.agents[0].params["route"],
+        ParamValue::Points(vec![[1.0, 2.0, 3.0]])
+    );
 }

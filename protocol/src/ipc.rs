@@ -24,6 +24,11 @@ pub fn world_node_name(run_name: &str) -> String {
     format!("{NODE_NAME_PREFIX}world-{run_name}")
 }
 
+/// The node name of the radio of run `run_name`.
+pub fn radio_node_name(run_name: &str) -> String {
+    format!("{NODE_NAME_PREFIX}radio-{run_name}")
+}
+
 /// The node name of agent `id`.
 pub fn agent_node_name(id: u32) -> String {
     format!("{NODE_NAME_PREFIX}agent-{id}")

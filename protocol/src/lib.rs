@@ -4,6 +4,7 @@
 //! - [`services`]: the run namespace and the name and size of every service;
 //! - [`ipc`]: the iceoryx2 configuration (prefix) and dead-node cleanup;
 //! - [`lockstep`]: the world's and the agents' ends of the tick barrier;
+//! - [`radio`] and [`radio_link`]: the radio's wire format and the ports around it;
 //! - [`mission`] and [`airframe`]: the resolved mission that the world hands to each agent;
 //! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
 //!
@@ -14,6 +15,8 @@ pub mod frames;
 pub mod ipc;
 pub mod lockstep;
 pub mod mission;
+pub mod radio;
+pub mod radio_link;
 pub mod rng;
 pub mod services;
 pub mod signals;

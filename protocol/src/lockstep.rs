@@ -22,7 +22,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-type StateService = publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
+pub(crate) type StateService =
+    publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
 type CommandService = publish_subscribe::PortFactory<ipc::Service, AgentCommand, ()>;
 type EventService = event::PortFactory<ipc::Service>;
 
@@ -116,7 +117,7 @@ pub enum TransferError {
     },
 }
 
-fn describe(e: impl core::fmt::Debug) -> String {
+pub(crate) fn describe(e: impl core::fmt::Debug) -> String {
     format!("{e:?}")
 }
 
@@ -126,7 +127,10 @@ fn describe(e: impl core::fmt::Debug) -> String {
 /// sets a receive timeout on every call: seven system calls per wait. Polling the socket
 /// instead keeps it non-blocking for good, which takes two to four, and a process that
 /// waits every tick feels the difference.
-fn wait_on(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, TransferError> {
+pub(crate) fn wait_on(
+    listener: &Listener<ipc::Service>,
+    timeout: Duration,
+) -> Result<bool, TransferError> {
     use iceoryx2::port::listener::ListenerWaitError;
     let take = || match listener.try_wait(|_| {}) {
         Ok(n) => Ok(n > 0),
@@ -257,7 +261,7 @@ impl WorldLink {
         };
         let state = state_service
             .publisher_builder()
-            .initial_max_slice_len(sizes.agents.max(1))
+            .initial_max_slice_len(sizes.bodies.max(1))
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port(&state_name, describe(e)))?;
@@ -278,12 +282,13 @@ impl WorldLink {
             tick,
             commands,
             done,
-            body_count: sizes.agents,
+            body_count: sizes.bodies,
             _services: (state_service, command_service, tick_service, done_service),
         })
     }
 
-    /// Publishes `state(n)` and wakes every agent (step 1).
+    /// Publishes `state(n)` (step 1); the agents are woken by [`WorldLink::wake_agents`]
+    /// once the radio has filled their inboxes.
     pub fn publish(&self, header: StateHeader, bodies: &[BodyState]) -> Result<(), TransferError> {
         if bodies.len() != self.body_count {
             return Err(TransferError::BodyCount {
@@ -295,6 +300,11 @@ impl WorldLink {
         *sample.user_header_mut() = header;
         let sample = sample.write_from_fn(|i| bodies[i]);
         sample.send()?;
+        Ok(())
+    }
+
+    /// Wakes every agent for the state just published (step 3).
+    pub fn wake_agents(&self) -> Result<(), TransferError> {
         self.tick.notify().map_err(TransferError::Notify)?;
         Ok(())
     }
@@ -313,7 +323,10 @@ impl WorldLink {
     }
 }
 
-fn open_state(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<StateService, OpenError> {
+pub(crate) fn open_state(
+    node: &Node<ipc::Service>,
+    ns: &RunNamespace,
+) -> Result<StateService, OpenError> {
     let name = ns.state()?;
     node.service_builder(&name)
         .publish_subscribe::<[BodyState]>()

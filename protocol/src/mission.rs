@@ -5,6 +5,23 @@ use crate::airframe::Airframe;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// What the world hands the radio process on its standard input, as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RadioLaunch {
+    /// The run, which names its services.
+    pub run_name: String,
+    /// The iceoryx2 prefix of the run.
+    pub ipc_prefix: String,
+    /// The mission seed (the radio draws from its own stream of it).
+    pub seed: u64,
+    /// The channels.
+    pub radio: RadioParams,
+    /// Agent id of every UAV, by slot.
+    pub uav_ids: Vec<u32>,
+    /// The base station's id and position, when there is one (its slot is `uav_ids.len()`).
+    pub base_station: Option<(u32, [f64; 3])>,
+}
+
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
@@ -30,11 +47,101 @@ pub struct Mission {
     pub sample_interval_s: f64,
     /// Gravity, m/s² (down the world z axis).
     pub gravity_m_s2: f64,
+    /// The radio channels.
+    pub radio: RadioParams,
     /// The UAVs, in file order (their slot is their index here).
     pub agents: Vec<AgentSpec>,
+    /// `[BaseStation]`: a logical agent without a body; its slot follows the UAVs'.
+    pub base_station: Option<BaseStationSpec>,
     /// `[AreasToExplore]`.
     pub areas: Vec<Area>,
 }
+
+/// The radio: a short-range channel between UAVs and a long-range one to the base station.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RadioParams {
+    /// False runs the mission without a radio process; every send is refused.
+    pub enabled: bool,
+    /// Range of the short-range channel, m (3D distance between the UAVs).
+    pub short_range_m: f64,
+    /// Latency of the short-range channel, s (rounded to whole ticks, at least one).
+    pub short_latency_s: f64,
+    /// Probability that a short-range delivery is lost, 0..1.
+    pub short_loss: f64,
+    /// Latency of the long-range channel, s (rounded to whole ticks, at least one).
+    pub long_latency_s: f64,
+    /// Probability that a long-range delivery is lost, 0..1.
+    pub long_loss: f64,
+    /// Largest encoded message, bytes.
+    pub max_frame_bytes: u32,
+    /// Most frames one agent may send in one tick.
+    pub max_frames_per_tick: u32,
+}
+
+impl Default for RadioParams {
+    /// A short-range link of 30 m with 10 ms latency, a long-range link with 50 ms, no loss,
+    /// frames up to 256 bytes, 4 per agent and tick.
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            short_range_m: 30.0,
+            short_latency_s: 0.01,
+            short_loss: 0.0,
+            long_latency_s: 0.05,
+            long_loss: 0.0,
+            max_frame_bytes: 256,
+            max_frames_per_tick: 4,
+        }
+    }
+}
+
+impl RadioParams {
+    /// Latency in whole ticks: rounded, at least one.
+    pub fn latency_ticks(latency_s: f64) -> u64 {
+        crate::ticks_in(latency_s).max(1)
+    }
+
+    /// Largest uplink payload one agent can send in one tick, bytes.
+    pub fn max_uplink_bytes(&self) -> usize {
+        self.max_frames_per_tick as usize
+            * (crate::radio::UPLINK_FRAME_HEAD + self.max_frame_bytes as usize)
+    }
+}
+
+/// The base station: a logical agent at a fixed position, without a body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaseStationSpec {
+    /// `agentId`: unique among the agents.
+    pub id: u32,
+    /// Position (x east, y north, z up), m.
+    pub position_m: [f64; 3],
+    /// Behaviour: a built-in name, or the path of an agent executable as written.
+    pub behaviour: String,
+    /// The agent executable, resolved, when `behaviour` is a path.
+    pub executable: Option<String>,
+    /// Behaviour parameters.
+    pub params: BTreeMap<String, ParamValue>,
+}
+
+impl BaseStationSpec {
+    /// The base station as an agent entry, the form the agent runtime hands behaviours: its
+    /// model is `base-station` and its airframe is not used.
+    pub fn as_agent(&self) -> AgentSpec {
+        AgentSpec {
+            id: self.id,
+            initial_pos_m: self.position_m,
+            initial_heading_deg: 0.0,
+            behaviour: self.behaviour.clone(),
+            executable: self.executable.clone(),
+            model: BASE_STATION_MODEL.to_string(),
+            airframe: Airframe::default(),
+            params: self.params.clone(),
+        }
+    }
+}
+
+/// The `model` of the base station's agent entry.
+pub const BASE_STATION_MODEL: &str = "base-station";
 
 /// One UAV of the mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -106,10 +213,22 @@ pub struct ParamSpec {
     pub name: &'static str,
     /// What it takes.
     pub kind: ParamKind,
-    /// Default, written as in a mission file; `None` when the key is required.
+    /// Default, written as in a mission file; `None` when the key is required, `Some("")`
+    /// when it is optional and has no default (the behaviour then sees no value).
     pub default: Option<&'static str>,
     /// One line for the documentation and error messages, with the unit.
     pub doc: &'static str,
+}
+
+/// Where a behaviour can run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunsOn {
+    /// UAVs only.
+    Uav,
+    /// The base station only.
+    BaseStation,
+    /// Either.
+    Both,
 }
 
 /// What the mission reader needs to know about behaviours.
@@ -118,6 +237,10 @@ pub trait BehaviourCatalog {
     fn params_of(&self, name: &str) -> Option<&'static [ParamSpec]>;
     /// Every built-in behaviour's name.
     fn names(&self) -> Vec<&'static str>;
+    /// Where the built-in behaviour `name` can run.
+    fn runs_on(&self, _name: &str) -> RunsOn {
+        RunsOn::Both
+    }
 }
 
 impl AgentSpec {
@@ -146,17 +269,33 @@ impl AgentSpec {
     }
 }
 
+/// What an agent process is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgentRole {
+    /// A UAV with a body in the world state.
+    Uav,
+    /// The base station: no body, its slot follows the UAVs'.
+    BaseStation,
+}
+
 /// What the world hands an agent process on its standard input, as JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentLaunch {
+    /// UAV or base station.
+    pub role: AgentRole,
+    /// The radio's parameters (limits the agent enforces when it sends).
+    pub radio: RadioParams,
+    /// Agent id of the base station, when the mission has one.
+    pub base_station_id: Option<u32>,
     /// The run, which names its services.
     pub run_name: String,
     /// The iceoryx2 prefix of the run.
     pub ipc_prefix: String,
     /// This agent's index in the state and its command's slot.
     pub slot: u32,
-    /// Number of UAVs in the run (sizes the services).
-    pub agent_count: u32,
+    /// Number of UAVs in the run (entries of the world state).
+    pub uav_count: u32,
     /// The mission seed.
     pub seed: u64,
     /// Gravity, m/s².

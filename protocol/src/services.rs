@@ -75,25 +75,52 @@ impl RunNamespace {
     pub fn done_event(&self) -> Result<ServiceName, NamespaceError> {
         self.service("agents/done")
     }
+
+    /// Event: the world wakes the radio once `state(n)` is published.
+    pub fn radio_tick_event(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/tick")
+    }
+
+    /// Event: the radio wakes the world once the frames due at tick n are in the inboxes.
+    pub fn radio_done_event(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/done")
+    }
+
+    /// Publish-subscribe bytes with `UplinkHeader`: the frames an agent sent at a tick.
+    pub fn radio_uplink(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/uplink")
+    }
+
+    /// Publish-subscribe bytes with `InboxHeader`: every frame due at a tick, per receiver.
+    pub fn radio_inbox(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/inbox")
+    }
+
+    /// Publish-subscribe `[RadioCounters]` with `RadioStatsHeader`: the radio's counters.
+    pub fn radio_stats(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/stats")
+    }
 }
 
-/// Sizes every service of a run for `agents` UAVs (iceoryx2's defaults are far smaller).
+/// Sizes every service of a run (iceoryx2's defaults are far smaller).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ServiceSizes {
-    /// Number of agent processes taking part in the barrier.
+    /// Number of agent processes taking part in the barrier (UAVs and the base station).
     pub agents: usize,
+    /// Number of UAVs: entries of the world state.
+    pub bodies: usize,
 }
 
 impl ServiceSizes {
-    /// Subscribers of the state: every agent and the observers.
+    /// Subscribers of the state: every agent, the radio and the observers.
     pub fn state_subscribers(&self) -> usize {
-        self.agents + MAX_OBSERVERS
+        self.agents + 1 + MAX_OBSERVERS
     }
 
-    /// Nodes that may open a service: the world, every agent, the observers, and slack for
-    /// tools such as `uavsim ctl`.
+    /// Nodes that may open a service: the world, the radio, every agent, the observers, and
+    /// slack for tools such as `uavsim ctl`.
     pub fn nodes(&self) -> usize {
-        self.agents + MAX_OBSERVERS + 4
+        self.agents + MAX_OBSERVERS + 5
     }
 
     /// Listeners of the tick event: every agent and the observers.

@@ -62,7 +62,10 @@ impl AgentStatus {
     }
 }
 
-/// User header of every world state sample (service `state`). 24 bytes.
+/// [`StateHeader::base_station`] when the mission has no base station.
+pub const NO_BASE_STATION: u32 = u32::MAX;
+
+/// User header of every world state sample (service `state`). 32 bytes.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[type_name("uavsim.StateHeader.v1")]
 #[repr(C)]
@@ -75,6 +78,10 @@ pub struct StateHeader {
     pub phase: u32,
     /// Number of [`BodyState`] entries in the payload (equals the number of UAVs).
     pub body_count: u32,
+    /// The base station's [`AgentStatus`], or [`NO_BASE_STATION`].
+    pub base_station: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 /// One UAV in the world state, in mission order (the slot). 128 bytes.
@@ -115,6 +122,8 @@ pub enum CommandKind {
     Ready = 1,
     /// Motor commands for the tick named in the sample.
     Motors = 2,
+    /// The tick is done, without motors (the base station).
+    Done = 3,
 }
 
 /// An agent's answer for one tick (service `commands`). 56 bytes.
@@ -132,8 +141,9 @@ pub struct AgentCommand {
     pub motors: [f32; 4],
     /// The control mode of the setpoint behind these commands (`ControlMode` in agent_proc).
     pub mode: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// 1 when the agent sent an uplink sample (frames or counters) for this tick: the radio
+    /// has work at the next tick. 0 otherwise.
+    pub uplink: u32,
     /// The setpoint's four values, for logging and the viewer (meaning depends on `mode`).
     pub setpoint: [f32; 4],
 }
@@ -144,7 +154,7 @@ mod tests {
 
     #[test]
     fn layouts_match_the_protocol_document() {
-        assert_eq!(core::mem::size_of::<StateHeader>(), 24);
+        assert_eq!(core::mem::size_of::<StateHeader>(), 32);
         assert_eq!(core::mem::align_of::<StateHeader>(), 8);
         assert_eq!(core::mem::size_of::<BodyState>(), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);

@@ -178,10 +178,19 @@ pub fn signal(pid: u32, signal: i32) {
     assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0, "kill {pid}");
 }
 
-/// The agents of the run whose name is `run`, with their ids.
+/// The agent `id` of the run whose name is `run` (`uavsim agent` or a user's executable: both
+/// get `--run NAME --id N`).
 pub fn agent_pid(run: &str, id: u32) -> u32 {
     wait_for_process(
-        &["agent", "--run", run, &format!("--id {id}")],
+        &[&format!("--run {run} --id {id} ")],
+        Duration::from_secs(10),
+    )
+}
+
+/// The radio process of the run whose name is `run`.
+pub fn radio_pid(run: &str) -> u32 {
+    wait_for_process(
+        &[&format!("uavsim radio --run {run} ")],
         Duration::from_secs(10),
     )
 }

@@ -7,6 +7,7 @@ use crate::physics::UavState;
 use glam::DVec3;
 use protocol::frames::heading_deg_from_yaw;
 use protocol::mission::Mission;
+use protocol::radio::RadioCounters;
 use protocol::wire::AgentStatus;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -33,7 +34,7 @@ pub enum ResultsError {
     },
 }
 
-/// What became of one UAV.
+/// What became of one UAV (or of the base station, which has no body).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AgentRecord {
     /// Mission id.
@@ -50,6 +51,8 @@ pub struct AgentRecord {
     pub final_position_m: [f64; 3],
     /// Path length flown while alive, m.
     pub distance_flown_m: f64,
+    /// Its radio counters; `None` when the mission runs without a radio.
+    pub radio: Option<RadioCounters>,
 }
 
 /// How a run ended.
@@ -60,6 +63,8 @@ pub enum RunEnd {
     Completed,
     /// It was interrupted (SIGINT or SIGTERM); results cover the ticks up to then.
     Interrupted,
+    /// A process the run cannot go on without failed (the radio); see `failure`.
+    Failed,
 }
 
 /// `summary.json`.
@@ -77,10 +82,16 @@ pub struct Summary {
     pub ticks: u64,
     /// Simulated time reached, s.
     pub sim_time_s: f64,
+    /// Why the run failed, when it did.
+    pub failure: Option<String>,
     /// UAVs alive at the end.
     pub agents_alive: usize,
     /// Every UAV, in mission order.
     pub agents: Vec<AgentRecord>,
+    /// The base station, when the mission has one.
+    pub base_station: Option<AgentRecord>,
+    /// The radio's counters summed over every agent; `None` without a radio.
+    pub radio_totals: Option<RadioCounters>,
 }
 
 /// `timing.json`: the only wall-clock figures of a run.
@@ -102,13 +113,21 @@ pub struct Timing {
     pub world_peak_rss_bytes: u64,
     /// Peak resident memory of the largest agent process, bytes.
     pub agent_peak_rss_bytes: u64,
+    /// Peak resident memory of the radio process, bytes (0 without a radio).
+    pub radio_peak_rss_bytes: u64,
+    /// Ticks at which the radio was woken.
+    pub radio_ticks_woken: u64,
+    /// Ticks at which the radio had nothing to route or deliver and was left asleep.
+    pub radio_ticks_asleep: u64,
 }
 
 /// Wall time of the parts of a tick, µs (totals while running, per tick in `timing.json`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct TickCost {
-    /// Step 1: copying and publishing the state, waking the agents.
+    /// Step 1: copying and publishing the state.
     pub state_us: f64,
+    /// Step 2: the radio routing and delivering (zero on ticks it sleeps through).
+    pub radio_us: f64,
     /// Step 3: waiting for every agent's command (the agents' own work happens here).
     pub barrier_us: f64,
     /// Step 4: motors and rapier.
@@ -121,6 +140,7 @@ impl TickCost {
         let n = ticks.max(1) as f64;
         Self {
             state_us: self.state_us / n,
+            radio_us: self.radio_us / n,
             barrier_us: self.barrier_us / n,
             physics_us: self.physics_us / n,
         }
@@ -223,6 +243,60 @@ impl Recorder {
     }
 }
 
+/// Header of `radio_traffic.csv`: counters summed over every agent, cumulative.
+pub const TRAFFIC_HEADER: &str = "time_s,sent,delivered,lost_out_of_range,lost_loss_draw,lost_receiver_dead,\
+refused_over_size,refused_over_rate,rejected_malformed_uplink,received,received_malformed\n";
+
+/// Records the radio's totals over time.
+pub struct TrafficRecorder {
+    csv: String,
+    last: Option<u64>,
+}
+
+impl Default for TrafficRecorder {
+    fn default() -> Self {
+        Self {
+            csv: TRAFFIC_HEADER.to_string(),
+            last: None,
+        }
+    }
+}
+
+impl TrafficRecorder {
+    /// Writes the row of `tick` from every agent's `counters`, once per tick.
+    pub fn row_once(&mut self, tick: u64, counters: &[RadioCounters]) {
+        if self.last == Some(tick) {
+            return;
+        }
+        self.last = Some(tick);
+        let t = totals(counters);
+        let _ = writeln!(
+            self.csv,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            fixed(protocol::sim_time_s(tick), 4),
+            t.sent,
+            t.delivered,
+            t.lost_out_of_range,
+            t.lost_loss_draw,
+            t.lost_receiver_dead,
+            t.refused_over_size,
+            t.refused_over_rate,
+            t.rejected_malformed_uplink,
+            t.received,
+            t.received_malformed,
+        );
+    }
+}
+
+/// Counters summed over every agent.
+pub fn totals(counters: &[RadioCounters]) -> RadioCounters {
+    let mut total = RadioCounters::default();
+    for c in counters {
+        total.add(c);
+    }
+    total
+}
+
 /// Rounds a position for the summary.
 pub fn rounded(p: DVec3) -> [f64; 3] {
     [micro(p.x), micro(p.y), micro(p.z)]
@@ -242,13 +316,14 @@ fn json(value: &impl Serialize) -> Vec<u8> {
     bytes
 }
 
-/// Writes `mission.json`, `summary.json`, `trajectories.csv`, `trajectories.png` and
-/// `timing.json` into `dir`, creating it.
+/// Writes `mission.json`, `summary.json`, `trajectories.csv`, `trajectories.png`,
+/// `radio_traffic.csv` (with a radio) and `timing.json` into `dir`, creating it.
 pub fn write_all(
     dir: &Path,
     mission: &Mission,
     summary: &Summary,
     recorder: &Recorder,
+    traffic: Option<&TrafficRecorder>,
     timing: &Timing,
 ) -> Result<(), ResultsError> {
     std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
@@ -258,6 +333,9 @@ pub fn write_all(
     write(&dir.join("mission.json"), &json(mission))?;
     write(&dir.join("summary.json"), &json(summary))?;
     write(&dir.join("trajectories.csv"), recorder.csv.as_bytes())?;
+    if let Some(traffic) = traffic {
+        write(&dir.join("radio_traffic.csv"), traffic.csv.as_bytes())?;
+    }
     write(&dir.join("timing.json"), &json(timing))?;
     let png = dir.join("trajectories.png");
     crate::plot::trajectories(&png, mission, summary, recorder.tracks()).map_err(|detail| {

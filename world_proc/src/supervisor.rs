@@ -1,6 +1,5 @@
 //! The agent processes: spawning, noticing deaths, killing, and reaping.
 
-use protocol::mission::AgentLaunch;
 use std::io::Write;
 use std::os::fd::AsFd;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -12,29 +11,47 @@ use std::time::{Duration, Instant};
 #[derive(Debug, thiserror::Error)]
 pub enum SpawnError {
     /// The executable could not be started.
-    #[error("cannot start agent {id} ({exe}): {source}")]
+    #[error("cannot start {who} ({exe}): {source}")]
     Start {
-        /// The agent's id.
-        id: u32,
+        /// Which process: `agent 3`, `the radio`.
+        who: String,
         /// The executable.
         exe: String,
         /// The operating system's reason.
         source: std::io::Error,
     },
     /// The launch description could not be handed over.
-    #[error("cannot hand agent {id} its launch description: {source}")]
+    #[error("cannot hand {who} its launch description: {source}")]
     Handover {
-        /// The agent's id.
-        id: u32,
+        /// Which process.
+        who: String,
         /// The reason.
         source: std::io::Error,
     },
 }
 
-/// One agent process.
+/// One child process. It is reaped with wait4(2) rather than through `Child`, for its
+/// resource usage; once reaped, its `Child` is never used again (the pid may be reused).
 struct AgentProcess {
     child: Child,
     exit: Option<ExitStatus>,
+    /// Peak resident memory, bytes, known once reaped.
+    peak_rss_bytes: u64,
+}
+
+/// Waits for `pid` (blocking or not): its status and peak resident memory once it exited.
+fn wait4(pid: u32, block: bool) -> Option<(ExitStatus, u64)> {
+    let mut status: libc::c_int = 0;
+    // SAFETY: wait4 fills the status and the zeroed rusage it is given.
+    let mut usage: libc::rusage = unsafe { core::mem::zeroed() };
+    let flags = if block { 0 } else { libc::WNOHANG };
+    let reaped = unsafe { libc::wait4(pid as libc::pid_t, &mut status, flags, &mut usage) };
+    (reaped == pid as libc::pid_t).then(|| {
+        (
+            ExitStatus::from_raw(status),
+            usage.ru_maxrss.max(0) as u64 * 1024,
+        )
+    })
 }
 
 /// Every agent process of a run, by slot.
@@ -74,16 +91,16 @@ impl Supervisor {
         Self { procs: Vec::new() }
     }
 
-    /// Starts one agent: `exe` with `args`, its launch description on standard input, in its
-    /// own process group (a Ctrl-C in the terminal reaches the world, which stops the run).
-    /// Returns its slot.
+    /// Starts one child (`who` names it in errors): `exe` with `args`, `launch` as JSON on its
+    /// standard input, in its own process group (a Ctrl-C in the terminal reaches the world,
+    /// which stops the run). Returns its index.
     pub fn spawn(
         &mut self,
+        who: &str,
         exe: &Path,
         args: &[String],
-        launch: &AgentLaunch,
+        launch: &impl serde::Serialize,
     ) -> Result<usize, SpawnError> {
-        let id = launch.agent.id;
         let mut command = Command::new(exe);
         command.args(args).stdin(Stdio::piped()).process_group(0);
         // A behaviour's println! lands on the world's stderr, not in its stdout.
@@ -91,7 +108,7 @@ impl Supervisor {
             command.stdout(Stdio::from(stderr));
         }
         let mut child = command.spawn().map_err(|source| SpawnError::Start {
-            id,
+            who: who.to_string(),
             exe: exe.display().to_string(),
             source,
         })?;
@@ -102,8 +119,15 @@ impl Supervisor {
                 None => Err(std::io::Error::other("no standard input")),
             });
         let slot = self.procs.len();
-        self.procs.push(AgentProcess { child, exit: None });
-        handover.map_err(|source| SpawnError::Handover { id, source })?;
+        self.procs.push(AgentProcess {
+            child,
+            exit: None,
+            peak_rss_bytes: 0,
+        });
+        handover.map_err(|source| SpawnError::Handover {
+            who: who.to_string(),
+            source,
+        })?;
         Ok(slot)
     }
 
@@ -112,9 +136,10 @@ impl Supervisor {
         let mut exited = Vec::new();
         for (slot, p) in self.procs.iter_mut().enumerate() {
             if p.exit.is_none()
-                && let Ok(Some(status)) = p.child.try_wait()
+                && let Some((status, rss)) = wait4(p.child.id(), false)
             {
                 p.exit = Some(status);
+                p.peak_rss_bytes = rss;
                 exited.push((slot, status));
             }
         }
@@ -127,13 +152,21 @@ impl Supervisor {
             && p.exit.is_none()
         {
             let _ = p.child.kill();
-            p.exit = p.child.wait().ok();
+            if let Some((status, rss)) = wait4(p.child.id(), true) {
+                p.exit = Some(status);
+                p.peak_rss_bytes = rss;
+            }
         }
     }
 
     /// The process id of the agent in `slot`.
     pub fn pid(&self, slot: usize) -> Option<u32> {
         self.procs.get(slot).map(|p| p.child.id())
+    }
+
+    /// Peak resident memory of the child `slot`, bytes (0 until it has been reaped).
+    pub fn peak_rss_bytes(&self, slot: usize) -> u64 {
+        self.procs.get(slot).map_or(0, |p| p.peak_rss_bytes)
     }
 
     /// Waits up to `grace` for every agent to exit on its own, then kills the rest.

@@ -1,34 +1,43 @@
 //! The world's main loop, in the step order of `docs/protocol.md`:
 //!
-//! 1. publish `state(n)` (every body, status, tick, time) and wake the agents;
-//! 2. (radio: deliver frames due at n — not yet part of the run);
-//! 3. wait until every live agent's command for tick n has arrived, or the watchdog;
+//! 1. publish `state(n)` (every body, status, tick, time) and wake the radio;
+//! 2. the radio delivers every frame due at tick n into the inboxes and signals done;
+//! 3. wake the agents and wait until every live agent's command for tick n has arrived, or
+//!    the watchdog;
 //! 4. apply the motor commands, step physics by 2.5 ms: tick n + 1.
 //!
 //! An agent whose process exits is marked `crashed`, one that misses the watchdog is killed
-//! and marked `hung`; either leaves the barrier and its body leaves the world.
+//! and marked `hung`; either leaves the barrier and its body leaves the world. The radio has
+//! no stand-in: if it dies or hangs, the run stops with results up to that tick.
 
 use crate::physics::{Physics, PhysicsParams, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{
-    self, AgentRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
+    self, AgentRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing, TrafficRecorder,
 };
 use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
 use protocol::frames::yaw_from_heading_deg;
 use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
-use protocol::mission::{AgentLaunch, Mission};
+use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch};
+use protocol::radio::RadioCounters;
+use protocol::radio_link::WorldRadioLink;
 use protocol::services::{RunNamespace, ServiceSizes};
-use protocol::wire::{AgentCommand, AgentStatus, BodyState, CommandKind, RunPhase, StateHeader};
+use protocol::wire::{
+    AgentCommand, AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader,
+};
 use protocol::{signals, sim_time_s, ticks_in};
 use std::path::PathBuf;
+use std::process::ExitStatus;
 use std::time::Instant;
 
 /// How long the world waits on agents before it looks for exited processes.
 const REAP_SLICE: Duration = Duration::from_millis(10);
 /// How long agents have to exit on their own once the run is over.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
+/// The tick of the radio's stats sample that says it is connected.
+const RADIO_READY_TICK: u64 = u64::MAX;
 
 /// How to run a mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +46,8 @@ pub struct WorldOptions {
     pub run_name: String,
     /// iceoryx2 prefix shared with the agents.
     pub ipc_prefix: String,
-    /// The `uavsim` executable, started as `uavsim agent` for built-in behaviours.
+    /// The `uavsim` executable, started as `uavsim agent` for built-in behaviours and as
+    /// `uavsim radio`.
     pub uavsim_exe: PathBuf,
     /// Where results go; `None` writes nothing.
     pub out_dir: Option<PathBuf>,
@@ -77,7 +87,7 @@ pub enum WorldError {
     /// Publishing or collecting failed.
     #[error(transparent)]
     Transfer(#[from] protocol::lockstep::TransferError),
-    /// An agent process could not be started; nothing was run.
+    /// A process could not be started; nothing was run.
     #[error(transparent)]
     Spawn(#[from] SpawnError),
     /// Results could not be written.
@@ -85,19 +95,37 @@ pub enum WorldError {
     Results(#[from] ResultsError),
 }
 
-/// The world's view of one UAV.
+/// The world's view of one agent process.
 struct Slot {
     id: u32,
+    role: AgentRole,
     status: AgentStatus,
     cause: Option<String>,
     death_tick: Option<u64>,
     answered: bool,
 }
 
-/// Whether the barrier finished or the run was asked to stop.
-enum Barrier {
+/// The radio process and the world's end of its services.
+struct RadioProc {
+    link: WorldRadioLink,
+    /// Its index in the supervisor.
+    proc: usize,
+    /// True when some agent sent an uplink at the last tick: the radio has frames to route.
+    uplink_pending: bool,
+    /// The next tick with frames due, as the radio last said.
+    next_due_tick: u64,
+    /// Ticks the radio was woken for, and ticks it was left asleep (nothing to route or deliver).
+    steps: (u64, u64),
+    counters: Vec<RadioCounters>,
+    traffic: TrafficRecorder,
+}
+
+/// How a wait of the world ended.
+enum Step {
     Complete,
     Interrupted,
+    /// The radio failed: why.
+    Failed(String),
 }
 
 struct World<'a> {
@@ -105,9 +133,12 @@ struct World<'a> {
     opts: &'a WorldOptions,
     config: iceoryx2::config::Config,
     link: WorldLink,
+    radio: Option<RadioProc>,
     physics: Physics,
     supervisor: Supervisor,
+    /// UAVs by slot, then the base station.
     slots: Vec<Slot>,
+    uav_count: usize,
     bodies: Vec<BodyState>,
     inbox: Vec<AgentCommand>,
     recorder: Recorder,
@@ -115,7 +146,7 @@ struct World<'a> {
     cost: TickCost,
 }
 
-/// Runs `mission` to its end (or to an interruption) and writes the results.
+/// Runs `mission` to its end (or to an interruption or failure) and writes the results.
 pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldError> {
     let started = Instant::now();
     signals::install_termination_handlers().map_err(WorldError::Signals)?;
@@ -124,13 +155,17 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     report_stale(&stale);
     let node = ipc::create_node(&config, &ipc::world_node_name(&opts.run_name))?;
     let ns = RunNamespace::new(&opts.run_name)?;
-    let link = WorldLink::create(
-        &node,
-        &ns,
-        ServiceSizes {
-            agents: mission.agents.len(),
-        },
-    )?;
+    let uav_count = mission.agents.len();
+    let sizes = ServiceSizes {
+        agents: uav_count + usize::from(mission.base_station.is_some()),
+        bodies: uav_count,
+    };
+    let link = WorldLink::create(&node, &ns, sizes)?;
+    let radio_link = if mission.radio.enabled {
+        Some(WorldRadioLink::create(&node, &ns, sizes)?)
+    } else {
+        None
+    };
 
     let mut physics = Physics::new(PhysicsParams {
         gravity_m_s2: mission.gravity_m_s2,
@@ -143,62 +178,89 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
             yaw_from_heading_deg(agent.initial_heading_deg),
         );
     }
+    let mut slots: Vec<Slot> = mission
+        .agents
+        .iter()
+        .map(|a| Slot::new(a.id, AgentRole::Uav))
+        .collect();
+    if let Some(base) = &mission.base_station {
+        slots.push(Slot::new(base.id, AgentRole::BaseStation));
+    }
     let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
     let mut world = World {
         mission,
         opts,
         config,
         link,
+        radio: None,
         physics,
         supervisor: Supervisor::new(),
-        slots: mission
-            .agents
-            .iter()
-            .map(|a| Slot {
-                id: a.id,
-                status: AgentStatus::Alive,
-                cause: None,
-                death_tick: None,
-                answered: false,
-            })
-            .collect(),
-        bodies: vec![BodyState::default(); mission.agents.len()],
-        inbox: Vec::with_capacity(mission.agents.len() * 2),
-        recorder: Recorder::new(mission.agents.len(), interval_ticks),
+        slots,
+        uav_count,
+        bodies: vec![BodyState::default(); uav_count],
+        inbox: Vec::with_capacity(sizes.agents * 2),
+        recorder: Recorder::new(uav_count, interval_ticks),
         last_recorded: None,
         cost: TickCost::default(),
     };
     world.refresh_bodies();
-    world.spawn_agents()?;
+    world.spawn(radio_link)?;
     let outcome = world.fly(started);
-    // Whatever happened, every agent goes and what they left is cleaned.
+    // Whatever happened, every process goes and what they left is cleaned.
     world.supervisor.stop_all(EXIT_GRACE);
     ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
-    let (end, ticks, startup_s, wall_s) = outcome?;
+    let (end, failure, ticks, startup_s, wall_s) = outcome?;
     let World {
         recorder,
         slots,
         bodies,
         link,
+        radio,
         cost,
+        supervisor,
         ..
     } = world;
+    let radio_proc = radio.as_ref().map(|r| r.proc);
+    let radio_steps = radio.as_ref().map(|r| r.steps);
+    // Ports go before their node.
+    let (counters, traffic) = match radio {
+        Some(r) => (Some(r.counters), Some(r.traffic)),
+        None => (None, None),
+    };
     drop(link);
     drop(node);
 
+    let record = |slot: usize, s: &Slot| AgentRecord {
+        id: s.id,
+        status: s.status,
+        cause: s.cause.clone(),
+        death_tick: s.death_tick,
+        death_time_s: s.death_tick.map(sim_time_s),
+        final_position_m: match s.role {
+            AgentRole::Uav => results::rounded(glam::DVec3::from_array(bodies[slot].position_m)),
+            AgentRole::BaseStation => mission
+                .base_station
+                .as_ref()
+                .map_or([0.0; 3], |b| b.position_m),
+        },
+        distance_flown_m: if s.role == AgentRole::Uav {
+            recorder.distance_m(slot)
+        } else {
+            0.0
+        },
+        radio: counters.as_ref().and_then(|c| c.get(slot).copied()),
+    };
     let agents: Vec<AgentRecord> = slots
         .iter()
         .enumerate()
-        .map(|(slot, s)| AgentRecord {
-            id: s.id,
-            status: s.status,
-            cause: s.cause.clone(),
-            death_tick: s.death_tick,
-            death_time_s: s.death_tick.map(sim_time_s),
-            final_position_m: results::rounded(glam::DVec3::from_array(bodies[slot].position_m)),
-            distance_flown_m: recorder.distance_m(slot),
-        })
+        .filter(|(_, s)| s.role == AgentRole::Uav)
+        .map(|(slot, s)| record(slot, s))
         .collect();
+    let base_station = slots
+        .iter()
+        .enumerate()
+        .find(|(_, s)| s.role == AgentRole::BaseStation)
+        .map(|(slot, s)| record(slot, s));
     let summary = Summary {
         mission: mission.source.clone(),
         mission_type: mission.mission_type.clone(),
@@ -206,13 +268,21 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         end,
         ticks,
         sim_time_s: sim_time_s(ticks),
+        failure,
         agents_alive: agents
             .iter()
             .filter(|a| a.status == AgentStatus::Alive)
             .count(),
         agents,
+        base_station,
+        radio_totals: counters.as_ref().map(|c| results::totals(c)),
     };
-    let (world_rss, agent_rss) = peak_rss_bytes();
+    let world_rss = peak_rss_bytes();
+    let agent_rss = (0..slots.len())
+        .map(|s| supervisor.peak_rss_bytes(s))
+        .max()
+        .unwrap_or(0);
+    let radio_rss = radio_proc.map_or(0, |p| supervisor.peak_rss_bytes(p));
     let timing = Timing {
         startup_s,
         wall_s,
@@ -230,9 +300,12 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         per_tick_breakdown_us: cost.per_tick(ticks),
         world_peak_rss_bytes: world_rss,
         agent_peak_rss_bytes: agent_rss,
+        radio_peak_rss_bytes: radio_rss,
+        radio_ticks_woken: radio_steps.map_or(0, |s| s.0),
+        radio_ticks_asleep: radio_steps.map_or(0, |s| s.1),
     };
     if let Some(dir) = &opts.out_dir {
-        results::write_all(dir, mission, &summary, &recorder, &timing)?;
+        results::write_all(dir, mission, &summary, &recorder, traffic.as_ref(), &timing)?;
     }
     Ok(RunReport { summary, timing })
 }
@@ -253,24 +326,48 @@ fn report_stale(stale: &CleanupReport) {
     }
 }
 
-/// Peak resident memory of this process and of its largest waited-for child, bytes.
-fn peak_rss_bytes() -> (u64, u64) {
-    let max_rss = |who| {
-        // SAFETY: getrusage fills the zeroed struct it is given.
-        let mut usage: libc::rusage = unsafe { core::mem::zeroed() };
-        if unsafe { libc::getrusage(who, &mut usage) } == 0 {
-            (usage.ru_maxrss.max(0) as u64) * 1024
-        } else {
-            0
-        }
-    };
-    (max_rss(libc::RUSAGE_SELF), max_rss(libc::RUSAGE_CHILDREN))
+/// Peak resident memory of this process, bytes.
+fn peak_rss_bytes() -> u64 {
+    // SAFETY: getrusage fills the zeroed struct it is given.
+    let mut usage: libc::rusage = unsafe { core::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } == 0 {
+        (usage.ru_maxrss.max(0) as u64) * 1024
+    } else {
+        0
+    }
 }
 
+impl Slot {
+    fn new(id: u32, role: AgentRole) -> Self {
+        Self {
+            id,
+            role,
+            status: AgentStatus::Alive,
+            cause: None,
+            death_tick: None,
+            answered: false,
+        }
+    }
+}
+
+/// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
+type Flight = (RunEnd, Option<String>, u64, f64, f64);
+
 impl World<'_> {
-    fn spawn_agents(&mut self) -> Result<(), WorldError> {
-        let n = self.mission.agents.len() as u32;
-        for (slot, agent) in self.mission.agents.iter().enumerate() {
+    /// Starts the radio (when the mission has one), then every agent. Agents get the slots
+    /// 0..N of the supervisor, in mission order, the base station N, the radio last.
+    fn spawn(&mut self, radio_link: Option<WorldRadioLink>) -> Result<(), WorldError> {
+        let mission = self.mission;
+        let base_station_id = mission.base_station.as_ref().map(|b| b.id);
+        let mut entries: Vec<(AgentRole, protocol::mission::AgentSpec)> = mission
+            .agents
+            .iter()
+            .map(|a| (AgentRole::Uav, a.clone()))
+            .collect();
+        if let Some(base) = &mission.base_station {
+            entries.push((AgentRole::BaseStation, base.as_agent()));
+        }
+        for (slot, (role, agent)) in entries.into_iter().enumerate() {
             let (exe, args) = agent_command(
                 &self.opts.uavsim_exe,
                 agent.executable.as_deref(),
@@ -278,36 +375,75 @@ impl World<'_> {
                 agent.id,
             );
             let launch = AgentLaunch {
+                role,
+                radio: mission.radio,
+                base_station_id,
                 run_name: self.opts.run_name.clone(),
                 ipc_prefix: self.opts.ipc_prefix.clone(),
                 slot: slot as u32,
-                agent_count: n,
-                seed: self.mission.seed,
-                gravity_m_s2: self.mission.gravity_m_s2,
+                uav_count: self.uav_count as u32,
+                seed: mission.seed,
+                gravity_m_s2: mission.gravity_m_s2,
                 bare: self.opts.bare,
-                agent: agent.clone(),
+                agent,
             };
-            self.supervisor.spawn(&exe, &args, &launch)?;
+            let who = match role {
+                AgentRole::Uav => format!("agent {}", launch.agent.id),
+                AgentRole::BaseStation => format!("base station {}", launch.agent.id),
+            };
+            self.supervisor.spawn(&who, &exe, &args, &launch)?;
+        }
+        if let Some(link) = radio_link {
+            let launch = RadioLaunch {
+                run_name: self.opts.run_name.clone(),
+                ipc_prefix: self.opts.ipc_prefix.clone(),
+                seed: mission.seed,
+                radio: mission.radio,
+                uav_ids: mission.agents.iter().map(|a| a.id).collect(),
+                base_station: mission.base_station.as_ref().map(|b| (b.id, b.position_m)),
+            };
+            let args = vec![
+                "radio".to_string(),
+                "--run".to_string(),
+                self.opts.run_name.clone(),
+            ];
+            let proc = self
+                .supervisor
+                .spawn("the radio", &self.opts.uavsim_exe, &args, &launch)?;
+            self.radio = Some(RadioProc {
+                link,
+                proc,
+                uplink_pending: false,
+                next_due_tick: u64::MAX,
+                steps: (0, 0),
+                counters: vec![RadioCounters::default(); self.slots.len()],
+                traffic: TrafficRecorder::default(),
+            });
         }
         Ok(())
     }
 
-    /// Startup, then the tick loop. Returns how it ended, ticks stepped, startup and loop
-    /// wall times.
-    fn fly(&mut self, started: Instant) -> Result<(RunEnd, u64, f64, f64), WorldError> {
+    /// Startup, then the tick loop.
+    fn fly(&mut self, started: Instant) -> Result<Flight, WorldError> {
         let total_ticks = ticks_in(self.mission.duration_s);
         let mut progress = Progress::new(self.opts.progress, total_ticks);
-        let connected = self.wait_until_ready()?;
+        let mut failure = None;
+        let mut interrupted = false;
+        match self.wait_until_ready()? {
+            Step::Complete => {}
+            Step::Interrupted => interrupted = true,
+            Step::Failed(why) => failure = Some(why),
+        }
         let loop_started = Instant::now();
         let startup_s = (loop_started - started).as_secs_f64();
         let mut tick = 0u64;
-        let mut interrupted = !connected;
         let end = loop {
             self.refresh_bodies();
-            if self.recorder.due(tick) || tick == total_ticks || interrupted {
+            let stopping = interrupted || failure.is_some();
+            if self.recorder.due(tick) || tick == total_ticks || stopping {
                 self.record(tick);
             }
-            let phase = if interrupted {
+            let phase = if stopping {
                 RunPhase::Aborted
             } else if tick >= total_ticks {
                 RunPhase::Finished
@@ -316,36 +452,83 @@ impl World<'_> {
             };
             let t_publish = Instant::now();
             self.publish(tick, phase)?;
-            let t_barrier = Instant::now();
-            self.cost.state_us += (t_barrier - t_publish).as_secs_f64() * 1e6;
-            match phase {
-                RunPhase::Aborted => break RunEnd::Interrupted,
-                RunPhase::Finished => break RunEnd::Completed,
-                RunPhase::Running => {}
+            let t_radio = Instant::now();
+            self.cost.state_us += (t_radio - t_publish).as_secs_f64() * 1e6;
+            if phase != RunPhase::Running {
+                if let Some(radio) = self.radio.as_mut() {
+                    radio.traffic.row_once(tick, &radio.counters);
+                }
+                // Agents and radio learn that the run is over.
+                self.link.wake_agents()?;
+                if let Some(radio) = &self.radio {
+                    radio.link.wake_radio()?;
+                }
+                break match (phase, &failure) {
+                    (RunPhase::Finished, _) => RunEnd::Completed,
+                    (_, Some(_)) => RunEnd::Failed,
+                    _ => RunEnd::Interrupted,
+                };
             }
+            match self.radio_step(tick)? {
+                Step::Complete => {}
+                Step::Interrupted => {
+                    interrupted = true;
+                    continue;
+                }
+                Step::Failed(why) => {
+                    failure = Some(why);
+                    continue;
+                }
+            }
+            let t_barrier = Instant::now();
+            self.cost.radio_us += (t_barrier - t_radio).as_secs_f64() * 1e6;
+            self.link.wake_agents()?;
             let barrier = self.barrier(tick)?;
             let t_physics = Instant::now();
             self.cost.barrier_us += (t_physics - t_barrier).as_secs_f64() * 1e6;
-            if let Barrier::Interrupted = barrier {
-                interrupted = true;
-                continue;
+            match barrier {
+                Step::Complete => {}
+                Step::Interrupted => {
+                    interrupted = true;
+                    continue;
+                }
+                Step::Failed(why) => {
+                    failure = Some(why);
+                    continue;
+                }
             }
             if !self.opts.bare {
                 self.physics.step();
             }
             self.cost.physics_us += t_physics.elapsed().as_secs_f64() * 1e6;
             tick += 1;
-            progress.update(tick, self.alive(), self.slots.len());
+            progress.update(tick, self.alive_uavs(), self.uav_count);
         };
         progress.finish();
-        Ok((end, tick, startup_s, loop_started.elapsed().as_secs_f64()))
+        if let Some(why) = &failure {
+            eprintln!("uavsim: error: {why}; the run stops at tick {tick}");
+        }
+        Ok((
+            end,
+            failure,
+            tick,
+            startup_s,
+            loop_started.elapsed().as_secs_f64(),
+        ))
     }
 
-    fn alive(&self) -> usize {
+    fn alive_uavs(&self) -> usize {
         self.slots
             .iter()
-            .filter(|s| s.status == AgentStatus::Alive)
+            .filter(|s| s.role == AgentRole::Uav && s.status == AgentStatus::Alive)
             .count()
+    }
+
+    fn base_station_status(&self) -> u32 {
+        self.slots
+            .iter()
+            .find(|s| s.role == AgentRole::BaseStation)
+            .map_or(NO_BASE_STATION, |s| s.status as u32)
     }
 
     fn publish(&self, tick: u64, phase: RunPhase) -> Result<(), WorldError> {
@@ -354,6 +537,8 @@ impl World<'_> {
             sim_time_s: sim_time_s(tick),
             phase: phase as u32,
             body_count: self.bodies.len() as u32,
+            base_station: self.base_station_status(),
+            reserved: 0,
         };
         self.link.publish(header, &self.bodies)?;
         Ok(())
@@ -380,7 +565,8 @@ impl World<'_> {
             return;
         }
         self.last_recorded = Some(tick);
-        for (slot, s) in self.slots.iter().enumerate() {
+        for slot in 0..self.uav_count {
+            let s = &self.slots[slot];
             if s.status != AgentStatus::Alive {
                 continue;
             }
@@ -390,11 +576,12 @@ impl World<'_> {
         }
     }
 
-    /// Waits for every agent's ready message; agents that die or time out are marked.
-    /// Returns false when the run was interrupted before it began.
-    fn wait_until_ready(&mut self) -> Result<bool, WorldError> {
+    /// Waits for the radio and every agent to connect; agents that die or time out are
+    /// marked, a radio that does neither fails the run.
+    fn wait_until_ready(&mut self) -> Result<Step, WorldError> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.mission.startup_timeout_s);
         let mut ready = vec![false; self.slots.len()];
+        let mut radio_ready = self.radio.is_none();
         loop {
             self.inbox.clear();
             let inbox = &mut self.inbox;
@@ -406,39 +593,107 @@ impl World<'_> {
                     *r = true;
                 }
             }
+            if let Some(radio) = &self.radio
+                && let Some(stats) = radio.link.latest_stats()?
+            {
+                radio_ready |= stats.user_header().tick == RADIO_READY_TICK;
+            }
             let waiting: Vec<usize> = (0..self.slots.len())
                 .filter(|&s| self.slots[s].status == AgentStatus::Alive && !ready[s])
                 .collect();
-            if waiting.is_empty() {
-                return Ok(true);
+            if waiting.is_empty() && radio_ready {
+                return Ok(Step::Complete);
             }
             if signals::termination_signal().is_some() {
-                return Ok(false);
+                return Ok(Step::Interrupted);
             }
             let now = Instant::now();
             if now >= deadline {
-                let cause = format!(
-                    "did not connect within the start-up timeout of {} s",
-                    self.mission.startup_timeout_s
-                );
+                let timeout = self.mission.startup_timeout_s;
+                if !radio_ready {
+                    return Ok(Step::Failed(format!(
+                        "the radio did not connect within the start-up timeout of {timeout} s"
+                    )));
+                }
+                let cause = format!("did not connect within the start-up timeout of {timeout} s");
                 for slot in waiting {
                     self.supervisor.kill(slot);
                     self.mark_dead(slot, AgentStatus::Hung, cause.clone(), 0);
                 }
-                return Ok(true);
+                return Ok(Step::Complete);
             }
-            if !self.link.wait(REAP_SLICE.min(deadline - now))? {
-                self.reap(0, "during start-up: ");
+            let slice = REAP_SLICE.min(deadline - now);
+            let woken = match &self.radio {
+                Some(radio) if !radio_ready => radio.link.wait(slice)?,
+                _ => self.link.wait(slice)?,
+            };
+            if !woken && let Some(why) = self.reap(0, "during start-up: ") {
+                return Ok(Step::Failed(why));
+            }
+        }
+    }
+
+    /// Step 2: wakes the radio and waits until it has filled the inboxes of `tick`. With
+    /// nothing sent at the last tick and nothing due now the radio would only repeat its
+    /// counters, so it is left asleep: the result is the same, and a mission that does not use
+    /// the radio does not pay for it.
+    fn radio_step(&mut self, tick: u64) -> Result<Step, WorldError> {
+        let Some(radio) = &mut self.radio else {
+            return Ok(Step::Complete);
+        };
+        if !radio.uplink_pending && radio.next_due_tick > tick {
+            radio.steps.1 += 1;
+            if self.recorder.due(tick) {
+                radio.traffic.row_once(tick, &radio.counters);
+            }
+            return Ok(Step::Complete);
+        }
+        radio.steps.0 += 1;
+        radio.uplink_pending = false;
+        radio.link.wake_radio()?;
+        let watchdog = self.mission.watchdog_s;
+        let deadline = Instant::now() + Duration::from_secs_f64(watchdog);
+        loop {
+            // Borrowed anew each round: `reap` below needs the whole world.
+            let Some(radio) = self.radio.as_mut() else {
+                return Ok(Step::Complete);
+            };
+            if let Some(stats) = radio.link.latest_stats()? {
+                let header = *stats.user_header();
+                if header.tick == tick {
+                    radio.next_due_tick = header.next_due_tick;
+                    radio.counters.clear();
+                    radio.counters.extend_from_slice(stats.payload());
+                    drop(stats);
+                    if self.recorder.due(tick) {
+                        radio.traffic.row_once(tick, &radio.counters);
+                    }
+                    return Ok(Step::Complete);
+                }
+            }
+            if signals::termination_signal().is_some() {
+                return Ok(Step::Interrupted);
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                let proc = radio.proc;
+                self.supervisor.kill(proc);
+                return Ok(Step::Failed(format!(
+                    "the radio did not answer tick {tick} within the watchdog of {watchdog} s; killed"
+                )));
+            }
+            if !radio.link.wait(REAP_SLICE.min(deadline - now))?
+                && let Some(why) = self.reap(tick, "")
+            {
+                return Ok(Step::Failed(why));
             }
         }
     }
 
     /// Step 3: collects the command of every live agent for `tick`.
-    fn barrier(&mut self, tick: u64) -> Result<Barrier, WorldError> {
-        let mut pending = 0;
+    fn barrier(&mut self, tick: u64) -> Result<Step, WorldError> {
         for s in &mut self.slots {
             s.answered = s.status != AgentStatus::Alive;
-            pending += usize::from(!s.answered);
         }
         let watchdog = Duration::from_secs_f64(self.mission.watchdog_s);
         let deadline = Instant::now() + watchdog;
@@ -451,17 +706,30 @@ impl World<'_> {
                 let Some(s) = self.slots.get_mut(slot) else {
                     continue;
                 };
-                if c.kind == CommandKind::Motors as u32 && c.tick == tick && !s.answered {
-                    s.answered = true;
-                    pending -= 1;
-                    self.physics.set_command(slot, c.motors);
+                if c.tick != tick || s.answered {
+                    continue;
+                }
+                if c.uplink != 0
+                    && let Some(radio) = self.radio.as_mut()
+                {
+                    radio.uplink_pending = true;
+                }
+                match (s.role, c.kind) {
+                    (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
+                        s.answered = true;
+                        self.physics.set_command(slot, c.motors);
+                    }
+                    (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => {
+                        s.answered = true
+                    }
+                    _ => {}
                 }
             }
-            if pending == 0 {
-                return Ok(Barrier::Complete);
+            if self.slots.iter().all(|s| s.answered) {
+                return Ok(Step::Complete);
             }
             if signals::termination_signal().is_some() {
-                return Ok(Barrier::Interrupted);
+                return Ok(Step::Interrupted);
             }
             let now = Instant::now();
             if now >= deadline {
@@ -475,34 +743,37 @@ impl World<'_> {
                         self.mark_dead(slot, AgentStatus::Hung, cause.clone(), tick);
                     }
                 }
-                return Ok(Barrier::Complete);
+                return Ok(Step::Complete);
             }
-            if !self.link.wait(REAP_SLICE.min(deadline - now))? {
-                pending -= self.reap(tick, "");
+            if !self.link.wait(REAP_SLICE.min(deadline - now))?
+                && let Some(why) = self.reap(tick, "")
+            {
+                return Ok(Step::Failed(why));
             }
         }
     }
 
-    /// Marks agents whose process exited as crashed; returns how many of them the barrier
-    /// was still waiting for.
-    fn reap(&mut self, tick: u64, context: &str) -> usize {
-        let mut unanswered = 0;
-        for (slot, status) in self.supervisor.reap() {
-            if self.slots[slot].status != AgentStatus::Alive {
+    /// Marks agents whose process exited as crashed (they leave the barrier); returns why
+    /// the run must stop when the radio exited.
+    fn reap(&mut self, tick: u64, context: &str) -> Option<String> {
+        let mut failure = None;
+        for (proc, status) in self.supervisor.reap() {
+            if self.radio.as_ref().is_some_and(|r| r.proc == proc) {
+                failure = Some(radio_died(tick, status));
                 continue;
             }
-            if !self.slots[slot].answered {
-                unanswered += 1;
-                self.slots[slot].answered = true;
+            if self.slots[proc].status != AgentStatus::Alive {
+                continue;
             }
+            self.slots[proc].answered = true;
             self.mark_dead(
-                slot,
+                proc,
                 AgentStatus::Crashed,
                 format!("{context}{}", describe_exit(status)),
                 tick,
             );
         }
-        unanswered
+        failure
     }
 
     fn mark_dead(&mut self, slot: usize, status: AgentStatus, cause: String, tick: u64) {
@@ -510,23 +781,41 @@ impl World<'_> {
         if s.status != AgentStatus::Alive {
             return;
         }
+        let what = match s.role {
+            AgentRole::Uav => "agent",
+            AgentRole::BaseStation => "base station",
+        };
         eprintln!(
-            "uavsim: agent {} {} at tick {tick}: {cause}",
+            "uavsim: {what} {} {} at tick {tick}: {cause}",
             s.id,
             status.as_str()
         );
         s.status = status;
         s.cause = Some(cause);
         s.death_tick = Some(tick);
-        self.physics.remove_uav(slot);
-        let body = &mut self.bodies[slot];
-        body.status = status as u8;
-        body.vel_in_world_m_s = [0.0; 3];
-        body.rate_in_body_rad_s = [0.0; 3];
-        body.motor_thrust_n = [0.0; 4];
+        s.answered = true;
+        // It may have sent frames without living to say so in a command.
+        if let Some(radio) = self.radio.as_mut() {
+            radio.uplink_pending = true;
+        }
+        if s.role == AgentRole::Uav {
+            self.physics.remove_uav(slot);
+            let body = &mut self.bodies[slot];
+            body.status = status as u8;
+            body.vel_in_world_m_s = [0.0; 3];
+            body.rate_in_body_rad_s = [0.0; 3];
+            body.motor_thrust_n = [0.0; 4];
+        }
         // The dead process's ports would otherwise stay registered until the run ends.
         ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
     }
+}
+
+fn radio_died(tick: u64, status: ExitStatus) -> String {
+    format!(
+        "the radio process stopped at tick {tick} ({})",
+        describe_exit(status)
+    )
 }
 
 fn write_body(body: &mut BodyState, s: &UavState) {

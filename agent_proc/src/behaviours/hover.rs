@@ -4,11 +4,12 @@ use super::{Builtin, velocity_towards};
 use crate::behaviour::{Behaviour, BehaviourError, Context, number_param};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
+use protocol::mission::{AgentSpec, ParamKind, ParamSpec, RunsOn};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "hover",
     doc: "take off to an altitude and hold position and heading there",
+    runs_on: RunsOn::Uav,
     params: &[ParamSpec {
         name: "altitude",
         kind: ParamKind::PositiveNumber,

@@ -1,13 +1,17 @@
 //! Built-in behaviours, selected by name in a mission file.
 
+mod chatter;
 mod hover;
+mod logger;
 mod waypoints;
 
 use crate::behaviour::{Behaviour, BehaviourError};
 use glam::{DVec2, DVec3};
-use protocol::mission::{AgentSpec, BehaviourCatalog, ParamSpec};
+use protocol::mission::{AgentSpec, BehaviourCatalog, ParamSpec, RunsOn};
 
+pub use chatter::{Chatter, ChatterMessage};
 pub use hover::Hover;
+pub use logger::{Heard, Logger};
 pub use waypoints::Waypoints;
 
 /// A built-in behaviour: its name, its parameters and how to make one.
@@ -18,12 +22,19 @@ pub struct Builtin {
     pub doc: &'static str,
     /// The parameters it takes.
     pub params: &'static [ParamSpec],
+    /// Where it can run.
+    pub runs_on: RunsOn,
     /// Makes one for `agent`, whose parameters the mission reader has already checked.
     pub create: fn(&AgentSpec) -> Result<Box<dyn Behaviour>, BehaviourError>,
 }
 
 /// Every built-in behaviour.
-pub const BUILTINS: [Builtin; 2] = [hover::BUILTIN, waypoints::BUILTIN];
+pub const BUILTINS: [Builtin; 4] = [
+    hover::BUILTIN,
+    waypoints::BUILTIN,
+    chatter::BUILTIN,
+    logger::BUILTIN,
+];
 
 /// The built-in behaviours as the mission reader sees them.
 #[derive(Debug, Clone, Copy, Default)]
@@ -36,6 +47,13 @@ impl BehaviourCatalog for Catalog {
 
     fn names(&self) -> Vec<&'static str> {
         BUILTINS.iter().map(|b| b.name).collect()
+    }
+
+    fn runs_on(&self, name: &str) -> RunsOn {
+        BUILTINS
+            .iter()
+            .find(|b| b.name == name)
+            .map_or(RunsOn::Both, |b| b.runs_on)
     }
 }
 
@@ -74,7 +92,9 @@ mod tests {
     #[test]
     fn catalog_lists_builtins_with_their_parameters() {
         let names = Catalog.names();
-        assert_eq!(names, vec!["hover", "waypoints"]);
+        assert_eq!(names, vec!["hover", "waypoints", "chatter", "logger"]);
+        assert_eq!(Catalog.runs_on("logger"), RunsOn::BaseStation);
+        assert_eq!(Catalog.runs_on("hover"), RunsOn::Uav);
         assert!(
             Catalog
                 .params_of("hover")

@@ -1,0 +1,236 @@
+//! `chatter`: the radio demonstration. A UAV flies its waypoints (or hovers) and broadcasts
+//! its position every `period`; every `reportEvery` broadcasts it also reports to the base
+//! station. The base station answers every `answerEvery`-th report of each UAV.
+
+use super::{Builtin, velocity_towards};
+use crate::behaviour::{Behaviour, BehaviourError, Context, log_line, number_param};
+use crate::control::Setpoint;
+use glam::DVec3;
+use protocol::mission::{AgentRole, AgentSpec, ParamKind, ParamSpec, RunsOn};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub(super) const BUILTIN: Builtin = Builtin {
+    name: "chatter",
+    doc: "fly waypoints or hover and broadcast the position; the base station answers",
+    runs_on: RunsOn::Both,
+    params: &[
+        ParamSpec {
+            name: "altitude",
+            kind: ParamKind::PositiveNumber,
+            default: Some("1.0"),
+            doc: "hover altitude when there are no waypoints, m",
+        },
+        ParamSpec {
+            name: "waypoints",
+            kind: ParamKind::Points,
+            default: Some(""),
+            doc: "points to fly in a loop, 'x y z, ...' in metres (optional)",
+        },
+        ParamSpec {
+            name: "speed",
+            kind: ParamKind::PositiveNumber,
+            default: Some("1.0"),
+            doc: "horizontal speed between waypoints, m/s",
+        },
+        ParamSpec {
+            name: "period",
+            kind: ParamKind::PositiveNumber,
+            default: Some("0.1"),
+            doc: "time between two position broadcasts, s (rounded to whole ticks)",
+        },
+        ParamSpec {
+            name: "reportEvery",
+            kind: ParamKind::PositiveNumber,
+            default: Some("5"),
+            doc: "every this many broadcasts, also report to the base station",
+        },
+        ParamSpec {
+            name: "answerEvery",
+            kind: ParamKind::PositiveNumber,
+            default: Some("2"),
+            doc: "the base station answers every this many reports of a UAV",
+        },
+    ],
+    create: |agent| Ok(Box::new(Chatter::new(agent)?)),
+};
+
+/// What chatter agents say.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ChatterMessage {
+    /// Where the sender is, m.
+    Position {
+        /// Position, world frame, m.
+        position_m: [f64; 3],
+    },
+    /// The base station's answer: how many reports it has from the receiver.
+    Ack {
+        /// Reports received from the receiver so far.
+        reports: u64,
+    },
+}
+
+/// The chatter behaviour, UAV or base station.
+#[derive(Debug, Clone)]
+pub struct Chatter {
+    altitude_m: f64,
+    waypoints: Vec<DVec3>,
+    speed_m_s: f64,
+    period_ticks: u64,
+    report_every: u64,
+    answer_every: u64,
+    next: usize,
+    hold: Option<(DVec3, f64)>,
+    broadcasts: u64,
+    heard: BTreeMap<u32, u64>,
+    acks: u64,
+    refused: u64,
+}
+
+impl Chatter {
+    /// A chatter behaviour from the agent's parameters.
+    pub fn new(agent: &AgentSpec) -> Result<Self, BehaviourError> {
+        let whole = |name: &str| number_param(agent, name).map(|v| v.round().max(1.0) as u64);
+        Ok(Self {
+            altitude_m: number_param(agent, "altitude")?,
+            waypoints: agent
+                .points("waypoints")
+                .map(|p| p.iter().map(|w| DVec3::from_array(*w)).collect())
+                .unwrap_or_default(),
+            speed_m_s: number_param(agent, "speed")?,
+            period_ticks: protocol::ticks_in(number_param(agent, "period")?).max(1),
+            report_every: whole("reportEvery")?,
+            answer_every: whole("answerEvery")?,
+            next: 0,
+            hold: None,
+            broadcasts: 0,
+            heard: BTreeMap::new(),
+            acks: 0,
+            refused: 0,
+        })
+    }
+
+    fn uav_step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+        for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
+            match message.body {
+                ChatterMessage::Position { .. } => {
+                    *self.heard.entry(message.from).or_insert(0) += 1
+                }
+                ChatterMessage::Ack { .. } => self.acks += 1,
+            }
+        }
+        if ctx.tick.is_multiple_of(self.period_ticks) {
+            let position = ChatterMessage::Position {
+                position_m: ctx.state.position_m.to_array(),
+            };
+            self.broadcasts += 1;
+            if ctx.radio.broadcast(&position).is_err() {
+                self.refused += 1;
+            }
+            if ctx.radio.has_base_station()
+                && self.broadcasts.is_multiple_of(self.report_every)
+                && ctx.radio.send_to_base(&position).is_err()
+            {
+                self.refused += 1;
+            }
+        }
+        let (hold, yaw) = *self.hold.get_or_insert((
+            DVec3::new(
+                ctx.state.position_m.x,
+                ctx.state.position_m.y,
+                self.altitude_m,
+            ),
+            ctx.state.yaw_rad,
+        ));
+        let target = if self.waypoints.is_empty() {
+            hold
+        } else {
+            if (self.waypoints[self.next] - ctx.state.position_m).length() < 0.3 {
+                self.next = (self.next + 1) % self.waypoints.len();
+            }
+            self.waypoints[self.next]
+        };
+        let v = velocity_towards(
+            ctx.state.position_m,
+            target,
+            ctx.state.yaw_rad,
+            self.speed_m_s,
+        );
+        Setpoint::GroundSpeedAltitudeAndHeading {
+            vx_m_s: v.x,
+            vy_m_s: v.y,
+            altitude_m: target.z,
+            yaw_rad: yaw,
+        }
+    }
+
+    fn base_step(&mut self, ctx: &mut Context<'_>) {
+        for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
+            if let ChatterMessage::Position { .. } = message.body {
+                let reports = self.heard.entry(message.from).or_insert(0);
+                *reports += 1;
+                if reports.is_multiple_of(self.answer_every) {
+                    let ack = ChatterMessage::Ack { reports: *reports };
+                    if ctx.radio.send_to(message.from, &ack).is_err() {
+                        self.refused += 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Behaviour for Chatter {
+    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+        match ctx.role {
+            AgentRole::Uav => self.uav_step(ctx),
+            AgentRole::BaseStation => {
+                self.base_step(ctx);
+                // The base station has no body: this setpoint is not used.
+                Setpoint::Manual {
+                    throttle: 0.0,
+                    roll: 0.0,
+                    pitch: 0.0,
+                    yaw: 0.0,
+                }
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        self.next = 0;
+        self.hold = None;
+    }
+
+    fn finish(&mut self, ctx: &mut Context<'_>) {
+        let heard: Vec<String> = self
+            .heard
+            .iter()
+            .map(|(id, n)| format!("{id}: {n}"))
+            .collect();
+        match ctx.role {
+            AgentRole::Uav => log_line(&format!(
+                "uavsim chatter {}: {} broadcasts, {} answers from the base station, {} refused sends; heard {}",
+                ctx.agent.id,
+                self.broadcasts,
+                self.acks,
+                self.refused,
+                if heard.is_empty() {
+                    "nobody".to_string()
+                } else {
+                    heard.join(", ")
+                }
+            )),
+            AgentRole::BaseStation => log_line(&format!(
+                "uavsim chatter base station {}: reports {}; {} answers refused",
+                ctx.agent.id,
+                if heard.is_empty() {
+                    "none".to_string()
+                } else {
+                    heard.join(", ")
+                },
+                self.refused
+            )),
+        }
+    }
+}

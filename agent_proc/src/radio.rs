@@ -1,0 +1,377 @@
+//! The agent's radio: typed messages out, typed messages in.
+//!
+//! Messages are any serde type, encoded with postcard. Limits are enforced here, at the
+//! sender: a message larger than `maxFrameSize` or beyond `maxFramesPerTick` in one tick is
+//! refused with an error the behaviour sees, counted, and never reaches the radio process.
+//!
+//! Frames a behaviour sends at tick n leave with its command for tick n; the radio routes them
+//! with the positions of tick n + 1 and delivers them at tick n + latency.
+
+use protocol::mission::{AgentRole, RadioParams};
+use protocol::radio::{Channel, Destination, InFrame, OutFrame, UplinkHeader, encode_uplink};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// Why a message was not sent.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SendError {
+    /// The mission runs without a radio (`radio=false`).
+    #[error("the mission runs without a radio (radio=false)")]
+    Disabled,
+    /// The mission has no `[BaseStation]`.
+    #[error("the mission has no base station")]
+    NoBaseStation,
+    /// The base station has no short-range radio and cannot send to itself.
+    #[error("the base station sends with send_to and broadcast (long range)")]
+    NotFromBaseStation,
+    /// The encoded message is over `maxFrameSize` (counted as over size).
+    #[error("message of {size} bytes is over the frame limit of {limit} bytes")]
+    OverSize {
+        /// Encoded size, bytes.
+        size: usize,
+        /// The limit, bytes.
+        limit: usize,
+    },
+    /// This tick already carries `maxFramesPerTick` frames (counted as over rate).
+    #[error("{limit} frames already sent this tick, the limit")]
+    OverRate {
+        /// Frames per tick allowed.
+        limit: u32,
+    },
+    /// The message could not be encoded.
+    #[error("cannot encode the message: {0}")]
+    Encode(String),
+}
+
+/// A received message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Message<T> {
+    /// The sender's agent id.
+    pub from: u32,
+    /// The channel it came on.
+    pub channel: Channel,
+    /// True when it was a broadcast.
+    pub broadcast: bool,
+    /// The tick it was sent at.
+    pub sent_tick: u64,
+    /// The message.
+    pub body: T,
+}
+
+/// A received frame that is not a valid message of the type asked for; counted as malformed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("frame from agent {from} sent at tick {sent_tick} is not a valid {expected}: {detail}")]
+pub struct DecodeError {
+    /// The sender's agent id.
+    pub from: u32,
+    /// The tick it was sent at.
+    pub sent_tick: u64,
+    /// The channel it came on.
+    pub channel: Channel,
+    /// The type asked for.
+    pub expected: &'static str,
+    /// What the decoder said.
+    pub detail: String,
+}
+
+/// One agent's radio.
+#[derive(Debug, Clone)]
+pub struct Radio {
+    params: RadioParams,
+    role: AgentRole,
+    base_station_id: Option<u32>,
+    outbox: Vec<OutFrame>,
+    seq: u32,
+    inbox: Vec<InFrame>,
+    malformed_in_inbox: Vec<bool>,
+    refused_over_size: u32,
+    refused_over_rate: u32,
+    malformed: u32,
+    reported: (u32, u32, u32),
+}
+
+impl Radio {
+    /// A radio with `params`, for an agent of `role`, in a mission whose base station (if
+    /// any) has id `base_station_id`.
+    pub fn new(params: RadioParams, role: AgentRole, base_station_id: Option<u32>) -> Self {
+        Self {
+            params,
+            role,
+            base_station_id,
+            outbox: Vec::new(),
+            seq: 0,
+            inbox: Vec::new(),
+            malformed_in_inbox: Vec::new(),
+            refused_over_size: 0,
+            refused_over_rate: 0,
+            malformed: 0,
+            reported: (0, 0, 0),
+        }
+    }
+
+    /// True when the mission has a base station.
+    pub fn has_base_station(&self) -> bool {
+        self.base_station_id.is_some()
+    }
+
+    /// Sends `message` to agent `id`: a UAV over short range (lost if out of range), the
+    /// base station over long range; from the base station, a UAV over long range.
+    pub fn send_to<T: Serialize>(&mut self, id: u32, message: &T) -> Result<(), SendError> {
+        let destination = match self.role {
+            AgentRole::Uav if Some(id) == self.base_station_id => Destination::BaseStation,
+            _ => Destination::Uav(id),
+        };
+        self.send(destination, message)
+    }
+
+    /// Sends `message` to every live UAV within range (short range); from the base station,
+    /// to every live UAV (long range).
+    pub fn broadcast<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        let destination = match self.role {
+            AgentRole::Uav => Destination::Broadcast,
+            AgentRole::BaseStation => Destination::AllUavs,
+        };
+        self.send(destination, message)
+    }
+
+    /// Sends `message` to the base station over the long-range link.
+    pub fn send_to_base<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        if self.role == AgentRole::BaseStation {
+            return Err(SendError::NotFromBaseStation);
+        }
+        if self.base_station_id.is_none() {
+            return Err(SendError::NoBaseStation);
+        }
+        self.send(Destination::BaseStation, message)
+    }
+
+    fn send<T: Serialize>(
+        &mut self,
+        destination: Destination,
+        message: &T,
+    ) -> Result<(), SendError> {
+        let bytes = postcard::to_allocvec(message).map_err(|e| SendError::Encode(e.to_string()))?;
+        self.send_bytes(destination, bytes)
+    }
+
+    /// Sends raw bytes: for tools and tests that speak another encoding, or none.
+    pub fn send_bytes(
+        &mut self,
+        destination: Destination,
+        bytes: Vec<u8>,
+    ) -> Result<(), SendError> {
+        if !self.params.enabled {
+            return Err(SendError::Disabled);
+        }
+        if destination == Destination::BaseStation && self.base_station_id.is_none() {
+            return Err(SendError::NoBaseStation);
+        }
+        let limit = self.params.max_frame_bytes as usize;
+        if bytes.len() > limit {
+            self.refused_over_size += 1;
+            return Err(SendError::OverSize {
+                size: bytes.len(),
+                limit,
+            });
+        }
+        if self.outbox.len() >= self.params.max_frames_per_tick as usize {
+            self.refused_over_rate += 1;
+            return Err(SendError::OverRate {
+                limit: self.params.max_frames_per_tick,
+            });
+        }
+        self.seq = self.seq.wrapping_add(1);
+        self.outbox.push(OutFrame {
+            destination,
+            seq: self.seq,
+            bytes,
+        });
+        Ok(())
+    }
+
+    /// The messages delivered this tick, decoded as `T`, in delivery order. A frame that does
+    /// not decode as `T` is an error in its place, and counted as malformed (once per frame).
+    pub fn inbox<T: DeserializeOwned>(&mut self) -> Vec<Result<Message<T>, DecodeError>> {
+        let mut out = Vec::with_capacity(self.inbox.len());
+        for (i, frame) in self.inbox.iter().enumerate() {
+            match postcard::from_bytes::<T>(&frame.bytes) {
+                Ok(body) => out.push(Ok(Message {
+                    from: frame.from,
+                    channel: frame.channel,
+                    broadcast: frame.broadcast,
+                    sent_tick: frame.sent_tick,
+                    body,
+                })),
+                Err(e) => {
+                    if !self.malformed_in_inbox[i] {
+                        self.malformed_in_inbox[i] = true;
+                        self.malformed += 1;
+                    }
+                    out.push(Err(DecodeError {
+                        from: frame.from,
+                        sent_tick: frame.sent_tick,
+                        channel: frame.channel,
+                        expected: core::any::type_name::<T>(),
+                        detail: e.to_string(),
+                    }));
+                }
+            }
+        }
+        out
+    }
+
+    /// The frames delivered this tick, undecoded.
+    pub fn frames(&self) -> &[InFrame] {
+        &self.inbox
+    }
+
+    /// Starts a tick with the frames delivered at it, which the runtime has placed in
+    /// [`Radio::inbox_buffer`].
+    pub fn begin_tick(&mut self) {
+        self.malformed_in_inbox.clear();
+        self.malformed_in_inbox.resize(self.inbox.len(), false);
+        self.outbox.clear();
+    }
+
+    /// Where the runtime puts this tick's frames (its buffers are reused from tick to tick).
+    pub fn inbox_buffer(&mut self) -> &mut Vec<InFrame> {
+        &mut self.inbox
+    }
+
+    /// Counts a delivered frame the runtime could not read at all.
+    pub fn count_malformed(&mut self) {
+        self.malformed += 1;
+    }
+
+    /// Ends a tick: the uplink to send for tick `tick` from `slot`, when there are frames or
+    /// counters the radio has not seen.
+    pub fn end_tick(&mut self, tick: u64, slot: u32) -> Option<(UplinkHeader, Vec<u8>)> {
+        let counters = (
+            self.refused_over_size,
+            self.refused_over_rate,
+            self.malformed,
+        );
+        if self.outbox.is_empty() && counters == self.reported {
+            return None;
+        }
+        self.reported = counters;
+        let header = UplinkHeader {
+            tick,
+            slot,
+            frame_count: self.outbox.len() as u32,
+            refused_oversize: self.refused_over_size,
+            refused_rate: self.refused_over_rate,
+            malformed: self.malformed,
+            reserved: 0,
+        };
+        let payload = encode_uplink(&self.outbox);
+        self.outbox.clear();
+        Some((header, payload))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::radio::decode_uplink;
+
+    fn radio(role: AgentRole, base: Option<u32>) -> Radio {
+        Radio::new(
+            RadioParams {
+                max_frame_bytes: 16,
+                max_frames_per_tick: 2,
+                ..Default::default()
+            },
+            role,
+            base,
+        )
+    }
+
+    #[test]
+    fn destinations_follow_the_role() {
+        let mut uav = radio(AgentRole::Uav, Some(100));
+        uav.send_to(3, &1u8).unwrap();
+        uav.send_to(100, &2u8).unwrap();
+        let (h, p) = uav.end_tick(5, 0).unwrap();
+        let frames = decode_uplink(&p, h.frame_count).unwrap();
+        assert_eq!(frames[0].destination, Destination::Uav(3));
+        assert_eq!(frames[1].destination, Destination::BaseStation);
+        let mut base = radio(AgentRole::BaseStation, Some(100));
+        base.broadcast(&1u8).unwrap();
+        base.send_to(3, &1u8).unwrap();
+        assert_eq!(base.send_to_base(&1u8), Err(SendError::NotFromBaseStation));
+        let (h, p) = base.end_tick(5, 4).unwrap();
+        let frames = decode_uplink(&p, h.frame_count).unwrap();
+        assert_eq!(frames[0].destination, Destination::AllUavs);
+    }
+
+    #[test]
+    fn limits_refuse_and_count_at_the_sender() {
+        let mut r = radio(AgentRole::Uav, None);
+        assert_eq!(r.send_to_base(&1u8), Err(SendError::NoBaseStation));
+        assert!(matches!(
+            r.broadcast(&vec![0u8; 40]),
+            Err(SendError::OverSize { limit: 16, .. })
+        ));
+        r.broadcast(&1u8).unwrap();
+        r.broadcast(&2u8).unwrap();
+        assert_eq!(r.broadcast(&3u8), Err(SendError::OverRate { limit: 2 }));
+        let (h, _) = r.end_tick(1, 0).unwrap();
+        assert_eq!(
+            (h.frame_count, h.refused_oversize, h.refused_rate),
+            (2, 1, 1)
+        );
+        // Nothing new: nothing to send.
+        assert!(r.end_tick(2, 0).is_none());
+        // A new tick has room again.
+        r.broadcast(&4u8).unwrap();
+        assert_eq!(r.end_tick(3, 0).unwrap().0.frame_count, 1);
+        let mut off = Radio::new(
+            RadioParams {
+                enabled: false,
+                ..Default::default()
+            },
+            AgentRole::Uav,
+            None,
+        );
+        assert_eq!(off.broadcast(&1u8), Err(SendError::Disabled));
+    }
+
+    #[test]
+    fn inbox_decodes_typed_and_counts_malformed_once() {
+        #[derive(serde::Serialize, serde::Deserialize, Debug, PartialEq)]
+        struct Pos {
+            x: f64,
+            y: f64,
+        }
+        let mut r = radio(AgentRole::Uav, None);
+        let good = postcard::to_allocvec(&Pos { x: 1.0, y: 2.0 }).unwrap();
+        *r.inbox_buffer() = vec![
+            InFrame {
+                from: 7,
+                channel: Channel::ShortRange,
+                broadcast: true,
+                sent_tick: 3,
+                seq: 1,
+                bytes: good,
+            },
+            InFrame {
+                from: 8,
+                channel: Channel::ShortRange,
+                broadcast: false,
+                sent_tick: 3,
+                seq: 1,
+                bytes: vec![1, 2],
+            },
+        ];
+        r.begin_tick();
+        let got = r.inbox::<Pos>();
+        assert_eq!(got[0].as_ref().unwrap().body, Pos { x: 1.0, y: 2.0 });
+        assert_eq!(got[0].as_ref().unwrap().from, 7);
+        let err = got[1].as_ref().unwrap_err();
+        assert_eq!((err.from, err.sent_tick), (8, 3));
+        r.inbox::<Pos>();
+        let (h, _) = r.end_tick(4, 0).unwrap();
+        assert_eq!(h.malformed, 1);
+    }
+}

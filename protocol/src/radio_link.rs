@@ -1,0 +1,426 @@
+//! The ports around the radio process. The world creates every radio service when it creates
+//! the run (so their sizes are the world's); the radio and the agents open them.
+//!
+//! Tick n with the radio: the world publishes `state(n)`, wakes the radio and waits for it;
+//! the radio routes the frames sent at n − 1 with the positions of `state(n)`, publishes the
+//! inbox of every frame due at n and its counters, and signals done; only then does the
+//! world wake the agents, which read `state(n)` and their inbox together.
+
+use crate::lockstep::{CreateError, OpenError, TransferError, describe, wait_on};
+use crate::radio::{
+    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkHeader, WireError,
+    inbox_frames_into,
+};
+use crate::services::{RunNamespace, ServiceSizes};
+use crate::wire::{BodyState, StateHeader};
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+type BytesService<H> = publish_subscribe::PortFactory<ipc::Service, [u8], H>;
+type StatsService = publish_subscribe::PortFactory<ipc::Service, [RadioCounters], RadioStatsHeader>;
+type EventService = event::PortFactory<ipc::Service>;
+
+/// A stats sample: the counters of every agent.
+pub type StatsSample = Sample<ipc::Service, [RadioCounters], RadioStatsHeader>;
+
+/// Size of the first inbox slice; it doubles when a tick needs more.
+const INITIAL_INBOX_BYTES: usize = 4 * 1024;
+
+/// The bounds that size the radio's services.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RadioSizes {
+    /// Largest uplink payload an agent may send in one tick, bytes.
+    pub max_uplink_bytes: usize,
+}
+
+fn create_error(service: &ServiceName, ns: &RunNamespace, e: impl core::fmt::Debug) -> CreateError {
+    let detail = describe(&e);
+    if detail.contains("AlreadyExists") {
+        CreateError::RunNameTaken(ns.run_name().to_string())
+    } else {
+        CreateError::Service {
+            service: service.to_string(),
+            detail,
+        }
+    }
+}
+
+fn open_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
+    OpenError::Service {
+        service: service.to_string(),
+        detail: describe(e),
+    }
+}
+
+fn port_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
+    OpenError::Port {
+        service: service.to_string(),
+        detail: describe(e),
+    }
+}
+
+/// The world's end: wakes the radio, waits for it, reads its counters.
+pub struct WorldRadioLink {
+    tick: Notifier<ipc::Service>,
+    done: Listener<ipc::Service>,
+    stats: Subscriber<ipc::Service, [RadioCounters], RadioStatsHeader>,
+    _services: (
+        EventService,
+        EventService,
+        BytesService<UplinkHeader>,
+        BytesService<InboxHeader>,
+        StatsService,
+    ),
+}
+
+impl WorldRadioLink {
+    /// Creates the run's radio services.
+    pub fn create(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        sizes: ServiceSizes,
+    ) -> Result<Self, CreateError> {
+        let event = |name: ServiceName| {
+            node.service_builder(&name)
+                .event()
+                .event_id_max_value(0)
+                .max_notifiers(2)
+                .max_listeners(2)
+                .max_nodes(sizes.nodes())
+                .create()
+                .map_err(|e| create_error(&name, ns, e))
+        };
+        let tick_name = ns.radio_tick_event()?;
+        let done_name = ns.radio_done_event()?;
+        let tick_service = event(tick_name)?;
+        let done_service = event(done_name)?;
+        let uplink_name = ns.radio_uplink()?;
+        let uplink_service = node
+            .service_builder(&uplink_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<UplinkHeader>()
+            .max_publishers(sizes.agent_ports())
+            .max_subscribers(2)
+            .max_nodes(sizes.nodes())
+            .history_size(0)
+            .subscriber_max_buffer_size(4)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| create_error(&uplink_name, ns, e))?;
+        let inbox_name = ns.radio_inbox()?;
+        let inbox_service = node
+            .service_builder(&inbox_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<InboxHeader>()
+            .max_publishers(1)
+            .max_subscribers(sizes.agents + crate::services::MAX_OBSERVERS)
+            .max_nodes(sizes.nodes())
+            .history_size(0)
+            // An agent takes its inbox every tick, after the radio is done: the newest is all
+            // it needs, and every extra sample costs shared memory per subscriber.
+            .subscriber_max_buffer_size(1)
+            .subscriber_max_borrowed_samples(1)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| create_error(&inbox_name, ns, e))?;
+        let stats_name = ns.radio_stats()?;
+        let stats_service = node
+            .service_builder(&stats_name)
+            .publish_subscribe::<[RadioCounters]>()
+            .user_header::<RadioStatsHeader>()
+            .max_publishers(1)
+            .max_subscribers(1 + crate::services::MAX_OBSERVERS)
+            .max_nodes(sizes.nodes())
+            .history_size(1)
+            .subscriber_max_buffer_size(2)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| create_error(&stats_name, ns, e))?;
+        let port = |name: &ServiceName, e: String| CreateError::Port {
+            service: name.to_string(),
+            detail: e,
+        };
+        let tick = tick_service
+            .notifier_builder()
+            .create()
+            .map_err(|e| port(&tick_name, describe(e)))?;
+        let done = done_service
+            .listener_builder()
+            .create()
+            .map_err(|e| port(&done_name, describe(e)))?;
+        let stats = stats_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port(&stats_name, describe(e)))?;
+        Ok(Self {
+            tick,
+            done,
+            stats,
+            _services: (
+                tick_service,
+                done_service,
+                uplink_service,
+                inbox_service,
+                stats_service,
+            ),
+        })
+    }
+
+    /// Wakes the radio for the state just published.
+    pub fn wake_radio(&self) -> Result<(), TransferError> {
+        self.tick.notify().map_err(TransferError::Notify)?;
+        Ok(())
+    }
+
+    /// Blocks until the radio signals, or `timeout`; true when woken.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
+        wait_on(&self.done, timeout)
+    }
+
+    /// The newest counters the radio published.
+    pub fn latest_stats(&self) -> Result<Option<StatsSample>, TransferError> {
+        let mut latest = None;
+        while let Some(sample) = self.stats.receive()? {
+            latest = Some(sample);
+        }
+        Ok(latest)
+    }
+}
+
+/// The radio process's end.
+pub struct RadioLink {
+    state: Subscriber<ipc::Service, [BodyState], StateHeader>,
+    tick: Listener<ipc::Service>,
+    done: Notifier<ipc::Service>,
+    uplink: Subscriber<ipc::Service, [u8], UplinkHeader>,
+    inbox: Publisher<ipc::Service, [u8], InboxHeader>,
+    stats: Publisher<ipc::Service, [RadioCounters], RadioStatsHeader>,
+    _services: (
+        crate::lockstep::StateService,
+        EventService,
+        EventService,
+        BytesService<UplinkHeader>,
+        BytesService<InboxHeader>,
+        StatsService,
+    ),
+}
+
+impl RadioLink {
+    /// Opens a running world's radio services for `agents` counters.
+    pub fn open(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        agents: usize,
+    ) -> Result<Self, OpenError> {
+        let state_service = crate::lockstep::open_state(node, ns)?;
+        let event = |name: ServiceName| {
+            node.service_builder(&name)
+                .event()
+                .open()
+                .map_err(|e| open_error(&name, e))
+        };
+        let tick_name = ns.radio_tick_event()?;
+        let done_name = ns.radio_done_event()?;
+        let tick_service = event(tick_name)?;
+        let done_service = event(done_name)?;
+        let uplink_name = ns.radio_uplink()?;
+        let uplink_service = node
+            .service_builder(&uplink_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<UplinkHeader>()
+            .open()
+            .map_err(|e| open_error(&uplink_name, e))?;
+        let inbox_name = ns.radio_inbox()?;
+        let inbox_service = node
+            .service_builder(&inbox_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<InboxHeader>()
+            .open()
+            .map_err(|e| open_error(&inbox_name, e))?;
+        let stats_name = ns.radio_stats()?;
+        let stats_service = node
+            .service_builder(&stats_name)
+            .publish_subscribe::<[RadioCounters]>()
+            .user_header::<RadioStatsHeader>()
+            .open()
+            .map_err(|e| open_error(&stats_name, e))?;
+        let state_name = ns.state()?;
+        Ok(Self {
+            state: state_service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&state_name, e))?,
+            tick: tick_service
+                .listener_builder()
+                .create()
+                .map_err(|e| port_error(&tick_name, e))?,
+            done: done_service
+                .notifier_builder()
+                .create()
+                .map_err(|e| port_error(&done_name, e))?,
+            uplink: uplink_service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&uplink_name, e))?,
+            inbox: inbox_service
+                .publisher_builder()
+                .initial_max_slice_len(INITIAL_INBOX_BYTES)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .max_loaned_samples(1)
+                .create()
+                .map_err(|e| port_error(&inbox_name, e))?,
+            stats: stats_service
+                .publisher_builder()
+                .initial_max_slice_len(agents.max(1))
+                .max_loaned_samples(1)
+                .create()
+                .map_err(|e| port_error(&stats_name, e))?,
+            _services: (
+                state_service,
+                tick_service,
+                done_service,
+                uplink_service,
+                inbox_service,
+                stats_service,
+            ),
+        })
+    }
+
+    /// Blocks until the world signals a tick, or `timeout`; true when woken.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
+        wait_on(&self.tick, timeout)
+    }
+
+    /// The newest world state.
+    pub fn latest_state(&self) -> Result<Option<crate::lockstep::StateSample>, TransferError> {
+        let mut latest = None;
+        while let Some(sample) = self.state.receive()? {
+            latest = Some(sample);
+        }
+        Ok(latest)
+    }
+
+    /// Hands every uplink sample received so far to `f` (header, payload bytes).
+    pub fn drain_uplink(
+        &self,
+        mut f: impl FnMut(&UplinkHeader, &[u8]),
+    ) -> Result<(), TransferError> {
+        while let Some(sample) = self.uplink.receive()? {
+            f(sample.user_header(), sample.payload());
+        }
+        Ok(())
+    }
+
+    /// Publishes the inbox of one tick.
+    pub fn publish_inbox(&self, header: InboxHeader, payload: &[u8]) -> Result<(), TransferError> {
+        let mut sample = self.inbox.loan_slice_uninit(payload.len())?;
+        *sample.user_header_mut() = header;
+        sample.write_from_slice(payload).send()?;
+        Ok(())
+    }
+
+    /// Publishes the counters of every agent as of `tick`, and the next tick with frames due.
+    pub fn publish_stats(
+        &self,
+        tick: u64,
+        next_due_tick: u64,
+        counters: &[RadioCounters],
+    ) -> Result<(), TransferError> {
+        let mut sample = self.stats.loan_slice_uninit(counters.len())?;
+        *sample.user_header_mut() = RadioStatsHeader {
+            tick,
+            next_due_tick,
+            agent_count: counters.len() as u32,
+            reserved: 0,
+        };
+        sample.write_from_slice(counters).send()?;
+        Ok(())
+    }
+
+    /// Tells the world the inboxes of this tick are ready.
+    pub fn signal_done(&self) -> Result<(), TransferError> {
+        self.done.notify().map_err(TransferError::Notify)?;
+        Ok(())
+    }
+}
+
+/// An agent's end: sends its frames of a tick, takes its inbox.
+pub struct AgentRadioLink {
+    uplink: Publisher<ipc::Service, [u8], UplinkHeader>,
+    inbox: Subscriber<ipc::Service, [u8], InboxHeader>,
+    _services: (BytesService<UplinkHeader>, BytesService<InboxHeader>),
+}
+
+impl AgentRadioLink {
+    /// Opens a running world's radio services; `sizes` bounds one tick's uplink.
+    pub fn open(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        sizes: RadioSizes,
+    ) -> Result<Self, OpenError> {
+        let uplink_name = ns.radio_uplink()?;
+        let uplink_service = node
+            .service_builder(&uplink_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<UplinkHeader>()
+            .open()
+            .map_err(|e| open_error(&uplink_name, e))?;
+        let inbox_name = ns.radio_inbox()?;
+        let inbox_service = node
+            .service_builder(&inbox_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<InboxHeader>()
+            .open()
+            .map_err(|e| open_error(&inbox_name, e))?;
+        Ok(Self {
+            uplink: uplink_service
+                .publisher_builder()
+                .initial_max_slice_len(sizes.max_uplink_bytes.max(1))
+                .max_loaned_samples(1)
+                .create()
+                .map_err(|e| port_error(&uplink_name, e))?,
+            inbox: inbox_service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&inbox_name, e))?,
+            _services: (uplink_service, inbox_service),
+        })
+    }
+
+    /// Sends one tick's frames (or counters) to the radio.
+    pub fn send(&self, header: UplinkHeader, payload: &[u8]) -> Result<(), TransferError> {
+        let mut sample = self.uplink.loan_slice_uninit(payload.len())?;
+        *sample.user_header_mut() = header;
+        sample.write_from_slice(payload).send()?;
+        Ok(())
+    }
+
+    /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first; its
+    /// buffers are reused); older inboxes are dropped.
+    pub fn take_inbox(
+        &self,
+        tick: u64,
+        receiver: u32,
+        frames: &mut Vec<InFrame>,
+    ) -> Result<Result<(), WireError>, TransferError> {
+        let mut result = Ok(());
+        let mut found = false;
+        while let Some(sample) = self.inbox.receive()? {
+            let header = *sample.user_header();
+            if header.tick == tick {
+                found = true;
+                result = inbox_frames_into(&header, sample.payload(), receiver, frames);
+            }
+        }
+        if !found {
+            frames.clear();
+        }
+        Ok(result)
+    }
+}

@@ -1,0 +1,139 @@
+//! The radio's tick loop. Step 2 of every tick: take `state(n)`, route what was sent at n − 1,
+//! publish the inbox of tick n and the counters, and tell the world.
+
+use crate::router::{Router, Uplink, WorldView};
+use core::time::Duration;
+use protocol::mission::RadioLaunch;
+use protocol::radio_link::RadioLink;
+use protocol::services::RunNamespace;
+use protocol::wire::{AgentStatus, NO_BASE_STATION, RunPhase};
+use protocol::{ipc, signals};
+use std::io::Read;
+use std::process::ExitCode;
+
+/// How long one wait lasts before the loop checks for termination requests and its parent.
+const WAIT_SLICE: Duration = Duration::from_millis(100);
+
+/// The tick of the stats sample that says the radio is connected.
+pub const READY_TICK: u64 = u64::MAX;
+
+/// Why the radio process stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RadioError {
+    /// Standard input did not hold a launch description.
+    #[error(
+        "cannot read the launch description on standard input ({0}); the radio is started by `uavsim run`"
+    )]
+    Launch(String),
+    /// Signal handling could not be set up.
+    #[error("cannot set up signal handling: {0}")]
+    Signals(std::io::Error),
+    /// The iceoryx2 configuration was refused.
+    #[error(transparent)]
+    Config(#[from] ipc::ConfigError),
+    /// The iceoryx2 node could not be created.
+    #[error(transparent)]
+    Node(#[from] ipc::NodeError),
+    /// The run name was refused.
+    #[error(transparent)]
+    Namespace(#[from] protocol::services::NamespaceError),
+    /// The world's radio services could not be opened.
+    #[error(transparent)]
+    Open(#[from] protocol::lockstep::OpenError),
+    /// Sending or receiving failed.
+    #[error(transparent)]
+    Transfer(#[from] protocol::lockstep::TransferError),
+}
+
+/// `uavsim radio`: runs until the world ends the run; returns the exit code.
+pub fn run() -> ExitCode {
+    let mut text = String::new();
+    let launch = std::io::stdin()
+        .read_to_string(&mut text)
+        .map_err(|e| RadioError::Launch(e.to_string()))
+        .and_then(|_| {
+            serde_json::from_str::<RadioLaunch>(&text)
+                .map_err(|e| RadioError::Launch(e.to_string()))
+        });
+    let launch = match launch {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("uavsim radio: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run_launch(&launch) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("uavsim radio: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
+    let parent = signals::parent_pid();
+    signals::install_termination_handlers().map_err(RadioError::Signals)?;
+    if !signals::terminate_with_parent(parent).map_err(RadioError::Signals)? {
+        return Ok(());
+    }
+    let config = ipc::config(&launch.ipc_prefix)?;
+    let node = ipc::create_node(&config, &ipc::radio_node_name(&launch.run_name))?;
+    let agents = launch.uav_ids.len() + usize::from(launch.base_station.is_some());
+    let link = RadioLink::open(&node, &RunNamespace::new(&launch.run_name)?, agents)?;
+    let mut router = Router::new(
+        launch.radio,
+        launch.seed,
+        launch.uav_ids.clone(),
+        launch.base_station,
+    );
+    let mut uplinks: Vec<Uplink> = Vec::new();
+    let mut view = WorldView::default();
+    let mut last_tick: Option<u64> = None;
+
+    link.publish_stats(READY_TICK, router.next_due_tick(), router.counters())?;
+    link.signal_done()?;
+    loop {
+        let woken = link.wait(WAIT_SLICE)?;
+        let signalled = signals::termination_signal().is_some();
+        if (!woken || signalled) && signals::parent_pid() != parent {
+            drop(link);
+            ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
+            return Ok(());
+        }
+        if signalled {
+            return Ok(());
+        }
+        let Some(sample) = link.latest_state()? else {
+            continue;
+        };
+        let header = *sample.user_header();
+        if RunPhase::from_wire(header.phase) != Some(RunPhase::Running) {
+            return Ok(());
+        }
+        if last_tick.is_some_and(|t| header.tick <= t) {
+            continue;
+        }
+        view.positions_m.clear();
+        view.alive.clear();
+        for body in sample.payload() {
+            view.positions_m.push(body.position_m);
+            view.alive.push(body.status() == AgentStatus::Alive);
+        }
+        view.base_alive = header.base_station != NO_BASE_STATION
+            && AgentStatus::from_wire(header.base_station as u8) == Some(AgentStatus::Alive);
+        drop(sample);
+        link.drain_uplink(|h, payload| {
+            uplinks.push(Uplink {
+                header: *h,
+                payload: payload.to_vec(),
+            })
+        })?;
+        if let Some((inbox, payload)) = router.step(header.tick, &view, &mut uplinks) {
+            link.publish_inbox(inbox, &payload)?;
+        }
+        link.publish_stats(header.tick, router.next_due_tick(), router.counters())?;
+        link.signal_done()?;
+        last_tick = Some(header.tick);
+    }
+}
