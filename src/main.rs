@@ -39,6 +39,15 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Remove what dead uavsim processes left in shared memory.
     Clean,
+    /// List the running simulations.
+    List,
+    /// Control a running simulation (named as `uavsim run` printed it; see `uavsim list`).
+    Ctl {
+        /// The run's name.
+        sim: String,
+        #[command(subcommand)]
+        action: CtlAction,
+    },
     /// The world process (what `uavsim run` becomes).
     #[command(hide = true)]
     World(RunArgs),
@@ -61,6 +70,34 @@ enum Command {
     },
 }
 
+#[derive(Subcommand, Clone, Copy)]
+enum CtlAction {
+    /// Print where the run is, as JSON: tick, time, paused, pace, every agent's status.
+    Status,
+    /// Pause before the next tick.
+    Pause,
+    /// Resume stepping.
+    Resume,
+    /// Step exactly K ticks, then pause.
+    Step {
+        /// Ticks to step.
+        ticks: u64,
+    },
+    /// Kill the agent with this id (cause: manual).
+    Kill {
+        /// Agent id.
+        id: u32,
+    },
+    /// Set the pacing: 0 as fast as possible, 1 real time, 4 four times real time.
+    Pace {
+        /// Simulated seconds per wall second.
+        #[arg(allow_negative_numbers = true)]
+        factor: f64,
+    },
+    /// Print the resolved mission of the run, as JSON.
+    Describe,
+}
+
 #[derive(Args, Clone)]
 struct RunArgs {
     /// The mission file (INI).
@@ -77,6 +114,9 @@ struct RunArgs {
     /// Name of the run, unique among running simulations [default: file stem and a suffix].
     #[arg(long)]
     name: Option<String>,
+    /// Pacing: 0 as fast as possible (the default), 1 real time, 4 four times real time.
+    #[arg(long, allow_negative_numbers = true)]
+    pace: Option<f64>,
     /// No progress output.
     #[arg(long)]
     quiet: bool,
@@ -107,6 +147,8 @@ fn main() -> ExitCode {
             Err(e) => fail(&e),
         },
         Command::Clean => clean(),
+        Command::List => list(),
+        Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
 
@@ -138,6 +180,13 @@ fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
     }
     if let Some(seed) = args.seed {
         mission.seed = seed;
+    }
+    if let Some(pace) = args.pace
+        && !(pace.is_finite() && pace >= 0.0)
+    {
+        return Err(bad_input(&format!(
+            "--pace: expected a factor of at least 0, found {pace}"
+        )));
     }
     Ok(mission)
 }
@@ -202,6 +251,7 @@ fn world_args(args: &RunArgs) -> Vec<String> {
     flag("out", args.out.as_ref().map(|p| p.display().to_string()));
     flag("duration", args.duration.map(|d| d.to_string()));
     flag("seed", args.seed.map(|s| s.to_string()));
+    flag("pace", args.pace.map(|p| p.to_string()));
     flag("name", args.name.clone());
     if args.quiet {
         out.push("--quiet".into());
@@ -239,6 +289,7 @@ fn world(args: RunArgs) -> ExitCode {
         uavsim_exe,
         out_dir: Some(out_dir.clone()),
         bare: args.bare,
+        pace: args.pace.unwrap_or(0.0),
         progress: if args.quiet {
             world_proc::ProgressMode::Quiet
         } else {
@@ -303,4 +354,122 @@ fn clean() -> ExitCode {
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS
+}
+
+/// Names of the running simulations under this prefix.
+fn running(config: &iceoryx2::config::Config) -> Vec<String> {
+    use iceoryx2::node::{NodeState, NodeView};
+    let world = ipc::world_node_name("");
+    let mut names = Vec::new();
+    let _ = iceoryx2::prelude::Node::<iceoryx2::prelude::ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = state
+            && let Some(details) = view.details()
+            && let Some(run) = details.name().as_str().strip_prefix(&world)
+        {
+            names.push(run.to_string());
+        }
+        iceoryx2::prelude::CallbackProgression::Continue
+    });
+    names.sort();
+    names
+}
+
+/// A control client of the running simulation `sim`, or the message to print.
+fn control_client(
+    sim: &str,
+) -> Result<
+    (
+        iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
+        protocol::control::ControlClient,
+    ),
+    String,
+> {
+    let config = ipc::config(&ipc::prefix_from_env()).map_err(|e| e.to_string())?;
+    let ns = protocol::services::RunNamespace::new(sim).map_err(|e| e.to_string())?;
+    let node = ipc::create_node(&config, &format!("{}ctl", ipc::NODE_NAME_PREFIX))
+        .map_err(|e| e.to_string())?;
+    match protocol::control::ControlClient::open(&node, &ns) {
+        Ok(client) => Ok((node, client)),
+        Err(_) => {
+            let names = running(&config);
+            Err(if names.is_empty() {
+                format!("no simulation named '{sim}' is running (none is)")
+            } else {
+                format!(
+                    "no simulation named '{sim}' is running; running: {}",
+                    names.join(", ")
+                )
+            })
+        }
+    }
+}
+
+/// `uavsim list`: one line per running simulation.
+fn list() -> ExitCode {
+    let config = match ipc::config(&ipc::prefix_from_env()) {
+        Ok(c) => c,
+        Err(e) => return bad_input(&e.to_string()),
+    };
+    for name in running(&config) {
+        let line = match control_client(&name) {
+            Ok((_node, client)) => match client.request(
+                &protocol::control::ControlRequest::Status,
+                std::time::Duration::from_secs(2),
+            ) {
+                Ok(protocol::control::ControlReply {
+                    status: Some(s), ..
+                }) => {
+                    let alive = s.agents.iter().filter(|a| a.status == "alive").count();
+                    format!(
+                        "{name}\t{:.1}/{:.1} s\t{alive}/{} alive\t{}",
+                        s.sim_time_s,
+                        s.duration_s,
+                        s.agents.len(),
+                        if s.paused { "paused" } else { "running" }
+                    )
+                }
+                _ => format!("{name}\t(no answer)"),
+            },
+            Err(_) => format!("{name}\t(no control channel)"),
+        };
+        println!("{line}");
+    }
+    ExitCode::SUCCESS
+}
+
+/// `uavsim ctl SIM ACTION`.
+fn ctl(sim: &str, action: CtlAction) -> ExitCode {
+    use protocol::control::ControlRequest;
+    let request = match action {
+        CtlAction::Status => ControlRequest::Status,
+        CtlAction::Pause => ControlRequest::Pause,
+        CtlAction::Resume => ControlRequest::Resume,
+        CtlAction::Step { ticks } => ControlRequest::Step { ticks },
+        CtlAction::Kill { id } => ControlRequest::Kill { agent: id },
+        CtlAction::Pace { factor } => ControlRequest::Pace { factor },
+        CtlAction::Describe => ControlRequest::Describe,
+    };
+    let (_node, client) = match control_client(sim) {
+        Ok(c) => c,
+        Err(message) => return bad_input(&message),
+    };
+    let reply = match client.request(&request, std::time::Duration::from_secs(5)) {
+        Ok(r) => r,
+        Err(e) => return fail(&anyhow::anyhow!("{sim}: {e}")),
+    };
+    if !reply.ok {
+        return bad_input(&format!("{sim}: {}", reply.error.unwrap_or_default()));
+    }
+    let printed = match (action, reply.mission, reply.status) {
+        (CtlAction::Describe, Some(mission), _) => serde_json::to_string_pretty(&mission),
+        (_, _, Some(status)) => serde_json::to_string_pretty(&status),
+        _ => Ok(String::new()),
+    };
+    match printed {
+        Ok(text) => {
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(&e.into()),
+    }
 }

@@ -25,8 +25,9 @@ fn a_killed_agent_is_crashed_and_the_run_completes() {
     for agent in summary["agents"].as_array().unwrap() {
         if agent["id"] == 2 {
             assert_eq!(agent["status"], "crashed", "{agent}");
+            assert_eq!(agent["cause"], "crashed", "{agent}");
             assert!(
-                agent["cause"].as_str().unwrap().contains("SIGKILL"),
+                agent["cause_detail"].as_str().unwrap().contains("SIGKILL"),
                 "{agent}"
             );
             let tick = agent["death_tick"].as_u64().unwrap();
@@ -68,8 +69,9 @@ fn a_stopped_agent_is_hung_after_the_watchdog_and_the_run_completes() {
     let summary = sb.summary("r");
     let agents = summary["agents"].as_array().unwrap();
     assert_eq!(agents[2]["status"], "hung", "{}", agents[2]);
+    assert_eq!(agents[2]["cause"], "hung");
     assert!(
-        agents[2]["cause"]
+        agents[2]["cause_detail"]
             .as_str()
             .unwrap()
             .contains("watchdog of 0.5 s")

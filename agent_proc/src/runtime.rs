@@ -161,6 +161,8 @@ where
         let header = *sample.user_header();
         match RunPhase::from_wire(header.phase) {
             Some(RunPhase::Running) => {}
+            // The world waits for a resume; so does the agent.
+            Some(RunPhase::Paused) => continue,
             Some(RunPhase::Finished) => {
                 if let (Some(behaviour), true) = (behaviour.as_mut(), initialised) {
                     radio.inbox_buffer().clear();

@@ -204,6 +204,22 @@ pub enum MissionError {
         /// Where it runs.
         runs_on: String,
     },
+    /// A terrain or obstacle model cannot be used.
+    #[error("{file}:{line}: [{section}] {key}: the OBJ file '{path}' {problem}")]
+    BadModel {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The resolved path.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// The behaviour names an agent executable that is not there or cannot be run.
     #[error("{file}:{line}: [{section}] {key}: agent executable '{path}' {problem}")]
     BadExecutable {

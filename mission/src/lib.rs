@@ -24,6 +24,7 @@
 
 mod document;
 mod error;
+pub mod obj;
 mod resolve;
 mod values;
 

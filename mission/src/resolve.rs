@@ -5,23 +5,32 @@ use crate::document::{Document, Entry, Section};
 use crate::values;
 use protocol::airframe::{Airframe, PRESETS};
 use protocol::mission::{
-    AgentSpec, Area, BaseStationSpec, BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue,
-    RadioParams, RunsOn, STANDARD_GRAVITY_M_S2,
+    AgentSpec, Area, BaseStationSpec, BehaviourCatalog, FaultKind, FaultParams, FaultRates,
+    Mission, ObstacleSpec, ParamKind, ParamSpec, ParamValue, RadioParams, RunsOn,
+    STANDARD_GRAVITY_M_S2, ScheduledFault, WorldSpec,
 };
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-const SECTIONS: [&str; 5] = [
+const SECTIONS: [&str; 7] = [
     "Global",
     "Behaviour",
     "UavAgents",
     "BaseStation",
+    "World",
+    "Obstacles",
     "AreasToExplore",
 ];
+const WORLD_KEYS: [&str; 3] = ["terrain", "crashSpeed", "crashTilt"];
+const OBSTACLE_KEYS: [&str; 5] = ["model", "position", "elevation", "heading", "scale"];
 const BASE_KEYS: [&str; 4] = ["agentId", "position", "height", "behaviour"];
 /// The base station's behaviour when `[BaseStation]` names none.
 const DEFAULT_BASE_BEHAVIOUR: &str = "logger";
-const GLOBAL_KEYS: [&str; 18] = [
+const GLOBAL_KEYS: [&str; 22] = [
+    "faultPropeller",
+    "faultBattery",
+    "faultSoftware",
+    "batteryDrainFactor",
     "missionType",
     "autoStart",
     "seed",
@@ -41,13 +50,17 @@ const GLOBAL_KEYS: [&str; 18] = [
     "maxFrameSize",
     "maxFramesPerTick",
 ];
-const AGENT_KEYS: [&str; 6] = [
+const AGENT_KEYS: [&str; 10] = [
     "agentId",
     "initialPos",
     "initialHeading",
     "initialAltitude",
     "behaviour",
     "model",
+    "faultPropeller",
+    "faultBattery",
+    "faultSoftware",
+    "faults",
 ];
 const AREA_KEYS: [&str; 4] = ["areaId", "rectCenter", "rectSize", "rectHeading"];
 
@@ -256,12 +269,14 @@ pub fn resolve(
                     .into(),
         })?;
     let behaviour_section = doc.section("Behaviour");
+    let global_rates = fault_rates(&ctx, global, None, FaultRates::default())?;
     let (agents, mut behaviour_use) = resolve_agents(
         &ctx,
         agents_section,
         behaviour_section,
         &default_behaviour,
         default_model.as_ref(),
+        global_rates,
     )?;
     let base_station = match doc.section("BaseStation") {
         Some(section) => Some(resolve_base_station(
@@ -276,6 +291,17 @@ pub fn resolve(
     };
     behaviour_use.refuse_unused(&ctx, behaviour_section)?;
     let radio = resolve_radio(&ctx, global)?;
+    let world = resolve_world(&ctx, doc)?;
+    let faults = FaultParams {
+        battery_drain_factor: match global.get("batteryDrainFactor") {
+            Some(e) => values::number(&e.value)
+                .filter(|f| *f >= 1.0)
+                .ok_or_else(|| {
+                    ctx.invalid(At::of(global, e), "a factor of at least 1", &e.value)
+                })?,
+            None => FaultParams::default().battery_drain_factor,
+        },
+    };
     let areas = match doc.section("AreasToExplore") {
         Some(section) => resolve_areas(&ctx, section)?,
         None => Vec::new(),
@@ -292,10 +318,178 @@ pub fn resolve(
         sample_interval_s,
         gravity_m_s2,
         radio,
+        world,
+        faults,
         agents,
         base_station,
         areas,
     })
+}
+
+/// Fault rates from `section`'s keys (`prefix` is `3\\` for an array entry), over `defaults`.
+fn fault_rates(
+    ctx: &Ctx,
+    section: &Section,
+    entry: Option<&ArrayEntry>,
+    defaults: FaultRates,
+) -> Result<FaultRates, MissionError> {
+    let rate = |key: &str, default: f64| {
+        let found = match entry {
+            Some(item) => item.get(key),
+            None => section.get(key),
+        };
+        match found {
+            Some(e) => values::number(&e.value)
+                .filter(|r| *r >= 0.0)
+                .ok_or_else(|| {
+                    ctx.invalid(
+                        At::of(section, e),
+                        "a rate of at least 0 per hour of flight",
+                        &e.value,
+                    )
+                }),
+            None => Ok(default),
+        }
+    };
+    Ok(FaultRates {
+        propeller_per_h: rate("faultPropeller", defaults.propeller_per_h)?,
+        battery_per_h: rate("faultBattery", defaults.battery_per_h)?,
+        software_per_h: rate("faultSoftware", defaults.software_per_h)?,
+    })
+}
+
+/// `kind[:motor]@seconds, ...`, for instance `propeller:2@12.5, battery@30`.
+fn scheduled_faults(ctx: &Ctx, at: At, value: &str) -> Result<Vec<ScheduledFault>, MissionError> {
+    let expected = "faults as 'kind@seconds, ...' with kind propeller, propeller:0 to propeller:3, battery or software";
+    value
+        .split(',')
+        .map(|item| {
+            let (what, when) = item
+                .trim()
+                .split_once('@')
+                .ok_or_else(|| ctx.invalid(at, expected, value))?;
+            let at_s = values::number(when)
+                .filter(|t| *t >= 0.0)
+                .ok_or_else(|| ctx.invalid(at, expected, value))?;
+            let (kind, motor) = match what.trim().split_once(':') {
+                Some(("propeller", m)) => (
+                    FaultKind::Propeller,
+                    Some(
+                        m.trim()
+                            .parse::<u8>()
+                            .ok()
+                            .filter(|m| *m < 4)
+                            .ok_or_else(|| ctx.invalid(at, expected, value))?,
+                    ),
+                ),
+                Some(_) => return Err(ctx.invalid(at, expected, value)),
+                None => match what.trim() {
+                    "propeller" => (FaultKind::Propeller, None),
+                    "battery" => (FaultKind::Battery, None),
+                    "software" => (FaultKind::Software, None),
+                    _ => return Err(ctx.invalid(at, expected, value)),
+                },
+            };
+            Ok(ScheduledFault { kind, at_s, motor })
+        })
+        .collect()
+}
+
+/// Resolves a model path against the mission's folder and checks that it loads.
+fn model_path(ctx: &Ctx, at: At, value: &str) -> Result<String, MissionError> {
+    let path = if ctx.base_dir == Path::new(".") {
+        PathBuf::from(value)
+    } else {
+        ctx.base_dir.join(value)
+    };
+    crate::obj::load(&path).map_err(|e| MissionError::BadModel {
+        file: ctx.file.to_string(),
+        line: at.line,
+        section: at.section.to_string(),
+        key: at.key.to_string(),
+        path: path.display().to_string(),
+        problem: e.to_string(),
+    })?;
+    Ok(path.display().to_string())
+}
+
+fn resolve_world(ctx: &Ctx, doc: &Document) -> Result<WorldSpec, MissionError> {
+    let mut world = WorldSpec::default();
+    if let Some(section) = doc.section("World") {
+        for entry in &section.entries {
+            if !WORLD_KEYS
+                .iter()
+                .any(|k| k.eq_ignore_ascii_case(&entry.key))
+            {
+                return Err(ctx.unknown_key(At::of(section, entry), &WORLD_KEYS));
+            }
+        }
+        if let Some(e) = section.get("terrain") {
+            world.terrain = Some(model_path(ctx, At::of(section, e), &e.value)?);
+        }
+        if let Some(e) = section.get("crashSpeed") {
+            world.crash_speed_m_s = ctx.positive(At::of(section, e), &e.value, "m/s")?;
+        }
+        if let Some(e) = section.get("crashTilt") {
+            world.crash_tilt_deg = values::number(&e.value)
+                .filter(|t| *t > 0.0 && *t <= 180.0)
+                .ok_or_else(|| {
+                    ctx.invalid(
+                        At::of(section, e),
+                        "an angle in degrees from above 0 to 180",
+                        &e.value,
+                    )
+                })?;
+        }
+    }
+    if let Some(section) = doc.section("Obstacles") {
+        for item in array(ctx, section, "model", &OBSTACLE_KEYS)? {
+            for (field, entry) in &item.fields {
+                if !OBSTACLE_KEYS.iter().any(|k| k.eq_ignore_ascii_case(field)) {
+                    let expected: Vec<String> = OBSTACLE_KEYS
+                        .iter()
+                        .map(|k| format!("{}\\{k}", item.index))
+                        .collect();
+                    return Err(ctx.unknown_key(
+                        At::of(section, entry),
+                        &expected.iter().map(String::as_str).collect::<Vec<_>>(),
+                    ));
+                }
+            }
+            let model = required(ctx, section, &item, "model", "the obstacle's OBJ file")?;
+            let model = model_path(ctx, At::of(section, model), &model.value)?;
+            let position = required(
+                ctx,
+                section,
+                &item,
+                "position",
+                "where the model's origin goes, @Point(x y) in metres",
+            )?;
+            let [x, y] = values::point(&position.value).ok_or_else(|| {
+                ctx.invalid(
+                    At::of(section, position),
+                    "@Point(x y) with two numbers in metres",
+                    &position.value,
+                )
+            })?;
+            let number = |key: &str, default: f64| match item.get(key) {
+                Some(e) => ctx.number(At::of(section, e), &e.value),
+                None => Ok(default),
+            };
+            let scale = match item.get("scale") {
+                Some(e) => ctx.positive(At::of(section, e), &e.value, "times the model's size")?,
+                None => 1.0,
+            };
+            world.obstacles.push(ObstacleSpec {
+                id: item.index as u32,
+                model,
+                position_m: [x, y, number("elevation", 0.0)?],
+                heading_deg: number("heading", 0.0)?,
+                scale,
+            });
+        }
+    }
+    Ok(world)
 }
 
 fn resolve_radio(ctx: &Ctx, global: &Section) -> Result<RadioParams, MissionError> {
@@ -670,6 +864,7 @@ fn resolve_agents(
     behaviour_section: Option<&Section>,
     default_behaviour: &DefaultBehaviour,
     default_model: Option<&(At, String)>,
+    global_rates: FaultRates,
 ) -> Result<(Vec<AgentSpec>, BehaviourUse), MissionError> {
     let items = array(ctx, section, "agentId", &AGENT_KEYS)?;
     let mut first_line_of_id: HashMap<u32, usize> = HashMap::new();
@@ -799,6 +994,11 @@ fn resolve_agents(
         check_role(ctx, &owner, &behaviour, &behaviour_name, RunsOn::Uav)?;
         behaviours_used.push(behaviour_name.clone());
 
+        let fault_rates = fault_rates(ctx, section, Some(item), global_rates)?;
+        let scheduled_faults = match item.get("faults") {
+            Some(e) => scheduled_faults(ctx, At::of(section, e), &e.value)?,
+            None => Vec::new(),
+        };
         agents.push(AgentSpec {
             id,
             initial_pos_m: [x, y, altitude],
@@ -808,6 +1008,8 @@ fn resolve_agents(
             model,
             airframe,
             params,
+            fault_rates,
+            scheduled_faults,
         });
     }
 

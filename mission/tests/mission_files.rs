@@ -158,7 +158,8 @@ fn behaviour_parameters_are_typed_and_checked() {
     assert_eq!(
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
         "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
-         1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\altitude"
+         1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\faultPropeller, \
+         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\altitude"
     );
     assert_eq!(
         refusal(&format!(
@@ -178,7 +179,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [AreasToExplore]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore]"
     );
 }
 
@@ -478,4 +479,137 @@ fn optional_parameters_without_a_default_stay_absent() {
         m.agents[0].params["route"],
         ParamValue::Points(vec![[1.0, 2.0, 3.0]])
     );
+}
+
+fn assets() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+#[test]
+fn world_obstacles_and_their_refusals() {
+    let m = parse(&with_global("")).unwrap();
+    assert_eq!(m.world, protocol::mission::WorldSpec::default());
+    let text = format!(
+        "{}\n[World]\nterrain={a}/terrain.obj\ncrashSpeed=3\ncrashTilt=45\n\n[Obstacles]\nsize=2\n1\\model={a}/tower.obj\n\
+         1\\position=@Point(10 5)\n2\\model={a}/wall.obj\n2\\position=@Point(0 -3)\n2\\heading=90\n2\\scale=0.5\n2\\elevation=1\n",
+        with_global(""),
+        a = assets().display()
+    );
+    let m = parse(&text).unwrap();
+    assert!(m.world.terrain.as_ref().unwrap().ends_with("terrain.obj"));
+    assert_eq!(
+        (m.world.crash_speed_m_s, m.world.crash_tilt_deg),
+        (3.0, 45.0)
+    );
+    assert_eq!(m.world.obstacles.len(), 2);
+    let wall = &m.world.obstacles[1];
+    assert_eq!(
+        (wall.id, wall.position_m, wall.heading_deg, wall.scale),
+        (2, [0.0, -3.0, 1.0], 90.0, 0.5)
+    );
+
+    let missing = refusal(&format!(
+        "{}\n[World]\nterrain=nowhere.obj\n",
+        with_global("")
+    ));
+    assert!(
+        missing.starts_with("m.ini:10: [World] terrain: the OBJ file 'nowhere.obj' cannot be read"),
+        "{missing}"
+    );
+    let broken = std::env::temp_dir().join(format!("uavsim-broken-{}.obj", std::process::id()));
+    std::fs::write(&broken, "v 0 0 0\nv 1 0 x\nf 1 2 3\n").unwrap();
+    let err = refusal(&format!(
+        "{}\n[Obstacles]\nsize=1\n1\\model={}\n1\\position=@Point(0 0)\n",
+        with_global(""),
+        broken.display()
+    ));
+    std::fs::remove_file(&broken).unwrap();
+    assert!(
+        err.starts_with("m.ini:11: [Obstacles] 1\\model: the OBJ file")
+            && err.contains("is not a valid OBJ file"),
+        "{err}"
+    );
+    assert!(
+        refusal(&format!("{}\n[World]\ncrashSpeed=-1\n", with_global("")))
+            .contains("crashSpeed: expected a positive number of m/s")
+    );
+    assert!(
+        refusal(&format!("{}\n[World]\nfloor=lava\n", with_global("")))
+            .contains("[World] unknown key 'floor'")
+    );
+    let no_position = format!(
+        "{}\n[Obstacles]\nsize=1\n1\\model={}/tower.obj\n",
+        with_global(""),
+        assets().display()
+    );
+    assert!(refusal(&no_position).contains("has no 1\\position"));
+}
+
+#[test]
+fn fault_rates_and_schedules() {
+    use protocol::mission::{FaultKind, ScheduledFault};
+    let text = format!(
+        "[Global]\nmissionType=uav/hover\nfaultPropeller=0.5\nfaultSoftware=2\nbatteryDrainFactor=20\n{AGENTS}\
+         1\\faultPropeller=4\n1\\faults=propeller:2@12.5, battery@30, software@0\n"
+    );
+    let m = parse(&text).unwrap();
+    let a = &m.agents[0];
+    assert_eq!(
+        (
+            a.fault_rates.propeller_per_h,
+            a.fault_rates.battery_per_h,
+            a.fault_rates.software_per_h
+        ),
+        (4.0, 0.0, 2.0)
+    );
+    assert_eq!(m.faults.battery_drain_factor, 20.0);
+    assert_eq!(
+        a.scheduled_faults,
+        vec![
+            ScheduledFault {
+                kind: FaultKind::Propeller,
+                at_s: 12.5,
+                motor: Some(2)
+            },
+            ScheduledFault {
+                kind: FaultKind::Battery,
+                at_s: 30.0,
+                motor: None
+            },
+            ScheduledFault {
+                kind: FaultKind::Software,
+                at_s: 0.0,
+                motor: None
+            },
+        ]
+    );
+    assert_eq!(
+        refusal(&with_global("faultBattery=-1")),
+        "m.ini:3: [Global] faultBattery: expected a rate of at least 0 per hour of flight, found '-1'"
+    );
+    assert!(
+        refusal(&format!(
+            "[Global]\nmissionType=uav/hover\n{AGENTS}1\\faultSoftware=often\n"
+        ))
+        .contains("1\\faultSoftware: expected a rate")
+    );
+    for bad in [
+        "rotor@3",
+        "propeller:4@3",
+        "battery@",
+        "battery@-2",
+        "software",
+        "propeller:x@1",
+    ] {
+        let err = refusal(&format!(
+            "[Global]\nmissionType=uav/hover\n{AGENTS}1\\faults={bad}\n"
+        ));
+        assert!(
+            err.starts_with(
+                "m.ini:7: [UavAgents] 1\\faults: expected faults as 'kind@seconds, ...'"
+            ),
+            "{bad}: {err}"
+        );
+    }
+    assert!(refusal(&with_global("batteryDrainFactor=0.5")).contains("a factor of at least 1"));
 }

@@ -57,6 +57,15 @@ pub struct Airframe {
     pub angular_drag_nm_per_rad_s: f64,
     /// Half extents of the frame's collision box (x, y, z), m.
     pub frame_half_extents_m: [f64; 3],
+    /// Energy of a full battery, Wh.
+    pub battery_capacity_wh: f64,
+    /// Propeller radius, m (for the momentum-theory power of each motor).
+    pub prop_radius_m: f64,
+    /// Fraction of electrical power that becomes ideal induced power (motor, ESC and
+    /// propeller losses together).
+    pub power_efficiency: f64,
+    /// Power drawn by everything but the motors, W.
+    pub avionics_power_w: f64,
 }
 
 impl Default for Airframe {
@@ -81,6 +90,11 @@ impl Airframe {
             linear_drag_n_per_m_s: 0.01,
             angular_drag_nm_per_rad_s: 2.0e-6,
             frame_half_extents_m: [0.055, 0.055, 0.015],
+            // 250 mAh at 3.7 V; about 8 minutes of hover, as the real one.
+            battery_capacity_wh: 0.925,
+            prop_radius_m: 0.0231,
+            power_efficiency: 0.17,
+            avionics_power_w: 0.5,
         }
     }
 
@@ -97,6 +111,11 @@ impl Airframe {
             linear_drag_n_per_m_s: 0.25,
             angular_drag_nm_per_rad_s: 0.003,
             frame_half_extents_m: [0.3, 0.3, 0.08],
+            // 5100 mAh at 11.1 V; about 20 minutes of hover.
+            battery_capacity_wh: 56.6,
+            prop_radius_m: 0.127,
+            power_efficiency: 0.5,
+            avionics_power_w: 5.0,
         }
     }
 
@@ -126,6 +145,16 @@ impl Airframe {
     pub fn weight_n(&self, gravity_m_s2: f64) -> f64 {
         self.mass_kg * gravity_m_s2
     }
+
+    /// Electrical power drawn at these motor thrusts, W: momentum theory per motor
+    /// (T^1.5 / sqrt(2 ρ A)) over the efficiency, plus the avionics.
+    pub fn power_w(&self, thrust_n: [f64; 4]) -> f64 {
+        const AIR_DENSITY_KG_M3: f64 = 1.225;
+        let disc_m2 = core::f64::consts::PI * self.prop_radius_m * self.prop_radius_m;
+        let per_thrust = 1.0 / ((2.0 * AIR_DENSITY_KG_M3 * disc_m2).sqrt() * self.power_efficiency);
+        let induced: f64 = thrust_n.iter().map(|t| t.max(0.0).powf(1.5)).sum();
+        induced * per_thrust + self.avionics_power_w
+    }
 }
 
 #[cfg(test)]
@@ -140,6 +169,18 @@ mod tests {
             assert!(tw > 1.8 && tw < 2.4, "{name}: thrust/weight {tw}");
         }
         assert!(Airframe::preset("bumblebee").is_none());
+    }
+
+    #[test]
+    fn hover_endurance_is_realistic() {
+        for (a, minutes) in [
+            (Airframe::crazyflie(), 6.0..10.0),
+            (Airframe::iris(), 15.0..25.0),
+        ] {
+            let hover = a.weight_n(9.80665) / 4.0;
+            let endurance_min = a.battery_capacity_wh / a.power_w([hover; 4]) * 60.0;
+            assert!(minutes.contains(&endurance_min), "{endurance_min} min");
+        }
     }
 
     #[test]

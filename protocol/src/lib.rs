@@ -11,6 +11,7 @@
 //! The tick protocol itself is written down in `docs/protocol.md`.
 
 pub mod airframe;
+pub mod control;
 pub mod frames;
 pub mod ipc;
 pub mod lockstep;

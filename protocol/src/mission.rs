@@ -49,6 +49,10 @@ pub struct Mission {
     pub gravity_m_s2: f64,
     /// The radio channels.
     pub radio: RadioParams,
+    /// Terrain, obstacles and what counts as a crash.
+    pub world: WorldSpec,
+    /// How injected faults act.
+    pub faults: FaultParams,
     /// The UAVs, in file order (their slot is their index here).
     pub agents: Vec<AgentSpec>,
     /// `[BaseStation]`: a logical agent without a body; its slot follows the UAVs'.
@@ -136,6 +140,8 @@ impl BaseStationSpec {
             model: BASE_STATION_MODEL.to_string(),
             airframe: Airframe::default(),
             params: self.params.clone(),
+            fault_rates: FaultRates::default(),
+            scheduled_faults: Vec::new(),
         }
     }
 }
@@ -164,6 +170,128 @@ pub struct AgentSpec {
     pub airframe: Airframe,
     /// Behaviour parameters (`[Behaviour]` defaults overridden per agent).
     pub params: BTreeMap<String, ParamValue>,
+    /// Random fault rates (per hour of flight), `[Global]` overridden per agent.
+    pub fault_rates: FaultRates,
+    /// Faults at fixed times.
+    pub scheduled_faults: Vec<ScheduledFault>,
+}
+
+/// The world's static geometry and the crash rules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorldSpec {
+    /// Terrain OBJ (resolved path); `None` for a flat ground at z = 0.
+    pub terrain: Option<String>,
+    /// Static obstacles.
+    pub obstacles: Vec<ObstacleSpec>,
+    /// A UAV that touches terrain or an obstacle faster than this dies, m/s.
+    pub crash_speed_m_s: f64,
+    /// A UAV that touches terrain or an obstacle tilted beyond this dies, degrees.
+    pub crash_tilt_deg: f64,
+}
+
+impl Default for WorldSpec {
+    /// Flat ground, no obstacles, crashes above 2 m/s or 60°.
+    fn default() -> Self {
+        Self {
+            terrain: None,
+            obstacles: Vec::new(),
+            crash_speed_m_s: 2.0,
+            crash_tilt_deg: 60.0,
+        }
+    }
+}
+
+/// A static obstacle from an OBJ model (coordinates in metres, z up).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleSpec {
+    /// `i\` index of `[Obstacles]`.
+    pub id: u32,
+    /// The OBJ file, resolved.
+    pub model: String,
+    /// Where the model's origin goes (x east, y north, z up), m.
+    pub position_m: [f64; 3],
+    /// Rotation about z, degrees clockwise from north (0 keeps the model as it is).
+    pub heading_deg: f64,
+    /// Uniform scale of the model.
+    pub scale: f64,
+}
+
+/// Kinds of injected fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultKind {
+    /// One motor gives no thrust from then on.
+    Propeller,
+    /// The battery drains `batteryDrainFactor` times faster from then on.
+    Battery,
+    /// The agent's process is killed (SIGKILL), as a bug would.
+    Software,
+}
+
+impl FaultKind {
+    /// Every kind, in the order the world draws them.
+    pub const ALL: [FaultKind; 3] = [
+        FaultKind::Propeller,
+        FaultKind::Battery,
+        FaultKind::Software,
+    ];
+
+    /// The name used in mission files and results.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Propeller => "propeller",
+            Self::Battery => "battery",
+            Self::Software => "software",
+        }
+    }
+}
+
+/// Random fault rates, events per hour of flight (time alive and off the ground).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FaultRates {
+    /// Propeller failures per hour.
+    pub propeller_per_h: f64,
+    /// Battery drain faults per hour.
+    pub battery_per_h: f64,
+    /// Software crashes per hour.
+    pub software_per_h: f64,
+}
+
+impl FaultRates {
+    /// The rate of `kind`, per hour.
+    pub fn of(&self, kind: FaultKind) -> f64 {
+        match kind {
+            FaultKind::Propeller => self.propeller_per_h,
+            FaultKind::Battery => self.battery_per_h,
+            FaultKind::Software => self.software_per_h,
+        }
+    }
+}
+
+/// A fault at a fixed simulated time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScheduledFault {
+    /// What fails.
+    pub kind: FaultKind,
+    /// When, s.
+    pub at_s: f64,
+    /// For a propeller fault, which motor (0..3); `None` lets the world's stream choose.
+    pub motor: Option<u8>,
+}
+
+/// How faults act, once injected.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FaultParams {
+    /// How many times faster a battery with a drain fault empties.
+    pub battery_drain_factor: f64,
+}
+
+impl Default for FaultParams {
+    fn default() -> Self {
+        Self {
+            battery_drain_factor: 10.0,
+        }
+    }
 }
 
 /// A rectangle to explore.

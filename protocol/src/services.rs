@@ -76,6 +76,16 @@ impl RunNamespace {
         self.service("agents/done")
     }
 
+    /// Request-response JSON bytes: the control channel (`crate::control`).
+    pub fn control(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("control")
+    }
+
+    /// Event: a control client announces a request (a paused world blocks on it).
+    pub fn control_wake(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("control/wake")
+    }
+
     /// Event: the world wakes the radio once `state(n)` is published.
     pub fn radio_tick_event(&self) -> Result<ServiceName, NamespaceError> {
         self.service("radio/tick")

@@ -14,6 +14,8 @@ pub enum RunPhase {
     Finished = 2,
     /// The world stops early (interrupted or failed); agents must exit.
     Aborted = 3,
+    /// Paused before this tick: nothing is computed until a resume or step. Agents wait.
+    Paused = 4,
 }
 
 impl RunPhase {
@@ -23,6 +25,7 @@ impl RunPhase {
             1 => Some(Self::Running),
             2 => Some(Self::Finished),
             3 => Some(Self::Aborted),
+            4 => Some(Self::Paused),
             _ => None,
         }
     }
@@ -39,6 +42,9 @@ pub enum AgentStatus {
     Crashed = 1,
     /// The agent missed the watchdog; the world killed it.
     Hung = 2,
+    /// The UAV died in the world (collision, terrain, a fault, a manual kill); its body is
+    /// gone and its process exits.
+    Dead = 3,
 }
 
 impl AgentStatus {
@@ -48,6 +54,7 @@ impl AgentStatus {
             0 => Some(Self::Alive),
             1 => Some(Self::Crashed),
             2 => Some(Self::Hung),
+            3 => Some(Self::Dead),
             _ => None,
         }
     }
@@ -58,6 +65,7 @@ impl AgentStatus {
             Self::Alive => "alive",
             Self::Crashed => "crashed",
             Self::Hung => "hung",
+            Self::Dead => "dead",
         }
     }
 }
@@ -84,7 +92,17 @@ pub struct StateHeader {
     pub reserved: u32,
 }
 
-/// One UAV in the world state, in mission order (the slot). 128 bytes.
+/// Bits of [`BodyState::faults`].
+pub mod fault_bits {
+    /// A motor gives no thrust.
+    pub const PROPELLER: u32 = 1;
+    /// The battery drains faster than it should.
+    pub const BATTERY_DRAIN: u32 = 2;
+    /// The battery is empty; the motors are stopped.
+    pub const BATTERY_EMPTY: u32 = 4;
+}
+
+/// One UAV in the world state, in mission order (the slot). 136 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[type_name("uavsim.BodyState.v1")]
 #[repr(C)]
@@ -105,6 +123,10 @@ pub struct BodyState {
     pub rate_in_body_rad_s: [f64; 3],
     /// Thrust each motor produces now (after the motor lag), N, in airframe motor order.
     pub motor_thrust_n: [f32; 4],
+    /// Battery charge left, 0..1.
+    pub battery_fraction: f32,
+    /// Active faults, [`fault_bits`].
+    pub faults: u32,
 }
 
 impl BodyState {
@@ -156,7 +178,8 @@ mod tests {
     fn layouts_match_the_protocol_document() {
         assert_eq!(core::mem::size_of::<StateHeader>(), 32);
         assert_eq!(core::mem::align_of::<StateHeader>(), 8);
-        assert_eq!(core::mem::size_of::<BodyState>(), 128);
+        assert_eq!(core::mem::size_of::<BodyState>(), 136);
+        assert_eq!(core::mem::offset_of!(BodyState, battery_fraction), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);
         assert_eq!(core::mem::size_of::<AgentCommand>(), 56);
         assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);

@@ -108,8 +108,10 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
             continue;
         };
         let header = *sample.user_header();
-        if RunPhase::from_wire(header.phase) != Some(RunPhase::Running) {
-            return Ok(());
+        match RunPhase::from_wire(header.phase) {
+            Some(RunPhase::Running) => {}
+            Some(RunPhase::Paused) => continue,
+            _ => return Ok(()),
         }
         if last_tick.is_some_and(|t| header.tick <= t) {
             continue;

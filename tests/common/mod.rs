@@ -44,13 +44,13 @@ impl Sandbox {
 
     /// `uavsim run FILE --out DIR --name NAME --quiet`, waited for (at most `limit_s`).
     pub fn run(&self, mission: &Path, out: &str, name: &str, limit_s: u64) -> Output {
-        let child = self.spawn_run(mission, out, name, &[]);
-        wait_output(child, limit_s)
+        wait_output(self.spawn_run(mission, out, name, &[]), limit_s)
     }
 
     /// Starts `uavsim run` without waiting.
-    pub fn spawn_run(&self, mission: &Path, out: &str, name: &str, extra: &[&str]) -> Child {
-        self.uavsim()
+    pub fn spawn_run(&self, mission: &Path, out: &str, name: &str, extra: &[&str]) -> Running {
+        let child = self
+            .uavsim()
             .arg("run")
             .arg(mission)
             .arg("--out")
@@ -60,7 +60,8 @@ impl Sandbox {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .unwrap()
+            .unwrap();
+        Running(Some(child))
     }
 
     pub fn out(&self, out: &str) -> PathBuf {
@@ -101,8 +102,35 @@ impl Drop for Sandbox {
     }
 }
 
-/// Waits for `child` at most `limit_s` seconds; kills it and fails the test after that.
-pub fn wait_output(mut child: Child, limit_s: u64) -> Output {
+/// A running `uavsim run`; killed when dropped, so that a failing test leaves no run behind
+/// (its agents follow the world).
+pub struct Running(Option<Child>);
+
+impl std::ops::Deref for Running {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        self.0.as_ref().expect("running")
+    }
+}
+
+impl std::ops::DerefMut for Running {
+    fn deref_mut(&mut self) -> &mut Child {
+        self.0.as_mut().expect("running")
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// Waits for `run` at most `limit_s` seconds; kills it and fails the test after that.
+pub fn wait_output(mut run: Running, limit_s: u64) -> Output {
+    let mut child = run.0.take().expect("running");
     let deadline = Instant::now() + Duration::from_secs(limit_s);
     loop {
         if child.try_wait().unwrap().is_some() {

@@ -1,11 +1,11 @@
 //! Prints the wall cost of one physics step for N hovering UAVs (no processes).
 use protocol::airframe::Airframe;
 use std::time::Instant;
-use world_proc::physics::{Physics, PhysicsParams};
+use world_proc::physics::{Geometry, Physics, PhysicsParams};
 
 fn main() {
     for n in [1usize, 4, 10, 50, 100] {
-        let mut p = Physics::new(PhysicsParams::default());
+        let mut p = Physics::new(PhysicsParams::default(), &Geometry::default());
         for i in 0..n {
             p.add_uav(
                 Airframe::crazyflie(),

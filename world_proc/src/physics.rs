@@ -1,13 +1,20 @@
-//! The rigid-body world: rapier, ENU (gravity along −z), a ground plane at z = 0, and one
-//! dynamic body per UAV whose motors push it every tick.
+//! The rigid-body world: rapier, ENU (gravity along −z), the ground (a flat slab at z = 0, or
+//! a terrain mesh), static obstacles, and one dynamic body per UAV whose motors push it every
+//! tick. Contacts are reported per step: UAV with UAV, and UAV with terrain or obstacle.
 
 use crate::quadrotor::{Motors, body_wrench};
 use glam::{DQuat, DVec3};
+use mission::obj::Mesh;
 use protocol::airframe::Airframe;
+use protocol::wire::fault_bits;
 use rapier3d_f64::prelude::*;
+use std::sync::Mutex;
 
 /// Half the side of the square ground slab around the origin, m (top face at z = 0).
 pub const GROUND_HALF_SIZE_M: f64 = 10_000.0;
+
+/// `user_data` of static colliders; a UAV's collider carries its slot + 1.
+const STATIC: u128 = 0;
 
 /// Parameters of the physical world.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +37,47 @@ impl Default for PhysicsParams {
     }
 }
 
+/// A mesh placed in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedMesh {
+    /// The mesh, in its own coordinates (m, z up).
+    pub mesh: Mesh,
+    /// Where its origin goes, m.
+    pub position_m: [f64; 3],
+    /// Rotation about z, rad (counter-clockwise).
+    pub yaw_rad: f64,
+    /// Uniform scale.
+    pub scale: f64,
+}
+
+/// The static world: terrain (or flat ground) and obstacles.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Geometry {
+    /// The terrain; `None` for a flat ground at z = 0.
+    pub terrain: Option<Mesh>,
+    /// Obstacles.
+    pub obstacles: Vec<PlacedMesh>,
+}
+
+/// A contact that began during a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Contact {
+    /// Two UAVs touched.
+    Uavs {
+        /// One slot.
+        a: usize,
+        /// The other.
+        b: usize,
+    },
+    /// A UAV touched the terrain or an obstacle.
+    Static {
+        /// The UAV's slot.
+        slot: usize,
+        /// Its speed just before the step, m/s.
+        speed_m_s: f64,
+    },
+}
+
 /// One UAV's physical state, as the world publishes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UavState {
@@ -43,6 +91,21 @@ pub struct UavState {
     pub rate_in_body_rad_s: DVec3,
     /// Thrust of each motor now, N.
     pub thrust_n: [f64; 4],
+    /// Battery charge left, 0..1.
+    pub battery_fraction: f64,
+    /// Active faults, [`fault_bits`].
+    pub faults: u32,
+}
+
+impl UavState {
+    /// Angle between the body's z axis and the world's, degrees.
+    pub fn tilt_deg(&self) -> f64 {
+        (self.world_from_body * DVec3::Z)
+            .z
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    }
 }
 
 struct Uav {
@@ -50,6 +113,59 @@ struct Uav {
     airframe: Airframe,
     motors: Motors,
     command: [f64; 4],
+    failed_motor: Option<usize>,
+    battery_wh: f64,
+    drain_factor: f64,
+    /// Static colliders it touches now.
+    touching_static: u32,
+}
+
+impl Uav {
+    fn faults(&self) -> u32 {
+        let mut bits = 0;
+        if self.failed_motor.is_some() {
+            bits |= fault_bits::PROPELLER;
+        }
+        if self.drain_factor > 1.0 {
+            bits |= fault_bits::BATTERY_DRAIN;
+        }
+        if self.battery_wh <= 0.0 {
+            bits |= fault_bits::BATTERY_EMPTY;
+        }
+        bits
+    }
+}
+
+/// Collects rapier's collision events of a step.
+#[derive(Default)]
+struct Collector {
+    events: Mutex<Vec<CollisionEvent>>,
+}
+
+impl EventHandler for Collector {
+    fn handle_collision_event(
+        &self,
+        _: &RigidBodySet,
+        _: &ColliderSet,
+        event: CollisionEvent,
+        _: Option<&ContactPair>,
+    ) {
+        if let Ok(mut events) = self.events.lock() {
+            events.push(event);
+        }
+    }
+
+    fn handle_contact_force_event(
+        &self,
+        _: f64,
+        _: &RigidBodySet,
+        _: &ColliderSet,
+        _: &ContactPair,
+        _: f64,
+    ) {
+    }
+
+    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
 }
 
 /// The physical world.
@@ -57,35 +173,103 @@ pub struct Physics {
     params: PhysicsParams,
     world: PhysicsWorld,
     uavs: Vec<Option<Uav>>,
+    collector: Collector,
+    contacts: Vec<Contact>,
+    speeds_m_s: Vec<f64>,
+}
+
+fn to_vertices(p: &PlacedMesh) -> Vec<Vector> {
+    let rotation = DQuat::from_rotation_z(p.yaw_rad);
+    let offset = DVec3::from_array(p.position_m);
+    p.mesh
+        .vertices
+        .iter()
+        .map(|v| offset + rotation * (DVec3::from_array(*v) * p.scale))
+        .collect()
 }
 
 impl Physics {
-    /// An empty world with a ground plane.
-    pub fn new(params: PhysicsParams) -> Self {
+    /// A world with `geometry`; flat ground when it has no terrain.
+    pub fn new(params: PhysicsParams, geometry: &Geometry) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -params.gravity_m_s2);
         world.integration_parameters.dt = params.dt_s;
         // Two solver substeps instead of rapier's four: at a 2.5 ms step resting and landing
         // contacts stay stable, and a flying UAV costs 15 % less.
         world.integration_parameters.num_solver_iterations = 2;
-        // A slab rather than a half-space: the half-space's bounding box overlaps every body,
-        // which makes the narrow phase test every flying UAV against the ground each step.
-        let ground = ColliderBuilder::cuboid(GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M, 1.0)
-            .translation(Vector::new(0.0, 0.0, -1.0))
-            .friction(params.friction);
-        world.insert_collider(ground, None);
+        let mut statics: Vec<ColliderBuilder> = Vec::new();
+        match &geometry.terrain {
+            Some(mesh) => {
+                let placed = PlacedMesh {
+                    mesh: mesh.clone(),
+                    position_m: [0.0; 3],
+                    yaw_rad: 0.0,
+                    scale: 1.0,
+                };
+                if let Ok(c) =
+                    ColliderBuilder::trimesh(to_vertices(&placed), mesh.triangles.clone())
+                {
+                    statics.push(c);
+                }
+            }
+            // A slab rather than a half-space: the half-space's bounding box overlaps every
+            // body, which makes the narrow phase test every flying UAV against the ground.
+            None => statics.push(
+                ColliderBuilder::cuboid(GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M, 1.0)
+                    .translation(Vector::new(0.0, 0.0, -1.0)),
+            ),
+        }
+        for obstacle in &geometry.obstacles {
+            if let Ok(c) =
+                ColliderBuilder::trimesh(to_vertices(obstacle), obstacle.mesh.triangles.clone())
+            {
+                statics.push(c);
+            }
+        }
+        for c in statics {
+            world.insert_collider(c.friction(params.friction).user_data(STATIC), None);
+        }
         Self {
             params,
             world,
             uavs: Vec::new(),
+            collector: Collector::default(),
+            contacts: Vec::new(),
+            speeds_m_s: Vec::new(),
         }
     }
 
-    /// Adds a UAV with its frame's bottom `frame_bottom_m` (x, y, height above ground) and yaw
-    /// `yaw_rad`; returns its slot.
+    /// Height of the terrain or obstacles under (x, y), m: the highest static surface.
+    pub fn ground_height_m(&self, x: f64, y: f64) -> f64 {
+        const FROM_M: f64 = 100_000.0;
+        let ray = Ray::new(Vector::new(x, y, FROM_M), Vector::new(0.0, 0.0, -1.0));
+        let mut best: Option<f64> = None;
+        for (_, collider) in self.world.colliders.iter() {
+            if collider.user_data != STATIC {
+                continue;
+            }
+            if let Some(toi) =
+                collider
+                    .shape()
+                    .cast_ray(collider.position(), &ray, 2.0 * FROM_M, true)
+            {
+                let z = FROM_M - toi;
+                best = Some(best.map_or(z, |b: f64| b.max(z)));
+            }
+        }
+        best.unwrap_or(0.0)
+    }
+
+    /// Adds a UAV with its frame's bottom `frame_bottom_m` (x, y, height above the ground or
+    /// terrain below) and yaw `yaw_rad`; returns its slot.
     pub fn add_uav(&mut self, airframe: Airframe, frame_bottom_m: [f64; 3], yaw_rad: f64) -> usize {
         let [hx, hy, hz] = airframe.frame_half_extents_m;
-        let centre = DVec3::new(frame_bottom_m[0], frame_bottom_m[1], frame_bottom_m[2] + hz);
+        let ground = self.ground_height_m(frame_bottom_m[0], frame_bottom_m[1]);
+        let centre = DVec3::new(
+            frame_bottom_m[0],
+            frame_bottom_m[1],
+            ground + frame_bottom_m[2] + hz,
+        );
         let mass = MassProperties::new(
             Vector::ZERO,
             airframe.mass_kg,
@@ -96,18 +280,26 @@ impl Physics {
             .additional_mass_properties(mass)
             .can_sleep(false)
             .build();
+        let slot = self.uavs.len();
         // The collider has no density: mass and inertia are the airframe's, not the box's.
         let frame = ColliderBuilder::cuboid(hx, hy, hz)
             .density(0.0)
-            .friction(self.params.friction);
+            .friction(self.params.friction)
+            .active_events(ActiveEvents::COLLISION_EVENTS)
+            .user_data(slot as u128 + 1);
         let (handle, _) = self.world.insert(body, frame);
         self.uavs.push(Some(Uav {
             body: handle,
             airframe,
             motors: Motors::default(),
             command: [0.0; 4],
+            failed_motor: None,
+            battery_wh: airframe.battery_capacity_wh,
+            drain_factor: 1.0,
+            touching_static: 0,
         }));
-        self.uavs.len() - 1
+        self.speeds_m_s.push(0.0);
+        slot
     }
 
     /// Sets the motor commands (0..1) that hold until the next call.
@@ -117,6 +309,37 @@ impl Physics {
         }
     }
 
+    /// Motor `motor` of `slot` gives no thrust from now on.
+    pub fn fail_motor(&mut self, slot: usize, motor: usize) {
+        if let Some(Some(uav)) = self.uavs.get_mut(slot) {
+            uav.failed_motor = Some(motor.min(3));
+            uav.motors.thrust_n[motor.min(3)] = 0.0;
+        }
+    }
+
+    /// The battery of `slot` drains `factor` times faster from now on.
+    pub fn set_drain_factor(&mut self, slot: usize, factor: f64) {
+        if let Some(Some(uav)) = self.uavs.get_mut(slot) {
+            uav.drain_factor = factor;
+        }
+    }
+
+    /// True when `slot` cannot fly: a motor failed or the battery is empty.
+    pub fn disabled(&self, slot: usize) -> bool {
+        self.uavs
+            .get(slot)
+            .and_then(Option::as_ref)
+            .is_some_and(|u| u.failed_motor.is_some() || u.battery_wh <= 0.0)
+    }
+
+    /// True when `slot` touches the terrain or an obstacle.
+    pub fn touching_static(&self, slot: usize) -> bool {
+        self.uavs
+            .get(slot)
+            .and_then(Option::as_ref)
+            .is_some_and(|u| u.touching_static > 0)
+    }
+
     /// Removes a UAV's body; its slot stays empty.
     pub fn remove_uav(&mut self, slot: usize) {
         if let Some(uav) = self.uavs.get_mut(slot).and_then(Option::take) {
@@ -124,14 +347,31 @@ impl Physics {
         }
     }
 
-    /// One step: motors, forces, rapier.
+    /// One step: battery, motors, forces, rapier; then the contacts that began, in
+    /// [`Physics::contacts`].
     pub fn step(&mut self) {
         let dt = self.params.dt_s;
-        for uav in self.uavs.iter_mut().flatten() {
+        for (slot, entry) in self.uavs.iter_mut().enumerate() {
+            let Some(uav) = entry else { continue };
             let Some(body) = self.world.bodies.get_mut(uav.body) else {
                 continue;
             };
-            uav.motors.update(uav.command, &uav.airframe, dt);
+            let mut command = uav.command;
+            if uav.battery_wh <= 0.0 {
+                command = [0.0; 4];
+            }
+            if let Some(m) = uav.failed_motor {
+                command[m] = 0.0;
+            }
+            uav.motors.update(command, &uav.airframe, dt);
+            if let Some(m) = uav.failed_motor {
+                uav.motors.thrust_n[m] = 0.0;
+            }
+            if uav.battery_wh > 0.0 {
+                let used_wh =
+                    uav.airframe.power_w(uav.motors.thrust_n) * uav.drain_factor * dt / 3600.0;
+                uav.battery_wh = (uav.battery_wh - used_wh).max(0.0);
+            }
             let world_from_body = *body.rotation();
             let rate_in_body = world_from_body.inverse() * body.angvel();
             let (force_in_body, torque_in_body) =
@@ -141,8 +381,47 @@ impl Physics {
             body.reset_torques(false);
             body.add_force(world_from_body * force_in_body + drag, true);
             body.add_torque(world_from_body * torque_in_body, true);
+            self.speeds_m_s[slot] = body.linvel().length();
         }
-        self.world.step();
+        self.world.step_with_events(&(), &self.collector);
+        self.contacts.clear();
+        let events = match self.collector.events.lock() {
+            Ok(mut events) => std::mem::take(&mut *events),
+            Err(_) => Vec::new(),
+        };
+        for event in events {
+            let data = |h: ColliderHandle| self.world.colliders.get(h).map(|c| c.user_data);
+            let (Some(a), Some(b)) = (data(event.collider1()), data(event.collider2())) else {
+                continue;
+            };
+            match (a, b, event.started()) {
+                (STATIC, STATIC, _) => {}
+                (STATIC, uav, started) | (uav, STATIC, started) => {
+                    let slot = (uav - 1) as usize;
+                    if let Some(Some(u)) = self.uavs.get_mut(slot) {
+                        if started {
+                            u.touching_static += 1;
+                            self.contacts.push(Contact::Static {
+                                slot,
+                                speed_m_s: self.speeds_m_s[slot],
+                            });
+                        } else {
+                            u.touching_static = u.touching_static.saturating_sub(1);
+                        }
+                    }
+                }
+                (a, b, true) => self.contacts.push(Contact::Uavs {
+                    a: (a - 1) as usize,
+                    b: (b - 1) as usize,
+                }),
+                _ => {}
+            }
+        }
+    }
+
+    /// The contacts that began during the last step.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
     }
 
     /// The state of the UAV in `slot`; `None` once removed.
@@ -156,6 +435,12 @@ impl Physics {
             vel_in_world_m_s: body.linvel(),
             rate_in_body_rad_s: world_from_body.inverse() * body.angvel(),
             thrust_n: uav.motors.thrust_n,
+            battery_fraction: if uav.airframe.battery_capacity_wh > 0.0 {
+                uav.battery_wh / uav.airframe.battery_capacity_wh
+            } else {
+                0.0
+            },
+            faults: uav.faults(),
         })
     }
 
@@ -166,104 +451,4 @@ impl Physics {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn world_with(airframe: Airframe, height_m: f64) -> (Physics, usize) {
-        let mut p = Physics::new(PhysicsParams::default());
-        let slot = p.add_uav(airframe, [0.0, 0.0, height_m], 0.0);
-        (p, slot)
-    }
-
-    #[test]
-    fn free_fall_matches_g() {
-        let a = Airframe::iris();
-        let (mut p, slot) = world_with(
-            Airframe {
-                linear_drag_n_per_m_s: 0.0,
-                ..a
-            },
-            100.0,
-        );
-        let z0 = p.uav_state(slot).unwrap().position_m.z;
-        let steps = 400; // 1 s
-        for _ in 0..steps {
-            p.step();
-        }
-        let s = p.uav_state(slot).unwrap();
-        let t = steps as f64 * protocol::TICK_S;
-        let g = PhysicsParams::default().gravity_m_s2;
-        assert!(
-            (s.vel_in_world_m_s.z + g * t).abs() < 1e-6,
-            "{}",
-            s.vel_in_world_m_s.z
-        );
-        // Semi-implicit Euler falls a little further than ½gt² (by g·t·dt/2).
-        let fallen = z0 - s.position_m.z;
-        assert!(
-            (fallen - 0.5 * g * t * t).abs() < g * t * protocol::TICK_S,
-            "{fallen}"
-        );
-    }
-
-    #[test]
-    fn hover_thrust_equals_weight() {
-        for a in [Airframe::crazyflie(), Airframe::iris()] {
-            let (mut p, slot) = world_with(a, 10.0);
-            let hover =
-                a.weight_n(PhysicsParams::default().gravity_m_s2) / 4.0 / a.max_thrust_per_motor_n;
-            // Let the motors spin up while holding the body, then release it.
-            p.uavs[slot].as_mut().unwrap().motors.thrust_n = [hover * a.max_thrust_per_motor_n; 4];
-            p.set_command(slot, [hover as f32; 4]);
-            let z0 = p.uav_state(slot).unwrap().position_m.z;
-            for _ in 0..400 {
-                p.step();
-            }
-            let s = p.uav_state(slot).unwrap();
-            // f32 commands leave a residual of about 1e-7 of the weight.
-            assert!(
-                s.vel_in_world_m_s.length() < 1e-5,
-                "{:?}",
-                s.vel_in_world_m_s
-            );
-            assert!((s.position_m.z - z0).abs() < 1e-5);
-            let total: f64 = s.thrust_n.iter().sum();
-            assert!((total - a.weight_n(9.80665)).abs() < 1e-6 * a.weight_n(9.80665));
-        }
-    }
-
-    #[test]
-    fn standing_on_the_ground_stays_put() {
-        let (mut p, slot) = world_with(Airframe::crazyflie(), 0.0);
-        for _ in 0..400 {
-            p.step();
-        }
-        let s = p.uav_state(slot).unwrap();
-        let hz = Airframe::crazyflie().frame_half_extents_m[2];
-        assert!((s.position_m.z - hz).abs() < 2e-3, "{}", s.position_m.z);
-        assert!(s.vel_in_world_m_s.length() < 1e-3);
-    }
-
-    #[test]
-    fn differential_thrust_rolls_the_right_way() {
-        let a = Airframe::crazyflie();
-        let (mut p, slot) = world_with(a, 10.0);
-        // Left motors (1, 2) stronger: the left side rises, a positive roll.
-        p.set_command(slot, [0.4, 0.6, 0.6, 0.4]);
-        for _ in 0..40 {
-            p.step();
-        }
-        let s = p.uav_state(slot).unwrap();
-        assert!(s.rate_in_body_rad_s.x > 0.0, "{:?}", s.rate_in_body_rad_s);
-        assert!(s.rate_in_body_rad_s.y.abs() < 1e-9);
-    }
-
-    #[test]
-    fn removed_uavs_leave_the_world() {
-        let (mut p, slot) = world_with(Airframe::crazyflie(), 1.0);
-        p.remove_uav(slot);
-        assert!(p.uav_state(slot).is_none());
-        p.step();
-        assert_eq!(p.slots(), 1);
-    }
-}
+mod tests;

@@ -41,7 +41,65 @@ pub fn area_corners(area: &Area) -> [(f64, f64); 4] {
     ]
 }
 
-/// Draws every track from above, with start and end marks; dead UAVs end in a cross.
+/// Outline from above of every obstacle: the convex hull of its vertices, m.
+pub fn obstacle_outlines(mission: &Mission) -> Vec<Vec<(f64, f64)>> {
+    mission
+        .world
+        .obstacles
+        .iter()
+        .filter_map(|o| {
+            let mesh = mission::obj::load(Path::new(&o.model)).ok()?;
+            let yaw = -o.heading_deg.to_radians();
+            let (s, c) = yaw.sin_cos();
+            let points: Vec<(f64, f64)> = mesh
+                .vertices
+                .iter()
+                .map(|v| {
+                    let (x, y) = (v[0] * o.scale, v[1] * o.scale);
+                    (
+                        o.position_m[0] + c * x - s * y,
+                        o.position_m[1] + s * x + c * y,
+                    )
+                })
+                .collect();
+            Some(convex_hull(points))
+        })
+        .collect()
+}
+
+/// Andrew's monotone chain.
+fn convex_hull(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(points.len() * 2);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], *p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Draws every track from above, with start and end marks; dead UAVs end in a cross with
+/// their cause beside it.
 pub fn trajectories(
     path: &Path,
     mission: &Mission,
@@ -64,6 +122,11 @@ pub fn trajectories(
             xs.push(x);
             ys.push(y);
         }
+    }
+    let obstacles = obstacle_outlines(mission);
+    for (x, y) in obstacles.iter().flatten() {
+        xs.push(*x);
+        ys.push(*y);
     }
     let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -116,7 +179,27 @@ pub fn trajectories(
             .map_err(|x| e(&x))?;
     }
 
+    for outline in &obstacles {
+        let mut closed = outline.clone();
+        if let Some(first) = outline.first() {
+            closed.push(*first);
+        }
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline.clone(),
+                RGBColor(110, 110, 110).mix(0.45),
+            )))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                closed,
+                RGBColor(70, 70, 70).stroke_width(1),
+            )))
+            .map_err(|x| e(&x))?;
+    }
+
     let legend = mission.agents.len() <= 12;
+    let mut labels: Vec<(f64, f64)> = Vec::new();
     for (slot, agent) in mission.agents.iter().enumerate() {
         let color = Palette99::pick(slot).to_rgba();
         let track = &tracks[slot];
@@ -150,6 +233,24 @@ pub fn trajectories(
             chart
                 .draw_series(std::iter::once(Cross::new(end, 8, RED.stroke_width(3))))
                 .map_err(|x| e(&x))?;
+            if let Some(cause) = record.and_then(|r| r.cause) {
+                let label = format!("{} {}", agent.id, crate::results::cause_name(cause));
+                // Labels of deaths at one place (a collision) go one under the other.
+                let near = labels
+                    .iter()
+                    .filter(|(x, y)| (x - end.0).hypot(y - end.1) < span * 0.02)
+                    .count() as i32;
+                labels.push(end);
+                let text = EmptyElement::at(end)
+                    + Text::new(
+                        label,
+                        (10, -8 + 15 * near),
+                        ("sans-serif", 14).into_font().color(&RED),
+                    );
+                chart
+                    .draw_series(std::iter::once(text))
+                    .map_err(|x| e(&x))?;
+            }
         } else {
             chart
                 .draw_series(std::iter::once(Circle::new(end, 4, color.filled())))
@@ -159,6 +260,7 @@ pub fn trajectories(
     if legend {
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 15))

@@ -41,18 +41,78 @@ pub struct AgentRecord {
     pub id: u32,
     /// Final status.
     pub status: AgentStatus,
-    /// Why it left the run, in words; `None` while alive.
-    pub cause: Option<String>,
+    /// Why it left the run: `collision`, `terrain`, `propeller`, `battery`, `software`,
+    /// `crashed`, `hung` or `manual`; `None` while alive.
+    pub cause: Option<DeathCause>,
+    /// The same in words.
+    pub cause_detail: Option<String>,
+    /// For a collision: the other UAV's id.
+    pub collided_with: Option<u32>,
     /// Tick at which it left the run.
     pub death_tick: Option<u64>,
     /// Simulated time at which it left the run, s.
     pub death_time_s: Option<f64>,
+    /// Where it was then, m.
+    pub death_position_m: Option<[f64; 3]>,
+    /// Faults injected into it, in order.
+    pub faults: Vec<FaultRecord>,
     /// Last known position of its centre, m.
     pub final_position_m: [f64; 3],
     /// Path length flown while alive, m.
     pub distance_flown_m: f64,
     /// Its radio counters; `None` when the mission runs without a radio.
     pub radio: Option<RadioCounters>,
+}
+
+/// Why an agent left the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeathCause {
+    /// It touched another UAV (both die).
+    Collision,
+    /// It hit the terrain or an obstacle too fast or too tilted.
+    Terrain,
+    /// A failed motor brought it down.
+    Propeller,
+    /// Its battery ran out.
+    Battery,
+    /// An injected software fault killed its process.
+    Software,
+    /// Its process exited or was killed.
+    Crashed,
+    /// It missed the watchdog and was killed.
+    Hung,
+    /// A kill request on the control channel.
+    Manual,
+}
+
+/// The name of a cause in results and replies.
+pub fn cause_name(cause: DeathCause) -> &'static str {
+    match cause {
+        DeathCause::Collision => "collision",
+        DeathCause::Terrain => "terrain",
+        DeathCause::Propeller => "propeller",
+        DeathCause::Battery => "battery",
+        DeathCause::Software => "software",
+        DeathCause::Crashed => "crashed",
+        DeathCause::Hung => "hung",
+        DeathCause::Manual => "manual",
+    }
+}
+
+/// A fault injected into an agent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultRecord {
+    /// What failed.
+    pub kind: protocol::mission::FaultKind,
+    /// When.
+    pub tick: u64,
+    /// When, s.
+    pub time_s: f64,
+    /// For a propeller: which motor.
+    pub motor: Option<u8>,
+    /// `scheduled` (mission file) or `random` (a rate).
+    pub origin: &'static str,
 }
 
 /// How a run ended.
@@ -180,8 +240,7 @@ pub struct Recorder {
 }
 
 /// Header of `trajectories.csv`.
-pub const TRAJECTORY_HEADER: &str =
-    "time_s,agent_id,status,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,roll_deg,pitch_deg,heading_deg\n";
+pub const TRAJECTORY_HEADER: &str = "time_s,agent_id,status,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,roll_deg,pitch_deg,heading_deg,battery\n";
 
 impl Recorder {
     /// A recorder for `agents` UAVs writing a row every `interval_ticks`.
@@ -216,7 +275,7 @@ impl Recorder {
         // Writing to a String cannot fail.
         let _ = writeln!(
             self.csv,
-            "{},{id},{},{},{},{},{},{},{},{},{},{}",
+            "{},{id},{},{},{},{},{},{},{},{},{},{},{}",
             fixed(protocol::sim_time_s(tick), 4),
             status.as_str(),
             fixed(p.x, 4),
@@ -228,6 +287,7 @@ impl Recorder {
             fixed(roll.to_degrees(), 2),
             fixed(pitch.to_degrees(), 2),
             fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
+            fixed(s.battery_fraction, 4),
         );
         self.tracks[slot].push((p.x, p.y));
     }
@@ -248,6 +308,7 @@ pub const TRAFFIC_HEADER: &str = "time_s,sent,delivered,lost_out_of_range,lost_l
 refused_over_size,refused_over_rate,rejected_malformed_uplink,received,received_malformed\n";
 
 /// Records the radio's totals over time.
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrafficRecorder {
     csv: String,
     last: Option<u64>,

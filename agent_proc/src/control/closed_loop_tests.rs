@@ -4,7 +4,7 @@ use super::*;
 use glam::DVec3;
 use protocol::TICK_S;
 use protocol::airframe::Airframe;
-use world_proc::physics::{Physics, PhysicsParams};
+use world_proc::physics::{Geometry, Physics, PhysicsParams};
 
 struct Flight {
     physics: Physics,
@@ -15,7 +15,7 @@ struct Flight {
 impl Flight {
     /// A UAV hovering at `altitude_m` (already spun up and settled there).
     fn hovering(airframe: Airframe, altitude_m: f64) -> Self {
-        let mut physics = Physics::new(PhysicsParams::default());
+        let mut physics = Physics::new(PhysicsParams::default(), &Geometry::default());
         let slot = physics.add_uav(airframe, [0.0, 0.0, 0.0], 0.0);
         let controller = FlightController::new(ControllerParams::default(), airframe, 9.80665);
         let mut flight = Self {

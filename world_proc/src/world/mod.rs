@@ -1,28 +1,37 @@
 //! The world's main loop, in the step order of `docs/protocol.md`:
 //!
-//! 1. publish `state(n)` (every body, status, tick, time) and wake the radio;
+//! 1. publish `state(n)` (every body, status, tick, time);
 //! 2. the radio delivers every frame due at tick n into the inboxes and signals done;
 //! 3. wake the agents and wait until every live agent's command for tick n has arrived, or
 //!    the watchdog;
-//! 4. apply the motor commands, step physics by 2.5 ms: tick n + 1.
+//! 4. apply the motor commands, step physics by 2.5 ms, and judge the contacts: tick n + 1.
 //!
-//! An agent whose process exits is marked `crashed`, one that misses the watchdog is killed
-//! and marked `hung`; either leaves the barrier and its body leaves the world. The radio has
-//! no stand-in: if it dies or hangs, the run stops with results up to that tick.
+//! Between ticks the world answers the control channel, injects faults that are due, and
+//! keeps the pace. An agent whose process exits is marked `crashed`, one that misses the
+//! watchdog is killed and marked `hung`; either leaves the barrier and its body leaves the
+//! world. The radio has no stand-in: if it dies or hangs, the run stops with results up to
+//! that tick.
 
-use crate::physics::{Physics, PhysicsParams, UavState};
+mod control;
+mod deaths;
+mod report;
+
+use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{
-    self, AgentRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing, TrafficRecorder,
+    DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
+    TrafficRecorder,
 };
 use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
+use protocol::control::ControlServer;
 use protocol::frames::yaw_from_heading_deg;
 use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
-use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch};
+use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch, ScheduledFault};
 use protocol::radio::RadioCounters;
 use protocol::radio_link::WorldRadioLink;
+use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::wire::{
     AgentCommand, AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader,
@@ -34,6 +43,8 @@ use std::time::Instant;
 
 /// How long the world waits on agents before it looks for exited processes.
 const REAP_SLICE: Duration = Duration::from_millis(10);
+/// How long a paused world waits for a request before it looks at its children.
+const PAUSE_SLICE: Duration = Duration::from_millis(100);
 /// How long agents have to exit on their own once the run is over.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
 /// The tick of the radio's stats sample that says it is connected.
@@ -55,6 +66,8 @@ pub struct WorldOptions {
     pub bare: bool,
     /// Progress on stderr.
     pub progress: ProgressMode,
+    /// Simulated seconds per wall second; 0 runs as fast as possible.
+    pub pace: f64,
 }
 
 /// What a finished run reports.
@@ -87,6 +100,14 @@ pub enum WorldError {
     /// Publishing or collecting failed.
     #[error(transparent)]
     Transfer(#[from] protocol::lockstep::TransferError),
+    /// A terrain or obstacle model could not be loaded.
+    #[error("cannot load {path}: {source}")]
+    Model {
+        /// The OBJ file.
+        path: String,
+        /// Why.
+        source: mission::obj::ObjError,
+    },
     /// A process could not be started; nothing was run.
     #[error(transparent)]
     Spawn(#[from] SpawnError),
@@ -95,14 +116,29 @@ pub enum WorldError {
     Results(#[from] ResultsError),
 }
 
+/// How and when an agent left the run.
+#[derive(Debug, Clone, PartialEq)]
+struct Death {
+    cause: DeathCause,
+    detail: String,
+    tick: u64,
+    position_m: [f64; 3],
+    other: Option<u32>,
+}
+
 /// The world's view of one agent process.
 struct Slot {
     id: u32,
     role: AgentRole,
     status: AgentStatus,
-    cause: Option<String>,
-    death_tick: Option<u64>,
+    death: Option<Death>,
     answered: bool,
+    faults: Vec<FaultRecord>,
+    /// Time alive and off the ground, s.
+    flight_s: f64,
+    /// Flight time at which each random fault kind strikes (infinite for a zero rate), s.
+    random_at_s: [f64; 3],
+    scheduled: Vec<ScheduledFault>,
 }
 
 /// The radio process and the world's end of its services.
@@ -114,7 +150,7 @@ struct RadioProc {
     uplink_pending: bool,
     /// The next tick with frames due, as the radio last said.
     next_due_tick: u64,
-    /// Ticks the radio was woken for, and ticks it was left asleep (nothing to route or deliver).
+    /// Ticks the radio was woken for, and ticks it was left asleep.
     steps: (u64, u64),
     counters: Vec<RadioCounters>,
     traffic: TrafficRecorder,
@@ -128,14 +164,27 @@ enum Step {
     Failed(String),
 }
 
+/// Pause, step budget and pacing, all set through the control channel.
+struct Clock {
+    paused: bool,
+    /// Ticks left before pausing again, after a `step` request.
+    step_budget: Option<u64>,
+    pace: f64,
+    /// Wall time and tick the pace counts from (reset on every change).
+    anchor: Option<(Instant, u64)>,
+}
+
 struct World<'a> {
     mission: &'a Mission,
     opts: &'a WorldOptions,
     config: iceoryx2::config::Config,
     link: WorldLink,
     radio: Option<RadioProc>,
+    control: Option<ControlServer>,
+    clock: Clock,
     physics: Physics,
     supervisor: Supervisor,
+    rng: Rng,
     /// UAVs by slot, then the base station.
     slots: Vec<Slot>,
     uav_count: usize,
@@ -146,10 +195,39 @@ struct World<'a> {
     cost: TickCost,
 }
 
+/// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
+type Flight = (RunEnd, Option<String>, u64, f64, f64);
+
+/// Loads the terrain and obstacles of the mission.
+fn geometry(mission: &Mission) -> Result<Geometry, WorldError> {
+    let load = |path: &str| {
+        mission::obj::load(std::path::Path::new(path)).map_err(|source| WorldError::Model {
+            path: path.to_string(),
+            source,
+        })
+    };
+    let terrain = match &mission.world.terrain {
+        Some(path) => Some(load(path)?),
+        None => None,
+    };
+    let mut obstacles = Vec::new();
+    for o in &mission.world.obstacles {
+        obstacles.push(PlacedMesh {
+            mesh: load(&o.model)?,
+            position_m: o.position_m,
+            // A heading turns the model clockwise seen from above.
+            yaw_rad: -o.heading_deg.to_radians(),
+            scale: o.scale,
+        });
+    }
+    Ok(Geometry { terrain, obstacles })
+}
+
 /// Runs `mission` to its end (or to an interruption or failure) and writes the results.
 pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldError> {
     let started = Instant::now();
     signals::install_termination_handlers().map_err(WorldError::Signals)?;
+    let geometry = geometry(mission)?;
     let config = ipc::config(&opts.ipc_prefix)?;
     let stale = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
     report_stale(&stale);
@@ -161,16 +239,20 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         bodies: uav_count,
     };
     let link = WorldLink::create(&node, &ns, sizes)?;
+    let control = ControlServer::create(&node, &ns)?;
     let radio_link = if mission.radio.enabled {
         Some(WorldRadioLink::create(&node, &ns, sizes)?)
     } else {
         None
     };
 
-    let mut physics = Physics::new(PhysicsParams {
-        gravity_m_s2: mission.gravity_m_s2,
-        ..Default::default()
-    });
+    let mut physics = Physics::new(
+        PhysicsParams {
+            gravity_m_s2: mission.gravity_m_s2,
+            ..Default::default()
+        },
+        &geometry,
+    );
     for agent in &mission.agents {
         physics.add_uav(
             agent.airframe,
@@ -178,11 +260,25 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
             yaw_from_heading_deg(agent.initial_heading_deg),
         );
     }
-    let mut slots: Vec<Slot> = mission
-        .agents
-        .iter()
-        .map(|a| Slot::new(a.id, AgentRole::Uav))
-        .collect();
+    // Random faults: three draws per UAV, in slot order, whatever the rates, so that one
+    // agent's rates never shift another's draws.
+    let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
+    let mut slots: Vec<Slot> = Vec::with_capacity(sizes.agents);
+    for agent in &mission.agents {
+        let mut random_at_s = [f64::INFINITY; 3];
+        for (k, kind) in protocol::mission::FaultKind::ALL.iter().enumerate() {
+            let u = rng.uniform();
+            let per_s = agent.fault_rates.of(*kind) / 3600.0;
+            if per_s > 0.0 {
+                random_at_s[k] = -(1.0 - u).ln() / per_s;
+            }
+        }
+        slots.push(Slot {
+            random_at_s,
+            scheduled: agent.scheduled_faults.clone(),
+            ..Slot::new(agent.id, AgentRole::Uav)
+        });
+    }
     if let Some(base) = &mission.base_station {
         slots.push(Slot::new(base.id, AgentRole::BaseStation));
     }
@@ -193,8 +289,16 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         config,
         link,
         radio: None,
+        control: Some(control),
+        clock: Clock {
+            paused: !mission.auto_start,
+            step_budget: None,
+            pace: opts.pace,
+            anchor: None,
+        },
         physics,
         supervisor: Supervisor::new(),
+        rng,
         slots,
         uav_count,
         bodies: vec![BodyState::default(); uav_count],
@@ -209,104 +313,15 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     // Whatever happened, every process goes and what they left is cleaned.
     world.supervisor.stop_all(EXIT_GRACE);
     ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
-    let (end, failure, ticks, startup_s, wall_s) = outcome?;
-    let World {
-        recorder,
-        slots,
-        bodies,
-        link,
-        radio,
-        cost,
-        supervisor,
-        ..
-    } = world;
-    let radio_proc = radio.as_ref().map(|r| r.proc);
-    let radio_steps = radio.as_ref().map(|r| r.steps);
-    // Ports go before their node.
-    let (counters, traffic) = match radio {
-        Some(r) => (Some(r.counters), Some(r.traffic)),
-        None => (None, None),
-    };
-    drop(link);
+    let flight = outcome?;
+    let report = world.report(flight);
+    drop(world);
     drop(node);
-
-    let record = |slot: usize, s: &Slot| AgentRecord {
-        id: s.id,
-        status: s.status,
-        cause: s.cause.clone(),
-        death_tick: s.death_tick,
-        death_time_s: s.death_tick.map(sim_time_s),
-        final_position_m: match s.role {
-            AgentRole::Uav => results::rounded(glam::DVec3::from_array(bodies[slot].position_m)),
-            AgentRole::BaseStation => mission
-                .base_station
-                .as_ref()
-                .map_or([0.0; 3], |b| b.position_m),
-        },
-        distance_flown_m: if s.role == AgentRole::Uav {
-            recorder.distance_m(slot)
-        } else {
-            0.0
-        },
-        radio: counters.as_ref().and_then(|c| c.get(slot).copied()),
-    };
-    let agents: Vec<AgentRecord> = slots
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.role == AgentRole::Uav)
-        .map(|(slot, s)| record(slot, s))
-        .collect();
-    let base_station = slots
-        .iter()
-        .enumerate()
-        .find(|(_, s)| s.role == AgentRole::BaseStation)
-        .map(|(slot, s)| record(slot, s));
-    let summary = Summary {
-        mission: mission.source.clone(),
-        mission_type: mission.mission_type.clone(),
-        seed: mission.seed,
-        end,
-        ticks,
-        sim_time_s: sim_time_s(ticks),
-        failure,
-        agents_alive: agents
-            .iter()
-            .filter(|a| a.status == AgentStatus::Alive)
-            .count(),
-        agents,
-        base_station,
-        radio_totals: counters.as_ref().map(|c| results::totals(c)),
-    };
-    let world_rss = peak_rss_bytes();
-    let agent_rss = (0..slots.len())
-        .map(|s| supervisor.peak_rss_bytes(s))
-        .max()
-        .unwrap_or(0);
-    let radio_rss = radio_proc.map_or(0, |p| supervisor.peak_rss_bytes(p));
-    let timing = Timing {
-        startup_s,
-        wall_s,
-        ticks,
-        per_tick_us: if ticks > 0 {
-            wall_s * 1e6 / ticks as f64
-        } else {
-            0.0
-        },
-        real_time_factor: if wall_s > 0.0 {
-            sim_time_s(ticks) / wall_s
-        } else {
-            0.0
-        },
-        per_tick_breakdown_us: cost.per_tick(ticks),
-        world_peak_rss_bytes: world_rss,
-        agent_peak_rss_bytes: agent_rss,
-        radio_peak_rss_bytes: radio_rss,
-        radio_ticks_woken: radio_steps.map_or(0, |s| s.0),
-        radio_ticks_asleep: radio_steps.map_or(0, |s| s.1),
-    };
     if let Some(dir) = &opts.out_dir {
-        results::write_all(dir, mission, &summary, &recorder, traffic.as_ref(), &timing)?;
+        let (summary, timing, recorder, traffic) = &report;
+        crate::results::write_all(dir, mission, summary, recorder, traffic.as_ref(), timing)?;
     }
+    let (summary, timing, _, _) = report;
     Ok(RunReport { summary, timing })
 }
 
@@ -326,36 +341,25 @@ fn report_stale(stale: &CleanupReport) {
     }
 }
 
-/// Peak resident memory of this process, bytes.
-fn peak_rss_bytes() -> u64 {
-    // SAFETY: getrusage fills the zeroed struct it is given.
-    let mut usage: libc::rusage = unsafe { core::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } == 0 {
-        (usage.ru_maxrss.max(0) as u64) * 1024
-    } else {
-        0
-    }
-}
-
 impl Slot {
     fn new(id: u32, role: AgentRole) -> Self {
         Self {
             id,
             role,
             status: AgentStatus::Alive,
-            cause: None,
-            death_tick: None,
+            death: None,
             answered: false,
+            faults: Vec::new(),
+            flight_s: 0.0,
+            random_at_s: [f64::INFINITY; 3],
+            scheduled: Vec::new(),
         }
     }
 }
 
-/// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
-type Flight = (RunEnd, Option<String>, u64, f64, f64);
-
 impl World<'_> {
-    /// Starts the radio (when the mission has one), then every agent. Agents get the slots
-    /// 0..N of the supervisor, in mission order, the base station N, the radio last.
+    /// Starts every agent, then the radio (when the mission has one). Agents get the indices
+    /// 0..N of the supervisor in mission order, the base station N, the radio last.
     fn spawn(&mut self, radio_link: Option<WorldRadioLink>) -> Result<(), WorldError> {
         let mission = self.mission;
         let base_station_id = mission.base_station.as_ref().map(|b| b.id);
@@ -434,10 +438,31 @@ impl World<'_> {
             Step::Interrupted => interrupted = true,
             Step::Failed(why) => failure = Some(why),
         }
+        if self.clock.paused && !interrupted && failure.is_none() {
+            eprintln!(
+                "uavsim: run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
+                self.opts.run_name, self.opts.run_name
+            );
+        }
         let loop_started = Instant::now();
         let startup_s = (loop_started - started).as_secs_f64();
         let mut tick = 0u64;
+        let mut paused_at: Option<u64> = None;
         let end = loop {
+            let stopping = interrupted || failure.is_some();
+            if !stopping {
+                self.serve_control(tick)?;
+                if self.clock.paused && tick < total_ticks {
+                    match self.pause(tick, &mut paused_at)? {
+                        Step::Complete => continue,
+                        Step::Interrupted => interrupted = true,
+                        Step::Failed(why) => failure = Some(why),
+                    }
+                    continue;
+                }
+                paused_at = None;
+                self.inject_faults(tick);
+            }
             self.refresh_bodies();
             let stopping = interrupted || failure.is_some();
             if self.recorder.due(tick) || tick == total_ticks || stopping {
@@ -499,10 +524,15 @@ impl World<'_> {
             }
             if !self.opts.bare {
                 self.physics.step();
+                self.judge_contacts(tick + 1);
             }
             self.cost.physics_us += t_physics.elapsed().as_secs_f64() * 1e6;
             tick += 1;
+            self.after_tick(tick);
             progress.update(tick, self.alive_uavs(), self.uav_count);
+            if let Step::Failed(why) = self.keep_pace(tick)? {
+                failure = Some(why);
+            }
         };
         progress.finish();
         if let Some(why) = &failure {
@@ -618,7 +648,14 @@ impl World<'_> {
                 let cause = format!("did not connect within the start-up timeout of {timeout} s");
                 for slot in waiting {
                     self.supervisor.kill(slot);
-                    self.mark_dead(slot, AgentStatus::Hung, cause.clone(), 0);
+                    self.mark_dead(
+                        slot,
+                        AgentStatus::Hung,
+                        DeathCause::Hung,
+                        cause.clone(),
+                        0,
+                        None,
+                    );
                 }
                 return Ok(Step::Complete);
             }
@@ -740,7 +777,14 @@ impl World<'_> {
                 for slot in 0..self.slots.len() {
                     if !self.slots[slot].answered {
                         self.supervisor.kill(slot);
-                        self.mark_dead(slot, AgentStatus::Hung, cause.clone(), tick);
+                        self.mark_dead(
+                            slot,
+                            AgentStatus::Hung,
+                            DeathCause::Hung,
+                            cause.clone(),
+                            tick,
+                            None,
+                        );
                     }
                 }
                 return Ok(Step::Complete);
@@ -766,48 +810,17 @@ impl World<'_> {
                 continue;
             }
             self.slots[proc].answered = true;
+            let detail = format!("{context}{}", describe_exit(status));
             self.mark_dead(
                 proc,
                 AgentStatus::Crashed,
-                format!("{context}{}", describe_exit(status)),
+                DeathCause::Crashed,
+                detail,
                 tick,
+                None,
             );
         }
         failure
-    }
-
-    fn mark_dead(&mut self, slot: usize, status: AgentStatus, cause: String, tick: u64) {
-        let s = &mut self.slots[slot];
-        if s.status != AgentStatus::Alive {
-            return;
-        }
-        let what = match s.role {
-            AgentRole::Uav => "agent",
-            AgentRole::BaseStation => "base station",
-        };
-        eprintln!(
-            "uavsim: {what} {} {} at tick {tick}: {cause}",
-            s.id,
-            status.as_str()
-        );
-        s.status = status;
-        s.cause = Some(cause);
-        s.death_tick = Some(tick);
-        s.answered = true;
-        // It may have sent frames without living to say so in a command.
-        if let Some(radio) = self.radio.as_mut() {
-            radio.uplink_pending = true;
-        }
-        if s.role == AgentRole::Uav {
-            self.physics.remove_uav(slot);
-            let body = &mut self.bodies[slot];
-            body.status = status as u8;
-            body.vel_in_world_m_s = [0.0; 3];
-            body.rate_in_body_rad_s = [0.0; 3];
-            body.motor_thrust_n = [0.0; 4];
-        }
-        // The dead process's ports would otherwise stay registered until the run ends.
-        ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
     }
 }
 
@@ -825,4 +838,6 @@ fn write_body(body: &mut BodyState, s: &UavState) {
     body.vel_in_world_m_s = s.vel_in_world_m_s.to_array();
     body.rate_in_body_rad_s = s.rate_in_body_rad_s.to_array();
     body.motor_thrust_n = s.thrust_n.map(|t| t as f32);
+    body.battery_fraction = s.battery_fraction as f32;
+    body.faults = s.faults;
 }

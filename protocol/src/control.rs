@@ -1,0 +1,364 @@
+//! The control channel: requests to a running world (pause, resume, step, kill, pace, status,
+//! describe) and its replies, as JSON over iceoryx2 request-response, so that any tool — the
+//! CLI, a viewer, a script with iceoryx2's bindings — can drive a run.
+//!
+//! A request is one JSON object with a `command` field, for instance
+//! `{"command":"step","ticks":40}`; the reply is `{"ok":true,...}` or
+//! `{"ok":false,"error":"..."}`. After sending, a client notifies the `control/wake` event
+//! so that a paused world, which blocks, sees the request at once.
+
+use crate::lockstep::{CreateError, OpenError, TransferError, describe, wait_on};
+use crate::mission::Mission;
+use crate::services::RunNamespace;
+use core::time::Duration;
+use iceoryx2::port::client::Client;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, request_response};
+use serde::{Deserialize, Serialize};
+
+/// Largest request, bytes.
+pub const MAX_REQUEST_BYTES: usize = 4096;
+
+type ControlService = request_response::PortFactory<ipc::Service, [u8], (), [u8], ()>;
+type EventService = event::PortFactory<ipc::Service>;
+
+/// What a client asks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "command", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControlRequest {
+    /// Where the run is: tick, time, pause, pace, every agent's status.
+    Status,
+    /// Stop stepping before the next tick.
+    Pause,
+    /// Step again.
+    Resume,
+    /// Step exactly `ticks` ticks, then pause.
+    Step {
+        /// How many.
+        ticks: u64,
+    },
+    /// Kill the UAV (or the base station) with agent id `agent`: it dies with cause `manual`.
+    Kill {
+        /// Its agent id.
+        agent: u32,
+    },
+    /// Pacing: 0 as fast as possible, 1 real time, 4 four times real time.
+    Pace {
+        /// Simulated seconds per wall second; 0 for no pacing.
+        factor: f64,
+    },
+    /// The resolved mission, for late joiners such as a viewer.
+    Describe,
+}
+
+/// One agent in a status reply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentStatusEntry {
+    /// Agent id.
+    pub id: u32,
+    /// `alive`, `dead`, `crashed` or `hung`.
+    pub status: String,
+    /// Why it left the run, when it did.
+    pub cause: Option<String>,
+    /// True for the base station.
+    pub base_station: bool,
+}
+
+/// Where a run is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunStatus {
+    /// The run's name.
+    pub run: String,
+    /// The next tick to be stepped.
+    pub tick: u64,
+    /// Its simulated time, s.
+    pub sim_time_s: f64,
+    /// The mission's duration, s.
+    pub duration_s: f64,
+    /// True while paused.
+    pub paused: bool,
+    /// Pacing factor (0: as fast as possible).
+    pub pace: f64,
+    /// Every agent, UAVs in mission order, then the base station.
+    pub agents: Vec<AgentStatusEntry>,
+}
+
+/// A reply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControlReply {
+    /// True when the request was carried out.
+    pub ok: bool,
+    /// Why not, when `ok` is false.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// The run's status after the request (every successful reply has it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub status: Option<RunStatus>,
+    /// The mission, for `describe`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mission: Option<Box<Mission>>,
+}
+
+impl ControlReply {
+    /// A refusal.
+    pub fn error(message: impl Into<String>) -> Self {
+        Self {
+            ok: false,
+            error: Some(message.into()),
+            status: None,
+            mission: None,
+        }
+    }
+}
+
+/// Reads a request; the error says what is wrong with it, for the reply.
+pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
+    let request: ControlRequest =
+        serde_json::from_slice(bytes).map_err(|e| format!("malformed request: {e}"))?;
+    match &request {
+        ControlRequest::Pace { factor } if !(factor.is_finite() && *factor >= 0.0) => Err(format!(
+            "pace: expected a factor of at least 0, found {factor}"
+        )),
+        ControlRequest::Step { ticks: 0 } => Err("step: expected at least 1 tick".to_string()),
+        _ => Ok(request),
+    }
+}
+
+/// The world's end of the control channel.
+pub struct ControlServer {
+    server: Server<ipc::Service, [u8], (), [u8], ()>,
+    wake: Listener<ipc::Service>,
+    _services: (ControlService, EventService),
+}
+
+impl ControlServer {
+    /// Creates the run's control services.
+    pub fn create(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, CreateError> {
+        let name = ns.control()?;
+        let taken = |e: String| {
+            if e.contains("AlreadyExists") {
+                CreateError::RunNameTaken(ns.run_name().to_string())
+            } else {
+                CreateError::Service {
+                    service: name.to_string(),
+                    detail: e,
+                }
+            }
+        };
+        let service = node
+            .service_builder(&name)
+            .request_response::<[u8], [u8]>()
+            .max_servers(1)
+            .max_clients(8)
+            .max_active_requests_per_client(2)
+            .max_nodes(16)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true)
+            .create()
+            .map_err(|e| taken(describe(e)))?;
+        let wake_name = ns.control_wake()?;
+        let wake_service = node
+            .service_builder(&wake_name)
+            .event()
+            .event_id_max_value(0)
+            .max_notifiers(8)
+            .max_listeners(1)
+            .max_nodes(16)
+            .create()
+            .map_err(|e| taken(describe(e)))?;
+        let port = |e: String| CreateError::Port {
+            service: name.to_string(),
+            detail: e,
+        };
+        Ok(Self {
+            server: service
+                .server_builder()
+                .initial_max_slice_len(64 * 1024)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(|e| port(describe(e)))?,
+            wake: wake_service
+                .listener_builder()
+                .create()
+                .map_err(|e| port(describe(e)))?,
+            _services: (service, wake_service),
+        })
+    }
+
+    /// Answers every pending request with `handle` (bytes in, reply out). Never blocks.
+    pub fn serve(
+        &self,
+        mut handle: impl FnMut(&[u8]) -> ControlReply,
+    ) -> Result<usize, TransferError> {
+        let mut served = 0;
+        while let Some(request) = self.server.receive()? {
+            let reply = handle(request.payload());
+            let bytes = serde_json::to_vec(&reply).unwrap_or_else(|_| b"{\"ok\":false}".to_vec());
+            let response = request.loan_slice_uninit(bytes.len())?;
+            response.write_from_slice(&bytes).send()?;
+            served += 1;
+        }
+        Ok(served)
+    }
+
+    /// Blocks until a client announces a request, or `timeout`; true when woken.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
+        wait_on(&self.wake, timeout)
+    }
+}
+
+/// Errors of [`ControlClient::request`].
+#[derive(Debug, thiserror::Error)]
+pub enum RequestError {
+    /// The request could not be sent.
+    #[error("cannot send the request: {0}")]
+    Send(String),
+    /// No reply came in time (the world is gone, or stuck).
+    #[error("no reply within {0:?}")]
+    Timeout(Duration),
+    /// The reply is not a reply.
+    #[error("the reply is not valid: {0}")]
+    BadReply(String),
+}
+
+/// A tool's end of the control channel.
+pub struct ControlClient {
+    client: Client<ipc::Service, [u8], (), [u8], ()>,
+    wake: Notifier<ipc::Service>,
+    _services: (ControlService, EventService),
+}
+
+impl ControlClient {
+    /// Opens the control channel of the running run `ns`.
+    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
+        let name = ns.control()?;
+        let err = |e: String| OpenError::Service {
+            service: name.to_string(),
+            detail: e,
+        };
+        let service = node
+            .service_builder(&name)
+            .request_response::<[u8], [u8]>()
+            .open()
+            .map_err(|e| err(describe(e)))?;
+        let wake_service = node
+            .service_builder(&ns.control_wake()?)
+            .event()
+            .open()
+            .map_err(|e| err(describe(e)))?;
+        let port = |e: String| OpenError::Port {
+            service: name.to_string(),
+            detail: e,
+        };
+        Ok(Self {
+            client: service
+                .client_builder()
+                .initial_max_slice_len(MAX_REQUEST_BYTES)
+                .create()
+                .map_err(|e| port(describe(e)))?,
+            wake: wake_service
+                .notifier_builder()
+                .create()
+                .map_err(|e| port(describe(e)))?,
+            _services: (service, wake_service),
+        })
+    }
+
+    /// Sends raw request bytes and waits up to `timeout` for the reply.
+    pub fn request_bytes(
+        &self,
+        bytes: &[u8],
+        timeout: Duration,
+    ) -> Result<ControlReply, RequestError> {
+        let request = self
+            .client
+            .loan_slice_uninit(bytes.len())
+            .map_err(|e| RequestError::Send(describe(e)))?;
+        let pending = request
+            .write_from_slice(bytes)
+            .send()
+            .map_err(|e| RequestError::Send(describe(e)))?;
+        self.wake
+            .notify()
+            .map_err(|e| RequestError::Send(describe(e)))?;
+        let deadline = std::time::Instant::now() + timeout;
+        // A tool, not the simulation path: polling the reply every millisecond is fine.
+        loop {
+            if let Some(response) = pending
+                .receive()
+                .map_err(|e| RequestError::BadReply(describe(e)))?
+            {
+                return serde_json::from_slice(response.payload())
+                    .map_err(|e| RequestError::BadReply(e.to_string()));
+            }
+            if std::time::Instant::now() > deadline {
+                return Err(RequestError::Timeout(timeout));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Sends `request` and waits up to `timeout` for the reply.
+    pub fn request(
+        &self,
+        request: &ControlRequest,
+        timeout: Duration,
+    ) -> Result<ControlReply, RequestError> {
+        let bytes = serde_json::to_vec(request).map_err(|e| RequestError::Send(e.to_string()))?;
+        self.request_bytes(&bytes, timeout)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_read_and_refuse() {
+        assert_eq!(
+            parse_request(br#"{"command":"status"}"#),
+            Ok(ControlRequest::Status)
+        );
+        assert_eq!(
+            parse_request(br#"{"command":"step","ticks":40}"#),
+            Ok(ControlRequest::Step { ticks: 40 })
+        );
+        assert_eq!(
+            parse_request(br#"{"command":"kill","agent":3}"#),
+            Ok(ControlRequest::Kill { agent: 3 })
+        );
+        assert!(
+            parse_request(br#"{"command":"step","ticks":0}"#)
+                .unwrap_err()
+                .contains("at least 1 tick")
+        );
+        assert!(
+            parse_request(br#"{"command":"pace","factor":-1}"#)
+                .unwrap_err()
+                .contains("at least 0")
+        );
+        for garbage in [
+            &b"\xff\xfe"[..],
+            b"{}",
+            b"{\"command\":\"fly\"}",
+            b"[1,2]",
+            b"{\"command\":\"kill\"}",
+        ] {
+            assert!(
+                parse_request(garbage)
+                    .unwrap_err()
+                    .starts_with("malformed request"),
+                "{garbage:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn replies_are_json_objects() {
+        let r = serde_json::to_string(&ControlReply::error("no agent with id 7")).unwrap();
+        assert_eq!(r, r#"{"ok":false,"error":"no agent with id 7"}"#);
+    }
+}

@@ -1,0 +1,238 @@
+//! How agents leave the run: contacts judged after each step, faults injected before each
+//! tick, and the bookkeeping of a death.
+
+use super::{Death, World};
+use crate::physics::Contact;
+use crate::results::{DeathCause, FaultRecord};
+use protocol::mission::{AgentRole, FaultKind};
+use protocol::wire::AgentStatus;
+use protocol::{TICK_S, ipc, sim_time_s, ticks_in};
+
+impl World<'_> {
+    /// Marks `slot` as gone at `tick`: status, cause, where. A UAV's body leaves the world;
+    /// an agent still running sees its status and exits.
+    pub(super) fn mark_dead(
+        &mut self,
+        slot: usize,
+        status: AgentStatus,
+        cause: DeathCause,
+        detail: String,
+        tick: u64,
+        other: Option<u32>,
+    ) {
+        if self.slots[slot].status != AgentStatus::Alive {
+            return;
+        }
+        let position_m = match self.slots[slot].role {
+            AgentRole::Uav => self
+                .physics
+                .uav_state(slot)
+                .map_or(self.bodies[slot].position_m, |s| s.position_m.to_array()),
+            AgentRole::BaseStation => self
+                .mission
+                .base_station
+                .as_ref()
+                .map_or([0.0; 3], |b| b.position_m),
+        };
+        let s = &mut self.slots[slot];
+        let what = match s.role {
+            AgentRole::Uav => "agent",
+            AgentRole::BaseStation => "base station",
+        };
+        eprintln!(
+            "uavsim: {what} {} {} at tick {tick}: {detail}",
+            s.id,
+            status.as_str()
+        );
+        s.status = status;
+        s.death = Some(Death {
+            cause,
+            detail,
+            tick,
+            position_m,
+            other,
+        });
+        s.answered = true;
+        // It may have sent frames without living to say so in a command.
+        if let Some(radio) = self.radio.as_mut() {
+            radio.uplink_pending = true;
+        }
+        if s.role == AgentRole::Uav {
+            if let Some(state) = self.physics.uav_state(slot) {
+                super::write_body(&mut self.bodies[slot], &state);
+            }
+            self.physics.remove_uav(slot);
+            let body = &mut self.bodies[slot];
+            body.status = status as u8;
+            body.vel_in_world_m_s = [0.0; 3];
+            body.rate_in_body_rad_s = [0.0; 3];
+            body.motor_thrust_n = [0.0; 4];
+        }
+        // A dead process's ports would otherwise stay registered until the run ends.
+        if matches!(status, AgentStatus::Crashed | AgentStatus::Hung) {
+            ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
+        }
+    }
+
+    /// The cause of a UAV's fall: the fault that grounded it, or the terrain.
+    fn fall_cause(&self, slot: usize) -> DeathCause {
+        let faults = &self.slots[slot].faults;
+        if self.physics.disabled(slot) {
+            let battery_empty = self
+                .physics
+                .uav_state(slot)
+                .is_some_and(|s| s.faults & protocol::wire::fault_bits::BATTERY_EMPTY != 0);
+            if battery_empty {
+                return DeathCause::Battery;
+            }
+            if faults.iter().any(|f| f.kind == FaultKind::Propeller) {
+                return DeathCause::Propeller;
+            }
+        }
+        DeathCause::Terrain
+    }
+
+    /// After the step into `tick`: UAVs that touched die; so do those that hit the terrain
+    /// or an obstacle too fast, lie on it too tilted, or touch it unable to fly.
+    pub(super) fn judge_contacts(&mut self, tick: u64) {
+        let crash_speed = self.mission.world.crash_speed_m_s;
+        let crash_tilt = self.mission.world.crash_tilt_deg;
+        let contacts = self.physics.contacts().to_vec();
+        for contact in contacts {
+            match contact {
+                Contact::Uavs { a, b } => {
+                    let (ida, idb) = (self.slots[a].id, self.slots[b].id);
+                    for (me, other) in [(a, idb), (b, ida)] {
+                        let detail = format!("collided with agent {other}");
+                        self.mark_dead(
+                            me,
+                            AgentStatus::Dead,
+                            DeathCause::Collision,
+                            detail,
+                            tick,
+                            Some(other),
+                        );
+                    }
+                }
+                Contact::Static { slot, speed_m_s } if speed_m_s > crash_speed => {
+                    let cause = self.fall_cause(slot);
+                    let detail = format!(
+                        "hit the terrain or an obstacle at {speed_m_s:.2} m/s (crash speed {crash_speed} m/s)"
+                    );
+                    self.mark_dead(slot, AgentStatus::Dead, cause, detail, tick, None);
+                }
+                Contact::Static { .. } => {}
+            }
+        }
+        for slot in 0..self.uav_count {
+            if self.slots[slot].status != AgentStatus::Alive || !self.physics.touching_static(slot)
+            {
+                continue;
+            }
+            let Some(state) = self.physics.uav_state(slot) else {
+                continue;
+            };
+            let tilt = state.tilt_deg();
+            if tilt > crash_tilt {
+                let cause = self.fall_cause(slot);
+                let detail = format!(
+                    "lies on the terrain or an obstacle tilted {tilt:.0}° (crash tilt {crash_tilt}°)"
+                );
+                self.mark_dead(slot, AgentStatus::Dead, cause, detail, tick, None);
+            } else if self.physics.disabled(slot) {
+                let cause = self.fall_cause(slot);
+                let detail = match cause {
+                    DeathCause::Battery => "on the ground with an empty battery".to_string(),
+                    _ => "on the ground with a failed motor".to_string(),
+                };
+                self.mark_dead(slot, AgentStatus::Dead, cause, detail, tick, None);
+            }
+        }
+    }
+
+    /// Accounts flight time: alive and off the ground.
+    pub(super) fn after_tick(&mut self, _tick: u64) {
+        for slot in 0..self.uav_count {
+            if self.slots[slot].status == AgentStatus::Alive && !self.physics.touching_static(slot)
+            {
+                self.slots[slot].flight_s += TICK_S;
+            }
+        }
+    }
+
+    /// Before `tick` is published: every fault due, scheduled or drawn.
+    pub(super) fn inject_faults(&mut self, tick: u64) {
+        for slot in 0..self.uav_count {
+            if self.slots[slot].status != AgentStatus::Alive {
+                continue;
+            }
+            let due: Vec<(FaultKind, Option<u8>)> = self.slots[slot]
+                .scheduled
+                .iter()
+                .filter(|f| ticks_in(f.at_s) == tick)
+                .map(|f| (f.kind, f.motor))
+                .collect();
+            for (kind, motor) in due {
+                self.inject(slot, kind, motor, tick, "scheduled");
+            }
+            for (k, kind) in FaultKind::ALL.iter().enumerate() {
+                let s = &self.slots[slot];
+                if s.status == AgentStatus::Alive && s.flight_s >= s.random_at_s[k] {
+                    self.slots[slot].random_at_s[k] = f64::INFINITY;
+                    self.inject(slot, *kind, None, tick, "random");
+                }
+            }
+        }
+    }
+
+    fn inject(
+        &mut self,
+        slot: usize,
+        kind: FaultKind,
+        motor: Option<u8>,
+        tick: u64,
+        origin: &'static str,
+    ) {
+        if self.slots[slot].status != AgentStatus::Alive {
+            return;
+        }
+        let motor = match kind {
+            // The motor comes from the world's stream when the mission does not name one.
+            FaultKind::Propeller => Some(motor.unwrap_or((self.rng.next_u64() % 4) as u8)),
+            _ => None,
+        };
+        self.slots[slot].faults.push(FaultRecord {
+            kind,
+            tick,
+            time_s: sim_time_s(tick),
+            motor,
+            origin,
+        });
+        eprintln!(
+            "uavsim: fault {}{} injected into agent {} at tick {tick} ({origin})",
+            kind.as_str(),
+            motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
+            self.slots[slot].id
+        );
+        match kind {
+            FaultKind::Propeller => self.physics.fail_motor(slot, motor.unwrap_or(0) as usize),
+            FaultKind::Battery => self
+                .physics
+                .set_drain_factor(slot, self.mission.faults.battery_drain_factor),
+            FaultKind::Software => {
+                let detail =
+                    "software fault: the world killed the agent's process (SIGKILL)".to_string();
+                self.mark_dead(
+                    slot,
+                    AgentStatus::Crashed,
+                    DeathCause::Software,
+                    detail,
+                    tick,
+                    None,
+                );
+                self.supervisor.kill(slot);
+                ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
+            }
+        }
+    }
+}
