@@ -20,18 +20,26 @@ pub struct VehicleState {
     pub pitch_rad: f64,
     /// Yaw (about world z, counter-clockwise from east), rad.
     pub yaw_rad: f64,
+    /// Battery charge left, 0..1 (1 for the base station).
+    pub battery_fraction: f64,
+    /// Active faults, `protocol::wire::fault_bits`.
+    pub faults: u32,
 }
 
 impl VehicleState {
     /// The state from a world sample.
     pub fn from_body(body: &BodyState) -> Self {
         let [x, y, z, w] = body.world_from_body_xyzw;
-        Self::new(
-            DVec3::from_array(body.position_m),
-            DVec3::from_array(body.vel_in_world_m_s),
-            DQuat::from_xyzw(x, y, z, w).normalize(),
-            DVec3::from_array(body.rate_in_body_rad_s),
-        )
+        Self {
+            battery_fraction: f64::from(body.battery_fraction),
+            faults: body.faults,
+            ..Self::new(
+                DVec3::from_array(body.position_m),
+                DVec3::from_array(body.vel_in_world_m_s),
+                DQuat::from_xyzw(x, y, z, w).normalize(),
+                DVec3::from_array(body.rate_in_body_rad_s),
+            )
+        }
     }
 
     /// The state from its parts; Euler angles are derived.
@@ -50,6 +58,8 @@ impl VehicleState {
             roll_rad: roll,
             pitch_rad: pitch,
             yaw_rad: yaw,
+            battery_fraction: 1.0,
+            faults: 0,
         }
     }
 
