@@ -16,15 +16,38 @@ pub struct BenchArgs {
     /// Swarm sizes to measure, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,10,50,100")]
     pub agents: Vec<usize>,
-    /// Swarm sizes of the radio table (every UAV broadcasting every tick); empty for none.
-    #[arg(long, value_delimiter = ',', default_value = "10,100")]
-    pub radio_agents: Vec<usize>,
+    /// Swarm sizes of the radio table (every UAV broadcasting every tick), comma-separated;
+    /// `none` leaves the table out.
+    #[arg(long, default_value = "10,100", value_parser = swarm_sizes)]
+    pub radio_agents: SwarmSizes,
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
     /// Keep the generated missions and their results in this folder.
     #[arg(long)]
     pub keep: Option<PathBuf>,
+}
+
+/// Swarm sizes given on the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwarmSizes(pub Vec<usize>);
+
+/// `10,100`, or `none` (or nothing) for no sizes.
+fn swarm_sizes(text: &str) -> Result<SwarmSizes, String> {
+    let text = text.trim();
+    if text.is_empty() || text.eq_ignore_ascii_case("none") {
+        return Ok(SwarmSizes(Vec::new()));
+    }
+    text.split(',')
+        .map(|n| {
+            n.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|n| *n > 0)
+                .ok_or_else(|| format!("expected swarm sizes such as 10,100 or none, found '{n}'"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(SwarmSizes)
 }
 
 /// What one run cost, from its `timing.json`.
@@ -190,7 +213,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             }
         }
     }
-    if outcome.is_ok() && !args.radio_agents.is_empty() {
+    if outcome.is_ok() && !args.radio_agents.0.is_empty() {
         println!(
             "\nradio: every UAV broadcasts its position every tick (chatter), all within range; the same mission with radio=false beside it\n"
         );
@@ -198,7 +221,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "{:>5} {:>14} {:>12} {:>12} {:>9} {:>16} {:>10}",
             "N", "no radio µs/t", "radio µs/t", "radio share", "RTF", "deliveries/tick", "radio MB"
         );
-        for &n in &args.radio_agents {
+        for &n in &args.radio_agents.0 {
             let result = measure(
                 &exe,
                 &dir,

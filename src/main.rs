@@ -117,6 +117,9 @@ struct RunArgs {
     /// Pacing: 0 as fast as possible (the default), 1 real time, 4 four times real time.
     #[arg(long, allow_negative_numbers = true)]
     pace: Option<f64>,
+    /// Start at once, even when the mission says autoStart=false (as the paper's batch runs do).
+    #[arg(long)]
+    start: bool,
     /// No progress output.
     #[arg(long)]
     quiet: bool,
@@ -180,6 +183,9 @@ fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
     }
     if let Some(seed) = args.seed {
         mission.seed = seed;
+    }
+    if args.start {
+        mission.auto_start = true;
     }
     if let Some(pace) = args.pace
         && !(pace.is_finite() && pace >= 0.0)
@@ -255,6 +261,9 @@ fn world_args(args: &RunArgs) -> Vec<String> {
     flag("name", args.name.clone());
     if args.quiet {
         out.push("--quiet".into());
+    }
+    if args.start {
+        out.push("--start".into());
     }
     if args.bare {
         out.push("--bare".into());

@@ -3,7 +3,6 @@
 mod common;
 
 use common::*;
-use serde_json::Value;
 use std::path::Path;
 
 fn assets() -> String {
@@ -11,15 +10,6 @@ fn assets() -> String {
         .join("assets")
         .display()
         .to_string()
-}
-
-fn agent(summary: &Value, id: u64) -> &Value {
-    summary["agents"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["id"] == id)
-        .unwrap()
 }
 
 #[test]

@@ -6,22 +6,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| {
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
-        .filter(|(name, _)| name != "timing.json")
-        .collect();
-    files.sort();
-    files
-}
-
 #[test]
 fn four_uavs_hover_for_ten_seconds_within_five_centimetres() {
     let sb = Sandbox::new("hover");
@@ -144,23 +128,17 @@ fn same_mission_and_seed_give_byte_identical_results() {
     let mission = sb.mission("det.ini", text);
     assert_success(&sb.run(&mission, "a", "det-a", 60));
     assert_success(&sb.run(&mission, "b", "det-b", 60));
-    let (a, b) = (files_of(&sb.out("a")), files_of(&sb.out("b")));
-    assert_eq!(
-        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
-        [
+    assert_identical_results(
+        &sb.out("a"),
+        &sb.out("b"),
+        &[
             "mission.json",
             "radio_traffic.csv",
             "summary.json",
             "trajectories.csv",
-            "trajectories.png"
-        ]
+            "trajectories.png",
+        ],
     );
-    for ((name, x), (_, y)) in a.iter().zip(&b) {
-        assert!(
-            x == y,
-            "{name} differs between two runs of the same mission and seed"
-        );
-    }
     sb.assert_nothing_left();
 }
 

@@ -27,6 +27,10 @@ pub struct Context<'a> {
     pub role: AgentRole,
     /// This agent's radio: this tick's inbox, and sending.
     pub radio: &'a mut Radio,
+    /// The mission's areas to explore.
+    pub areas: &'a [protocol::mission::Area],
+    /// The mission's camera (every UAV has one).
+    pub camera: protocol::coverage::CameraSpec,
 }
 
 /// Why a behaviour could not start or go on.

@@ -109,6 +109,16 @@ impl Radio {
         }
     }
 
+    /// The mission's radio parameters (ranges, latencies, limits).
+    pub fn params(&self) -> &RadioParams {
+        &self.params
+    }
+
+    /// Frames this agent may still send in this tick (`maxFramesPerTick` less those sent).
+    pub fn frames_left(&self) -> usize {
+        (self.params.max_frames_per_tick as usize).saturating_sub(self.outbox.len())
+    }
+
     /// True when the mission has a base station.
     pub fn has_base_station(&self) -> bool {
         self.base_station_id.is_some()
@@ -315,6 +325,7 @@ mod tests {
         ));
         r.broadcast(&1u8).unwrap();
         r.broadcast(&2u8).unwrap();
+        assert_eq!(r.frames_left(), 0);
         assert_eq!(r.broadcast(&3u8), Err(SendError::OverRate { limit: 2 }));
         let (h, _) = r.end_tick(1, 0).unwrap();
         assert_eq!(

@@ -175,6 +175,8 @@ where
                         agent,
                         role: launch.role,
                         radio: &mut radio,
+                        areas: &launch.areas,
+                        camera: launch.camera,
                     };
                     behaviour.finish(&mut ctx);
                 }
@@ -233,6 +235,8 @@ where
                 agent,
                 role: launch.role,
                 radio: &mut radio,
+                areas: &launch.areas,
+                camera: launch.camera,
             };
             if !initialised {
                 behaviour.init(&mut ctx)?;

@@ -24,9 +24,14 @@ const SECTIONS: [&str; 7] = [
 const WORLD_KEYS: [&str; 3] = ["terrain", "crashSpeed", "crashTilt"];
 const OBSTACLE_KEYS: [&str; 5] = ["model", "position", "elevation", "heading", "scale"];
 const BASE_KEYS: [&str; 4] = ["agentId", "position", "height", "behaviour"];
-/// The base station's behaviour when `[BaseStation]` names none.
+/// The base station's behaviour when `[BaseStation]` names none and the UAVs' behaviour does
+/// not need one of its own kind.
 const DEFAULT_BASE_BEHAVIOUR: &str = "logger";
-const GLOBAL_KEYS: [&str; 22] = [
+const GLOBAL_KEYS: [&str; 26] = [
+    "cameraFov",
+    "cellSize",
+    "pictureInterval",
+    "pictureMinAltitude",
     "faultPropeller",
     "faultBattery",
     "faultSoftware",
@@ -287,11 +292,40 @@ pub fn resolve(
             agents_section,
             &mut behaviour_use,
         )?),
-        None => None,
+        None => default_base_station(&ctx, &agents, behaviour_section),
     };
     behaviour_use.refuse_unused(&ctx, behaviour_section)?;
     let radio = resolve_radio(&ctx, global)?;
     let world = resolve_world(&ctx, doc)?;
+    let camera_defaults = protocol::coverage::CameraSpec::default();
+    let camera = protocol::coverage::CameraSpec {
+        fov_deg: match get("cameraFov") {
+            Some((at, v)) => values::number(v)
+                .filter(|f| *f > 0.0 && *f < 180.0)
+                .ok_or_else(|| {
+                    ctx.invalid(at, "a field of view in degrees between 0 and 180", v)
+                })?,
+            None => camera_defaults.fov_deg,
+        },
+        cell_size_m: match get("cellSize") {
+            Some((at, v)) => ctx.positive(at, v, "metres")?,
+            None => camera_defaults.cell_size_m,
+        },
+        interval_s: match get("pictureInterval") {
+            Some((at, v)) => values::number(v)
+                .filter(|x| *x >= protocol::TICK_S)
+                .ok_or_else(|| {
+                    ctx.invalid(at, "a number of seconds of at least 0.0025 (one tick)", v)
+                })?,
+            None => camera_defaults.interval_s,
+        },
+        min_altitude_m: match get("pictureMinAltitude") {
+            Some((at, v)) => values::number(v)
+                .filter(|x| *x >= 0.0)
+                .ok_or_else(|| ctx.invalid(at, "an altitude of at least 0 m", v))?,
+            None => camera_defaults.min_altitude_m,
+        },
+    };
     let faults = FaultParams {
         battery_drain_factor: match global.get("batteryDrainFactor") {
             Some(e) => values::number(&e.value)
@@ -320,6 +354,7 @@ pub fn resolve(
         radio,
         world,
         faults,
+        camera,
         agents,
         base_station,
         areas,
@@ -550,6 +585,57 @@ fn resolve_radio(ctx: &Ctx, global: &Section) -> Result<RadioParams, MissionErro
     })
 }
 
+/// The base station a behaviour needs when the mission names none: id 0 (or one above the
+/// highest UAV id when 0 is taken) at the origin, running the same behaviour with the
+/// `[Behaviour]` defaults (the paper's Listing 1 has no base station section).
+fn default_base_station(
+    ctx: &Ctx,
+    agents: &[AgentSpec],
+    behaviour_section: Option<&Section>,
+) -> Option<BaseStationSpec> {
+    let name = agents
+        .iter()
+        .find(|a| a.executable.is_none() && ctx.catalog.needs_base_station(&a.behaviour))?
+        .behaviour
+        .clone();
+    let specs = ctx.catalog.params_of(&name)?;
+    let id = if agents.iter().any(|a| a.id == 0) {
+        agents
+            .iter()
+            .map(|a| a.id)
+            .max()
+            .unwrap_or(0)
+            .saturating_add(1)
+    } else {
+        0
+    };
+    let mut params = BTreeMap::new();
+    for spec in specs {
+        let written = behaviour_section
+            .and_then(|s| s.get(spec.name))
+            .map(|e| e.value.as_str());
+        let Some(text) = written.or(spec.default).filter(|t| !t.is_empty()) else {
+            continue;
+        };
+        // Values were checked with the UAVs' (the same keys); a default always parses.
+        let at = At {
+            section: "Behaviour",
+            key: spec.name,
+            line: 0,
+        };
+        if let Ok(v) = typed_param(ctx, at, spec.kind, text) {
+            params.insert(spec.name.to_string(), v);
+        }
+    }
+    Some(BaseStationSpec {
+        id,
+        position_m: [0.0; 3],
+        behaviour: name,
+        executable: None,
+        params,
+    })
+}
+
 fn resolve_base_station(
     ctx: &Ctx,
     section: &Section,
@@ -622,10 +708,14 @@ fn resolve_base_station(
                 key: "behaviour",
                 line: section.line,
             };
-            (
-                DEFAULT_BASE_BEHAVIOUR.to_string(),
-                resolve_behaviour(ctx, at, DEFAULT_BASE_BEHAVIOUR, false)?,
-            )
+            // The UAVs' behaviour when it needs a base station (it then plays both parts),
+            // else the logger.
+            let name = agents
+                .iter()
+                .find(|a| a.executable.is_none() && ctx.catalog.needs_base_station(&a.behaviour))
+                .map_or(DEFAULT_BASE_BEHAVIOUR.to_string(), |a| a.behaviour.clone());
+            let behaviour = resolve_behaviour(ctx, at, &name, false)?;
+            (name, behaviour)
         }
     };
     let owner = Owner {

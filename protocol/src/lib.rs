@@ -12,6 +12,7 @@
 
 pub mod airframe;
 pub mod control;
+pub mod coverage;
 pub mod frames;
 pub mod ipc;
 pub mod lockstep;
@@ -27,9 +28,13 @@ pub mod wire;
 /// controllers (the paper's footnote 2).
 pub const TICK_S: f64 = 0.0025;
 
-/// Simulated time of a tick, in seconds.
+/// Ticks in a simulated second.
+pub const TICKS_PER_S: f64 = 400.0;
+
+/// Simulated time of a tick, in seconds: the double nearest to `tick / 400`, so that results
+/// print as 75.1 rather than 75.10000000000001.
 pub fn sim_time_s(tick: u64) -> f64 {
-    tick as f64 * TICK_S
+    tick as f64 / TICKS_PER_S
 }
 
 /// The number of whole ticks in `seconds`, rounded to the nearest tick.

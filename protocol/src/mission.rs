@@ -53,6 +53,8 @@ pub struct Mission {
     pub world: WorldSpec,
     /// How injected faults act.
     pub faults: FaultParams,
+    /// Every UAV's downward camera.
+    pub camera: crate::coverage::CameraSpec,
     /// The UAVs, in file order (their slot is their index here).
     pub agents: Vec<AgentSpec>,
     /// `[BaseStation]`: a logical agent without a body; its slot follows the UAVs'.
@@ -369,6 +371,11 @@ pub trait BehaviourCatalog {
     fn runs_on(&self, _name: &str) -> RunsOn {
         RunsOn::Both
     }
+    /// True when UAVs running the built-in behaviour `name` need a base station: a mission
+    /// without `[BaseStation]` then gets one at the origin, running the same behaviour.
+    fn needs_base_station(&self, _name: &str) -> bool {
+        false
+    }
 }
 
 impl AgentSpec {
@@ -430,6 +437,10 @@ pub struct AgentLaunch {
     pub gravity_m_s2: f64,
     /// No physics and no control: answer each tick at once (the benchmark's floor).
     pub bare: bool,
+    /// The areas to explore (mission parameters every behaviour may use).
+    pub areas: Vec<Area>,
+    /// The camera.
+    pub camera: crate::coverage::CameraSpec,
     /// The agent itself.
     pub agent: AgentSpec,
 }

@@ -424,3 +424,47 @@ impl AgentRadioLink {
         Ok(result)
     }
 }
+
+/// A read-only observer of the inboxes (the world scores what the base station received).
+pub struct InboxObserver {
+    inbox: Subscriber<ipc::Service, [u8], InboxHeader>,
+    _service: BytesService<InboxHeader>,
+}
+
+impl InboxObserver {
+    /// Subscribes to a run's inboxes.
+    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
+        let name = ns.radio_inbox()?;
+        let service = node
+            .service_builder(&name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<InboxHeader>()
+            .open()
+            .map_err(|e| open_error(&name, e))?;
+        Ok(Self {
+            inbox: service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&name, e))?,
+            _service: service,
+        })
+    }
+
+    /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first).
+    pub fn take(
+        &self,
+        tick: u64,
+        receiver: u32,
+        frames: &mut Vec<InFrame>,
+    ) -> Result<Result<(), WireError>, TransferError> {
+        frames.clear();
+        let mut result = Ok(());
+        while let Some(sample) = self.inbox.receive()? {
+            let header = *sample.user_header();
+            if header.tick == tick {
+                result = inbox_frames_into(&header, sample.payload(), receiver, frames);
+            }
+        }
+        Ok(result)
+    }
+}

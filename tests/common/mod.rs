@@ -260,3 +260,45 @@ pub fn trajectory(dir: &Path) -> Vec<(f64, u32, String, f64, f64, f64)> {
         })
         .collect()
 }
+
+/// Every results file of `dir` but `timing.json` (wall-clock figures), sorted by name.
+pub fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .filter(|(name, _)| name != "timing.json")
+        .collect();
+    files.sort();
+    files
+}
+
+/// Asserts that the results folders `a` and `b` hold the files `names` (besides
+/// `timing.json`) and that each has the same bytes in both.
+pub fn assert_identical_results(a: &Path, b: &Path, names: &[&str]) {
+    let (a, b) = (files_of(a), files_of(b));
+    let listed: Vec<&str> = a.iter().map(|f| f.0.as_str()).collect();
+    assert_eq!(listed, names);
+    assert_eq!(b.len(), a.len());
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(
+            x == y,
+            "{name} differs between two runs of the same mission and seed"
+        );
+    }
+}
+
+/// The entry of `summary.json`'s agents with mission id `id`.
+pub fn agent(summary: &serde_json::Value, id: u64) -> &serde_json::Value {
+    summary["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["id"] == id)
+        .unwrap_or_else(|| panic!("no agent {id} in {summary}"))
+}

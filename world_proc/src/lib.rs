@@ -8,6 +8,7 @@
 //! - [`results`] and [`plot`]: what a run leaves behind;
 //! - [`progress`]: what a person sees while it runs.
 
+pub mod coverage;
 pub mod physics;
 pub mod plot;
 pub mod progress;

@@ -3,6 +3,7 @@
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
 
+use crate::coverage::{Coverage, CoverageSummary};
 use crate::physics::UavState;
 use glam::DVec3;
 use protocol::frames::heading_deg_from_yaw;
@@ -60,6 +61,8 @@ pub struct AgentRecord {
     pub final_position_m: [f64; 3],
     /// Path length flown while alive, m.
     pub distance_flown_m: f64,
+    /// Energy drawn from its battery while alive, Wh.
+    pub energy_used_wh: f64,
     /// Its radio counters; `None` when the mission runs without a radio.
     pub radio: Option<RadioCounters>,
 }
@@ -152,6 +155,22 @@ pub struct Summary {
     pub base_station: Option<AgentRecord>,
     /// The radio's counters summed over every agent; `None` without a radio.
     pub radio_totals: Option<RadioCounters>,
+    /// The closest two live UAVs in the air came; `None` when two never flew at once.
+    pub closest_approach: Option<ClosestApproach>,
+    /// The coverage indexes, scored from what the base station received; `None` for a
+    /// mission without areas, base station or radio.
+    pub coverage: Option<CoverageSummary>,
+}
+
+/// The closest two live UAVs in the air came during the run (centre to centre).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosestApproach {
+    /// Distance, m.
+    pub distance_m: f64,
+    /// When it first happened, s.
+    pub time_s: f64,
+    /// The two UAVs' ids.
+    pub agents: [u32; 2],
 }
 
 /// `timing.json`: the only wall-clock figures of a run.
@@ -209,7 +228,7 @@ impl TickCost {
 
 /// Rounds to micrometres (or micro-units) so files read well; the value is deterministic
 /// either way.
-fn micro(x: f64) -> f64 {
+pub fn micro(x: f64) -> f64 {
     // Adding zero turns a rounded -0.0 into 0.0.
     (x * 1e6).round() / 1e6 + 0.0
 }
@@ -377,16 +396,31 @@ fn json(value: &impl Serialize) -> Vec<u8> {
     bytes
 }
 
+/// What was recorded while the run flew, handed over for writing.
+pub struct Records {
+    /// Trajectories and distances.
+    pub recorder: Recorder,
+    /// Radio totals over time, with a radio.
+    pub traffic: Option<TrafficRecorder>,
+    /// Coverage, for a mission with areas and a base station.
+    pub coverage: Option<Coverage>,
+}
+
 /// Writes `mission.json`, `summary.json`, `trajectories.csv`, `trajectories.png`,
-/// `radio_traffic.csv` (with a radio) and `timing.json` into `dir`, creating it.
+/// `radio_traffic.csv` (with a radio), `coverage.csv`, `coverage.png` and `coverage_map.png`
+/// (with coverage) and `timing.json` into `dir`, creating it.
 pub fn write_all(
     dir: &Path,
     mission: &Mission,
     summary: &Summary,
-    recorder: &Recorder,
-    traffic: Option<&TrafficRecorder>,
+    records: &Records,
     timing: &Timing,
 ) -> Result<(), ResultsError> {
+    let Records {
+        recorder,
+        traffic,
+        coverage,
+    } = records;
     std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
         path: dir.to_path_buf(),
         source,
@@ -397,14 +431,25 @@ pub fn write_all(
     if let Some(traffic) = traffic {
         write(&dir.join("radio_traffic.csv"), traffic.csv.as_bytes())?;
     }
+    if let Some(coverage) = coverage {
+        write(&dir.join("coverage.csv"), coverage.csv().as_bytes())?;
+    }
     write(&dir.join("timing.json"), &json(timing))?;
-    let png = dir.join("trajectories.png");
-    crate::plot::trajectories(&png, mission, summary, recorder.tracks()).map_err(|detail| {
-        ResultsError::Plot {
-            path: png.clone(),
-            detail,
-        }
+    let plotted = |name: &str, draw: &dyn Fn(&Path) -> Result<(), String>| {
+        let png = dir.join(name);
+        draw(&png).map_err(|detail| ResultsError::Plot { path: png, detail })
+    };
+    plotted("trajectories.png", &|png| {
+        crate::plot::trajectories(png, mission, summary, recorder.tracks())
     })?;
+    if let Some(coverage) = coverage {
+        plotted("coverage.png", &|png| {
+            crate::plot::coverage_over_time(png, mission, summary, coverage)
+        })?;
+        plotted("coverage_map.png", &|png| {
+            crate::plot::coverage_map(png, mission, summary, coverage)
+        })?;
+    }
     Ok(())
 }
 

@@ -13,6 +13,7 @@ use std::collections::BTreeMap;
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "chatter",
     doc: "fly waypoints or hover and broadcast the position; the base station answers",
+    needs_base_station: false,
     runs_on: RunsOn::Both,
     params: &[
         ParamSpec {

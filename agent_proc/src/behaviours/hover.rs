@@ -9,6 +9,7 @@ use protocol::mission::{AgentSpec, ParamKind, ParamSpec, RunsOn};
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "hover",
     doc: "take off to an altitude and hold position and heading there",
+    needs_base_station: false,
     runs_on: RunsOn::Uav,
     params: &[ParamSpec {
         name: "altitude",

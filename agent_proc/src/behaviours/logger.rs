@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "logger",
     doc: "base station: log the first frame from each agent, count everything received",
+    needs_base_station: false,
     runs_on: RunsOn::BaseStation,
     params: &[],
     create: |_| Ok(Box::new(Logger::default())),

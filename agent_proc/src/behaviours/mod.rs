@@ -1,6 +1,7 @@
 //! Built-in behaviours, selected by name in a mission file.
 
 mod chatter;
+mod flocking;
 mod hover;
 mod logger;
 mod waypoints;
@@ -24,16 +25,19 @@ pub struct Builtin {
     pub params: &'static [ParamSpec],
     /// Where it can run.
     pub runs_on: RunsOn,
+    /// UAVs running it need a base station.
+    pub needs_base_station: bool,
     /// Makes one for `agent`, whose parameters the mission reader has already checked.
     pub create: fn(&AgentSpec) -> Result<Box<dyn Behaviour>, BehaviourError>,
 }
 
 /// Every built-in behaviour.
-pub const BUILTINS: [Builtin; 4] = [
+pub const BUILTINS: [Builtin; 5] = [
     hover::BUILTIN,
     waypoints::BUILTIN,
     chatter::BUILTIN,
     logger::BUILTIN,
+    flocking::BUILTIN,
 ];
 
 /// The built-in behaviours as the mission reader sees them.
@@ -47,6 +51,12 @@ impl BehaviourCatalog for Catalog {
 
     fn names(&self) -> Vec<&'static str> {
         BUILTINS.iter().map(|b| b.name).collect()
+    }
+
+    fn needs_base_station(&self, name: &str) -> bool {
+        BUILTINS
+            .iter()
+            .any(|b| b.name == name && b.needs_base_station)
     }
 
     fn runs_on(&self, name: &str) -> RunsOn {
@@ -92,7 +102,16 @@ mod tests {
     #[test]
     fn catalog_lists_builtins_with_their_parameters() {
         let names = Catalog.names();
-        assert_eq!(names, vec!["hover", "waypoints", "chatter", "logger"]);
+        assert_eq!(
+            names,
+            vec![
+                "hover",
+                "waypoints",
+                "chatter",
+                "logger",
+                "FullAgentWithBaseStation"
+            ]
+        );
         assert_eq!(Catalog.runs_on("logger"), RunsOn::BaseStation);
         assert_eq!(Catalog.runs_on("hover"), RunsOn::Uav);
         assert!(

@@ -9,6 +9,7 @@ use protocol::mission::{AgentSpec, ParamKind, ParamSpec, RunsOn};
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "waypoints",
     doc: "fly a list of waypoints in order, then hold the last one",
+    needs_base_station: false,
     runs_on: RunsOn::Uav,
     params: &[
         ParamSpec {

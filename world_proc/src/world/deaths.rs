@@ -67,6 +67,13 @@ impl World<'_> {
             body.vel_in_world_m_s = [0.0; 3];
             body.rate_in_body_rad_s = [0.0; 3];
             body.motor_thrust_n = [0.0; 4];
+            if let Some((coverage, _)) = &mut self.scoring {
+                let alive: Vec<bool> = self.slots[..self.uav_count]
+                    .iter()
+                    .map(|s| s.status == AgentStatus::Alive)
+                    .collect();
+                coverage.on_death(slot, &alive);
+            }
         }
         // A dead process's ports would otherwise stay registered until the run ends.
         if matches!(status, AgentStatus::Crashed | AgentStatus::Hung) {

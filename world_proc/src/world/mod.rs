@@ -16,6 +16,7 @@ mod control;
 mod deaths;
 mod report;
 
+use crate::coverage::Coverage;
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{
@@ -30,7 +31,7 @@ use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
 use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch, ScheduledFault};
 use protocol::radio::RadioCounters;
-use protocol::radio_link::WorldRadioLink;
+use protocol::radio_link::{InboxObserver, WorldRadioLink};
 use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::wire::{
@@ -114,6 +115,9 @@ pub enum WorldError {
     /// Results could not be written.
     #[error(transparent)]
     Results(#[from] ResultsError),
+    /// The world could not watch the base station's inbox to score coverage.
+    #[error("cannot watch the base station's inbox: {0}")]
+    Observer(protocol::lockstep::OpenError),
 }
 
 /// How and when an agent left the run.
@@ -193,6 +197,10 @@ struct World<'a> {
     recorder: Recorder,
     last_recorded: Option<u64>,
     cost: TickCost,
+    /// Coverage scored from the base station's inbox, for missions with areas and a base.
+    scoring: Option<(Coverage, InboxObserver)>,
+    /// The closest two live UAVs came: distance between centres, m, tick, and their ids.
+    closest: Option<(f64, u64, [u32; 2])>,
 }
 
 /// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
@@ -244,6 +252,13 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         Some(WorldRadioLink::create(&node, &ns, sizes)?)
     } else {
         None
+    };
+    let scoring = match Coverage::new(mission) {
+        Some(coverage) => Some((
+            coverage,
+            InboxObserver::open(&node, &ns).map_err(WorldError::Observer)?,
+        )),
+        None => None,
     };
 
     let mut physics = Physics::new(
@@ -306,6 +321,8 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         recorder: Recorder::new(uav_count, interval_ticks),
         last_recorded: None,
         cost: TickCost::default(),
+        scoring,
+        closest: None,
     };
     world.refresh_bodies();
     world.spawn(radio_link)?;
@@ -318,10 +335,10 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     drop(world);
     drop(node);
     if let Some(dir) = &opts.out_dir {
-        let (summary, timing, recorder, traffic) = &report;
-        crate::results::write_all(dir, mission, summary, recorder, traffic.as_ref(), timing)?;
+        let (summary, timing, records) = &report;
+        crate::results::write_all(dir, mission, summary, records, timing)?;
     }
-    let (summary, timing, _, _) = report;
+    let (summary, timing, _) = report;
     Ok(RunReport { summary, timing })
 }
 
@@ -389,6 +406,8 @@ impl World<'_> {
                 seed: mission.seed,
                 gravity_m_s2: mission.gravity_m_s2,
                 bare: self.opts.bare,
+                areas: mission.areas.clone(),
+                camera: mission.camera,
                 agent,
             };
             let who = match role {
@@ -464,6 +483,10 @@ impl World<'_> {
                 self.inject_faults(tick);
             }
             self.refresh_bodies();
+            self.note_closest_approach(tick);
+            if let Some((coverage, _)) = &mut self.scoring {
+                coverage.observe_state(tick, &self.bodies);
+            }
             let stopping = interrupted || failure.is_some();
             if self.recorder.due(tick) || tick == total_ticks || stopping {
                 self.record(tick);
@@ -495,7 +518,7 @@ impl World<'_> {
                 };
             }
             match self.radio_step(tick)? {
-                Step::Complete => {}
+                Step::Complete => self.score_base_inbox(tick)?,
                 Step::Interrupted => {
                     interrupted = true;
                     continue;
@@ -590,6 +613,29 @@ impl World<'_> {
         }
     }
 
+    /// Keeps the smallest distance between two live UAVs in the air (the first tick it
+    /// happened); UAVs parked side by side on the ground do not count.
+    fn note_closest_approach(&mut self, tick: u64) {
+        let flying = |slot: usize, b: &BodyState| {
+            b.status() == AgentStatus::Alive && !self.physics.touching_static(slot)
+        };
+        for (i, a) in self.bodies.iter().enumerate() {
+            if !flying(i, a) {
+                continue;
+            }
+            for (j, b) in self.bodies.iter().enumerate().skip(i + 1) {
+                if !flying(j, b) {
+                    continue;
+                }
+                let d = glam::DVec3::from_array(a.position_m)
+                    .distance(glam::DVec3::from_array(b.position_m));
+                if self.closest.is_none_or(|(best, _, _)| d < best) {
+                    self.closest = Some((d, tick, [a.agent_id, b.agent_id]));
+                }
+            }
+        }
+    }
+
     fn record(&mut self, tick: u64) {
         if self.last_recorded == Some(tick) {
             return;
@@ -604,6 +650,22 @@ impl World<'_> {
                 self.recorder.row(tick, slot, s.id, s.status, &state);
             }
         }
+        if let Some((coverage, _)) = &mut self.scoring {
+            coverage.sample(tick);
+        }
+    }
+
+    /// Scores the pictures the base station received at `tick`.
+    fn score_base_inbox(&mut self, tick: u64) -> Result<(), WorldError> {
+        let Some((coverage, observer)) = &mut self.scoring else {
+            return Ok(());
+        };
+        let base_slot = coverage.base_slot();
+        // A malformed inbox is the radio's fault and is counted by the base station itself;
+        // the world scores the frames it could read.
+        let _ = observer.take(tick, base_slot, coverage.frames_buffer())?;
+        coverage.observe_base_frames(tick);
+        Ok(())
     }
 
     /// Waits for the radio and every agent to connect; agents that die or time out are

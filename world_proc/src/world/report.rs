@@ -1,7 +1,7 @@
 //! The summary and timing of a finished run.
 
 use super::{Flight, World};
-use crate::results::{self, AgentRecord, Recorder, Summary, Timing, TrafficRecorder};
+use crate::results::{self, AgentRecord, ClosestApproach, Records, Summary, Timing};
 use protocol::mission::AgentRole;
 use protocol::sim_time_s;
 use protocol::wire::AgentStatus;
@@ -19,10 +19,7 @@ fn peak_rss_bytes() -> u64 {
 
 impl World<'_> {
     /// Builds the results of the run; the recorders are handed over for writing.
-    pub(super) fn report(
-        &mut self,
-        flight: Flight,
-    ) -> (Summary, Timing, Recorder, Option<TrafficRecorder>) {
+    pub(super) fn report(&mut self, flight: Flight) -> (Summary, Timing, Records) {
         let (end, failure, ticks, startup_s, wall_s) = flight;
         let mission = self.mission;
         let counters = self.radio.as_ref().map(|r| r.counters.clone());
@@ -55,6 +52,13 @@ impl World<'_> {
                 } else {
                     0.0
                 },
+                energy_used_wh: match (s.role, mission.agents.get(slot)) {
+                    (AgentRole::Uav, Some(agent)) => results::micro(
+                        agent.airframe.battery_capacity_wh
+                            * (1.0 - f64::from(self.bodies[slot].battery_fraction)),
+                    ),
+                    _ => 0.0,
+                },
                 radio: counters.as_ref().and_then(|c| c.get(slot).copied()),
             }
         };
@@ -75,6 +79,14 @@ impl World<'_> {
             agents,
             base_station,
             radio_totals: counters.as_ref().map(|c| results::totals(c)),
+            closest_approach: self
+                .closest
+                .map(|(distance_m, tick, agents)| ClosestApproach {
+                    distance_m: results::micro(distance_m),
+                    time_s: sim_time_s(tick),
+                    agents,
+                }),
+            coverage: self.scoring.as_ref().map(|(c, _)| c.summary()),
         };
         let agent_rss = (0..self.slots.len())
             .map(|s| self.supervisor.peak_rss_bytes(s))
@@ -106,8 +118,11 @@ impl World<'_> {
             radio_ticks_woken: radio_steps.0,
             radio_ticks_asleep: radio_steps.1,
         };
-        let recorder = std::mem::replace(&mut self.recorder, Recorder::new(0, 1));
-        let traffic = self.radio.as_mut().map(|r| std::mem::take(&mut r.traffic));
-        (summary, timing, recorder, traffic)
+        let records = Records {
+            recorder: std::mem::replace(&mut self.recorder, results::Recorder::new(0, 1)),
+            traffic: self.radio.as_mut().map(|r| std::mem::take(&mut r.traffic)),
+            coverage: self.scoring.take().map(|(c, _)| c),
+        };
+        (summary, timing, records)
     }
 }

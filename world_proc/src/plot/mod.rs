@@ -1,0 +1,156 @@
+//! The plots of a run's results, drawn with plotters and the shipped font:
+//! `trajectories.png`, `coverage.png` and `coverage_map.png`.
+
+mod coverage;
+mod trajectories;
+
+pub use coverage::{coverage_map, coverage_over_time};
+pub use trajectories::trajectories;
+
+use plotters::prelude::*;
+use protocol::mission::{Area, Mission};
+use std::path::Path;
+use std::sync::Once;
+
+/// DejaVu Sans, shipped in `assets/fonts` (its licence beside it), so plots need no system
+/// fonts.
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+pub(crate) fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The shipped font is known to load; a failure would only leave text out.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// Draws the legend of `chart`'s labelled series at `position`, in the plots' one style.
+pub(crate) fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_px: u32,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_px))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// Corners of an area to explore (x, y), in order round the rectangle.
+pub fn area_corners(area: &Area) -> [(f64, f64); 4] {
+    let h = area.heading_deg.to_radians();
+    // Along the heading (clockwise from north) and across it, to the right.
+    let along = (h.sin(), h.cos());
+    let across = (h.cos(), -h.sin());
+    let [cx, cy] = area.center_m;
+    let [w, l] = area.size_m;
+    let corner = |a: f64, b: f64| {
+        (
+            cx + along.0 * a * l / 2.0 + across.0 * b * w / 2.0,
+            cy + along.1 * a * l / 2.0 + across.1 * b * w / 2.0,
+        )
+    };
+    [
+        corner(-1.0, -1.0),
+        corner(-1.0, 1.0),
+        corner(1.0, 1.0),
+        corner(1.0, -1.0),
+    ]
+}
+
+/// Outline from above of every obstacle: the convex hull of its vertices, m.
+pub fn obstacle_outlines(mission: &Mission) -> Vec<Vec<(f64, f64)>> {
+    mission
+        .world
+        .obstacles
+        .iter()
+        .filter_map(|o| {
+            let mesh = mission::obj::load(Path::new(&o.model)).ok()?;
+            let yaw = -o.heading_deg.to_radians();
+            let (s, c) = yaw.sin_cos();
+            let points: Vec<(f64, f64)> = mesh
+                .vertices
+                .iter()
+                .map(|v| {
+                    let (x, y) = (v[0] * o.scale, v[1] * o.scale);
+                    (
+                        o.position_m[0] + c * x - s * y,
+                        o.position_m[1] + s * x + c * y,
+                    )
+                })
+                .collect();
+            Some(convex_hull(points))
+        })
+        .collect()
+}
+
+/// Andrew's monotone chain.
+fn convex_hull(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(points.len() * 2);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], *p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+pub(crate) fn short_name(source: &str) -> String {
+    Path::new(source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| source.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn area_corners_follow_the_heading() {
+        // Heading 90° (east): the long side runs east-west.
+        let area = Area {
+            id: 1,
+            center_m: [0.0, 0.0],
+            size_m: [2.0, 10.0],
+            heading_deg: 90.0,
+        };
+        let corners = area_corners(&area);
+        let xs: Vec<f64> = corners.iter().map(|c| c.0).collect();
+        let ys: Vec<f64> = corners.iter().map(|c| c.1).collect();
+        let spread = |v: &[f64]| {
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - v.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        assert!((spread(&xs) - 10.0).abs() < 1e-9);
+        assert!((spread(&ys) - 2.0).abs() < 1e-9);
+    }
+}
