@@ -38,3 +38,37 @@ def box(name, hx, hy, height, comment):
 terrain()
 box("tower.obj", 2.0, 2.0, 12.0, "obstacle: a 4 m square tower, 12 m tall, origin at the centre of its base")
 box("wall.obj", 10.0, 0.5, 6.0, "obstacle: a wall 20 m long (along x), 1 m thick, 6 m tall")
+
+def quad():
+    """An X quadrotor for the viewer, arm length 1 (the viewer scales it to the airframe):
+    a body, four arms at ±45° from x (forward), a rotor disc at each tip, a nose at +x.
+    Body frame FLU: x forward, y left, z up."""
+    vertices, faces = [], []
+    def prism(points, z0, z1):
+        base = len(vertices)
+        n = len(points)
+        for (x, y) in points:
+            vertices.append((x, y, z0))
+        for (x, y) in points:
+            vertices.append((x, y, z1))
+        for i in range(1, n - 1):
+            faces.append((base, base + i + 1, base + i))
+            faces.append((base + n, base + n + i, base + n + i + 1))
+        for i in range(n):
+            j = (i + 1) % n
+            faces.append((base + i, base + j, base + n + j))
+            faces.append((base + i, base + n + j, base + n + i))
+    def rect(cx, cy, hx, hy, angle):
+        c, s = math.cos(angle), math.sin(angle)
+        return [(cx + c * x - s * y, cy + s * x + c * y) for (x, y) in [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]]
+    prism(rect(0, 0, 0.28, 0.22, 0), -0.08, 0.08)
+    prism(rect(0.36, 0, 0.1, 0.08, 0), -0.05, 0.05)
+    for k in range(4):
+        a = math.pi / 4 + k * math.pi / 2
+        prism(rect(0.5 * math.cos(a), 0.5 * math.sin(a), 0.5, 0.04, a), -0.03, 0.03)
+        cx, cy = math.cos(a), math.sin(a)
+        disc = [(cx + 0.42 * math.cos(t * math.pi / 8), cy + 0.42 * math.sin(t * math.pi / 8)) for t in range(16)]
+        prism(disc, 0.06, 0.09)
+    write("quad.obj", vertices, faces, "X quadrotor for the viewer, arm length 1, body frame FLU")
+
+quad()

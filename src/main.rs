@@ -41,6 +41,8 @@ enum Command {
     Clean,
     /// List the running simulations.
     List,
+    /// Watch a running simulation in 3D and steer it (or, with --screenshot, write one frame).
+    View(ViewArgs),
     /// Control a running simulation (named as `uavsim run` printed it; see `uavsim list`).
     Ctl {
         /// The run's name.
@@ -99,6 +101,24 @@ enum CtlAction {
 }
 
 #[derive(Args, Clone)]
+struct ViewArgs {
+    /// The run's name; with one simulation running it may be left out.
+    sim: Option<String>,
+    /// Render one frame of the live state offscreen to this PNG, then exit (no window).
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// The view of the screenshot: 3d, top or agent:ID.
+    #[arg(long, default_value = "3d")]
+    view: String,
+    /// Size of the screenshot, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "1280x720")]
+    size: String,
+    /// Seconds to wait for the simulation to appear (as `uavsim run --viewer` does).
+    #[arg(long, default_value_t = 0.0)]
+    wait: f64,
+}
+
+#[derive(Args, Clone)]
 struct RunArgs {
     /// The mission file (INI).
     file: PathBuf,
@@ -123,6 +143,9 @@ struct RunArgs {
     /// No progress output.
     #[arg(long)]
     quiet: bool,
+    /// Open a viewer on the run (a process of its own; closing it leaves the run going).
+    #[arg(long)]
+    viewer: bool,
     /// Benchmark floor: no physics and no control, agents answer at once.
     #[arg(long, hide = true)]
     bare: bool,
@@ -151,6 +174,7 @@ fn main() -> ExitCode {
         },
         Command::Clean => clean(),
         Command::List => list(),
+        Command::View(args) => view(&args),
         Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
@@ -234,11 +258,21 @@ fn run(mut args: RunArgs) -> ExitCode {
     if let Err(e) = protocol::services::RunNamespace::new(&name) {
         return bad_input(&format!("--name: {e}"));
     }
-    args.name = Some(name);
+    args.name = Some(name.clone());
     let exe = match std::env::current_exe() {
         Ok(exe) => exe,
         Err(e) => return fail(&anyhow::Error::new(e).context("cannot find the uavsim executable")),
     };
+    if args.viewer {
+        // Its own process: it waits for the world to come up, and the run never waits for it.
+        let startup_s = resolved(&args).map_or(30.0, |m| m.startup_timeout_s + 5.0);
+        if let Err(e) = std::process::Command::new(&exe)
+            .args(["view", &name, "--wait", &startup_s.to_string()])
+            .spawn()
+        {
+            return fail(&anyhow::Error::new(e).context("cannot start the viewer"));
+        }
+    }
     let mut world = std::process::Command::new(exe);
     world.arg("world").args(world_args(&args));
     // exec only returns on failure; on success this process is the world.
@@ -365,24 +399,6 @@ fn clean() -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// Names of the running simulations under this prefix.
-fn running(config: &iceoryx2::config::Config) -> Vec<String> {
-    use iceoryx2::node::{NodeState, NodeView};
-    let world = ipc::world_node_name("");
-    let mut names = Vec::new();
-    let _ = iceoryx2::prelude::Node::<iceoryx2::prelude::ipc::Service>::list(config, |state| {
-        if let NodeState::Alive(view) = state
-            && let Some(details) = view.details()
-            && let Some(run) = details.name().as_str().strip_prefix(&world)
-        {
-            names.push(run.to_string());
-        }
-        iceoryx2::prelude::CallbackProgression::Continue
-    });
-    names.sort();
-    names
-}
-
 /// A control client of the running simulation `sim`, or the message to print.
 fn control_client(
     sim: &str,
@@ -400,7 +416,7 @@ fn control_client(
     match protocol::control::ControlClient::open(&node, &ns) {
         Ok(client) => Ok((node, client)),
         Err(_) => {
-            let names = running(&config);
+            let names = protocol::control::running_simulations(&config);
             Err(if names.is_empty() {
                 format!("no simulation named '{sim}' is running (none is)")
             } else {
@@ -413,13 +429,105 @@ fn control_client(
     }
 }
 
+/// `uavsim view`: a window on a running simulation, or one frame of it as a PNG.
+fn view(args: &ViewArgs) -> ExitCode {
+    let prefix = ipc::prefix_from_env();
+    let kind = match viewer_proc::ViewKind::parse(&args.view) {
+        Ok(k) => k,
+        Err(e) => return bad_input(&format!("--view: {e}")),
+    };
+    let Some((width, height)) = args
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .filter(|(w, h)| *w > 0 && *h > 0)
+    else {
+        return bad_input(&format!(
+            "--size: expected WIDTHxHEIGHT in pixels, such as 1280x720, found '{}'",
+            args.size
+        ));
+    };
+    if !(args.wait.is_finite() && args.wait >= 0.0) {
+        return bad_input(&format!("--wait: expected seconds, found {}", args.wait));
+    }
+    let name = match pick_simulation(&prefix, args.sim.as_deref(), args.wait) {
+        Ok(n) => n,
+        Err(message) => return bad_input(&message),
+    };
+    let session = match viewer_proc::Session::attach(&prefix, &name) {
+        Ok(s) => s,
+        Err(e) => return bad_input(&e.to_string()),
+    };
+    match &args.screenshot {
+        Some(path) => {
+            let options = viewer_proc::ScreenshotOptions {
+                view: kind,
+                width,
+                height,
+            };
+            match viewer_proc::screenshot(&session, &options, path) {
+                Ok(shot) => {
+                    println!(
+                        "uavsim: wrote {} ({width}x{height}, {} view of {name} at tick {}, drawn by {})",
+                        path.display(),
+                        args.view,
+                        shot.tick,
+                        shot.adapter
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(viewer_proc::screenshot::ScreenshotError::UnknownAgent(id)) => {
+                    bad_input(&format!("--view agent:{id}: no UAV with id {id} in {name}"))
+                }
+                Err(e) => fail(&e.into()),
+            }
+        }
+        None => match viewer_proc::app::run(session, kind) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e.into()),
+        },
+    }
+}
+
+/// The simulation to view: the one named, the only one running, or the user's pick.
+fn pick_simulation(prefix: &str, name: Option<&str>, wait_s: f64) -> Result<String, String> {
+    use std::io::IsTerminal as _;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs_f64(wait_s);
+    loop {
+        match viewer_proc::choose(prefix, name) {
+            Ok(n) => return Ok(n),
+            Err(viewer_proc::session::AttachError::Ambiguous(names))
+                if std::io::stdin().is_terminal() =>
+            {
+                eprintln!("uavsim: several simulations are running:");
+                for (i, n) in names.iter().enumerate() {
+                    eprintln!("  {}  {n}", i + 1);
+                }
+                eprint!("view which (1-{})? ", names.len());
+                let mut line = String::new();
+                std::io::stdin()
+                    .read_line(&mut line)
+                    .map_err(|e| e.to_string())?;
+                return line
+                    .trim()
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|k| names.get(k.wrapping_sub(1)).cloned())
+                    .ok_or_else(|| format!("expected a number from 1 to {}", names.len()));
+            }
+            Err(e) if std::time::Instant::now() >= deadline => return Err(e.to_string()),
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(100)),
+        }
+    }
+}
+
 /// `uavsim list`: one line per running simulation.
 fn list() -> ExitCode {
     let config = match ipc::config(&ipc::prefix_from_env()) {
         Ok(c) => c,
         Err(e) => return bad_input(&e.to_string()),
     };
-    for name in running(&config) {
+    for name in protocol::control::running_simulations(&config) {
         let line = match control_client(&name) {
             Ok((_node, client)) => match client.request(
                 &protocol::control::ControlRequest::Status,

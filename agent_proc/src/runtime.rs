@@ -6,7 +6,7 @@
 
 use crate::behaviour::{Behaviour, BehaviourError, Context};
 use crate::behaviours;
-use crate::control::{ControllerParams, FlightController, VehicleState};
+use crate::control::{ControllerParams, FlightController, Setpoint, VehicleState};
 use crate::radio::Radio;
 use core::time::Duration;
 use protocol::lockstep::AgentLink;
@@ -187,6 +187,7 @@ where
         if last_tick.is_some_and(|t| header.tick <= t) {
             continue;
         }
+        let mut manual = (0, [0.0; 4]);
         let state = match launch.role {
             AgentRole::Uav => {
                 let Some(body) = sample.payload().get(slot).copied() else {
@@ -195,6 +196,7 @@ where
                 if body.status() != AgentStatus::Alive {
                     return Ok(());
                 }
+                manual = (body.manual_mode, body.manual_axes);
                 VehicleState::from_body(&body)
             }
             AgentRole::BaseStation => {
@@ -242,7 +244,11 @@ where
                 behaviour.init(&mut ctx)?;
                 initialised = true;
             }
-            let setpoint = behaviour.step(&mut ctx);
+            // Flown by hand, the behaviour still steps (its radio and plans go on) but the
+            // person's input flies the UAV.
+            let from_behaviour = behaviour.step(&mut ctx);
+            let setpoint =
+                Setpoint::from_manual(manual.0, manual.1, state.yaw_rad).unwrap_or(from_behaviour);
             if launch.role == AgentRole::Uav {
                 let out = controller.update(&state, &setpoint, dt_s);
                 command.motors = out.motors.map(|m| m as f32);

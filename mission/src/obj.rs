@@ -57,6 +57,27 @@ pub fn load(path: &Path) -> Result<Mesh, ObjError> {
         ignore_lines: true,
     };
     let (models, _) = tobj::load_obj(path, &options).map_err(|e| ObjError::Parse(e.to_string()))?;
+    merge(models)
+}
+
+/// Reads OBJ text (a model shipped inside a binary); materials are ignored.
+pub fn parse(text: &str) -> Result<Mesh, ObjError> {
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let mut reader = std::io::BufReader::new(text.as_bytes());
+    let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Err(tobj::LoadError::GenericFailure)
+    })
+    .map_err(|e| ObjError::Parse(e.to_string()))?;
+    merge(models)
+}
+
+/// One mesh of every model, with the checks both readers share.
+fn merge(models: Vec<tobj::Model>) -> Result<Mesh, ObjError> {
     let mut mesh = Mesh::default();
     for model in models {
         let m = model.mesh;
@@ -105,6 +126,9 @@ mod tests {
         assert_eq!(mesh.vertices.len(), 7);
         assert_eq!(mesh.triangles.len(), 3);
         assert_eq!(mesh.bounds(), ([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]));
+        let text = "o a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\no b\nv 0 0 1\nv 1 0 1\nv 0 1 1\nf 5 6 7\n";
+        assert_eq!(parse(text).unwrap(), mesh, "text and file read alike");
+        assert!(parse("v 0 0 0\n").is_err());
     }
 
     #[test]

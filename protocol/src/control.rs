@@ -52,6 +52,80 @@ pub enum ControlRequest {
     },
     /// The resolved mission, for late joiners such as a viewer.
     Describe,
+    /// Which cells the base station holds and which were lost (missions with areas).
+    Coverage,
+    /// Fly the UAV with agent id `agent` by hand, or hand it back to its behaviour. The
+    /// world holds the input for one second of wall time: a client that stops sending (a
+    /// viewer closed or killed) hands the UAV back.
+    Manual {
+        /// Its agent id.
+        agent: u32,
+        /// `manual` (axes straight to the mixer), `attitude` (angles and thrust), `release`.
+        mode: ManualMode,
+        /// Roll, pitch, yaw -1..1 and throttle 0..1.
+        axes: [f32; 4],
+    },
+}
+
+/// How a UAV flown by hand takes its axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum ManualMode {
+    /// Back to its behaviour.
+    Release = 0,
+    /// The paper's manual mode: throttle and torques straight to the mixer.
+    Manual = 1,
+    /// Roll and pitch angles (±30° at full stick), a yaw rate and collective thrust.
+    Attitude = 2,
+}
+
+impl ManualMode {
+    /// The mode of a [`crate::wire::BodyState::manual_mode`] byte; unknown reads as release.
+    pub fn from_wire(value: u8) -> Self {
+        match value {
+            1 => Self::Manual,
+            2 => Self::Attitude,
+            _ => Self::Release,
+        }
+    }
+}
+
+/// Coverage as the world scores it, for a viewer's overlay.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoverageCells {
+    /// Side of a cell, m.
+    pub cell_size_m: f64,
+    /// Per area, in mission order.
+    pub areas: Vec<AreaCells>,
+}
+
+/// One area's cells, as bit sets in cell order (`u` index first; see `protocol::coverage`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AreaCells {
+    /// `areaId`.
+    pub id: u32,
+    /// Bit set: the base station holds a picture of the cell.
+    pub held: Vec<u8>,
+    /// Bit set: the cell's only pictures died with a failed UAV.
+    pub lost: Vec<u8>,
+}
+
+/// Bit `index` of a bit set.
+pub fn bit(bits: &[u8], index: usize) -> bool {
+    bits.get(index / 8)
+        .is_some_and(|b| b & (1 << (index % 8)) != 0)
+}
+
+/// A bit set of `flags`.
+pub fn bits_of(flags: impl ExactSizeIterator<Item = bool>) -> Vec<u8> {
+    let mut bits = vec![0u8; flags.len().div_ceil(8)];
+    for (i, f) in flags.enumerate() {
+        if f {
+            bits[i / 8] |= 1 << (i % 8);
+        }
+    }
+    bits
 }
 
 /// One agent in a status reply.
@@ -65,6 +139,18 @@ pub struct AgentStatusEntry {
     pub cause: Option<String>,
     /// True for the base station.
     pub base_station: bool,
+    /// The control mode of its last command (`ControlMode` in agent_proc), while alive.
+    #[serde(default)]
+    pub mode: Option<u32>,
+    /// The setpoint of its last command (meaning by mode).
+    #[serde(default)]
+    pub setpoint: Option<[f32; 4]>,
+    /// Its radio counters, with a radio.
+    #[serde(default)]
+    pub radio: Option<crate::radio::RadioCounters>,
+    /// True while flown by hand.
+    #[serde(default)]
+    pub manual: bool,
 }
 
 /// Where a run is.
@@ -100,6 +186,13 @@ pub struct ControlReply {
     /// The mission, for `describe`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mission: Option<Box<Mission>>,
+    /// The cells, for `coverage`.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub coverage: Option<CoverageCells>,
+    /// For `describe`: the world's working directory, against which the mission's relative
+    /// model paths resolve.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub working_dir: Option<String>,
 }
 
 impl ControlReply {
@@ -110,6 +203,8 @@ impl ControlReply {
             error: Some(message.into()),
             status: None,
             mission: None,
+            coverage: None,
+            working_dir: None,
         }
     }
 }
@@ -123,6 +218,9 @@ pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
             "pace: expected a factor of at least 0, found {factor}"
         )),
         ControlRequest::Step { ticks: 0 } => Err("step: expected at least 1 tick".to_string()),
+        ControlRequest::Manual { axes, .. } if axes.iter().any(|a| !a.is_finite()) => {
+            Err("manual: expected finite axes".to_string())
+        }
         _ => Ok(request),
     }
 }
@@ -208,6 +306,24 @@ impl ControlServer {
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
         wait_on(&self.wake, timeout)
     }
+}
+
+/// Names of the simulations running under `config`'s prefix (their world nodes are alive).
+pub fn running_simulations(config: &iceoryx2::config::Config) -> Vec<String> {
+    use iceoryx2::node::{NodeState, NodeView};
+    let world = crate::ipc::world_node_name("");
+    let mut names = Vec::new();
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = state
+            && let Some(details) = view.details()
+            && let Some(run) = details.name().as_str().strip_prefix(&world)
+        {
+            names.push(run.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    names.sort();
+    names
 }
 
 /// Errors of [`ControlClient::request`].

@@ -107,6 +107,9 @@ pub enum TransferError {
     /// Polling an event's socket failed.
     #[error("cannot poll for an event: {0}")]
     Poll(std::io::Error),
+    /// New subscribers could not be connected.
+    #[error("cannot connect new subscribers: {0}")]
+    Connect(String),
     /// The body slice does not match the run's size.
     #[error("state holds {given} bodies but the run has {expected}")]
     BodyCount {
@@ -285,6 +288,15 @@ impl WorldLink {
             body_count: sizes.bodies,
             _services: (state_service, command_service, tick_service, done_service),
         })
+    }
+
+    /// Hands the last state to subscribers that joined since it was published (a viewer
+    /// attaching to a paused run): iceoryx2 delivers history only when the publisher looks.
+    pub fn update_connections(&self) -> Result<(), TransferError> {
+        use iceoryx2::port::update_connections::UpdateConnections as _;
+        self.state
+            .update_connections()
+            .map_err(|e| TransferError::Connect(describe(e)))
     }
 
     /// Publishes `state(n)` (step 1); the agents are woken by [`WorldLink::wake_agents`]

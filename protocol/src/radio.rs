@@ -100,7 +100,9 @@ pub struct InboxHeader {
 }
 
 /// What the radio counts for one agent. 80 bytes.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("uavsim.RadioCounters.v1")]
 #[repr(C)]
 pub struct RadioCounters {

@@ -102,17 +102,19 @@ pub mod fault_bits {
     pub const BATTERY_EMPTY: u32 = 4;
 }
 
-/// One UAV in the world state, in mission order (the slot). 136 bytes.
+/// One UAV in the world state, in mission order (the slot). 152 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.BodyState.v1")]
+#[type_name("uavsim.BodyState.v2")]
 #[repr(C)]
 pub struct BodyState {
     /// The mission's agent id.
     pub agent_id: u32,
     /// An [`AgentStatus`] value.
     pub status: u8,
+    /// A [`crate::control::ManualMode`] value: non-zero while flown by hand.
+    pub manual_mode: u8,
     /// Reserved, zero.
-    pub reserved: [u8; 3],
+    pub reserved: [u8; 2],
     /// Position of the body origin (centre of mass) in the world frame (ENU), m.
     pub position_m: [f64; 3],
     /// Orientation `world_from_body` as a unit quaternion (x, y, z, w); body frame FLU.
@@ -127,6 +129,8 @@ pub struct BodyState {
     pub battery_fraction: f32,
     /// Active faults, [`fault_bits`].
     pub faults: u32,
+    /// While flown by hand: roll, pitch, yaw -1..1 and throttle 0..1.
+    pub manual_axes: [f32; 4],
 }
 
 impl BodyState {
@@ -178,7 +182,9 @@ mod tests {
     fn layouts_match_the_protocol_document() {
         assert_eq!(core::mem::size_of::<StateHeader>(), 32);
         assert_eq!(core::mem::align_of::<StateHeader>(), 8);
-        assert_eq!(core::mem::size_of::<BodyState>(), 136);
+        assert_eq!(core::mem::size_of::<BodyState>(), 152);
+        assert_eq!(core::mem::offset_of!(BodyState, manual_mode), 5);
+        assert_eq!(core::mem::offset_of!(BodyState, manual_axes), 136);
         assert_eq!(core::mem::offset_of!(BodyState, battery_fraction), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);
         assert_eq!(core::mem::size_of::<AgentCommand>(), 56);

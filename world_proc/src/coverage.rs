@@ -275,6 +275,24 @@ impl Coverage {
         }
     }
 
+    /// The cells held and lost, for the control channel.
+    pub fn snapshot(&self) -> protocol::control::CoverageCells {
+        use protocol::control::{AreaCells, bits_of};
+        protocol::control::CoverageCells {
+            cell_size_m: self.camera.cell_size_m,
+            areas: self
+                .grids
+                .iter()
+                .enumerate()
+                .map(|(a, g)| AreaCells {
+                    id: g.area.id,
+                    held: bits_of(self.received[a].iter().map(Option::is_some)),
+                    lost: bits_of(self.lost[a].iter().copied()),
+                })
+                .collect(),
+        }
+    }
+
     /// For the map: per area, per cell, who covered it and when, and whether it was lost or
     /// recovered.
     pub fn cells(

@@ -75,7 +75,35 @@ pub enum ControlMode {
     GroundSpeedAltitudeAndHeading = 4,
 }
 
+/// Roll and pitch at full stick in attitude mode when flown by hand, rad (30°).
+pub const MANUAL_MAX_TILT_RAD: f64 = core::f64::consts::FRAC_PI_6;
+/// Yaw offset at full stick in attitude mode when flown by hand, rad (45°): the UAV turns
+/// towards it, so the stick acts as a yaw rate.
+pub const MANUAL_YAW_LEAD_RAD: f64 = core::f64::consts::FRAC_PI_4;
+
 impl Setpoint {
+    /// The setpoint of a UAV flown by hand (`BodyState::manual_mode` and `manual_axes`: roll,
+    /// pitch, yaw −1..1, throttle 0..1) at `yaw_rad`; `None` when it is not.
+    pub fn from_manual(mode: u8, axes: [f32; 4], yaw_rad: f64) -> Option<Self> {
+        let [roll, pitch, yaw, throttle] = axes.map(|a| f64::from(a).clamp(-1.0, 1.0));
+        let throttle = throttle.clamp(0.0, 1.0);
+        match protocol::control::ManualMode::from_wire(mode) {
+            protocol::control::ManualMode::Release => None,
+            protocol::control::ManualMode::Manual => Some(Self::Manual {
+                throttle,
+                roll,
+                pitch,
+                yaw,
+            }),
+            protocol::control::ManualMode::Attitude => Some(Self::Attitude {
+                roll_rad: roll * MANUAL_MAX_TILT_RAD,
+                pitch_rad: pitch * MANUAL_MAX_TILT_RAD,
+                yaw_rad: yaw_rad + yaw * MANUAL_YAW_LEAD_RAD,
+                thrust: throttle,
+            }),
+        }
+    }
+
     /// The setpoint's mode.
     pub fn mode(&self) -> ControlMode {
         match self {
@@ -121,5 +149,40 @@ impl Setpoint {
                 yaw_rad,
             } => [vx_m_s, vy_m_s, altitude_m, yaw_rad],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn manual_input_maps_to_the_manual_and_attitude_modes_and_release_to_none() {
+        assert_eq!(Setpoint::from_manual(0, [1.0; 4], 0.0), None);
+        assert_eq!(
+            Setpoint::from_manual(1, [0.5, -2.0, 0.0, 1.5], 0.0),
+            Some(Setpoint::Manual {
+                throttle: 1.0,
+                roll: 0.5,
+                pitch: -1.0,
+                yaw: 0.0
+            }),
+            "axes are clamped"
+        );
+        let Some(Setpoint::Attitude {
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+            thrust,
+        }) = Setpoint::from_manual(2, [1.0, 0.0, -1.0, 0.4], 1.0)
+        else {
+            panic!("attitude expected");
+        };
+        assert!((roll_rad - MANUAL_MAX_TILT_RAD).abs() < 1e-12);
+        assert_eq!(pitch_rad, 0.0);
+        assert!((yaw_rad - (1.0 - MANUAL_YAW_LEAD_RAD)).abs() < 1e-12);
+        assert!((thrust - 0.4).abs() < 1e-6);
+        // An unknown mode byte never flies the UAV.
+        assert_eq!(Setpoint::from_manual(9, [1.0; 4], 0.0), None);
     }
 }

@@ -1,14 +1,19 @@
-//! The control channel's effect on the run: pause, resume, step, kill, pace, status and
-//! describe; and the waits that pausing and pacing need. Nothing here panics on a request:
+//! The control channel's effect on the run: pause, resume, step, kill, pace, status,
+//! describe, coverage and manual flight; and the waits that pausing and pacing need. Nothing here panics on a request:
 //! a request that cannot be carried out gets a reply that says why.
 
 use super::{PAUSE_SLICE, Step, World, WorldError};
 use crate::results::{DeathCause, cause_name};
-use protocol::control::{AgentStatusEntry, ControlReply, ControlRequest, RunStatus, parse_request};
+use protocol::control::{
+    AgentStatusEntry, ControlReply, ControlRequest, ManualMode, RunStatus, parse_request,
+};
 use protocol::mission::AgentRole;
 use protocol::wire::{AgentStatus, RunPhase};
 use protocol::{TICK_S, signals, sim_time_s};
 use std::time::{Duration, Instant};
+
+/// How long the world holds a manual input without a new request (wall time).
+pub(super) const MANUAL_HOLD: Duration = Duration::from_secs(1);
 
 /// The longest a pacing wait lasts before it looks at requests again.
 const PACE_SLICE: Duration = Duration::from_millis(20);
@@ -37,14 +42,25 @@ impl World<'_> {
             agents: self
                 .slots
                 .iter()
-                .map(|s| AgentStatusEntry {
-                    id: s.id,
-                    status: s.status.as_str().to_string(),
-                    cause: s
-                        .death
-                        .as_ref()
-                        .map(|d| format!("{}: {}", cause_name(d.cause), d.detail)),
-                    base_station: s.role == AgentRole::BaseStation,
+                .enumerate()
+                .map(|(slot, s)| {
+                    let alive = s.status == AgentStatus::Alive;
+                    AgentStatusEntry {
+                        id: s.id,
+                        status: s.status.as_str().to_string(),
+                        cause: s
+                            .death
+                            .as_ref()
+                            .map(|d| format!("{}: {}", cause_name(d.cause), d.detail)),
+                        base_station: s.role == AgentRole::BaseStation,
+                        mode: s.last_command.filter(|_| alive).map(|c| c.0),
+                        setpoint: s.last_command.filter(|_| alive).map(|c| c.1),
+                        radio: self
+                            .radio
+                            .as_ref()
+                            .and_then(|r| r.counters.get(slot).copied()),
+                        manual: s.manual.is_some(),
+                    }
                 })
                 .collect(),
         }
@@ -56,6 +72,8 @@ impl World<'_> {
             Err(why) => return ControlReply::error(why),
         };
         let mut mission = None;
+        let mut coverage = None;
+        let mut working_dir = None;
         match request {
             ControlRequest::Status => {}
             ControlRequest::Pause => {
@@ -100,13 +118,40 @@ impl World<'_> {
                 self.clock.pace = factor;
                 self.clock.anchor = None;
             }
-            ControlRequest::Describe => mission = Some(Box::new(self.mission.clone())),
+            ControlRequest::Describe => {
+                mission = Some(Box::new(self.mission.clone()));
+                working_dir = std::env::current_dir()
+                    .ok()
+                    .map(|d| d.to_string_lossy().into_owned());
+            }
+            ControlRequest::Coverage => {
+                coverage = self.scoring.as_ref().map(|(c, _)| c.snapshot());
+            }
+            ControlRequest::Manual { agent, mode, axes } => {
+                let Some(slot) = self
+                    .slots
+                    .iter()
+                    .position(|s| s.id == agent && s.role == AgentRole::Uav)
+                else {
+                    return ControlReply::error(format!("no UAV with id {agent}"));
+                };
+                let s = &mut self.slots[slot];
+                if s.status != AgentStatus::Alive && mode != ManualMode::Release {
+                    return ControlReply::error(format!("agent {agent} is {}", s.status.as_str()));
+                }
+                s.manual = match mode {
+                    ManualMode::Release => None,
+                    _ => Some((mode, axes, Instant::now())),
+                };
+            }
         }
         ControlReply {
             ok: true,
             error: None,
             status: Some(self.status(tick)),
             mission,
+            coverage,
+            working_dir,
         }
     }
 
@@ -134,6 +179,8 @@ impl World<'_> {
             return Ok(Step::Failed(why));
         }
         self.serve_control(tick)?;
+        // A viewer that attached meanwhile gets the paused state.
+        self.link.update_connections()?;
         Ok(Step::Complete)
     }
 

@@ -143,6 +143,10 @@ struct Slot {
     /// Flight time at which each random fault kind strikes (infinite for a zero rate), s.
     random_at_s: [f64; 3],
     scheduled: Vec<ScheduledFault>,
+    /// Mode and setpoint of its last command, for the control channel's status.
+    last_command: Option<(u32, [f32; 4])>,
+    /// Flown by hand: mode, axes and when the input last came (it lapses after a second).
+    manual: Option<(protocol::control::ManualMode, [f32; 4], Instant)>,
 }
 
 /// The radio process and the world's end of its services.
@@ -370,6 +374,8 @@ impl Slot {
             flight_s: 0.0,
             random_at_s: [f64::INFINITY; 3],
             scheduled: Vec::new(),
+            last_command: None,
+            manual: None,
         }
     }
 }
@@ -597,11 +603,23 @@ impl World<'_> {
         Ok(())
     }
 
-    /// Copies the physical state of every live UAV into the published bodies.
+    /// Copies the physical state of every live UAV into the published bodies, with the
+    /// manual input of those flown by hand.
     fn refresh_bodies(&mut self) {
+        let now = Instant::now();
         for (slot, body) in self.bodies.iter_mut().enumerate() {
-            let status = self.slots[slot].status;
-            body.agent_id = self.slots[slot].id;
+            let s = &mut self.slots[slot];
+            // A client that stopped sending (closed, killed) hands the UAV back.
+            if s.manual
+                .is_some_and(|(_, _, at)| now - at > control::MANUAL_HOLD)
+            {
+                s.manual = None;
+            }
+            let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |(m, a, _)| (m as u8, a));
+            body.manual_mode = mode;
+            body.manual_axes = axes;
+            let status = s.status;
+            body.agent_id = s.id;
             body.status = status as u8;
             if status != AgentStatus::Alive {
                 continue;
@@ -816,6 +834,7 @@ impl World<'_> {
                 match (s.role, c.kind) {
                     (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
                         s.answered = true;
+                        s.last_command = Some((c.mode, c.setpoint));
                         self.physics.set_command(slot, c.motors);
                     }
                     (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => {

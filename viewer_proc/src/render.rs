@@ -1,0 +1,701 @@
+//! Draws the scene with wgpu into a colour texture (Rgba8Unorm, the format egui shows) and a
+//! depth texture: the same code for window panes and for offscreen screenshots.
+//!
+//! Per frame, [`Renderer::prepare`] uploads what moved (UAV instances, coverage cells, lines);
+//! then [`Renderer::draw`] draws one view of it into a target, as many times as there are
+//! views, each with its own camera.
+
+use crate::scene::{MeshData, Scene, Vertex};
+use glam::{DMat4, DQuat, DVec3, Vec3};
+use protocol::control::{CoverageCells, bit};
+use protocol::wire::{AgentStatus, BodyState};
+use wgpu::util::DeviceExt;
+
+/// The colour format of every target.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// UAV colours by slot, the same as the plots' (plotters' Palette99).
+const PALETTE: [[u8; 3]; 12] = [
+    [230, 25, 75],
+    [60, 180, 75],
+    [255, 225, 25],
+    [0, 130, 200],
+    [245, 130, 48],
+    [145, 30, 180],
+    [70, 240, 240],
+    [240, 50, 230],
+    [210, 245, 60],
+    [250, 190, 190],
+    [0, 128, 128],
+    [230, 190, 255],
+];
+
+/// The colour of the UAV in `slot`, 0..1.
+pub fn uav_color(slot: usize) -> [f32; 4] {
+    let [r, g, b] = PALETTE[slot % PALETTE.len()];
+    [
+        f32::from(r) / 255.0,
+        f32::from(g) / 255.0,
+        f32::from(b) / 255.0,
+        1.0,
+    ]
+}
+
+/// Dead UAVs.
+pub const DEAD_COLOR: [f32; 4] = [0.22, 0.22, 0.22, 1.0];
+/// The sky behind the perspective views.
+pub const SKY_COLOR: [f64; 3] = [0.78, 0.85, 0.93];
+const GROUND_COLOR: [f32; 4] = [0.62, 0.68, 0.58, 1.0];
+const TERRAIN_COLOR: [f32; 4] = [0.55, 0.62, 0.45, 1.0];
+const OBSTACLE_COLOR: [f32; 4] = [0.55, 0.55, 0.58, 1.0];
+const BASE_COLOR: [f32; 4] = [0.15, 0.2, 0.55, 1.0];
+const CELL_OPEN: [f32; 4] = [0.86, 0.86, 0.72, 1.0];
+const CELL_HELD: [f32; 4] = [0.35, 0.72, 0.4, 1.0];
+const CELL_LOST: [f32; 4] = [0.85, 0.2, 0.2, 1.0];
+const AREA_LINE: [f32; 4] = [0.2, 0.45, 0.2, 1.0];
+const GRID_LINE: [f32; 4] = [0.55, 0.6, 0.52, 1.0];
+const SELECTED_LINE: [f32; 4] = [1.0, 0.95, 0.2, 1.0];
+
+/// One instance of a mesh: where it is and its colour.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct Instance {
+    world_from_model: [[f32; 4]; 4],
+    color: [f32; 4],
+}
+
+impl Instance {
+    fn new(world_from_model: DMat4, color: [f32; 4]) -> Self {
+        Self {
+            world_from_model: world_from_model.as_mat4().to_cols_array_2d(),
+            color,
+        }
+    }
+}
+
+/// A line vertex.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct LineVertex {
+    position: [f32; 3],
+    color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    clip_from_world: [[f32; 4]; 4],
+    light: [f32; 4],
+}
+
+/// How one view of a frame is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Numbers the views of one frame (0, 1, ...): each has its own camera buffer.
+    pub view: usize,
+    /// Clip from world.
+    pub clip_from_world: DMat4,
+    /// What the target is cleared to (RGB 0..1).
+    pub clear: [f64; 3],
+}
+
+/// What changes from frame to frame.
+pub struct Frame<'a> {
+    /// The bodies of the latest state.
+    pub bodies: &'a [BodyState],
+    /// Coverage from the world, when the mission scores it.
+    pub coverage: Option<&'a CoverageCells>,
+    /// The selected UAV's agent id.
+    pub selected: Option<u32>,
+    /// Recent positions of each UAV, by slot (drawn as trails).
+    pub trails: &'a [Vec<[f32; 3]>],
+}
+
+/// A colour and depth target of one size.
+pub struct Target {
+    /// The colour texture (Rgba8Unorm).
+    pub color: wgpu::Texture,
+    /// Its view.
+    pub color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    /// Width and height, pixels.
+    pub size: (u32, u32),
+}
+
+impl Target {
+    /// A target of `width` × `height` that can be shown by egui and copied out.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let size = wgpu::Extent3d {
+            width: width.max(1),
+            height: height.max(1),
+            depth_or_array_layers: 1,
+        };
+        let color = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("uavsim view"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("uavsim depth"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        Self {
+            color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
+            depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
+            color,
+            size: (size.width, size.height),
+        }
+    }
+}
+
+/// A static mesh on the GPU.
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    count: u32,
+}
+
+fn upload_mesh(device: &wgpu::Device, label: &str, mesh: &MeshData) -> GpuMesh {
+    // A buffer may not be empty: one degenerate triangle stands in.
+    let fallback = [Vertex {
+        position: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+    }; 3];
+    let data: &[Vertex] = if mesh.vertices.is_empty() {
+        &fallback
+    } else {
+        &mesh.vertices
+    };
+    GpuMesh {
+        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::cast_slice(data),
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        count: mesh.vertices.len() as u32,
+    }
+}
+
+/// A buffer rewritten every frame, grown as needed.
+struct Dynamic {
+    buffer: wgpu::Buffer,
+    capacity: u64,
+    label: &'static str,
+    usage: wgpu::BufferUsages,
+}
+
+impl Dynamic {
+    fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        let capacity = 4096;
+        Self {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: capacity,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            capacity,
+            label,
+            usage,
+        }
+    }
+
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
+        let needed = (bytes.len() as u64).max(4).next_multiple_of(4);
+        if needed > self.capacity {
+            self.capacity = needed.next_power_of_two();
+            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: self.capacity,
+                usage: self.usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        if !bytes.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytes);
+        }
+    }
+}
+
+/// The scene's pipelines and buffers on one device.
+pub struct Renderer {
+    mesh_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    globals_layout: wgpu::BindGroupLayout,
+    /// One uniform buffer per view drawn in a frame (each view has its camera).
+    views: Vec<(wgpu::Buffer, wgpu::BindGroup)>,
+    ground: GpuMesh,
+    obstacles: GpuMesh,
+    quad: GpuMesh,
+    cell: GpuMesh,
+    cube: GpuMesh,
+    /// Static instances: identity for the ground and obstacles, then the base station.
+    fixed_instances: wgpu::Buffer,
+    uav_instances: Dynamic,
+    uav_count: u32,
+    cell_instances: Dynamic,
+    cell_count: u32,
+    lines: Dynamic,
+    line_count: u32,
+    static_lines: Vec<LineVertex>,
+    has_base_station: bool,
+}
+
+fn unit_cube() -> MeshData {
+    let mut m = MeshData::default();
+    let faces: [(Vec3, Vec3, Vec3); 6] = [
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::Y, Vec3::X),
+        (Vec3::X, Vec3::Y, Vec3::Z),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::Z, Vec3::X),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+    ];
+    for (n, a, b) in faces {
+        let c = n * 0.5;
+        let corners = [
+            c - a * 0.5 - b * 0.5,
+            c + a * 0.5 - b * 0.5,
+            c + a * 0.5 + b * 0.5,
+            c - a * 0.5 + b * 0.5,
+        ];
+        for i in [0, 1, 2, 0, 2, 3] {
+            m.vertices.push(Vertex {
+                position: corners[i].to_array(),
+                normal: n.to_array(),
+            });
+        }
+    }
+    m
+}
+
+impl Renderer {
+    /// Uploads `scene` and builds the pipelines.
+    pub fn new(device: &wgpu::Device, scene: &Scene) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("uavsim scene"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
+        });
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("uavsim globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("uavsim scene"),
+            bind_group_layouts: &[Some(&globals_layout)],
+            immediate_size: 0,
+        });
+        let depth = |write: bool| {
+            Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(write),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            })
+        };
+        let target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let mesh_buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: core::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: core::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![
+                    2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
+                ],
+            }),
+        ];
+        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("uavsim meshes"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_mesh"),
+                compilation_options: Default::default(),
+                buffers: &mesh_buffers,
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: depth(true),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_mesh"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let line_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: core::mem::size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4],
+        })];
+        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("uavsim lines"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_line"),
+                compilation_options: Default::default(),
+                buffers: &line_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            depth_stencil: depth(false),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_line"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        // Instance 0 the ground, 1 the obstacles, 2 the base station.
+        let ground_color = if scene.has_terrain {
+            TERRAIN_COLOR
+        } else {
+            GROUND_COLOR
+        };
+        let mut fixed = vec![
+            Instance::new(DMat4::IDENTITY, ground_color),
+            Instance::new(DMat4::IDENTITY, OBSTACLE_COLOR),
+        ];
+        if let Some(b) = scene.base_station {
+            let (_, side) = scene.extent();
+            let s = (side / 80.0).max(0.5);
+            fixed.push(Instance::new(
+                DMat4::from_scale_rotation_translation(
+                    DVec3::new(s, s, s * 2.0),
+                    DQuat::IDENTITY,
+                    b + DVec3::Z * s,
+                ),
+                BASE_COLOR,
+            ));
+        }
+        let fixed_instances = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("uavsim fixed instances"),
+            contents: bytemuck::cast_slice(&fixed),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let mut cell = MeshData::rectangle(-0.5, -0.5, 0.5, 0.5, 0.0);
+        cell.vertices
+            .iter_mut()
+            .for_each(|v| v.normal = [0.0, 0.0, 1.0]);
+        Self {
+            mesh_pipeline,
+            line_pipeline,
+            globals_layout,
+            views: Vec::new(),
+            ground: upload_mesh(device, "uavsim ground", &scene.ground),
+            obstacles: upload_mesh(device, "uavsim obstacles", &scene.obstacles),
+            quad: upload_mesh(device, "uavsim quad", &scene.quad),
+            cell: upload_mesh(device, "uavsim cell", &cell),
+            cube: upload_mesh(device, "uavsim cube", &unit_cube()),
+            fixed_instances,
+            uav_instances: Dynamic::new(device, "uavsim uavs", wgpu::BufferUsages::VERTEX),
+            uav_count: 0,
+            cell_instances: Dynamic::new(device, "uavsim cells", wgpu::BufferUsages::VERTEX),
+            cell_count: 0,
+            lines: Dynamic::new(device, "uavsim lines", wgpu::BufferUsages::VERTEX),
+            line_count: 0,
+            static_lines: static_lines(scene),
+            has_base_station: scene.base_station.is_some(),
+        }
+    }
+
+    /// Uploads what `frame` shows: UAVs, coverage cells, lines.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        frame: &Frame<'_>,
+    ) {
+        let mut uavs = Vec::with_capacity(frame.bodies.len());
+        let mut lines = self.static_lines.clone();
+        for (slot, b) in frame.bodies.iter().enumerate() {
+            let p = DVec3::from_array(b.position_m);
+            let [x, y, z, w] = b.world_from_body_xyzw;
+            let q = DQuat::from_xyzw(x, y, z, w).normalize();
+            let s = scene.uav_scale(slot);
+            let alive = b.status() == AgentStatus::Alive;
+            let (q, color) = if alive {
+                (q, uav_color(slot))
+            } else {
+                (q, DEAD_COLOR)
+            };
+            uavs.push(Instance::new(
+                DMat4::from_scale_rotation_translation(DVec3::splat(s), q, p),
+                color,
+            ));
+            let selected = frame.selected == Some(b.agent_id);
+            if alive {
+                // A drop line to the ground helps judge height in 3D.
+                let ground = scene.ground_height(p.x, p.y);
+                let c = if selected {
+                    SELECTED_LINE
+                } else {
+                    [0.3, 0.3, 0.3, 1.0]
+                };
+                push_line(
+                    &mut lines,
+                    p.as_vec3(),
+                    DVec3::new(p.x, p.y, ground).as_vec3(),
+                    c,
+                );
+            }
+            if selected {
+                // A ring around the selected UAV.
+                let r = (s * 2.2) as f32;
+                let n = 24;
+                for k in 0..n {
+                    let a0 = k as f32 / n as f32 * core::f32::consts::TAU;
+                    let a1 = (k + 1) as f32 / n as f32 * core::f32::consts::TAU;
+                    let c = p.as_vec3();
+                    push_line(
+                        &mut lines,
+                        c + Vec3::new(a0.cos(), a0.sin(), 0.0) * r,
+                        c + Vec3::new(a1.cos(), a1.sin(), 0.0) * r,
+                        SELECTED_LINE,
+                    );
+                }
+            }
+            if let Some(trail) = frame.trails.get(slot) {
+                let mut c = if alive { uav_color(slot) } else { DEAD_COLOR };
+                c = [c[0] * 0.8, c[1] * 0.8, c[2] * 0.8, 1.0];
+                for pair in trail.windows(2) {
+                    push_line(
+                        &mut lines,
+                        Vec3::from_array(pair[0]),
+                        Vec3::from_array(pair[1]),
+                        c,
+                    );
+                }
+            }
+        }
+        self.uav_count = uavs.len() as u32;
+        self.uav_instances
+            .write(device, queue, bytemuck::cast_slice(&uavs));
+
+        let mut cells = Vec::new();
+        for (a, grid) in scene.areas.iter().enumerate() {
+            let area_cells = frame.coverage.and_then(|c| c.areas.get(a));
+            let heading = -grid.area.heading_deg.to_radians();
+            for c in 0..grid.len() {
+                let (u, v) = grid.cell_centre(c);
+                let (x, y) = grid.to_world(u, v);
+                let z = f64::from(scene.cell_heights[a][c]) + 0.05;
+                let color = match area_cells {
+                    Some(ac) if bit(&ac.held, c) => CELL_HELD,
+                    Some(ac) if bit(&ac.lost, c) => CELL_LOST,
+                    _ => CELL_OPEN,
+                };
+                let side = grid.cell_m * 0.94;
+                cells.push(Instance::new(
+                    DMat4::from_scale_rotation_translation(
+                        DVec3::new(side, side, 1.0),
+                        DQuat::from_rotation_z(heading),
+                        DVec3::new(x, y, z),
+                    ),
+                    color,
+                ));
+            }
+        }
+        self.cell_count = cells.len() as u32;
+        self.cell_instances
+            .write(device, queue, bytemuck::cast_slice(&cells));
+        self.line_count = lines.len() as u32;
+        self.lines
+            .write(device, queue, bytemuck::cast_slice(&lines));
+    }
+
+    /// Draws the prepared frame into `target` as `camera` sees it.
+    pub fn draw(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target,
+        camera: &Camera,
+    ) {
+        let Camera {
+            view,
+            clip_from_world,
+            clear,
+        } = *camera;
+        while self.views.len() <= view {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("uavsim camera"),
+                size: core::mem::size_of::<Globals>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("uavsim camera"),
+                layout: &self.globals_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                }],
+            });
+            self.views.push((buffer, group));
+        }
+        let light = Vec3::new(0.3, 0.4, 1.0).normalize();
+        let globals = Globals {
+            clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
+            light: light.extend(0.0).to_array(),
+        };
+        let (buffer, group) = &self.views[view];
+        queue.write_buffer(buffer, 0, bytemuck::bytes_of(&globals));
+
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("uavsim view"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear[0],
+                        g: clear[1],
+                        b: clear[2],
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.mesh_pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.set_vertex_buffer(0, self.ground.vertices.slice(..));
+        pass.set_vertex_buffer(1, self.fixed_instances.slice(..));
+        pass.draw(0..self.ground.count, 0..1);
+        if self.obstacles.count > 0 {
+            pass.set_vertex_buffer(0, self.obstacles.vertices.slice(..));
+            pass.draw(0..self.obstacles.count, 1..2);
+        }
+        if self.has_base_station {
+            pass.set_vertex_buffer(0, self.cube.vertices.slice(..));
+            pass.draw(0..self.cube.count, 2..3);
+        }
+        if self.cell_count > 0 {
+            pass.set_vertex_buffer(0, self.cell.vertices.slice(..));
+            pass.set_vertex_buffer(1, self.cell_instances.buffer.slice(..));
+            pass.draw(0..self.cell.count, 0..self.cell_count);
+        }
+        if self.uav_count > 0 && self.quad.count > 0 {
+            pass.set_vertex_buffer(0, self.quad.vertices.slice(..));
+            pass.set_vertex_buffer(1, self.uav_instances.buffer.slice(..));
+            pass.draw(0..self.quad.count, 0..self.uav_count);
+        }
+        if self.line_count > 0 {
+            pass.set_pipeline(&self.line_pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.set_vertex_buffer(0, self.lines.buffer.slice(..));
+            pass.draw(0..self.line_count, 0..1);
+        }
+    }
+}
+
+fn push_line(lines: &mut Vec<LineVertex>, a: Vec3, b: Vec3, color: [f32; 4]) {
+    lines.push(LineVertex {
+        position: a.to_array(),
+        color,
+    });
+    lines.push(LineVertex {
+        position: b.to_array(),
+        color,
+    });
+}
+
+/// Area outlines and, on flat ground, a 10 m grid.
+fn static_lines(scene: &Scene) -> Vec<LineVertex> {
+    let mut lines = Vec::new();
+    for (a, g) in scene.areas.iter().enumerate() {
+        let (w, l) = (g.area.size_m[0] / 2.0, g.area.size_m[1] / 2.0);
+        let z = scene.cell_heights[a].iter().copied().fold(0.0f32, f32::max) + 0.1;
+        let corners: Vec<Vec3> = [(-w, -l), (w, -l), (w, l), (-w, l)]
+            .iter()
+            .map(|(u, v)| {
+                let (x, y) = g.to_world(*u, *v);
+                Vec3::new(x as f32, y as f32, z)
+            })
+            .collect();
+        for k in 0..4 {
+            push_line(&mut lines, corners[k], corners[(k + 1) % 4], AREA_LINE);
+        }
+    }
+    if !scene.has_terrain {
+        let (centre, side) = scene.extent();
+        let half = (side * 1.5 / 10.0).ceil() * 10.0;
+        let (cx, cy) = (
+            (centre.x / 10.0).round() * 10.0,
+            (centre.y / 10.0).round() * 10.0,
+        );
+        let mut k = -half;
+        while k <= half {
+            let z = 0.02;
+            push_line(
+                &mut lines,
+                Vec3::new((cx + k) as f32, (cy - half) as f32, z),
+                Vec3::new((cx + k) as f32, (cy + half) as f32, z),
+                GRID_LINE,
+            );
+            push_line(
+                &mut lines,
+                Vec3::new((cx - half) as f32, (cy + k) as f32, z),
+                Vec3::new((cx + half) as f32, (cy + k) as f32, z),
+                GRID_LINE,
+            );
+            k += 10.0;
+        }
+    }
+    lines
+}
