@@ -1,6 +1,7 @@
 //! Flying a UAV by hand: two on-screen sticks (left: throttle and yaw, right: pitch and roll),
-//! or a gamepad through gilrs (the same layout). Centred sticks mean level flight at hover
-//! thrust; the sticks spring back when let go.
+//! or a gamepad through gilrs (the same layout; feature `gamepad`, which builds against
+//! libudev). Centred sticks mean level flight at hover thrust; the sticks spring back when
+//! let go.
 
 use egui::{Color32, Pos2, Sense, Stroke, Ui, Vec2};
 
@@ -95,8 +96,9 @@ pub fn stick(ui: &mut Ui, id: &str, size: f32, value: &mut (f32, f32)) -> egui::
 
 /// Gamepads through gilrs, when the system has them.
 pub struct Gamepads {
+    #[cfg(feature = "gamepad")]
     gilrs: Option<gilrs::Gilrs>,
-    /// Why there are none, when gilrs could not start.
+    /// Why there are none, when gilrs could not start (or was not built in).
     pub problem: Option<String>,
 }
 
@@ -107,7 +109,24 @@ impl Default for Gamepads {
 }
 
 impl Gamepads {
+    /// Without the `gamepad` feature: the on-screen sticks only.
+    #[cfg(not(feature = "gamepad"))]
+    pub fn new() -> Self {
+        Self {
+            problem: Some(
+                "built without the gamepad feature (cargo ... --features gamepad)".into(),
+            ),
+        }
+    }
+
+    /// Without the `gamepad` feature there is never a gamepad.
+    #[cfg(not(feature = "gamepad"))]
+    pub fn poll(&mut self) -> Option<(String, Sticks)> {
+        None
+    }
+
     /// Starts gilrs; without gamepad support the viewer works with the on-screen sticks.
+    #[cfg(feature = "gamepad")]
     pub fn new() -> Self {
         match gilrs::Gilrs::new() {
             Ok(g) => Self {
@@ -122,6 +141,7 @@ impl Gamepads {
     }
 
     /// The first connected gamepad's name and sticks, after handling pending events.
+    #[cfg(feature = "gamepad")]
     pub fn poll(&mut self) -> Option<(String, Sticks)> {
         let g = self.gilrs.as_mut()?;
         while g.next_event().is_some() {}
