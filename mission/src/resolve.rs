@@ -21,7 +21,7 @@ const SECTIONS: [&str; 7] = [
     "Obstacles",
     "AreasToExplore",
 ];
-const WORLD_KEYS: [&str; 3] = ["terrain", "crashSpeed", "crashTilt"];
+const WORLD_KEYS: [&str; 4] = ["terrain", "crashSpeed", "crashTilt", "uavModel"];
 const OBSTACLE_KEYS: [&str; 5] = ["model", "position", "elevation", "heading", "scale"];
 const BASE_KEYS: [&str; 4] = ["agentId", "position", "height", "behaviour"];
 /// The base station's behaviour when `[BaseStation]` names none and the UAVs' behaviour does
@@ -461,6 +461,9 @@ fn resolve_world(ctx: &Ctx, doc: &Document) -> Result<WorldSpec, MissionError> {
         }
         if let Some(e) = section.get("terrain") {
             world.terrain = Some(model_path(ctx, At::of(section, e), &e.value)?);
+        }
+        if let Some(e) = section.get("uavModel") {
+            world.uav_model = Some(model_path(ctx, At::of(section, e), &e.value)?);
         }
         if let Some(e) = section.get("crashSpeed") {
             world.crash_speed_m_s = ctx.positive(At::of(section, e), &e.value, "m/s")?;

@@ -490,13 +490,14 @@ fn world_obstacles_and_their_refusals() {
     let m = parse(&with_global("")).unwrap();
     assert_eq!(m.world, protocol::mission::WorldSpec::default());
     let text = format!(
-        "{}\n[World]\nterrain={a}/terrain.obj\ncrashSpeed=3\ncrashTilt=45\n\n[Obstacles]\nsize=2\n1\\model={a}/tower.obj\n\
+        "{}\n[World]\nterrain={a}/terrain.obj\ncrashSpeed=3\ncrashTilt=45\nuavModel={a}/quad.obj\n\n[Obstacles]\nsize=2\n1\\model={a}/tower.obj\n\
          1\\position=@Point(10 5)\n2\\model={a}/wall.obj\n2\\position=@Point(0 -3)\n2\\heading=90\n2\\scale=0.5\n2\\elevation=1\n",
         with_global(""),
         a = assets().display()
     );
     let m = parse(&text).unwrap();
     assert!(m.world.terrain.as_ref().unwrap().ends_with("terrain.obj"));
+    assert!(m.world.uav_model.as_ref().unwrap().ends_with("quad.obj"));
     assert_eq!(
         (m.world.crash_speed_m_s, m.world.crash_tilt_deg),
         (3.0, 45.0)
@@ -514,6 +515,14 @@ fn world_obstacles_and_their_refusals() {
     ));
     assert!(
         missing.starts_with("m.ini:10: [World] terrain: the OBJ file 'nowhere.obj' cannot be read"),
+        "{missing}"
+    );
+    let missing = refusal(&format!(
+        "{}\n[World]\nuavModel=drone.obj\n",
+        with_global("")
+    ));
+    assert!(
+        missing.starts_with("m.ini:10: [World] uavModel: the OBJ file 'drone.obj' cannot be read"),
         "{missing}"
     );
     let broken = std::env::temp_dir().join(format!("uavsim-broken-{}.obj", std::process::id()));

@@ -189,6 +189,10 @@ pub struct WorldSpec {
     pub crash_speed_m_s: f64,
     /// A UAV that touches terrain or an obstacle tilted beyond this dies, degrees.
     pub crash_tilt_deg: f64,
+    /// The OBJ the viewer draws for every UAV (resolved path; body frame FLU, x forward);
+    /// `None` for the shipped X quad. Physics does not use it.
+    #[serde(default)]
+    pub uav_model: Option<String>,
 }
 
 impl Default for WorldSpec {
@@ -199,6 +203,7 @@ impl Default for WorldSpec {
             obstacles: Vec::new(),
             crash_speed_m_s: 2.0,
             crash_tilt_deg: 60.0,
+            uav_model: None,
         }
     }
 }

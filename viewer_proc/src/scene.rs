@@ -108,6 +108,40 @@ fn model_path(path: &str, working_dir: Option<&Path>) -> PathBuf {
     }
 }
 
+/// The mesh drawn for every UAV, scaled to the shipped quad's horizontal reach (arm 1 plus a
+/// rotor): the mission's `[World] uavModel`, or the shipped X quad.
+fn uav_model(
+    named: Option<&str>,
+    working_dir: Option<&Path>,
+    warnings: &mut Vec<String>,
+) -> MeshData {
+    let shipped = mission::obj::parse(QUAD_OBJ);
+    let reach = |m: &mission::obj::Mesh| {
+        m.vertices
+            .iter()
+            .map(|v| v[0].abs().max(v[1].abs()))
+            .fold(0.0f64, f64::max)
+    };
+    let quad_reach = shipped.as_ref().map_or(1.0, reach);
+    if let Some(path) = named {
+        let path = model_path(path, working_dir);
+        match mission::obj::load(&path) {
+            Ok(m) => {
+                let scale = quad_reach / reach(&m).max(1e-9);
+                return MeshData::from_obj(&m, DMat4::from_scale(DVec3::splat(scale)));
+            }
+            Err(e) => warnings.push(format!("{}: {e}; drawing the shipped quad", path.display())),
+        }
+    }
+    match shipped {
+        Ok(m) => MeshData::from_obj(&m, DMat4::IDENTITY),
+        Err(e) => {
+            warnings.push(format!("the shipped quad model: {e}"));
+            MeshData::default()
+        }
+    }
+}
+
 impl Scene {
     /// The scene of `mission`; relative model paths start at `working_dir`.
     pub fn new(mission: &Mission, working_dir: Option<&Path>) -> Self {
@@ -184,12 +218,11 @@ impl Scene {
                 )
             }
         };
-        let quad = mission::obj::parse(QUAD_OBJ)
-            .map(|m| MeshData::from_obj(&m, DMat4::IDENTITY))
-            .unwrap_or_else(|e| {
-                warnings.push(format!("the shipped quad model: {e}"));
-                MeshData::default()
-            });
+        let quad = uav_model(
+            mission.world.uav_model.as_deref(),
+            working_dir,
+            &mut warnings,
+        );
         let mut scene = Self {
             ground,
             has_terrain,
@@ -277,6 +310,30 @@ mod tests {
         );
         assert!((lo[1] + hi[1]).abs() < 1e-3, "symmetric left and right");
         assert!(hi[2] < 0.2 && lo[2] > -0.2, "flat");
+    }
+
+    #[test]
+    fn a_model_named_in_the_mission_is_drawn_at_the_quads_size_and_a_broken_one_falls_back() {
+        let dir = std::env::temp_dir();
+        let name = format!("uavsim-scene-{}.obj", std::process::id());
+        std::fs::write(dir.join(&name), "v -10 -5 0\nv 10 -5 0\nv 0 5 1\nf 1 2 3\n").unwrap();
+        let mut warnings = Vec::new();
+        let m = uav_model(Some(&name), Some(&dir), &mut warnings);
+        std::fs::remove_file(dir.join(&name)).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(m.vertices.len(), 3);
+        let reach = m
+            .vertices
+            .iter()
+            .map(|v| v.position[0].abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            (reach - (std::f32::consts::FRAC_1_SQRT_2 + 0.42)).abs() < 1e-3,
+            "{reach}"
+        );
+        let fallback = uav_model(Some("/no/such.obj"), None, &mut warnings);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert_eq!(fallback, uav_model(None, None, &mut Vec::new()));
     }
 
     #[test]
