@@ -205,6 +205,8 @@ struct World<'a> {
     scoring: Option<(Coverage, InboxObserver)>,
     /// The closest two live UAVs came: distance between centres, m, tick, and their ids.
     closest: Option<(f64, u64, [u32; 2])>,
+    /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
+    flying: Vec<(glam::DVec3, u32)>,
 }
 
 /// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
@@ -327,6 +329,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         cost: TickCost::default(),
         scoring,
         closest: None,
+        flying: Vec::with_capacity(uav_count),
     };
     world.refresh_bodies();
     world.spawn(radio_link)?;
@@ -634,24 +637,29 @@ impl World<'_> {
     /// Keeps the smallest distance between two live UAVs in the air (the first tick it
     /// happened); UAVs parked side by side on the ground do not count.
     fn note_closest_approach(&mut self, tick: u64) {
-        let flying = |slot: usize, b: &BodyState| {
-            b.status() == AgentStatus::Alive && !self.physics.touching_static(slot)
-        };
-        for (i, a) in self.bodies.iter().enumerate() {
-            if !flying(i, a) {
-                continue;
-            }
-            for (j, b) in self.bodies.iter().enumerate().skip(i + 1) {
-                if !flying(j, b) {
-                    continue;
-                }
-                let d = glam::DVec3::from_array(a.position_m)
-                    .distance(glam::DVec3::from_array(b.position_m));
-                if self.closest.is_none_or(|(best, _, _)| d < best) {
-                    self.closest = Some((d, tick, [a.agent_id, b.agent_id]));
+        // Squared distances over the UAVs in the air, gathered once: N² compares, N lookups.
+        let mut flying = std::mem::take(&mut self.flying);
+        flying.clear();
+        flying.extend(
+            self.bodies
+                .iter()
+                .enumerate()
+                .filter(|(slot, b)| {
+                    b.status() == AgentStatus::Alive && !self.physics.touching_static(*slot)
+                })
+                .map(|(_, b)| (glam::DVec3::from_array(b.position_m), b.agent_id)),
+        );
+        let mut best = self.closest.map_or(f64::INFINITY, |(d, _, _)| d * d);
+        for (i, (a, id_a)) in flying.iter().enumerate() {
+            for (b, id_b) in &flying[i + 1..] {
+                let d2 = a.distance_squared(*b);
+                if d2 < best {
+                    best = d2;
+                    self.closest = Some((d2.sqrt(), tick, [*id_a, *id_b]));
                 }
             }
         }
+        self.flying = flying;
     }
 
     fn record(&mut self, tick: u64) {
