@@ -7,7 +7,7 @@
 //! `{"ok":false,"error":"..."}`. After sending, a client notifies the `control/wake` event
 //! so that a paused world, which blocks, sees the request at once.
 
-use crate::lockstep::{CreateError, OpenError, TransferError, describe, wait_on};
+use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
 use crate::mission::Mission;
 use crate::services::RunNamespace;
 use core::time::Duration;
@@ -304,7 +304,7 @@ impl ControlServer {
 
     /// Blocks until a client announces a request, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.wake, timeout)
+        wait_on(&self.wake, timeout, Notifiers::Many)
     }
 }
 

@@ -124,15 +124,33 @@ pub(crate) fn describe(e: impl core::fmt::Debug) -> String {
     format!("{e:?}")
 }
 
+/// Who notifies the event a listener waits on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Notifiers {
+    /// Several processes, at any time (agents answering the world, control clients).
+    Many,
+    /// Only the world, and only once the waiter has answered the last notification (the
+    /// tick events of agents and radio).
+    One,
+}
+
 /// Waits on `listener` for up to `timeout`; true when woken by an event (or a signal).
 ///
 /// iceoryx2's own `timed_wait` switches the socket between blocking and non-blocking and
 /// sets a receive timeout on every call: seven system calls per wait. Polling the socket
 /// instead keeps it non-blocking for good, which takes two to four, and a process that
 /// waits every tick feels the difference.
+///
+/// iceoryx2 can leave a notification marked pending without a datagram to poll for, when
+/// one notifier's notify overlaps the listener's drain of another's; with
+/// [`Notifiers::Many`] the wait looks for it first (two system calls). A listener with
+/// [`Notifiers::One`] drains before it answers, and the one notifier notifies again only
+/// after the answer, so nothing can be pending unseen and the wait goes straight to the
+/// poll: a hundred agents save two hundred system calls a tick.
 pub(crate) fn wait_on(
     listener: &Listener<ipc::Service>,
     timeout: Duration,
+    notifiers: Notifiers,
 ) -> Result<bool, TransferError> {
     use iceoryx2::port::listener::ListenerWaitError;
     let take = || match listener.try_wait(|_| {}) {
@@ -140,8 +158,7 @@ pub(crate) fn wait_on(
         Err(ListenerWaitError::InterruptSignal) => Ok(true),
         Err(e) => Err(TransferError::Wait(e)),
     };
-    // iceoryx2 merges notifications: one may be pending without a datagram to poll for.
-    if take()? {
+    if notifiers == Notifiers::Many && take()? {
         return Ok(true);
     }
     // SAFETY: the descriptor belongs to the listener, which outlives this call; poll only
@@ -323,7 +340,7 @@ impl WorldLink {
 
     /// Blocks until an agent signals, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.done, timeout)
+        wait_on(&self.done, timeout, Notifiers::Many)
     }
 
     /// Hands every command received so far to `f` (step 3).
@@ -413,7 +430,7 @@ impl AgentLink {
 
     /// Blocks until the world signals a tick, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.tick, timeout)
+        wait_on(&self.tick, timeout, Notifiers::One)
     }
 
     /// The newest state received, dropping older ones.

@@ -6,7 +6,7 @@
 //! inbox of every frame due at n and its counters, and signals done; only then does the
 //! world wake the agents, which read `state(n)` and their inbox together.
 
-use crate::lockstep::{CreateError, OpenError, TransferError, describe, wait_on};
+use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
 use crate::radio::{
     InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkHeader, WireError,
     inbox_frames_into,
@@ -180,7 +180,7 @@ impl WorldRadioLink {
 
     /// Blocks until the radio signals, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.done, timeout)
+        wait_on(&self.done, timeout, Notifiers::Many)
     }
 
     /// The newest counters the radio published.
@@ -294,7 +294,7 @@ impl RadioLink {
 
     /// Blocks until the world signals a tick, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.tick, timeout)
+        wait_on(&self.tick, timeout, Notifiers::One)
     }
 
     /// The newest world state.

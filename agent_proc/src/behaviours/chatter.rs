@@ -8,7 +8,6 @@ use crate::control::Setpoint;
 use glam::DVec3;
 use protocol::mission::{AgentRole, AgentSpec, ParamKind, ParamSpec, RunsOn};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "chatter",
@@ -72,6 +71,34 @@ pub enum ChatterMessage {
 }
 
 /// The chatter behaviour, UAV or base station.
+/// Frames heard per sender, sorted by id. Every UAV hears every other one every period, in
+/// the same order each time: the slot after the last hit is tried first, so a tick of
+/// broadcasts costs one compare per frame instead of a tree search (a `BTreeMap` here was
+/// the largest single cost of the radio benchmark at 100 UAVs).
+#[derive(Debug, Clone, Default)]
+struct Tally {
+    entries: Vec<(u32, u64)>,
+    hint: usize,
+}
+
+impl Tally {
+    /// The count of `id`, inserted at zero when new.
+    fn count(&mut self, id: u32) -> &mut u64 {
+        let at = match self.entries.get(self.hint) {
+            Some((hinted, _)) if *hinted == id => self.hint,
+            _ => match self.entries.binary_search_by_key(&id, |(k, _)| *k) {
+                Ok(at) => at,
+                Err(at) => {
+                    self.entries.insert(at, (id, 0));
+                    at
+                }
+            },
+        };
+        self.hint = at + 1;
+        &mut self.entries[at].1
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Chatter {
     altitude_m: f64,
@@ -83,7 +110,7 @@ pub struct Chatter {
     next: usize,
     hold: Option<(DVec3, f64)>,
     broadcasts: u64,
-    heard: BTreeMap<u32, u64>,
+    heard: Tally,
     acks: u64,
     refused: u64,
 }
@@ -105,7 +132,7 @@ impl Chatter {
             next: 0,
             hold: None,
             broadcasts: 0,
-            heard: BTreeMap::new(),
+            heard: Tally::default(),
             acks: 0,
             refused: 0,
         })
@@ -114,9 +141,7 @@ impl Chatter {
     fn uav_step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
         for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
             match message.body {
-                ChatterMessage::Position { .. } => {
-                    *self.heard.entry(message.from).or_insert(0) += 1
-                }
+                ChatterMessage::Position { .. } => *self.heard.count(message.from) += 1,
                 ChatterMessage::Ack { .. } => self.acks += 1,
             }
         }
@@ -168,7 +193,7 @@ impl Chatter {
     fn base_step(&mut self, ctx: &mut Context<'_>) {
         for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
             if let ChatterMessage::Position { .. } = message.body {
-                let reports = self.heard.entry(message.from).or_insert(0);
+                let reports = self.heard.count(message.from);
                 *reports += 1;
                 if reports.is_multiple_of(self.answer_every) {
                     let ack = ChatterMessage::Ack { reports: *reports };
@@ -206,6 +231,7 @@ impl Behaviour for Chatter {
     fn finish(&mut self, ctx: &mut Context<'_>) {
         let heard: Vec<String> = self
             .heard
+            .entries
             .iter()
             .map(|(id, n)| format!("{id}: {n}"))
             .collect();
@@ -233,5 +259,24 @@ impl Behaviour for Chatter {
                 self.refused
             )),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Tally;
+
+    #[test]
+    fn tally_counts_by_id_in_any_order_and_stays_sorted() {
+        let mut t = Tally::default();
+        for round in 0..3 {
+            for id in [5, 2, 9, 2] {
+                *t.count(id) += 1;
+            }
+            // Senders heard in the same order as the round before hit the hint.
+            assert_eq!(t.entries.len(), 3, "round {round}");
+        }
+        *t.count(1) += 10;
+        assert_eq!(t.entries, vec![(1, 10), (2, 6), (5, 3), (9, 3)]);
     }
 }

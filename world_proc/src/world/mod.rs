@@ -200,6 +200,8 @@ struct World<'a> {
     inbox: Vec<AgentCommand>,
     recorder: Recorder,
     last_recorded: Option<u64>,
+    /// The last tick [`World::observe`] took in.
+    observed: Option<u64>,
     cost: TickCost,
     /// Coverage scored from the base station's inbox, for missions with areas and a base.
     scoring: Option<(Coverage, InboxObserver)>,
@@ -326,6 +328,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         inbox: Vec::with_capacity(sizes.agents * 2),
         recorder: Recorder::new(uav_count, interval_ticks),
         last_recorded: None,
+        observed: None,
         cost: TickCost::default(),
         scoring,
         closest: None,
@@ -492,14 +495,7 @@ impl World<'_> {
                 self.inject_faults(tick);
             }
             self.refresh_bodies();
-            self.note_closest_approach(tick);
-            if let Some((coverage, _)) = &mut self.scoring {
-                coverage.observe_state(tick, &self.bodies);
-            }
             let stopping = interrupted || failure.is_some();
-            if self.recorder.due(tick) || tick == total_ticks || stopping {
-                self.record(tick);
-            }
             let phase = if stopping {
                 RunPhase::Aborted
             } else if tick >= total_ticks {
@@ -512,6 +508,8 @@ impl World<'_> {
             let t_radio = Instant::now();
             self.cost.state_us += (t_radio - t_publish).as_secs_f64() * 1e6;
             if phase != RunPhase::Running {
+                self.observe(tick);
+                self.record(tick);
                 if let Some(radio) = self.radio.as_mut() {
                     radio.traffic.row_once(tick, &radio.counters);
                 }
@@ -527,7 +525,7 @@ impl World<'_> {
                 };
             }
             match self.radio_step(tick)? {
-                Step::Complete => self.score_base_inbox(tick)?,
+                Step::Complete => {}
                 Step::Interrupted => {
                     interrupted = true;
                     continue;
@@ -540,6 +538,13 @@ impl World<'_> {
             let t_barrier = Instant::now();
             self.cost.radio_us += (t_barrier - t_radio).as_secs_f64() * 1e6;
             self.link.wake_agents()?;
+            // What the world keeps of state(n) it works out while the agents step, in the
+            // order it always had: the state, the sample, then the pictures received at n.
+            self.observe(tick);
+            if self.recorder.due(tick) {
+                self.record(tick);
+            }
+            self.score_base_inbox(tick)?;
             let barrier = self.barrier(tick)?;
             let t_physics = Instant::now();
             self.cost.barrier_us += (t_physics - t_barrier).as_secs_f64() * 1e6;
@@ -631,6 +636,19 @@ impl World<'_> {
                 write_body(body, &s);
                 self.recorder.track(slot, s.position_m);
             }
+        }
+    }
+
+    /// What the world takes from `state(tick)` once: the closest approach and the pictures
+    /// the camera footprints allow (an interrupted tick comes round again).
+    fn observe(&mut self, tick: u64) {
+        if self.observed == Some(tick) {
+            return;
+        }
+        self.observed = Some(tick);
+        self.note_closest_approach(tick);
+        if let Some((coverage, _)) = &mut self.scoring {
+            coverage.observe_state(tick, &self.bodies);
         }
     }
 
