@@ -1,10 +1,13 @@
 //! The ports around the radio process. The world creates every radio service when it creates
 //! the run (so their sizes are the world's); the radio and the agents open them.
 //!
-//! Tick n with the radio: the world publishes `state(n)`, wakes the radio and waits for it;
-//! the radio routes the frames sent at n − 1 with the positions of `state(n)`, publishes the
-//! inbox of every frame due at n and its counters, and signals done; only then does the
-//! world wake the agents, which read `state(n)` and their inbox together.
+//! Tick n with the radio: once every agent answered tick n, the world hands `state(n)` to the
+//! radio on `radio/route` and wakes it, then steps physics. Meanwhile the radio routes the
+//! frames sent at n with the positions of `state(n)` (where everyone was when they left),
+//! publishes the inbox of every frame due at n + 1 and its counters as of n + 1, and signals
+//! done. At tick n + 1 the world publishes `state(n + 1)`, waits for counters that say n + 1
+//! (usually there already: the radio worked while physics stepped), and wakes the agents,
+//! which read `state(n + 1)` and their inbox together.
 
 use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
 use crate::radio::{
@@ -65,12 +68,15 @@ fn port_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
     }
 }
 
-/// The world's end: wakes the radio, waits for it, reads its counters.
+/// The world's end: hands the radio a state to route with, waits for it, reads its counters.
 pub struct WorldRadioLink {
+    route: Publisher<ipc::Service, [BodyState], StateHeader>,
     tick: Notifier<ipc::Service>,
     done: Listener<ipc::Service>,
     stats: Subscriber<ipc::Service, [RadioCounters], RadioStatsHeader>,
+    body_count: usize,
     _services: (
+        crate::lockstep::StateService,
         EventService,
         EventService,
         BytesService<UplinkHeader>,
@@ -100,6 +106,19 @@ impl WorldRadioLink {
         let done_name = ns.radio_done_event()?;
         let tick_service = event(tick_name)?;
         let done_service = event(done_name)?;
+        let route_name = ns.radio_route()?;
+        let route_service = node
+            .service_builder(&route_name)
+            .publish_subscribe::<[BodyState]>()
+            .user_header::<StateHeader>()
+            .max_publishers(1)
+            .max_subscribers(2)
+            .max_nodes(sizes.nodes())
+            .history_size(0)
+            .subscriber_max_buffer_size(1)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| create_error(&route_name, ns, e))?;
         let uplink_name = ns.radio_uplink()?;
         let uplink_service = node
             .service_builder(&uplink_name)
@@ -146,6 +165,12 @@ impl WorldRadioLink {
             service: name.to_string(),
             detail: e,
         };
+        let route = route_service
+            .publisher_builder()
+            .initial_max_slice_len(sizes.bodies.max(1))
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| port(&route_name, describe(e)))?;
         let tick = tick_service
             .notifier_builder()
             .create()
@@ -159,10 +184,13 @@ impl WorldRadioLink {
             .create()
             .map_err(|e| port(&stats_name, describe(e)))?;
         Ok(Self {
+            route,
             tick,
             done,
             stats,
+            body_count: sizes.bodies,
             _services: (
+                route_service,
                 tick_service,
                 done_service,
                 uplink_service,
@@ -172,7 +200,24 @@ impl WorldRadioLink {
         })
     }
 
-    /// Wakes the radio for the state just published.
+    /// Hands `state(n)` to the radio and wakes it: it routes the frames sent at n with it and
+    /// fills the inboxes of n + 1.
+    pub fn route(&self, header: StateHeader, bodies: &[BodyState]) -> Result<(), TransferError> {
+        if bodies.len() != self.body_count {
+            return Err(TransferError::BodyCount {
+                given: bodies.len(),
+                expected: self.body_count,
+            });
+        }
+        let sample = self.route.loan_slice_uninit(bodies.len())?;
+        let mut sample = sample.write_from_fn(|i| bodies[i]);
+        *sample.user_header_mut() = header;
+        sample.send()?;
+        self.wake_radio()
+    }
+
+    /// Wakes the radio without a state to route: it looks at the newest state's phase (the
+    /// end of the run).
     pub fn wake_radio(&self) -> Result<(), TransferError> {
         self.tick.notify().map_err(TransferError::Notify)?;
         Ok(())
@@ -196,12 +241,14 @@ impl WorldRadioLink {
 /// The radio process's end.
 pub struct RadioLink {
     state: Subscriber<ipc::Service, [BodyState], StateHeader>,
+    route: Subscriber<ipc::Service, [BodyState], StateHeader>,
     tick: Listener<ipc::Service>,
     done: Notifier<ipc::Service>,
     uplink: Subscriber<ipc::Service, [u8], UplinkHeader>,
     inbox: Publisher<ipc::Service, [u8], InboxHeader>,
     stats: Publisher<ipc::Service, [RadioCounters], RadioStatsHeader>,
     _services: (
+        crate::lockstep::StateService,
         crate::lockstep::StateService,
         EventService,
         EventService,
@@ -229,6 +276,13 @@ impl RadioLink {
         let done_name = ns.radio_done_event()?;
         let tick_service = event(tick_name)?;
         let done_service = event(done_name)?;
+        let route_name = ns.radio_route()?;
+        let route_service = node
+            .service_builder(&route_name)
+            .publish_subscribe::<[BodyState]>()
+            .user_header::<StateHeader>()
+            .open()
+            .map_err(|e| open_error(&route_name, e))?;
         let uplink_name = ns.radio_uplink()?;
         let uplink_service = node
             .service_builder(&uplink_name)
@@ -256,6 +310,10 @@ impl RadioLink {
                 .subscriber_builder()
                 .create()
                 .map_err(|e| port_error(&state_name, e))?,
+            route: route_service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error(&route_name, e))?,
             tick: tick_service
                 .listener_builder()
                 .create()
@@ -283,6 +341,7 @@ impl RadioLink {
                 .map_err(|e| port_error(&stats_name, e))?,
             _services: (
                 state_service,
+                route_service,
                 tick_service,
                 done_service,
                 uplink_service,
@@ -295,6 +354,15 @@ impl RadioLink {
     /// Blocks until the world signals a tick, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
         wait_on(&self.tick, timeout, Notifiers::One)
+    }
+
+    /// The state the world handed over to route with, if a new one came.
+    pub fn take_route(&self) -> Result<Option<crate::lockstep::StateSample>, TransferError> {
+        let mut latest = None;
+        while let Some(sample) = self.route.receive()? {
+            latest = Some(sample);
+        }
+        Ok(latest)
     }
 
     /// The newest world state.

@@ -86,9 +86,16 @@ impl RunNamespace {
         self.service("control/wake")
     }
 
-    /// Event: the world wakes the radio once `state(n)` is published.
+    /// Event: the world wakes the radio, to route (a new `radio/route` sample) or to see that
+    /// the run is over.
     pub fn radio_tick_event(&self) -> Result<ServiceName, NamespaceError> {
         self.service("radio/tick")
+    }
+
+    /// Publish-subscribe `[BodyState]` with `StateHeader`: `state(n)` handed to the radio
+    /// once every agent answered tick n, to route the frames sent at n with.
+    pub fn radio_route(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/route")
     }
 
     /// Event: the radio wakes the world once the frames due at tick n are in the inboxes.

@@ -1,5 +1,6 @@
-//! The radio's tick loop. Step 2 of every tick: take `state(n)`, route what was sent at n − 1,
-//! publish the inbox of tick n and the counters, and tell the world.
+//! The radio's tick loop. Once every agent answered tick n the world hands over `state(n)`:
+//! route what was sent at n with it, publish the inbox of tick n + 1 and the counters, and
+//! tell the world, all while the world steps physics. Any other wake is the end of the run.
 
 use crate::router::{Router, Uplink, WorldView};
 use core::time::Duration;
@@ -104,38 +105,42 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
         if signalled {
             return Ok(());
         }
-        let Some(sample) = link.latest_state()? else {
-            continue;
-        };
-        let header = *sample.user_header();
-        match RunPhase::from_wire(header.phase) {
-            Some(RunPhase::Running) => {}
-            Some(RunPhase::Paused) => continue,
-            _ => return Ok(()),
+        if let Some(sample) = link.take_route()? {
+            let header = *sample.user_header();
+            let now = header.tick + 1;
+            if last_tick.is_none_or(|t| now > t) {
+                view.positions_m.clear();
+                view.alive.clear();
+                for body in sample.payload() {
+                    view.positions_m.push(body.position_m);
+                    view.alive.push(body.status() == AgentStatus::Alive);
+                }
+                view.base_alive = header.base_station != NO_BASE_STATION
+                    && AgentStatus::from_wire(header.base_station as u8)
+                        == Some(AgentStatus::Alive);
+                drop(sample);
+                link.drain_uplink(|h, payload| {
+                    uplinks.push(Uplink {
+                        header: *h,
+                        payload: payload.to_vec(),
+                    })
+                })?;
+                if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks) {
+                    link.publish_inbox(inbox, &payload)?;
+                }
+                link.publish_stats(now, router.next_due_tick(), router.counters())?;
+                link.signal_done()?;
+                last_tick = Some(now);
+            }
         }
-        if last_tick.is_some_and(|t| header.tick <= t) {
-            continue;
+        // Wakes merge: the one that ended the run may have come with the last route.
+        if let Some(sample) = link.latest_state()?
+            && !matches!(
+                RunPhase::from_wire(sample.user_header().phase),
+                Some(RunPhase::Running | RunPhase::Paused)
+            )
+        {
+            return Ok(());
         }
-        view.positions_m.clear();
-        view.alive.clear();
-        for body in sample.payload() {
-            view.positions_m.push(body.position_m);
-            view.alive.push(body.status() == AgentStatus::Alive);
-        }
-        view.base_alive = header.base_station != NO_BASE_STATION
-            && AgentStatus::from_wire(header.base_station as u8) == Some(AgentStatus::Alive);
-        drop(sample);
-        link.drain_uplink(|h, payload| {
-            uplinks.push(Uplink {
-                header: *h,
-                payload: payload.to_vec(),
-            })
-        })?;
-        if let Some((inbox, payload)) = router.step(header.tick, &view, &mut uplinks) {
-            link.publish_inbox(inbox, &payload)?;
-        }
-        link.publish_stats(header.tick, router.next_due_tick(), router.counters())?;
-        link.signal_done()?;
-        last_tick = Some(header.tick);
     }
 }

@@ -1,10 +1,11 @@
 //! The channel model, apart from any process: frames in, deliveries and counters out.
 //!
-//! At step 2 of tick `now` the router takes the frames sent at earlier ticks (in practice at
-//! `now − 1`), routes them with the positions of `state(now)` in a fixed order — sent tick,
-//! sender slot, the sender's sequence — drawing losses from its seeded stream, and files each
-//! delivery under its due tick, `sent + latency` (latency in whole ticks, at least one). Then it
-//! hands out every delivery due at `now` whose receiver is still alive.
+//! To fill the inboxes of tick `now` the router takes the frames sent at earlier ticks (in
+//! practice at `now − 1`) and routes them with the world view it is given — the radio process
+//! gives it `state(now − 1)`, where everyone was when the frames left — in a fixed order: sent
+//! tick, sender slot, the sender's sequence. It draws losses from its seeded stream and files
+//! each delivery under its due tick, `sent + latency` (latency in whole ticks, at least one).
+//! Then it hands out every delivery due at `now` whose receiver is alive in that view.
 
 use protocol::mission::RadioParams;
 use protocol::radio::{
@@ -22,7 +23,7 @@ pub struct Uplink {
     pub payload: Vec<u8>,
 }
 
-/// What the router needs of `state(now)`.
+/// What the router needs of the state it routes with.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WorldView {
     /// Position of every UAV by slot, m.
@@ -144,8 +145,8 @@ impl Router {
             .extend(receivers.iter().map(|r| (*r, index)));
     }
 
-    /// Step 2 of tick `now`: routes `uplinks`, then returns the inbox of every frame due at
-    /// `now` (`None` when nothing is due). `uplinks` is left empty.
+    /// Routes `uplinks` with `world`, then returns the inbox of every frame due at `now`
+    /// (`None` when nothing is due). `uplinks` is left empty.
     pub fn step(
         &mut self,
         now: u64,

@@ -1,10 +1,12 @@
 //! The world's main loop, in the step order of `docs/protocol.md`:
 //!
 //! 1. publish `state(n)` (every body, status, tick, time);
-//! 2. the radio delivers every frame due at tick n into the inboxes and signals done;
+//! 2. wait until the radio has delivered every frame due at tick n into the inboxes;
 //! 3. wake the agents and wait until every live agent's command for tick n has arrived, or
 //!    the watchdog;
-//! 4. apply the motor commands, step physics by 2.5 ms, and judge the contacts: tick n + 1.
+//! 4. hand `state(n)` to the radio, which routes the frames sent at n with it and fills the
+//!    inboxes of n + 1 while the world applies the motor commands, steps physics by 2.5 ms,
+//!    and judges the contacts: tick n + 1.
 //!
 //! Between ticks the world answers the control channel, injects faults that are due, and
 //! keeps the pace. An agent whose process exits is marked `crashed`, one that misses the
@@ -154,8 +156,10 @@ struct RadioProc {
     link: WorldRadioLink,
     /// Its index in the supervisor.
     proc: usize,
-    /// True when some agent sent an uplink at the last tick: the radio has frames to route.
+    /// True when some agent sent an uplink this tick: the radio has frames to route.
     uplink_pending: bool,
+    /// The tick whose inboxes the radio is filling, when it was handed a state.
+    routing_for: Option<u64>,
     /// The next tick with frames due, as the radio last said.
     next_due_tick: u64,
     /// Ticks the radio was woken for, and ticks it was left asleep.
@@ -449,6 +453,7 @@ impl World<'_> {
                 link,
                 proc,
                 uplink_pending: false,
+                routing_for: None,
                 next_due_tick: u64::MAX,
                 steps: (0, 0),
                 counters: vec![RadioCounters::default(); self.slots.len()],
@@ -546,8 +551,7 @@ impl World<'_> {
             }
             self.score_base_inbox(tick)?;
             let barrier = self.barrier(tick)?;
-            let t_physics = Instant::now();
-            self.cost.barrier_us += (t_physics - t_barrier).as_secs_f64() * 1e6;
+            self.cost.barrier_us += t_barrier.elapsed().as_secs_f64() * 1e6;
             match barrier {
                 Step::Complete => {}
                 Step::Interrupted => {
@@ -559,6 +563,10 @@ impl World<'_> {
                     continue;
                 }
             }
+            let t_route = Instant::now();
+            self.hand_to_radio(tick, total_ticks)?;
+            let t_physics = Instant::now();
+            self.cost.radio_us += (t_physics - t_route).as_secs_f64() * 1e6;
             if !self.opts.bare {
                 self.physics.step();
                 self.judge_contacts(tick + 1);
@@ -708,6 +716,11 @@ impl World<'_> {
         // A malformed inbox is the radio's fault and is counted by the base station itself;
         // the world scores the frames it could read.
         let _ = observer.take(tick, base_slot, coverage.frames_buffer())?;
+        // The radio filled this inbox a tick ago: a base station that died since never
+        // read it.
+        if self.slots.get(base_slot as usize).map(|s| s.status) != Some(AgentStatus::Alive) {
+            coverage.frames_buffer().clear();
+        }
         coverage.observe_base_frames(tick);
         Ok(())
     }
@@ -776,15 +789,42 @@ impl World<'_> {
         }
     }
 
-    /// Step 2: wakes the radio and waits until it has filled the inboxes of `tick`. With
-    /// nothing sent at the last tick and nothing due now the radio would only repeat its
+    /// Once every agent answered `tick`: hands `state(tick)` to the radio, which routes the
+    /// frames sent at `tick` with it and fills the inboxes of `tick + 1` while physics steps.
+    /// With nothing sent and nothing due at `tick + 1` the radio would only repeat its
     /// counters, so it is left asleep: the result is the same, and a mission that does not use
-    /// the radio does not pay for it.
+    /// the radio does not pay for it. Nobody reads the inboxes of the last tick (the run ends
+    /// there), so they are never filled.
+    fn hand_to_radio(&mut self, tick: u64, total_ticks: u64) -> Result<(), WorldError> {
+        let base_station = self.base_station_status();
+        let Some(radio) = &mut self.radio else {
+            return Ok(());
+        };
+        let next = tick + 1;
+        if next >= total_ticks || (!radio.uplink_pending && radio.next_due_tick > next) {
+            return Ok(());
+        }
+        radio.uplink_pending = false;
+        radio.routing_for = Some(next);
+        let header = StateHeader {
+            tick,
+            sim_time_s: sim_time_s(tick),
+            phase: RunPhase::Running as u32,
+            body_count: self.bodies.len() as u32,
+            base_station,
+            reserved: 0,
+        };
+        radio.link.route(header, &self.bodies)?;
+        Ok(())
+    }
+
+    /// Step 2: waits until the radio has filled the inboxes of `tick`, when it was handed
+    /// the state of the tick before (see [`World::hand_to_radio`]).
     fn radio_step(&mut self, tick: u64) -> Result<Step, WorldError> {
         let Some(radio) = &mut self.radio else {
             return Ok(Step::Complete);
         };
-        if !radio.uplink_pending && radio.next_due_tick > tick {
+        if radio.routing_for != Some(tick) {
             radio.steps.1 += 1;
             if self.recorder.due(tick) {
                 radio.traffic.row_once(tick, &radio.counters);
@@ -792,8 +832,6 @@ impl World<'_> {
             return Ok(Step::Complete);
         }
         radio.steps.0 += 1;
-        radio.uplink_pending = false;
-        radio.link.wake_radio()?;
         let watchdog = self.mission.watchdog_s;
         let deadline = Instant::now() + Duration::from_secs_f64(watchdog);
         loop {
