@@ -74,6 +74,47 @@ pub struct DecodeError {
     pub detail: String,
 }
 
+/// The messages of one tick, decoded one by one ([`Radio::messages`]).
+pub struct Messages<'a, T> {
+    frames: core::iter::Zip<core::slice::Iter<'a, InFrame>, core::slice::IterMut<'a, bool>>,
+    malformed: &'a mut u32,
+    _type: core::marker::PhantomData<fn() -> T>,
+}
+
+impl<T: DeserializeOwned> Iterator for Messages<'_, T> {
+    type Item = Result<Message<T>, DecodeError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let (frame, seen_malformed) = self.frames.next()?;
+        Some(match postcard::from_bytes::<T>(&frame.bytes) {
+            Ok(body) => Ok(Message {
+                from: frame.from,
+                channel: frame.channel,
+                broadcast: frame.broadcast,
+                sent_tick: frame.sent_tick,
+                body,
+            }),
+            Err(e) => {
+                if !*seen_malformed {
+                    *seen_malformed = true;
+                    *self.malformed += 1;
+                }
+                Err(DecodeError {
+                    from: frame.from,
+                    sent_tick: frame.sent_tick,
+                    channel: frame.channel,
+                    expected: core::any::type_name::<T>(),
+                    detail: e.to_string(),
+                })
+            }
+        })
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.frames.size_hint()
+    }
+}
+
 /// One agent's radio.
 #[derive(Debug, Clone)]
 pub struct Radio {
@@ -202,35 +243,19 @@ impl Radio {
     /// The messages delivered this tick, decoded as `T`, in delivery order. A frame that does
     /// not decode as `T` is an error in its place, and counted as malformed (once per frame).
     pub fn inbox<T: DeserializeOwned>(&mut self) -> Vec<Result<Message<T>, DecodeError>> {
-        let mut out = Vec::with_capacity(self.inbox.len());
-        for (i, frame) in self.inbox.iter().enumerate() {
-            match postcard::from_bytes::<T>(&frame.bytes) {
-                Ok(body) => out.push(Ok(Message {
-                    from: frame.from,
-                    channel: frame.channel,
-                    broadcast: frame.broadcast,
-                    sent_tick: frame.sent_tick,
-                    body,
-                })),
-                Err(e) => {
-                    if !self.malformed_in_inbox[i] {
-                        self.malformed_in_inbox[i] = true;
-                        self.malformed += 1;
-                    }
-                    out.push(Err(DecodeError {
-                        from: frame.from,
-                        sent_tick: frame.sent_tick,
-                        channel: frame.channel,
-                        expected: core::any::type_name::<T>(),
-                        detail: e.to_string(),
-                    }));
-                }
-            }
-        }
-        out
+        self.messages().collect()
     }
 
-    /// The frames delivered this tick, undecoded.
+    /// [`Radio::inbox`] without the list: each message is decoded as the iterator reaches
+    /// it, which spares an allocation per tick when a behaviour only reads them.
+    pub fn messages<T: DeserializeOwned>(&mut self) -> Messages<'_, T> {
+        Messages {
+            frames: self.inbox.iter().zip(self.malformed_in_inbox.iter_mut()),
+            malformed: &mut self.malformed,
+            _type: core::marker::PhantomData,
+        }
+    }
+
     pub fn frames(&self) -> &[InFrame] {
         &self.inbox
     }
@@ -382,6 +407,9 @@ mod tests {
         let err = got[1].as_ref().unwrap_err();
         assert_eq!((err.from, err.sent_tick), (8, 3));
         r.inbox::<Pos>();
+        // The iterator decodes the same, and counts nothing twice either.
+        let decoded: Vec<bool> = r.messages::<Pos>().map(|m| m.is_ok()).collect();
+        assert_eq!(decoded, vec![true, false]);
         let (h, _) = r.end_tick(4, 0).unwrap();
         assert_eq!(h.malformed, 1);
     }

@@ -139,7 +139,7 @@ impl Chatter {
     }
 
     fn uav_step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
-        for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
+        for message in ctx.radio.messages::<ChatterMessage>().flatten() {
             match message.body {
                 ChatterMessage::Position { .. } => *self.heard.count(message.from) += 1,
                 ChatterMessage::Ack { .. } => self.acks += 1,
