@@ -284,6 +284,21 @@ pub struct InboxBuilder {
     frame_count: u32,
     /// (receiver, frame index) pairs in routing order.
     deliveries: Vec<(u32, u32)>,
+    /// Scratch of [`InboxBuilder::finish`], kept from tick to tick: row starts, the next free
+    /// place of each row, the rows, and the payload.
+    starts: Vec<u32>,
+    next: Vec<u32>,
+    rows: Vec<u32>,
+    out: Vec<u8>,
+}
+
+/// Appends `values` to `out` as little-endian u32s.
+fn put_u32s(out: &mut Vec<u8>, values: &[u32]) {
+    let at = out.len();
+    out.resize(at + 4 * values.len(), 0);
+    for (chunk, v) in out[at..].chunks_exact_mut(4).zip(values) {
+        chunk.copy_from_slice(&v.to_le_bytes());
+    }
 }
 
 impl InboxBuilder {
@@ -324,6 +339,7 @@ impl InboxBuilder {
     }
 
     /// Delivers frame `frame` to `receiver` (below the receiver count given to `finish`).
+    #[inline]
     pub fn deliver(&mut self, receiver: u32, frame: u32) {
         self.deliveries.push((receiver, frame));
     }
@@ -333,10 +349,13 @@ impl InboxBuilder {
         self.deliveries.len()
     }
 
-    /// The header and payload for `receivers` receivers at `tick`.
-    pub fn finish(&mut self, tick: u64, receivers: u32) -> (InboxHeader, Vec<u8>) {
+    /// The header and payload for `receivers` receivers at `tick`; the payload is the
+    /// builder's, valid until it is next used.
+    pub fn finish(&mut self, tick: u64, receivers: u32) -> (InboxHeader, &[u8]) {
         // Rows by counting: each receiver gets its frames in routing order, in O(n).
-        let mut starts = vec![0u32; receivers as usize + 1];
+        let starts = &mut self.starts;
+        starts.clear();
+        starts.resize(receivers as usize + 1, 0);
         for (r, _) in &self.deliveries {
             if let Some(count) = starts.get_mut(*r as usize + 1) {
                 *count += 1;
@@ -345,33 +364,32 @@ impl InboxBuilder {
         for r in 0..receivers as usize {
             starts[r + 1] += starts[r];
         }
-        let mut rows = vec![0u32; self.deliveries.len()];
-        let mut next = starts.clone();
+        let placed = starts[receivers as usize] as usize;
+        self.rows.clear();
+        self.rows.resize(placed, 0);
+        self.next.clear();
+        self.next.extend_from_slice(starts);
         for (r, frame) in &self.deliveries {
-            if let Some(at) = next.get_mut(*r as usize) {
-                rows[*at as usize] = *frame;
+            if let Some(at) = self.next.get_mut(*r as usize) {
+                self.rows[*at as usize] = *frame;
                 *at += 1;
             }
         }
-        let mut out = Vec::with_capacity(
-            4 * starts.len() + 4 * rows.len() + self.frames.len() + self.bytes.len(),
-        );
-        for start in &starts {
-            out.extend_from_slice(&start.to_le_bytes());
-        }
-        for frame in &rows {
-            out.extend_from_slice(&frame.to_le_bytes());
-        }
+        let out = &mut self.out;
+        out.clear();
+        out.reserve(4 * starts.len() + 4 * placed + self.frames.len() + self.bytes.len());
+        put_u32s(out, starts);
+        put_u32s(out, &self.rows);
         out.extend_from_slice(&self.frames);
         out.extend_from_slice(&self.bytes);
         let header = InboxHeader {
             tick,
             receiver_count: receivers,
             frame_count: self.frame_count,
-            delivery_count: rows.len() as u32,
+            delivery_count: placed as u32,
             reserved: 0,
         };
-        (header, out)
+        (header, &self.out)
     }
 }
 
@@ -538,7 +556,7 @@ mod tests {
             (header.tick, header.delivery_count, header.frame_count),
             (12, 3, 2)
         );
-        let r2 = inbox_frames_for(&header, &payload, 2).unwrap();
+        let r2 = inbox_frames_for(&header, payload, 2).unwrap();
         assert_eq!(r2.len(), 2);
         assert_eq!(
             (r2[0].from, r2[0].broadcast, r2[0].bytes.as_slice()),
@@ -548,14 +566,14 @@ mod tests {
             (r2[1].channel, r2[1].sent_tick, r2[1].seq),
             (Channel::LongRange, 11, 5)
         );
-        assert_eq!(inbox_frames_for(&header, &payload, 0).unwrap().len(), 1);
-        assert!(inbox_frames_for(&header, &payload, 1).unwrap().is_empty());
-        assert!(inbox_frames_for(&header, &payload, 3).unwrap().is_empty());
-        assert!(inbox_frames_for(&header, &payload, 9).unwrap().is_empty());
+        assert_eq!(inbox_frames_for(&header, payload, 0).unwrap().len(), 1);
+        assert!(inbox_frames_for(&header, payload, 1).unwrap().is_empty());
+        assert!(inbox_frames_for(&header, payload, 3).unwrap().is_empty());
+        assert!(inbox_frames_for(&header, payload, 9).unwrap().is_empty());
         assert!(inbox_frames_for(&header, &payload[..10], 2).is_err());
         b.clear();
         let (h, p) = b.finish(13, 4);
         assert_eq!(h.delivery_count, 0);
-        assert!(inbox_frames_for(&h, &p, 0).unwrap().is_empty());
+        assert!(inbox_frames_for(&h, p, 0).unwrap().is_empty());
     }
 }

@@ -126,7 +126,7 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
                     })
                 })?;
                 if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks) {
-                    link.publish_inbox(inbox, &payload)?;
+                    link.publish_inbox(inbox, payload)?;
                 }
                 link.publish_stats(now, router.next_due_tick(), router.counters())?;
                 link.signal_done()?;

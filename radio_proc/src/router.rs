@@ -44,15 +44,18 @@ struct StoredFrame {
     seq: u32,
     /// Where its bytes sit in the bucket's arena.
     bytes: core::ops::Range<usize>,
+    /// Where its receivers sit in the bucket's list of receivers.
+    receivers: core::ops::Range<usize>,
 }
 
-/// Everything due at one tick: frames, their bytes in one arena, and who gets which.
+/// Everything due at one tick: frames, and their bytes and receivers each in one arena (a
+/// broadcast to 99 UAVs is one frame and 99 slots, not 99 entries).
 #[derive(Debug, Default)]
 struct Bucket {
     frames: Vec<StoredFrame>,
     bytes: Vec<u8>,
-    /// (receiver slot, frame index).
-    deliveries: Vec<(usize, usize)>,
+    /// Receiver slots, frame after frame.
+    receivers: Vec<u32>,
 }
 
 /// The channel model of a run.
@@ -67,7 +70,6 @@ pub struct Router {
     counters: Vec<RadioCounters>,
     due: BTreeMap<u64, Bucket>,
     inbox: InboxBuilder,
-    inbox_index: Vec<Option<u32>>,
     /// Scratch list of one frame's receivers, kept to save an allocation per frame.
     receivers: Vec<usize>,
 }
@@ -115,7 +117,6 @@ impl Router {
             counters: vec![RadioCounters::default(); agents],
             due: BTreeMap::new(),
             inbox: InboxBuilder::default(),
-            inbox_index: Vec::new(),
             receivers: Vec::new(),
         }
     }
@@ -138,11 +139,9 @@ impl Router {
         let bucket = self.due.entry(due).or_default();
         frame.bytes = bucket.bytes.len()..bucket.bytes.len() + bytes.len();
         bucket.bytes.extend_from_slice(bytes);
+        frame.receivers = bucket.receivers.len()..bucket.receivers.len() + receivers.len();
+        bucket.receivers.extend(receivers.iter().map(|r| *r as u32));
         bucket.frames.push(frame);
-        let index = bucket.frames.len() - 1;
-        bucket
-            .deliveries
-            .extend(receivers.iter().map(|r| (*r, index)));
     }
 
     /// Routes `uplinks` with `world`, then returns the inbox of every frame due at `now`
@@ -152,7 +151,7 @@ impl Router {
         now: u64,
         world: &WorldView,
         uplinks: &mut Vec<Uplink>,
-    ) -> Option<(InboxHeader, Vec<u8>)> {
+    ) -> Option<(InboxHeader, &[u8])> {
         uplinks.sort_by_key(|u| (u.header.tick, u.header.slot));
         for uplink in uplinks.drain(..) {
             self.route(now, world, &uplink);
@@ -287,48 +286,51 @@ impl Router {
                 sent_tick,
                 seq: frame.seq,
                 bytes: 0..0,
+                receivers: 0..0,
             };
             self.file(sent_tick + latency, stored, frame.bytes, &receivers);
         }
         self.receivers = receivers;
     }
 
-    fn deliver(&mut self, now: u64, world: &WorldView) -> Option<(InboxHeader, Vec<u8>)> {
+    fn deliver(&mut self, now: u64, world: &WorldView) -> Option<(InboxHeader, &[u8])> {
         // Anything due earlier was delivered at its tick; a bucket is only ever due now.
         let bucket = self.due.remove(&now)?;
         self.inbox.clear();
-        self.inbox_index.clear();
-        self.inbox_index.resize(bucket.frames.len(), None);
         let base_slot = self.base_slot();
-        for (to, index) in bucket.deliveries {
-            let frame = &bucket.frames[index];
-            let alive = if to == base_slot && self.base.is_some() {
-                world.base_alive
-            } else {
-                world.alive.get(to).copied().unwrap_or(false)
-            };
-            if !alive {
-                self.counters[frame.from_slot].lost_receiver_dead += 1;
-                continue;
-            }
-            let inbox_frame = match self.inbox_index[index] {
-                Some(i) => i,
-                None => {
-                    let i = self.inbox.add_frame(
+        let has_base = self.base.is_some();
+        for frame in &bucket.frames {
+            let mut inbox_frame = None;
+            let (mut delivered, mut dead) = (0, 0);
+            for &to in &bucket.receivers[frame.receivers.clone()] {
+                let to = to as usize;
+                let alive = if to == base_slot && has_base {
+                    world.base_alive
+                } else {
+                    world.alive.get(to).copied().unwrap_or(false)
+                };
+                let Some(receiver) = self.counters.get_mut(to).filter(|_| alive) else {
+                    dead += 1;
+                    continue;
+                };
+                receiver.received += 1;
+                delivered += 1;
+                // Stored once, on its first live receiver.
+                let index = *inbox_frame.get_or_insert_with(|| {
+                    self.inbox.add_frame(
                         frame.from_id,
                         frame.channel,
                         frame.broadcast,
                         frame.sent_tick,
                         frame.seq,
                         &bucket.bytes[frame.bytes.clone()],
-                    );
-                    self.inbox_index[index] = Some(i);
-                    i
-                }
-            };
-            self.inbox.deliver(to as u32, inbox_frame);
-            self.counters[frame.from_slot].delivered += 1;
-            self.counters[to].received += 1;
+                    )
+                });
+                self.inbox.deliver(to as u32, index);
+            }
+            let sender = &mut self.counters[frame.from_slot];
+            sender.delivered += delivered;
+            sender.lost_receiver_dead += dead;
         }
         if self.inbox.delivery_count() == 0 {
             return None;

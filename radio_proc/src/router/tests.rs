@@ -62,7 +62,7 @@ fn run(
         });
         if let Some((header, payload)) = router.step(now, w, &mut due) {
             for r in 0..header.receiver_count {
-                for f in inbox_frames_for(&header, &payload, r).unwrap() {
+                for f in inbox_frames_for(&header, payload, r).unwrap() {
                     got.push((now, r, f.from, f.bytes));
                 }
             }
