@@ -104,12 +104,17 @@ where
     let config = ipc::config(&launch.ipc_prefix)?;
     let node = ipc::create_node(&config, &ipc::agent_node_name(launch.agent.id))?;
     let ns = RunNamespace::new(&launch.run_name)?;
-    let link = AgentLink::open(&node, &ns)?;
+    let link = AgentLink::open(&node, &ns, launch.slot as usize)?;
     let radio_link = if launch.radio.enabled {
         let sizes = RadioSizes {
             max_uplink_bytes: launch.radio.max_uplink_bytes(),
         };
-        Some(AgentRadioLink::open(&node, &ns, sizes)?)
+        Some(AgentRadioLink::open(
+            &node,
+            &ns,
+            launch.slot as usize,
+            sizes,
+        )?)
     } else {
         None
     };

@@ -194,11 +194,17 @@ pub(crate) fn wait_on(
 pub struct WorldLink {
     state: Publisher<ipc::Service, [BodyState], StateHeader>,
     tick: Notifier<ipc::Service>,
-    commands: Subscriber<ipc::Service, AgentCommand, ()>,
+    /// One subscriber per command group.
+    commands: Vec<Subscriber<ipc::Service, AgentCommand, ()>>,
     done: Listener<ipc::Service>,
     body_count: usize,
     // Ports keep their services alive, but holding the factories makes that explicit.
-    _services: (StateService, CommandService, EventService, EventService),
+    _services: (
+        StateService,
+        Vec<CommandService>,
+        EventService,
+        EventService,
+    ),
 }
 
 impl WorldLink {
@@ -227,21 +233,24 @@ impl WorldLink {
                 iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
                 e => CreateError::Service { service: state_name.to_string(), detail: describe(e) },
             })?;
-        let commands_name = ns.commands()?;
-        let command_service = node
-            .service_builder(&commands_name)
-            .publish_subscribe::<AgentCommand>()
-            .max_publishers(sizes.agent_ports())
-            .max_subscribers(2)
-            .max_nodes(sizes.nodes())
-            .history_size(0)
-            .subscriber_max_buffer_size(4)
-            .enable_safe_overflow(true)
-            .create()
-            .map_err(|e| match e {
-                iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
-                e => CreateError::Service { service: commands_name.to_string(), detail: describe(e) },
-            })?;
+        let mut command_services = Vec::with_capacity(sizes.groups());
+        for group in 0..sizes.groups() {
+            let commands_name = ns.commands(group)?;
+            command_services.push(node
+                .service_builder(&commands_name)
+                .publish_subscribe::<AgentCommand>()
+                .max_publishers(sizes.group_ports())
+                .max_subscribers(2)
+                .max_nodes(sizes.nodes())
+                .history_size(0)
+                .subscriber_max_buffer_size(4)
+                .enable_safe_overflow(true)
+                .create()
+                .map_err(|e| match e {
+                    iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
+                    e => CreateError::Service { service: commands_name.to_string(), detail: describe(e) },
+                })?);
+        }
         let tick_name = ns.tick_event()?;
         let tick_service = node
             .service_builder(&tick_name)
@@ -289,10 +298,15 @@ impl WorldLink {
             .notifier_builder()
             .create()
             .map_err(|e| port(&tick_name, describe(e)))?;
-        let commands = command_service
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port(&commands_name, describe(e)))?;
+        let mut commands = Vec::with_capacity(command_services.len());
+        for service in &command_services {
+            commands.push(
+                service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| port(service.name(), describe(e)))?,
+            );
+        }
         let done = done_service
             .listener_builder()
             .create()
@@ -303,7 +317,7 @@ impl WorldLink {
             commands,
             done,
             body_count: sizes.bodies,
-            _services: (state_service, command_service, tick_service, done_service),
+            _services: (state_service, command_services, tick_service, done_service),
         })
     }
 
@@ -345,8 +359,10 @@ impl WorldLink {
 
     /// Hands every command received so far to `f` (step 3).
     pub fn drain(&self, mut f: impl FnMut(&AgentCommand)) -> Result<(), TransferError> {
-        while let Some(sample) = self.commands.receive()? {
-            f(sample.payload());
+        for group in &self.commands {
+            while let Some(sample) = group.receive()? {
+                f(sample.payload());
+            }
         }
         Ok(())
     }
@@ -387,10 +403,14 @@ pub struct AgentLink {
 }
 
 impl AgentLink {
-    /// Opens the services of a running world.
-    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
+    /// Opens the services of a running world for the agent in `slot`.
+    pub fn open(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        slot: usize,
+    ) -> Result<Self, OpenError> {
         let state_service = open_state(node, ns)?;
-        let commands_name = ns.commands()?;
+        let commands_name = ns.commands(crate::services::group_of(slot))?;
         let command_service = node
             .service_builder(&commands_name)
             .publish_subscribe::<AgentCommand>()

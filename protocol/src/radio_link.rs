@@ -79,7 +79,7 @@ pub struct WorldRadioLink {
         crate::lockstep::StateService,
         EventService,
         EventService,
-        BytesService<UplinkHeader>,
+        Vec<BytesService<UplinkHeader>>,
         BytesService<InboxHeader>,
         StatsService,
     ),
@@ -119,19 +119,23 @@ impl WorldRadioLink {
             .enable_safe_overflow(true)
             .create()
             .map_err(|e| create_error(&route_name, ns, e))?;
-        let uplink_name = ns.radio_uplink()?;
-        let uplink_service = node
-            .service_builder(&uplink_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<UplinkHeader>()
-            .max_publishers(sizes.agent_ports())
-            .max_subscribers(2)
-            .max_nodes(sizes.nodes())
-            .history_size(0)
-            .subscriber_max_buffer_size(4)
-            .enable_safe_overflow(true)
-            .create()
-            .map_err(|e| create_error(&uplink_name, ns, e))?;
+        let mut uplink_services = Vec::with_capacity(sizes.groups());
+        for group in 0..sizes.groups() {
+            let uplink_name = ns.radio_uplink(group)?;
+            uplink_services.push(
+                node.service_builder(&uplink_name)
+                    .publish_subscribe::<[u8]>()
+                    .user_header::<UplinkHeader>()
+                    .max_publishers(sizes.group_ports())
+                    .max_subscribers(2)
+                    .max_nodes(sizes.nodes())
+                    .history_size(0)
+                    .subscriber_max_buffer_size(4)
+                    .enable_safe_overflow(true)
+                    .create()
+                    .map_err(|e| create_error(&uplink_name, ns, e))?,
+            );
+        }
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -193,7 +197,7 @@ impl WorldRadioLink {
                 route_service,
                 tick_service,
                 done_service,
-                uplink_service,
+                uplink_services,
                 inbox_service,
                 stats_service,
             ),
@@ -244,7 +248,8 @@ pub struct RadioLink {
     route: Subscriber<ipc::Service, [BodyState], StateHeader>,
     tick: Listener<ipc::Service>,
     done: Notifier<ipc::Service>,
-    uplink: Subscriber<ipc::Service, [u8], UplinkHeader>,
+    /// One subscriber per uplink group.
+    uplink: Vec<Subscriber<ipc::Service, [u8], UplinkHeader>>,
     inbox: Publisher<ipc::Service, [u8], InboxHeader>,
     stats: Publisher<ipc::Service, [RadioCounters], RadioStatsHeader>,
     _services: (
@@ -252,7 +257,7 @@ pub struct RadioLink {
         crate::lockstep::StateService,
         EventService,
         EventService,
-        BytesService<UplinkHeader>,
+        Vec<BytesService<UplinkHeader>>,
         BytesService<InboxHeader>,
         StatsService,
     ),
@@ -283,13 +288,25 @@ impl RadioLink {
             .user_header::<StateHeader>()
             .open()
             .map_err(|e| open_error(&route_name, e))?;
-        let uplink_name = ns.radio_uplink()?;
-        let uplink_service = node
-            .service_builder(&uplink_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<UplinkHeader>()
-            .open()
-            .map_err(|e| open_error(&uplink_name, e))?;
+        let groups = ServiceSizes { agents, bodies: 0 }.groups();
+        let mut uplink_services = Vec::with_capacity(groups);
+        let mut uplink = Vec::with_capacity(groups);
+        for group in 0..groups {
+            let uplink_name = ns.radio_uplink(group)?;
+            let service = node
+                .service_builder(&uplink_name)
+                .publish_subscribe::<[u8]>()
+                .user_header::<UplinkHeader>()
+                .open()
+                .map_err(|e| open_error(&uplink_name, e))?;
+            uplink.push(
+                service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| port_error(&uplink_name, e))?,
+            );
+            uplink_services.push(service);
+        }
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -322,10 +339,7 @@ impl RadioLink {
                 .notifier_builder()
                 .create()
                 .map_err(|e| port_error(&done_name, e))?,
-            uplink: uplink_service
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error(&uplink_name, e))?,
+            uplink,
             inbox: inbox_service
                 .publisher_builder()
                 .initial_max_slice_len(INITIAL_INBOX_BYTES)
@@ -344,7 +358,7 @@ impl RadioLink {
                 route_service,
                 tick_service,
                 done_service,
-                uplink_service,
+                uplink_services,
                 inbox_service,
                 stats_service,
             ),
@@ -379,8 +393,10 @@ impl RadioLink {
         &self,
         mut f: impl FnMut(&UplinkHeader, &[u8]),
     ) -> Result<(), TransferError> {
-        while let Some(sample) = self.uplink.receive()? {
-            f(sample.user_header(), sample.payload());
+        for group in &self.uplink {
+            while let Some(sample) = group.receive()? {
+                f(sample.user_header(), sample.payload());
+            }
         }
         Ok(())
     }
@@ -426,13 +442,15 @@ pub struct AgentRadioLink {
 }
 
 impl AgentRadioLink {
-    /// Opens a running world's radio services; `sizes` bounds one tick's uplink.
+    /// Opens a running world's radio services for the agent in `slot`; `sizes` bounds one
+    /// tick's uplink.
     pub fn open(
         node: &Node<ipc::Service>,
         ns: &RunNamespace,
+        slot: usize,
         sizes: RadioSizes,
     ) -> Result<Self, OpenError> {
-        let uplink_name = ns.radio_uplink()?;
+        let uplink_name = ns.radio_uplink(crate::services::group_of(slot))?;
         let uplink_service = node
             .service_builder(&uplink_name)
             .publish_subscribe::<[u8]>()

@@ -66,9 +66,10 @@ impl RunNamespace {
         self.service("world/tick")
     }
 
-    /// Publish-subscribe `AgentCommand`: every agent's answer for tick n.
-    pub fn commands(&self) -> Result<ServiceName, NamespaceError> {
-        self.service("agents/commands")
+    /// Publish-subscribe `AgentCommand`: the answers of the agents of one group
+    /// ([`AGENTS_PER_GROUP`]).
+    pub fn commands(&self, group: usize) -> Result<ServiceName, NamespaceError> {
+        self.service(&format!("agents/commands/{group}"))
     }
 
     /// Event: an agent wakes the world once its command is published.
@@ -103,9 +104,10 @@ impl RunNamespace {
         self.service("radio/done")
     }
 
-    /// Publish-subscribe bytes with `UplinkHeader`: the frames an agent sent at a tick.
-    pub fn radio_uplink(&self) -> Result<ServiceName, NamespaceError> {
-        self.service("radio/uplink")
+    /// Publish-subscribe bytes with `UplinkHeader`: the frames an agent of one group
+    /// ([`AGENTS_PER_GROUP`]) sent at a tick.
+    pub fn radio_uplink(&self, group: usize) -> Result<ServiceName, NamespaceError> {
+        self.service(&format!("radio/uplink/{group}"))
     }
 
     /// Publish-subscribe bytes with `InboxHeader`: every frame due at a tick, per receiver.
@@ -117,6 +119,19 @@ impl RunNamespace {
     pub fn radio_stats(&self) -> Result<ServiceName, NamespaceError> {
         self.service("radio/stats")
     }
+}
+
+/// Agents per command group (and per uplink group): agent slot s publishes on group
+/// `s / AGENTS_PER_GROUP`.
+///
+/// iceoryx2's subscriber looks for a sample by scanning its publishers from the first, so
+/// one subscriber taking a sample from each of N publishers checks N²/2 queues: at 100 agents
+/// that was 60 µs of every tick in the world alone. Groups of 10 keep it near 5 N.
+pub const AGENTS_PER_GROUP: usize = 10;
+
+/// The group of agent `slot` (see [`AGENTS_PER_GROUP`]).
+pub fn group_of(slot: usize) -> usize {
+    slot / AGENTS_PER_GROUP
 }
 
 /// Sizes every service of a run (iceoryx2's defaults are far smaller).
@@ -145,9 +160,19 @@ impl ServiceSizes {
         self.agents + MAX_OBSERVERS
     }
 
-    /// Publishers of commands and notifiers of the done event: every agent.
+    /// Notifiers of the done event: every agent.
     pub fn agent_ports(&self) -> usize {
         self.agents.max(1)
+    }
+
+    /// Command (and uplink) groups: at least one.
+    pub fn groups(&self) -> usize {
+        self.agents.div_ceil(AGENTS_PER_GROUP).max(1)
+    }
+
+    /// Publishers of one command (or uplink) group.
+    pub fn group_ports(&self) -> usize {
+        AGENTS_PER_GROUP.min(self.agents.max(1))
     }
 }
 
@@ -171,7 +196,17 @@ mod tests {
     fn services_live_under_the_run_root() {
         let ns = RunNamespace::new("r1").unwrap();
         assert_eq!(ns.state().unwrap().as_str(), "uavsim/r1/world/state");
-        assert_eq!(ns.commands().unwrap().as_str(), "uavsim/r1/agents/commands");
+        assert_eq!(
+            ns.commands(3).unwrap().as_str(),
+            "uavsim/r1/agents/commands/3"
+        );
+        assert_eq!(group_of(9), 0);
+        assert_eq!(group_of(10), 1);
+        let sizes = ServiceSizes {
+            agents: 101,
+            bodies: 100,
+        };
+        assert_eq!((sizes.groups(), sizes.group_ports()), (11, 10));
         assert_ne!(
             RunNamespace::new("r2").unwrap().state().unwrap(),
             ns.state().unwrap()
