@@ -35,8 +35,26 @@ pub enum SpawnError {
 struct AgentProcess {
     child: Child,
     exit: Option<ExitStatus>,
-    /// Peak resident memory, bytes, known once reaped.
+    /// Peak resident memory, bytes.
     peak_rss_bytes: u64,
+    /// True once `peak_rss_bytes` was read from the running process.
+    sampled: bool,
+}
+
+impl AgentProcess {
+    fn sample_rss(&mut self) {
+        if let Some(bytes) = vm_hwm_bytes(self.child.id()) {
+            self.peak_rss_bytes = self.peak_rss_bytes.max(bytes);
+            self.sampled = true;
+        }
+    }
+
+    /// The kernel's figure at exit, for a process never sampled.
+    fn keep_rss(&mut self, rusage_bytes: u64) {
+        if !self.sampled {
+            self.peak_rss_bytes = rusage_bytes;
+        }
+    }
 }
 
 /// Waits for `pid` (blocking or not): its status and peak resident memory once it exited.
@@ -52,6 +70,18 @@ fn wait4(pid: u32, block: bool) -> Option<(ExitStatus, u64)> {
             usage.ru_maxrss.max(0) as u64 * 1024,
         )
     })
+}
+
+/// The peak resident memory of the live process `pid` so far (`VmHWM`), bytes.
+///
+/// The kernel's `ru_maxrss` of a child is no measure of it: exec keeps the high-water mark of
+/// the memory it replaces, and a spawned child starts in the spawner's (the world's, 20 MB at
+/// 100 agents), so every agent would report at least the world's size.
+fn vm_hwm_bytes(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// Every agent process of a run, by slot.
@@ -123,6 +153,7 @@ impl Supervisor {
             child,
             exit: None,
             peak_rss_bytes: 0,
+            sampled: false,
         });
         handover.map_err(|source| SpawnError::Handover {
             who: who.to_string(),
@@ -139,7 +170,7 @@ impl Supervisor {
                 && let Some((status, rss)) = wait4(p.child.id(), false)
             {
                 p.exit = Some(status);
-                p.peak_rss_bytes = rss;
+                p.keep_rss(rss);
                 exited.push((slot, status));
             }
         }
@@ -151,10 +182,11 @@ impl Supervisor {
         if let Some(p) = self.procs.get_mut(slot)
             && p.exit.is_none()
         {
+            p.sample_rss();
             let _ = p.child.kill();
             if let Some((status, rss)) = wait4(p.child.id(), true) {
                 p.exit = Some(status);
-                p.peak_rss_bytes = rss;
+                p.keep_rss(rss);
             }
         }
     }
@@ -164,7 +196,17 @@ impl Supervisor {
         self.procs.get(slot).map(|p| p.child.id())
     }
 
-    /// Peak resident memory of the child `slot`, bytes (0 until it has been reaped).
+    /// Samples the peak resident memory of every live child; the world calls it before it
+    /// ends the run, while they are all still there.
+    pub fn sample_peak_rss(&mut self) {
+        for p in self.procs.iter_mut().filter(|p| p.exit.is_none()) {
+            p.sample_rss();
+        }
+    }
+
+    /// Peak resident memory of the child `slot`, bytes (0 until it has been reaped): as last
+    /// sampled while it ran, else the kernel's figure at its exit, which counts the world's
+    /// memory too (see `vm_hwm_bytes`).
     pub fn peak_rss_bytes(&self, slot: usize) -> u64 {
         self.procs.get(slot).map_or(0, |p| p.peak_rss_bytes)
     }

@@ -508,6 +508,10 @@ impl World<'_> {
             } else {
                 RunPhase::Running
             };
+            if phase != RunPhase::Running {
+                // Before the children learn that the run is over and go.
+                self.supervisor.sample_peak_rss();
+            }
             let t_publish = Instant::now();
             self.publish(tick, phase)?;
             let t_radio = Instant::now();
