@@ -23,6 +23,11 @@ pub struct BenchArgs {
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
+    /// Runs of each mission, taken in turns with the one it is compared with; the table shows
+    /// the median (a run of a few UAVs on two cores varies by a tenth with where the
+    /// scheduler puts them).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
     /// Keep the generated missions and their results in this folder.
     #[arg(long)]
     pub keep: Option<PathBuf>,
@@ -153,6 +158,30 @@ fn measure(
     read_cost(&out)
 }
 
+/// One side of a comparison: label, mission text, floor or not.
+type Side<'a> = (&'a str, &'a str, bool);
+
+/// `repeat` runs of `a` and of `b` in turns; the median run of each by cost per tick.
+fn measure_pair(
+    exe: &Path,
+    dir: &Path,
+    n: usize,
+    repeat: usize,
+    a: Side<'_>,
+    b: Side<'_>,
+) -> anyhow::Result<(Cost, Cost)> {
+    let mut runs = (Vec::with_capacity(repeat), Vec::with_capacity(repeat));
+    for _ in 0..repeat {
+        runs.0.push(measure(exe, dir, a.0, a.1, n, a.2)?);
+        runs.1.push(measure(exe, dir, b.0, b.1, n, b.2)?);
+    }
+    let median = |mut costs: Vec<Cost>| {
+        costs.sort_by(|x, y| x.per_tick_us.total_cmp(&y.per_tick_us));
+        costs[costs.len() / 2]
+    };
+    Ok((median(runs.0), median(runs.1)))
+}
+
 /// Runs the benchmark and prints its table.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
@@ -164,6 +193,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if args.agents.contains(&0) {
         bail!("--agents: every size must be at least 1");
     }
+    if args.repeat == 0 {
+        bail!("--repeat: expected at least 1 run");
+    }
+    let repeat = args.repeat;
     let exe = std::env::current_exe().context("cannot find the uavsim executable")?;
     let dir = match &args.keep {
         Some(dir) => dir.clone(),
@@ -174,7 +207,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         .map(|n| n.get())
         .unwrap_or(1);
     println!(
-        "uavsim bench: hover missions, {} s simulated each (tick 2.5 ms), {cores} cores\n",
+        "uavsim bench: hover missions, {} s simulated each (tick 2.5 ms), {cores} cores; median of {repeat} run(s)\n",
         args.seconds
     );
     println!(
@@ -193,8 +226,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let seconds = args.seconds;
     for &n in &args.agents {
         let hover = mission(n, seconds, "hover", true);
-        let result = measure(&exe, &dir, "floor", &hover, n, true)
-            .and_then(|floor| Ok((floor, measure(&exe, &dir, "sim", &hover, n, false)?)));
+        let result = measure_pair(
+            &exe,
+            &dir,
+            n,
+            repeat,
+            ("floor", &hover, true),
+            ("sim", &hover, false),
+        );
         match result {
             Ok((floor, sim)) => println!(
                 "{n:>5} {:>12.1} {:>12.1} {:>9.2} {:>9.2} {:>11.2} {:>11.1} {:>10.1} {:>10.1}",
@@ -222,27 +261,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "N", "no radio µs/t", "radio µs/t", "radio share", "RTF", "deliveries/tick", "radio MB"
         );
         for &n in &args.radio_agents.0 {
-            let result = measure(
+            let result = measure_pair(
                 &exe,
                 &dir,
-                "quiet",
-                &mission(n, seconds, "chatter", false),
                 n,
-                false,
-            )
-            .and_then(|off| {
-                Ok((
-                    off,
-                    measure(
-                        &exe,
-                        &dir,
-                        "radio",
-                        &mission(n, seconds, "chatter", true),
-                        n,
-                        false,
-                    )?,
-                ))
-            });
+                repeat,
+                ("quiet", &mission(n, seconds, "chatter", false), false),
+                ("radio", &mission(n, seconds, "chatter", true), false),
+            );
             match result {
                 Ok((off, on)) => println!(
                     "{n:>5} {:>14.1} {:>12.1} {:>11.0}% {:>9.2} {:>16.0} {:>10.1}",

@@ -246,7 +246,17 @@ fn bench_prints_a_row_per_swarm_size() {
     let sb = Sandbox::new("bench");
     let out = sb
         .uavsim()
-        .args(["bench", "--agents", "1,2", "--seconds", "0.5"])
+        .args([
+            "bench",
+            "--agents",
+            "1,2",
+            "--radio-agents",
+            "2",
+            "--seconds",
+            "0.5",
+            "--repeat",
+            "2",
+        ])
         .output()
         .unwrap();
     assert_success(&out);
@@ -283,6 +293,14 @@ fn bench_prints_a_row_per_swarm_size() {
     for r in &rows {
         assert!(r[1..].iter().all(|x| *x > 0.0), "{stdout}");
     }
-    assert!(stdout.contains("cores"));
+    assert!(stdout.contains("cores") && stdout.contains("median of 2 run(s)"));
+    assert!(stdout.contains("radio share"), "{stdout}");
+    let bad = sb
+        .uavsim()
+        .args(["bench", "--agents", "1", "--repeat", "0"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--repeat"));
     sb.assert_nothing_left();
 }
