@@ -533,6 +533,11 @@ impl World<'_> {
                     _ => RunEnd::Interrupted,
                 };
             }
+            // What the world keeps of state(n) it works out while it would wait: for the radio
+            // when the radio is still filling the inboxes of n, else for the agents.
+            if self.radio.as_ref().is_some_and(|r| r.routing_for == Some(tick)) {
+                self.take_in(tick);
+            }
             match self.radio_step(tick)? {
                 Step::Complete => {}
                 Step::Interrupted => {
@@ -547,12 +552,7 @@ impl World<'_> {
             let t_barrier = Instant::now();
             self.cost.radio_us += (t_barrier - t_radio).as_secs_f64() * 1e6;
             self.link.wake_agents()?;
-            // What the world keeps of state(n) it works out while the agents step, in the
-            // order it always had: the state, the sample, then the pictures received at n.
-            self.observe(tick);
-            if self.recorder.due(tick) {
-                self.record(tick);
-            }
+            self.take_in(tick);
             self.score_base_inbox(tick)?;
             let barrier = self.barrier(tick)?;
             self.cost.barrier_us += t_barrier.elapsed().as_secs_f64() * 1e6;
@@ -648,6 +648,16 @@ impl World<'_> {
                 write_body(body, &s);
                 self.recorder.track(slot, s.position_m);
             }
+        }
+    }
+
+    /// What the world keeps of `state(tick)`, once, in the order it always had: the state,
+    /// then the sample; the pictures received at `tick` come after
+    /// ([`World::score_base_inbox`]).
+    fn take_in(&mut self, tick: u64) {
+        self.observe(tick);
+        if self.recorder.due(tick) {
+            self.record(tick);
         }
     }
 
