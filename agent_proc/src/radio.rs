@@ -297,7 +297,6 @@ impl Radio {
             refused_oversize: self.refused_over_size,
             refused_rate: self.refused_over_rate,
             malformed: self.malformed,
-            reserved: 0,
         };
         let payload = encode_uplink(&self.outbox);
         self.outbox.clear();

@@ -11,7 +11,7 @@ use crate::radio::Radio;
 use core::time::Duration;
 use protocol::lockstep::AgentLink;
 use protocol::mission::{AgentLaunch, AgentRole};
-use protocol::radio_link::{AgentRadioLink, RadioSizes};
+use protocol::radio_link::AgentRadioLink;
 use protocol::rng::Rng;
 use protocol::services::RunNamespace;
 use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
@@ -104,17 +104,14 @@ where
     let config = ipc::config(&launch.ipc_prefix)?;
     let node = ipc::create_node(&config, &ipc::agent_node_name(launch.agent.id))?;
     let ns = RunNamespace::new(&launch.run_name)?;
-    let link = AgentLink::open(&node, &ns, launch.slot as usize)?;
+    let link = AgentLink::open(
+        &node,
+        &ns,
+        launch.slot as usize,
+        launch.radio.max_uplink_bytes(),
+    )?;
     let radio_link = if launch.radio.enabled {
-        let sizes = RadioSizes {
-            max_uplink_bytes: launch.radio.max_uplink_bytes(),
-        };
-        Some(AgentRadioLink::open(
-            &node,
-            &ns,
-            launch.slot as usize,
-            sizes,
-        )?)
+        Some(AgentRadioLink::open(&node, &ns)?)
     } else {
         None
     };
@@ -137,12 +134,16 @@ where
     let mut last_state = station_state;
     let mut initialised = false;
     let mut last_tick: Option<u64> = None;
+    let mut uplink_bytes: Vec<u8> = Vec::new();
 
-    link.send(AgentCommand {
-        slot: launch.slot,
-        kind: CommandKind::Ready as u32,
-        ..Default::default()
-    })?;
+    link.send(
+        AgentCommand {
+            slot: launch.slot,
+            kind: CommandKind::Ready as u32,
+            ..Default::default()
+        },
+        &[],
+    )?;
 
     loop {
         // The parent is checked only when a wait ends without a tick or a signal arrives
@@ -260,15 +261,20 @@ where
                 command.mode = out.mode as u32;
                 command.setpoint = setpoint.values().map(|v| v as f32);
             }
-            // Frames leave before the command: the radio sees them once the world moves on.
-            if let (Some(r), Some((uplink, payload))) =
-                (&radio_link, radio.end_tick(header.tick, launch.slot))
+            // Frames leave with the command; the world hands them to the radio.
+            if radio_link.is_some()
+                && let Some((uplink, payload)) = radio.end_tick(header.tick, launch.slot)
             {
-                r.send(uplink, &payload)?;
                 command.uplink = 1;
+                command.frame_count = uplink.frame_count;
+                command.refused_oversize = uplink.refused_oversize;
+                command.refused_rate = uplink.refused_rate;
+                command.malformed = uplink.malformed;
+                uplink_bytes = payload;
             }
         }
-        link.send(command)?;
+        link.send(command, &uplink_bytes)?;
+        uplink_bytes.clear();
         last_state = state;
         last_tick = Some(header.tick);
     }

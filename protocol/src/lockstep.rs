@@ -24,7 +24,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 pub(crate) type StateService =
     publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
-type CommandService = publish_subscribe::PortFactory<ipc::Service, AgentCommand, ()>;
+type CommandService = publish_subscribe::PortFactory<ipc::Service, [u8], AgentCommand>;
 type EventService = event::PortFactory<ipc::Service>;
 
 /// The events carry no information but the wake-up itself, so one id suffices. Every wait
@@ -195,7 +195,7 @@ pub struct WorldLink {
     state: Publisher<ipc::Service, [BodyState], StateHeader>,
     tick: Notifier<ipc::Service>,
     /// One subscriber per command group.
-    commands: Vec<Subscriber<ipc::Service, AgentCommand, ()>>,
+    commands: Vec<Subscriber<ipc::Service, [u8], AgentCommand>>,
     done: Listener<ipc::Service>,
     body_count: usize,
     // Ports keep their services alive, but holding the factories makes that explicit.
@@ -238,7 +238,8 @@ impl WorldLink {
             let commands_name = ns.commands(group)?;
             command_services.push(node
                 .service_builder(&commands_name)
-                .publish_subscribe::<AgentCommand>()
+                .publish_subscribe::<[u8]>()
+                .user_header::<AgentCommand>()
                 .max_publishers(sizes.group_ports())
                 .max_subscribers(2)
                 .max_nodes(sizes.nodes())
@@ -357,11 +358,11 @@ impl WorldLink {
         wait_on(&self.done, timeout, Notifiers::Many)
     }
 
-    /// Hands every command received so far to `f` (step 3).
-    pub fn drain(&self, mut f: impl FnMut(&AgentCommand)) -> Result<(), TransferError> {
+    /// Hands every command received so far to `f`, with the frames it carries (step 3).
+    pub fn drain(&self, mut f: impl FnMut(&AgentCommand, &[u8])) -> Result<(), TransferError> {
         for group in &self.commands {
             while let Some(sample) = group.receive()? {
-                f(sample.payload());
+                f(sample.user_header(), sample.payload());
             }
         }
         Ok(())
@@ -397,23 +398,26 @@ fn open_event(node: &Node<ipc::Service>, name: ServiceName) -> Result<EventServi
 pub struct AgentLink {
     state: Subscriber<ipc::Service, [BodyState], StateHeader>,
     tick: Listener<ipc::Service>,
-    commands: Publisher<ipc::Service, AgentCommand, ()>,
+    commands: Publisher<ipc::Service, [u8], AgentCommand>,
     done: Notifier<ipc::Service>,
     _services: (StateService, CommandService, EventService, EventService),
 }
 
 impl AgentLink {
-    /// Opens the services of a running world for the agent in `slot`.
+    /// Opens the services of a running world for the agent in `slot`, whose frames of one
+    /// tick take at most `max_uplink_bytes`.
     pub fn open(
         node: &Node<ipc::Service>,
         ns: &RunNamespace,
         slot: usize,
+        max_uplink_bytes: usize,
     ) -> Result<Self, OpenError> {
         let state_service = open_state(node, ns)?;
         let commands_name = ns.commands(crate::services::group_of(slot))?;
         let command_service = node
             .service_builder(&commands_name)
-            .publish_subscribe::<AgentCommand>()
+            .publish_subscribe::<[u8]>()
+            .user_header::<AgentCommand>()
             .open()
             .map_err(|e| OpenError::Service {
                 service: commands_name.to_string(),
@@ -432,6 +436,7 @@ impl AgentLink {
             .map_err(|e| port(ns.root() + "/world/tick", describe(e)))?;
         let commands = command_service
             .publisher_builder()
+            .initial_max_slice_len(max_uplink_bytes.max(1))
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port(commands_name.to_string(), describe(e)))?;
@@ -462,9 +467,12 @@ impl AgentLink {
         Ok(latest)
     }
 
-    /// Publishes a command and wakes the world (step 2).
-    pub fn send(&self, command: AgentCommand) -> Result<(), TransferError> {
-        self.commands.send_copy(command)?;
+    /// Publishes a command with the frames the agent sent this tick (`uplink`, empty for
+    /// none) and wakes the world (step 2). One sample carries both: a sample is what costs.
+    pub fn send(&self, command: AgentCommand, uplink: &[u8]) -> Result<(), TransferError> {
+        let mut sample = self.commands.loan_slice_uninit(uplink.len())?;
+        *sample.user_header_mut() = command;
+        sample.write_from_slice(uplink).send()?;
         self.done.notify().map_err(TransferError::Notify)?;
         Ok(())
     }

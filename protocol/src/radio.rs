@@ -60,11 +60,10 @@ impl Destination {
     }
 }
 
-/// User header of an uplink sample: one per agent and tick in which it sent frames or its
-/// counters changed. 32 bytes.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.UplinkHeader.v1")]
-#[repr(C)]
+/// What an agent sent in one tick (frames, or only changed counters): it rides with the
+/// agent's command, and the world hands every one of a tick to the radio in one batch
+/// ([`put_uplink`], [`uplinks_in`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct UplinkHeader {
     /// The tick the frames were sent at.
     pub tick: u64,
@@ -78,8 +77,77 @@ pub struct UplinkHeader {
     pub refused_rate: u32,
     /// Received frames so far that failed to decode at this agent.
     pub malformed: u32,
+}
+
+/// User header of the uplink batch the world hands the radio with `state(n)`: every uplink
+/// of tick n. 16 bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("uavsim.UplinkBatchHeader.v1")]
+#[repr(C)]
+pub struct UplinkBatchHeader {
+    /// The tick the uplinks were sent at.
+    pub tick: u64,
+    /// Uplinks in the payload.
+    pub uplink_count: u32,
     /// Reserved, zero.
     pub reserved: u32,
+}
+
+/// Size of one uplink's head in a batch: tick u64, slot u32, frame count u32, the three
+/// counters u32, payload length u32.
+pub const UPLINK_RECORD_HEAD: usize = 32;
+
+/// Appends one uplink (`payload`: its encoded frames) to a batch.
+pub fn put_uplink(batch: &mut Vec<u8>, header: &UplinkHeader, payload: &[u8]) {
+    batch.extend_from_slice(&header.tick.to_le_bytes());
+    for v in [
+        header.slot,
+        header.frame_count,
+        header.refused_oversize,
+        header.refused_rate,
+        header.malformed,
+        payload.len() as u32,
+    ] {
+        batch.extend_from_slice(&v.to_le_bytes());
+    }
+    batch.extend_from_slice(payload);
+}
+
+/// The uplinks of a batch, in batch order; an error ends it.
+pub fn uplinks_in(batch: &[u8]) -> impl Iterator<Item = Result<(UplinkHeader, &[u8]), WireError>> {
+    let mut at = 0;
+    core::iter::from_fn(move || {
+        if at >= batch.len() {
+            return None;
+        }
+        let record = (|| {
+            let field = |k: usize| u32_at(batch, at + 8 + 4 * k, "uplink head");
+            let header = UplinkHeader {
+                tick: u64_at(batch, at, "uplink head")?,
+                slot: field(0)?,
+                frame_count: field(1)?,
+                refused_oversize: field(2)?,
+                refused_rate: field(3)?,
+                malformed: field(4)?,
+            };
+            let len = field(5)? as usize;
+            let start = at + UPLINK_RECORD_HEAD;
+            let payload = batch
+                .get(start..start + len)
+                .ok_or(WireError::Truncated("uplink payload"))?;
+            Ok((header, payload, start + len))
+        })();
+        Some(match record {
+            Ok((header, payload, next)) => {
+                at = next;
+                Ok((header, payload))
+            }
+            Err(e) => {
+                at = batch.len();
+                Err(e)
+            }
+        })
+    })
 }
 
 /// User header of an inbox sample: every frame due at one tick, for every receiver. 24 bytes.
@@ -491,10 +559,36 @@ mod tests {
 
     #[test]
     fn layouts_match_the_protocol_document() {
-        assert_eq!(core::mem::size_of::<UplinkHeader>(), 32);
+        assert_eq!(core::mem::size_of::<UplinkBatchHeader>(), 16);
         assert_eq!(core::mem::size_of::<InboxHeader>(), 24);
         assert_eq!(core::mem::size_of::<RadioCounters>(), 80);
         assert_eq!(core::mem::size_of::<RadioStatsHeader>(), 24);
+    }
+
+    #[test]
+    fn a_batch_gives_back_every_uplink_and_stops_at_a_torn_one() {
+        let a = UplinkHeader {
+            tick: 7,
+            slot: 3,
+            frame_count: 1,
+            refused_oversize: 4,
+            refused_rate: 5,
+            malformed: 6,
+        };
+        let b = UplinkHeader {
+            slot: 11,
+            frame_count: 0,
+            ..a
+        };
+        let mut batch = Vec::new();
+        put_uplink(&mut batch, &a, &[1, 2, 3]);
+        put_uplink(&mut batch, &b, &[]);
+        let got: Vec<_> = uplinks_in(&batch).collect();
+        assert_eq!(got, vec![Ok((a, &[1u8, 2, 3][..])), Ok((b, &[][..]))]);
+        assert_eq!(batch.len(), 2 * UPLINK_RECORD_HEAD + 3);
+        assert_eq!(uplinks_in(&[]).count(), 0);
+        let torn: Vec<_> = uplinks_in(&batch[..UPLINK_RECORD_HEAD + 2]).collect();
+        assert_eq!(torn, vec![Err(WireError::Truncated("uplink payload"))]);
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! The ports around the radio process. The world creates every radio service when it creates
 //! the run (so their sizes are the world's); the radio and the agents open them.
 //!
-//! Tick n with the radio: once every agent answered tick n, the world hands `state(n)` to the
-//! radio on `radio/route` and wakes it, then steps physics. Meanwhile the radio routes the
+//! Tick n with the radio: agents' frames ride with their commands. Once every agent answered
+//! tick n, the world hands the radio those frames (`radio/uplinks`, one batch) and `state(n)`
+//! (`radio/route`) and wakes it, then steps physics. Meanwhile the radio routes the
 //! frames sent at n with the positions of `state(n)` (where everyone was when they left),
 //! publishes the inbox of every frame due at n + 1 and its counters as of n + 1, and signals
 //! done. At tick n + 1 the world publishes `state(n + 1)`, waits for counters that say n + 1
@@ -11,8 +12,8 @@
 
 use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
 use crate::radio::{
-    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkHeader, WireError,
-    inbox_frames_into,
+    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkBatchHeader, UplinkHeader,
+    WireError, inbox_frames_into, uplinks_in,
 };
 use crate::services::{RunNamespace, ServiceSizes};
 use crate::wire::{BodyState, StateHeader};
@@ -35,12 +36,8 @@ pub type StatsSample = Sample<ipc::Service, [RadioCounters], RadioStatsHeader>;
 /// Size of the first inbox slice; it doubles when a tick needs more.
 const INITIAL_INBOX_BYTES: usize = 4 * 1024;
 
-/// The bounds that size the radio's services.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RadioSizes {
-    /// Largest uplink payload an agent may send in one tick, bytes.
-    pub max_uplink_bytes: usize,
-}
+/// Size of the first uplink batch slice; it doubles when a tick needs more.
+const INITIAL_UPLINKS_BYTES: usize = 4 * 1024;
 
 fn create_error(service: &ServiceName, ns: &RunNamespace, e: impl core::fmt::Debug) -> CreateError {
     let detail = describe(&e);
@@ -71,6 +68,7 @@ fn port_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
 /// The world's end: hands the radio a state to route with, waits for it, reads its counters.
 pub struct WorldRadioLink {
     route: Publisher<ipc::Service, [BodyState], StateHeader>,
+    uplinks: Publisher<ipc::Service, [u8], UplinkBatchHeader>,
     tick: Notifier<ipc::Service>,
     done: Listener<ipc::Service>,
     stats: Subscriber<ipc::Service, [RadioCounters], RadioStatsHeader>,
@@ -79,7 +77,7 @@ pub struct WorldRadioLink {
         crate::lockstep::StateService,
         EventService,
         EventService,
-        Vec<BytesService<UplinkHeader>>,
+        BytesService<UplinkBatchHeader>,
         BytesService<InboxHeader>,
         StatsService,
     ),
@@ -119,23 +117,19 @@ impl WorldRadioLink {
             .enable_safe_overflow(true)
             .create()
             .map_err(|e| create_error(&route_name, ns, e))?;
-        let mut uplink_services = Vec::with_capacity(sizes.groups());
-        for group in 0..sizes.groups() {
-            let uplink_name = ns.radio_uplink(group)?;
-            uplink_services.push(
-                node.service_builder(&uplink_name)
-                    .publish_subscribe::<[u8]>()
-                    .user_header::<UplinkHeader>()
-                    .max_publishers(sizes.group_ports())
-                    .max_subscribers(2)
-                    .max_nodes(sizes.nodes())
-                    .history_size(0)
-                    .subscriber_max_buffer_size(4)
-                    .enable_safe_overflow(true)
-                    .create()
-                    .map_err(|e| create_error(&uplink_name, ns, e))?,
-            );
-        }
+        let uplinks_name = ns.radio_uplinks()?;
+        let uplinks_service = node
+            .service_builder(&uplinks_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<UplinkBatchHeader>()
+            .max_publishers(1)
+            .max_subscribers(2)
+            .max_nodes(sizes.nodes())
+            .history_size(0)
+            .subscriber_max_buffer_size(1)
+            .enable_safe_overflow(true)
+            .create()
+            .map_err(|e| create_error(&uplinks_name, ns, e))?;
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -175,6 +169,13 @@ impl WorldRadioLink {
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port(&route_name, describe(e)))?;
+        let uplinks = uplinks_service
+            .publisher_builder()
+            .initial_max_slice_len(INITIAL_UPLINKS_BYTES)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| port(&uplinks_name, describe(e)))?;
         let tick = tick_service
             .notifier_builder()
             .create()
@@ -189,6 +190,7 @@ impl WorldRadioLink {
             .map_err(|e| port(&stats_name, describe(e)))?;
         Ok(Self {
             route,
+            uplinks,
             tick,
             done,
             stats,
@@ -197,16 +199,30 @@ impl WorldRadioLink {
                 route_service,
                 tick_service,
                 done_service,
-                uplink_services,
+                uplinks_service,
                 inbox_service,
                 stats_service,
             ),
         })
     }
 
-    /// Hands `state(n)` to the radio and wakes it: it routes the frames sent at n with it and
-    /// fills the inboxes of n + 1.
-    pub fn route(&self, header: StateHeader, bodies: &[BodyState]) -> Result<(), TransferError> {
+    /// Hands `state(n)` and the `count` uplinks of tick n (`batch`, see
+    /// [`crate::radio::put_uplink`]) to the radio and wakes it: it routes the frames sent at n
+    /// with that state and fills the inboxes of n + 1.
+    pub fn route(
+        &self,
+        header: StateHeader,
+        bodies: &[BodyState],
+        batch: &[u8],
+        count: u32,
+    ) -> Result<(), TransferError> {
+        let mut uplinks = self.uplinks.loan_slice_uninit(batch.len())?;
+        *uplinks.user_header_mut() = UplinkBatchHeader {
+            tick: header.tick,
+            uplink_count: count,
+            reserved: 0,
+        };
+        uplinks.write_from_slice(batch).send()?;
         if bodies.len() != self.body_count {
             return Err(TransferError::BodyCount {
                 given: bodies.len(),
@@ -248,8 +264,7 @@ pub struct RadioLink {
     route: Subscriber<ipc::Service, [BodyState], StateHeader>,
     tick: Listener<ipc::Service>,
     done: Notifier<ipc::Service>,
-    /// One subscriber per uplink group.
-    uplink: Vec<Subscriber<ipc::Service, [u8], UplinkHeader>>,
+    uplinks: Subscriber<ipc::Service, [u8], UplinkBatchHeader>,
     inbox: Publisher<ipc::Service, [u8], InboxHeader>,
     stats: Publisher<ipc::Service, [RadioCounters], RadioStatsHeader>,
     _services: (
@@ -257,7 +272,7 @@ pub struct RadioLink {
         crate::lockstep::StateService,
         EventService,
         EventService,
-        Vec<BytesService<UplinkHeader>>,
+        BytesService<UplinkBatchHeader>,
         BytesService<InboxHeader>,
         StatsService,
     ),
@@ -288,25 +303,17 @@ impl RadioLink {
             .user_header::<StateHeader>()
             .open()
             .map_err(|e| open_error(&route_name, e))?;
-        let groups = ServiceSizes { agents, bodies: 0 }.groups();
-        let mut uplink_services = Vec::with_capacity(groups);
-        let mut uplink = Vec::with_capacity(groups);
-        for group in 0..groups {
-            let uplink_name = ns.radio_uplink(group)?;
-            let service = node
-                .service_builder(&uplink_name)
-                .publish_subscribe::<[u8]>()
-                .user_header::<UplinkHeader>()
-                .open()
-                .map_err(|e| open_error(&uplink_name, e))?;
-            uplink.push(
-                service
-                    .subscriber_builder()
-                    .create()
-                    .map_err(|e| port_error(&uplink_name, e))?,
-            );
-            uplink_services.push(service);
-        }
+        let uplinks_name = ns.radio_uplinks()?;
+        let uplinks_service = node
+            .service_builder(&uplinks_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<UplinkBatchHeader>()
+            .open()
+            .map_err(|e| open_error(&uplinks_name, e))?;
+        let uplinks = uplinks_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error(&uplinks_name, e))?;
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -339,7 +346,7 @@ impl RadioLink {
                 .notifier_builder()
                 .create()
                 .map_err(|e| port_error(&done_name, e))?,
-            uplink,
+            uplinks,
             inbox: inbox_service
                 .publisher_builder()
                 .initial_max_slice_len(INITIAL_INBOX_BYTES)
@@ -358,7 +365,7 @@ impl RadioLink {
                 route_service,
                 tick_service,
                 done_service,
-                uplink_services,
+                uplinks_service,
                 inbox_service,
                 stats_service,
             ),
@@ -388,17 +395,26 @@ impl RadioLink {
         Ok(latest)
     }
 
-    /// Hands every uplink sample received so far to `f` (header, payload bytes).
-    pub fn drain_uplink(
+    /// Hands every uplink of the batch of `tick` to `f` (header, frames); `Err` when the batch
+    /// is torn (its uplinks up to the tear were handed over).
+    pub fn take_uplinks(
         &self,
+        tick: u64,
         mut f: impl FnMut(&UplinkHeader, &[u8]),
-    ) -> Result<(), TransferError> {
-        for group in &self.uplink {
-            while let Some(sample) = group.receive()? {
-                f(sample.user_header(), sample.payload());
+    ) -> Result<Result<(), WireError>, TransferError> {
+        let mut result = Ok(());
+        while let Some(sample) = self.uplinks.receive()? {
+            if sample.user_header().tick != tick {
+                continue;
+            }
+            for uplink in uplinks_in(sample.payload()) {
+                match uplink {
+                    Ok((header, frames)) => f(&header, frames),
+                    Err(e) => result = Err(e),
+                }
             }
         }
-        Ok(())
+        Ok(result)
     }
 
     /// Publishes the inbox of one tick.
@@ -434,29 +450,16 @@ impl RadioLink {
     }
 }
 
-/// An agent's end: sends its frames of a tick, takes its inbox.
+/// An agent's end: takes its inbox (its frames leave with its command, see
+/// [`crate::lockstep::AgentLink::send`]).
 pub struct AgentRadioLink {
-    uplink: Publisher<ipc::Service, [u8], UplinkHeader>,
     inbox: Subscriber<ipc::Service, [u8], InboxHeader>,
-    _services: (BytesService<UplinkHeader>, BytesService<InboxHeader>),
+    _service: BytesService<InboxHeader>,
 }
 
 impl AgentRadioLink {
-    /// Opens a running world's radio services for the agent in `slot`; `sizes` bounds one
-    /// tick's uplink.
-    pub fn open(
-        node: &Node<ipc::Service>,
-        ns: &RunNamespace,
-        slot: usize,
-        sizes: RadioSizes,
-    ) -> Result<Self, OpenError> {
-        let uplink_name = ns.radio_uplink(crate::services::group_of(slot))?;
-        let uplink_service = node
-            .service_builder(&uplink_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<UplinkHeader>()
-            .open()
-            .map_err(|e| open_error(&uplink_name, e))?;
+    /// Opens a running world's inbox.
+    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -465,26 +468,12 @@ impl AgentRadioLink {
             .open()
             .map_err(|e| open_error(&inbox_name, e))?;
         Ok(Self {
-            uplink: uplink_service
-                .publisher_builder()
-                .initial_max_slice_len(sizes.max_uplink_bytes.max(1))
-                .max_loaned_samples(1)
-                .create()
-                .map_err(|e| port_error(&uplink_name, e))?,
             inbox: inbox_service
                 .subscriber_builder()
                 .create()
                 .map_err(|e| port_error(&inbox_name, e))?,
-            _services: (uplink_service, inbox_service),
+            _service: inbox_service,
         })
-    }
-
-    /// Sends one tick's frames (or counters) to the radio.
-    pub fn send(&self, header: UplinkHeader, payload: &[u8]) -> Result<(), TransferError> {
-        let mut sample = self.uplink.loan_slice_uninit(payload.len())?;
-        *sample.user_header_mut() = header;
-        sample.write_from_slice(payload).send()?;
-        Ok(())
     }
 
     /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first; its

@@ -104,10 +104,10 @@ impl RunNamespace {
         self.service("radio/done")
     }
 
-    /// Publish-subscribe bytes with `UplinkHeader`: the frames an agent of one group
-    /// ([`AGENTS_PER_GROUP`]) sent at a tick.
-    pub fn radio_uplink(&self, group: usize) -> Result<ServiceName, NamespaceError> {
-        self.service(&format!("radio/uplink/{group}"))
+    /// Publish-subscribe bytes with `UplinkBatchHeader`: every uplink of a tick, handed by
+    /// the world to the radio with `radio/route`.
+    pub fn radio_uplinks(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("radio/uplinks")
     }
 
     /// Publish-subscribe bytes with `InboxHeader`: every frame due at a tick, per receiver.
@@ -121,7 +121,7 @@ impl RunNamespace {
     }
 }
 
-/// Agents per command group (and per uplink group): agent slot s publishes on group
+/// Agents per command group: agent slot s publishes on group
 /// `s / AGENTS_PER_GROUP`.
 ///
 /// iceoryx2's subscriber looks for a sample by scanning its publishers from the first, so
@@ -165,12 +165,12 @@ impl ServiceSizes {
         self.agents.max(1)
     }
 
-    /// Command (and uplink) groups: at least one.
+    /// Command groups: at least one.
     pub fn groups(&self) -> usize {
         self.agents.div_ceil(AGENTS_PER_GROUP).max(1)
     }
 
-    /// Publishers of one command (or uplink) group.
+    /// Publishers of one command group.
     pub fn group_ports(&self) -> usize {
         AGENTS_PER_GROUP.min(self.agents.max(1))
     }

@@ -152,9 +152,10 @@ pub enum CommandKind {
     Done = 3,
 }
 
-/// An agent's answer for one tick (service `commands`). 56 bytes.
+/// An agent's answer for one tick: the user header of its sample on `agents/commands/<g>`,
+/// whose payload is the frames it sent this tick (empty when `uplink` is 0). 72 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.AgentCommand.v1")]
+#[type_name("uavsim.AgentCommand.v2")]
 #[repr(C)]
 pub struct AgentCommand {
     /// The tick this command answers.
@@ -167,11 +168,33 @@ pub struct AgentCommand {
     pub motors: [f32; 4],
     /// The control mode of the setpoint behind these commands (`ControlMode` in agent_proc).
     pub mode: u32,
-    /// 1 when the agent sent an uplink sample (frames or counters) for this tick: the radio
-    /// has work at the next tick. 0 otherwise.
+    /// 1 when this command carries an uplink (frames in the payload, or changed counters):
+    /// the radio has work. 0 otherwise.
     pub uplink: u32,
     /// The setpoint's four values, for logging and the viewer (meaning depends on `mode`).
     pub setpoint: [f32; 4],
+    /// With an uplink: frames in the payload.
+    pub frame_count: u32,
+    /// With an uplink: frames refused at the sender so far for exceeding the size limit.
+    pub refused_oversize: u32,
+    /// With an uplink: frames refused at the sender so far for exceeding the per-tick limit.
+    pub refused_rate: u32,
+    /// With an uplink: received frames so far that failed to decode at this agent.
+    pub malformed: u32,
+}
+
+impl AgentCommand {
+    /// The uplink this command carries, when it does.
+    pub fn uplink_header(&self) -> Option<crate::radio::UplinkHeader> {
+        (self.uplink != 0).then_some(crate::radio::UplinkHeader {
+            tick: self.tick,
+            slot: self.slot,
+            frame_count: self.frame_count,
+            refused_oversize: self.refused_oversize,
+            refused_rate: self.refused_rate,
+            malformed: self.malformed,
+        })
+    }
 }
 
 #[cfg(test)]
@@ -187,7 +210,9 @@ mod tests {
         assert_eq!(core::mem::offset_of!(BodyState, manual_axes), 136);
         assert_eq!(core::mem::offset_of!(BodyState, battery_fraction), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);
-        assert_eq!(core::mem::size_of::<AgentCommand>(), 56);
+        assert_eq!(core::mem::size_of::<AgentCommand>(), 72);
+        assert_eq!(core::mem::offset_of!(AgentCommand, frame_count), 56);
+        assert_eq!(core::mem::offset_of!(AgentCommand, malformed), 68);
         assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);
         assert_eq!(core::mem::offset_of!(BodyState, world_from_body_xyzw), 32);
         assert_eq!(core::mem::offset_of!(BodyState, vel_in_world_m_s), 64);

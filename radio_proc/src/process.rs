@@ -44,6 +44,9 @@ pub enum RadioError {
     /// Sending or receiving failed.
     #[error(transparent)]
     Transfer(#[from] protocol::lockstep::TransferError),
+    /// The world's batch of uplinks could not be read (the world writes it: a bug).
+    #[error("the uplink batch of tick {0} is torn: {1}")]
+    Batch(u64, protocol::radio::WireError),
 }
 
 /// `uavsim radio`: runs until the world ends the run; returns the exit code.
@@ -119,12 +122,13 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
                     && AgentStatus::from_wire(header.base_station as u8)
                         == Some(AgentStatus::Alive);
                 drop(sample);
-                link.drain_uplink(|h, payload| {
+                link.take_uplinks(header.tick, |h, payload| {
                     uplinks.push(Uplink {
                         header: *h,
                         payload: payload.to_vec(),
                     })
-                })?;
+                })?
+                .map_err(|e| RadioError::Batch(header.tick, e))?;
                 if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks) {
                     link.publish_inbox(inbox, payload)?;
                 }

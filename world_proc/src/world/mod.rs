@@ -32,7 +32,7 @@ use protocol::frames::yaw_from_heading_deg;
 use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
 use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch, ScheduledFault};
-use protocol::radio::RadioCounters;
+use protocol::radio::{RadioCounters, put_uplink};
 use protocol::radio_link::{InboxObserver, WorldRadioLink};
 use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
@@ -158,6 +158,9 @@ struct RadioProc {
     proc: usize,
     /// True when some agent sent an uplink this tick: the radio has frames to route.
     uplink_pending: bool,
+    /// The uplinks of this tick, for the radio ([`protocol::radio::put_uplink`]), and how many.
+    batch: Vec<u8>,
+    batch_count: u32,
     /// The tick whose inboxes the radio is filling, when it was handed a state.
     routing_for: Option<u64>,
     /// The next tick with frames due, as the radio last said.
@@ -201,7 +204,9 @@ struct World<'a> {
     slots: Vec<Slot>,
     uav_count: usize,
     bodies: Vec<BodyState>,
-    inbox: Vec<AgentCommand>,
+    /// The commands of one drain, with where the frames each carries sit in `inbox_bytes`.
+    inbox: Vec<(AgentCommand, core::ops::Range<usize>)>,
+    inbox_bytes: Vec<u8>,
     recorder: Recorder,
     last_recorded: Option<u64>,
     /// The last tick [`World::observe`] took in.
@@ -330,6 +335,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         uav_count,
         bodies: vec![BodyState::default(); uav_count],
         inbox: Vec::with_capacity(sizes.agents * 2),
+        inbox_bytes: Vec::new(),
         recorder: Recorder::new(uav_count, interval_ticks),
         last_recorded: None,
         observed: None,
@@ -453,6 +459,8 @@ impl World<'_> {
                 link,
                 proc,
                 uplink_pending: false,
+                batch: Vec::new(),
+                batch_count: 0,
                 routing_for: None,
                 next_due_tick: u64::MAX,
                 steps: (0, 0),
@@ -535,7 +543,11 @@ impl World<'_> {
             }
             // What the world keeps of state(n) it works out while it would wait: for the radio
             // when the radio is still filling the inboxes of n, else for the agents.
-            if self.radio.as_ref().is_some_and(|r| r.routing_for == Some(tick)) {
+            if self
+                .radio
+                .as_ref()
+                .is_some_and(|r| r.routing_for == Some(tick))
+            {
                 self.take_in(tick);
             }
             match self.radio_step(tick)? {
@@ -748,8 +760,8 @@ impl World<'_> {
         loop {
             self.inbox.clear();
             let inbox = &mut self.inbox;
-            self.link.drain(|c| inbox.push(*c))?;
-            for c in &self.inbox {
+            self.link.drain(|c, _| inbox.push((*c, 0..0)))?;
+            for (c, _) in &self.inbox {
                 if c.kind == CommandKind::Ready as u32
                     && let Some(r) = ready.get_mut(c.slot as usize)
                 {
@@ -815,20 +827,24 @@ impl World<'_> {
             return Ok(());
         };
         let next = tick + 1;
-        if next >= total_ticks || (!radio.uplink_pending && radio.next_due_tick > next) {
-            return Ok(());
+        let wake = next < total_ticks && (radio.uplink_pending || radio.next_due_tick <= next);
+        if wake {
+            radio.routing_for = Some(next);
+            let header = StateHeader {
+                tick,
+                sim_time_s: sim_time_s(tick),
+                phase: RunPhase::Running as u32,
+                body_count: self.bodies.len() as u32,
+                base_station,
+                reserved: 0,
+            };
+            radio
+                .link
+                .route(header, &self.bodies, &radio.batch, radio.batch_count)?;
         }
         radio.uplink_pending = false;
-        radio.routing_for = Some(next);
-        let header = StateHeader {
-            tick,
-            sim_time_s: sim_time_s(tick),
-            phase: RunPhase::Running as u32,
-            body_count: self.bodies.len() as u32,
-            base_station,
-            reserved: 0,
-        };
-        radio.link.route(header, &self.bodies)?;
+        radio.batch.clear();
+        radio.batch_count = 0;
         Ok(())
     }
 
@@ -894,9 +910,14 @@ impl World<'_> {
         let deadline = Instant::now() + watchdog;
         loop {
             self.inbox.clear();
-            let inbox = &mut self.inbox;
-            self.link.drain(|c| inbox.push(*c))?;
-            for c in &self.inbox {
+            self.inbox_bytes.clear();
+            let (inbox, bytes) = (&mut self.inbox, &mut self.inbox_bytes);
+            self.link.drain(|c, frames| {
+                let at = bytes.len();
+                bytes.extend_from_slice(frames);
+                inbox.push((*c, at..bytes.len()));
+            })?;
+            for (c, frames) in &self.inbox {
                 let slot = c.slot as usize;
                 let Some(s) = self.slots.get_mut(slot) else {
                     continue;
@@ -904,10 +925,12 @@ impl World<'_> {
                 if c.tick != tick || s.answered {
                     continue;
                 }
-                if c.uplink != 0
+                if let Some(uplink) = c.uplink_header()
                     && let Some(radio) = self.radio.as_mut()
                 {
                     radio.uplink_pending = true;
+                    put_uplink(&mut radio.batch, &uplink, &self.inbox_bytes[frames.clone()]);
+                    radio.batch_count += 1;
                 }
                 match (s.role, c.kind) {
                     (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
