@@ -14,12 +14,12 @@ use protocol::radio::{
 use protocol::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
 
-/// One agent's frames of one tick, as they came from the uplink.
+/// One agent's frames of one tick, as the world's batch handed them over.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Uplink {
-    /// The uplink sample's header.
+    /// Who sent them, when, and the sender's counters.
     pub header: UplinkHeader,
-    /// Its payload.
+    /// The encoded frames.
     pub payload: Vec<u8>,
 }
 
