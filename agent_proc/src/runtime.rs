@@ -11,7 +11,7 @@ use crate::radio::Radio;
 use core::time::Duration;
 use protocol::lockstep::AgentLink;
 use protocol::mission::{AgentLaunch, AgentRole};
-use protocol::radio_link::AgentRadioLink;
+use protocol::radio_link::InboxReader;
 use protocol::rng::Rng;
 use protocol::services::RunNamespace;
 use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
@@ -111,7 +111,7 @@ where
         launch.radio.max_uplink_bytes(),
     )?;
     let radio_link = if launch.radio.enabled {
-        Some(AgentRadioLink::open(&node, &ns)?)
+        Some(InboxReader::open(&node, &ns)?)
     } else {
         None
     };
@@ -225,7 +225,7 @@ where
         if let Some(behaviour) = behaviour.as_mut() {
             match &radio_link {
                 Some(r) => {
-                    if r.take_inbox(header.tick, launch.slot, radio.inbox_buffer())?
+                    if r.take(header.tick, launch.slot, radio.inbox_buffer())?
                         .is_err()
                     {
                         radio.count_malformed();

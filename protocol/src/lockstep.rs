@@ -190,6 +190,17 @@ pub(crate) fn wait_on(
     Ok(true)
 }
 
+/// The newest state sample `subscriber` holds, dropping older ones.
+pub(crate) fn newest_state(
+    subscriber: &Subscriber<ipc::Service, [BodyState], StateHeader>,
+) -> Result<Option<StateSample>, TransferError> {
+    let mut latest = None;
+    while let Some(sample) = subscriber.receive()? {
+        latest = Some(sample);
+    }
+    Ok(latest)
+}
+
 /// The world's end: publishes state, wakes agents, collects commands.
 pub struct WorldLink {
     state: Publisher<ipc::Service, [BodyState], StateHeader>,
@@ -460,11 +471,7 @@ impl AgentLink {
 
     /// The newest state received, dropping older ones.
     pub fn latest_state(&self) -> Result<Option<StateSample>, TransferError> {
-        let mut latest = None;
-        while let Some(sample) = self.state.receive()? {
-            latest = Some(sample);
-        }
-        Ok(latest)
+        newest_state(&self.state)
     }
 
     /// Publishes a command with the frames the agent sent this tick (`uplink`, empty for
@@ -503,10 +510,6 @@ impl StateObserver {
 
     /// The newest state received so far.
     pub fn latest_state(&self) -> Result<Option<StateSample>, TransferError> {
-        let mut latest = None;
-        while let Some(sample) = self.state.receive()? {
-            latest = Some(sample);
-        }
-        Ok(latest)
+        newest_state(&self.state)
     }
 }

@@ -379,20 +379,12 @@ impl RadioLink {
 
     /// The state the world handed over to route with, if a new one came.
     pub fn take_route(&self) -> Result<Option<crate::lockstep::StateSample>, TransferError> {
-        let mut latest = None;
-        while let Some(sample) = self.route.receive()? {
-            latest = Some(sample);
-        }
-        Ok(latest)
+        crate::lockstep::newest_state(&self.route)
     }
 
     /// The newest world state.
     pub fn latest_state(&self) -> Result<Option<crate::lockstep::StateSample>, TransferError> {
-        let mut latest = None;
-        while let Some(sample) = self.state.receive()? {
-            latest = Some(sample);
-        }
-        Ok(latest)
+        crate::lockstep::newest_state(&self.state)
     }
 
     /// Hands every uplink of the batch of `tick` to `f` (header, frames); `Err` when the batch
@@ -450,64 +442,16 @@ impl RadioLink {
     }
 }
 
-/// An agent's end: takes its inbox (its frames leave with its command, see
-/// [`crate::lockstep::AgentLink::send`]).
-pub struct AgentRadioLink {
+/// A reader of the inboxes: an agent's end (its frames leave with its command, see
+/// [`crate::lockstep::AgentLink::send`]), or a read-only observer (the world scores what the
+/// base station received).
+pub struct InboxReader {
     inbox: Subscriber<ipc::Service, [u8], InboxHeader>,
     _service: BytesService<InboxHeader>,
 }
 
-impl AgentRadioLink {
-    /// Opens a running world's inbox.
-    pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
-        let inbox_name = ns.radio_inbox()?;
-        let inbox_service = node
-            .service_builder(&inbox_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<InboxHeader>()
-            .open()
-            .map_err(|e| open_error(&inbox_name, e))?;
-        Ok(Self {
-            inbox: inbox_service
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error(&inbox_name, e))?,
-            _service: inbox_service,
-        })
-    }
-
-    /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first; its
-    /// buffers are reused); older inboxes are dropped.
-    pub fn take_inbox(
-        &self,
-        tick: u64,
-        receiver: u32,
-        frames: &mut Vec<InFrame>,
-    ) -> Result<Result<(), WireError>, TransferError> {
-        let mut result = Ok(());
-        let mut found = false;
-        while let Some(sample) = self.inbox.receive()? {
-            let header = *sample.user_header();
-            if header.tick == tick {
-                found = true;
-                result = inbox_frames_into(&header, sample.payload(), receiver, frames);
-            }
-        }
-        if !found {
-            frames.clear();
-        }
-        Ok(result)
-    }
-}
-
-/// A read-only observer of the inboxes (the world scores what the base station received).
-pub struct InboxObserver {
-    inbox: Subscriber<ipc::Service, [u8], InboxHeader>,
-    _service: BytesService<InboxHeader>,
-}
-
-impl InboxObserver {
-    /// Subscribes to a run's inboxes.
+impl InboxReader {
+    /// Subscribes to a running world's inboxes.
     pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
         let name = ns.radio_inbox()?;
         let service = node
@@ -525,20 +469,25 @@ impl InboxObserver {
         })
     }
 
-    /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first).
+    /// The frames delivered to `receiver` at `tick`, into `frames` (emptied first; its
+    /// buffers are reused); older inboxes are dropped.
     pub fn take(
         &self,
         tick: u64,
         receiver: u32,
         frames: &mut Vec<InFrame>,
     ) -> Result<Result<(), WireError>, TransferError> {
-        frames.clear();
         let mut result = Ok(());
+        let mut found = false;
         while let Some(sample) = self.inbox.receive()? {
             let header = *sample.user_header();
             if header.tick == tick {
+                found = true;
                 result = inbox_frames_into(&header, sample.payload(), receiver, frames);
             }
+        }
+        if !found {
+            frames.clear();
         }
         Ok(result)
     }

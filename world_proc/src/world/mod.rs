@@ -33,7 +33,7 @@ use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
 use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch, ScheduledFault};
 use protocol::radio::{RadioCounters, put_uplink};
-use protocol::radio_link::{InboxObserver, WorldRadioLink};
+use protocol::radio_link::{InboxReader, WorldRadioLink};
 use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::wire::{
@@ -213,7 +213,7 @@ struct World<'a> {
     observed: Option<u64>,
     cost: TickCost,
     /// Coverage scored from the base station's inbox, for missions with areas and a base.
-    scoring: Option<(Coverage, InboxObserver)>,
+    scoring: Option<(Coverage, InboxReader)>,
     /// The closest two live UAVs came: distance between centres, m, tick, and their ids.
     closest: Option<(f64, u64, [u32; 2])>,
     /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
@@ -273,7 +273,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let scoring = match Coverage::new(mission) {
         Some(coverage) => Some((
             coverage,
-            InboxObserver::open(&node, &ns).map_err(WorldError::Observer)?,
+            InboxReader::open(&node, &ns).map_err(WorldError::Observer)?,
         )),
         None => None,
     };
