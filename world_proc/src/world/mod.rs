@@ -179,6 +179,23 @@ enum Step {
     Failed(String),
 }
 
+impl Step {
+    /// True when the run must stop; then notes how.
+    fn stops(self, interrupted: &mut bool, failure: &mut Option<String>) -> bool {
+        match self {
+            Step::Complete => false,
+            Step::Interrupted => {
+                *interrupted = true;
+                true
+            }
+            Step::Failed(why) => {
+                *failure = Some(why);
+                true
+            }
+        }
+    }
+}
+
 /// Pause, step budget and pacing, all set through the control channel.
 struct Clock {
     paused: bool,
@@ -477,11 +494,8 @@ impl World<'_> {
         let mut progress = Progress::new(self.opts.progress, total_ticks);
         let mut failure = None;
         let mut interrupted = false;
-        match self.wait_until_ready()? {
-            Step::Complete => {}
-            Step::Interrupted => interrupted = true,
-            Step::Failed(why) => failure = Some(why),
-        }
+        self.wait_until_ready()?
+            .stops(&mut interrupted, &mut failure);
         if self.clock.paused && !interrupted && failure.is_none() {
             eprintln!(
                 "uavsim: run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
@@ -497,11 +511,9 @@ impl World<'_> {
             if !stopping {
                 self.serve_control(tick)?;
                 if self.clock.paused && tick < total_ticks {
-                    match self.pause(tick, &mut paused_at)? {
-                        Step::Complete => continue,
-                        Step::Interrupted => interrupted = true,
-                        Step::Failed(why) => failure = Some(why),
-                    }
+                    // Resumed, stepped or stopped: the loop looks again either way.
+                    self.pause(tick, &mut paused_at)?
+                        .stops(&mut interrupted, &mut failure);
                     continue;
                 }
                 paused_at = None;
@@ -550,16 +562,9 @@ impl World<'_> {
             {
                 self.take_in(tick);
             }
-            match self.radio_step(tick)? {
-                Step::Complete => {}
-                Step::Interrupted => {
-                    interrupted = true;
-                    continue;
-                }
-                Step::Failed(why) => {
-                    failure = Some(why);
-                    continue;
-                }
+            let radio = self.radio_step(tick)?;
+            if radio.stops(&mut interrupted, &mut failure) {
+                continue;
             }
             let t_barrier = Instant::now();
             self.cost.radio_us += (t_barrier - t_radio).as_secs_f64() * 1e6;
@@ -568,16 +573,8 @@ impl World<'_> {
             self.score_base_inbox(tick)?;
             let barrier = self.barrier(tick)?;
             self.cost.barrier_us += t_barrier.elapsed().as_secs_f64() * 1e6;
-            match barrier {
-                Step::Complete => {}
-                Step::Interrupted => {
-                    interrupted = true;
-                    continue;
-                }
-                Step::Failed(why) => {
-                    failure = Some(why);
-                    continue;
-                }
+            if barrier.stops(&mut interrupted, &mut failure) {
+                continue;
             }
             let t_route = Instant::now();
             self.hand_to_radio(tick, total_ticks)?;
