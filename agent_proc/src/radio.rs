@@ -84,6 +84,10 @@ pub struct Messages<'a, T> {
 impl<T: DeserializeOwned> Iterator for Messages<'_, T> {
     type Item = Result<Message<T>, DecodeError>;
 
+    // Inlined into the behaviour's loop, the message is built where it is matched: as a call,
+    // the move of the decoded value into the result stalled on store forwarding, the
+    // largest cost of reading a busy inbox.
+    #[inline(always)]
     fn next(&mut self) -> Option<Self::Item> {
         let (frame, seen_malformed) = self.frames.next()?;
         Some(match postcard::from_bytes::<T>(&frame.bytes) {
@@ -94,24 +98,34 @@ impl<T: DeserializeOwned> Iterator for Messages<'_, T> {
                 sent_tick: frame.sent_tick,
                 body,
             }),
-            Err(e) => {
-                if !*seen_malformed {
-                    *seen_malformed = true;
-                    *self.malformed += 1;
-                }
-                Err(DecodeError {
-                    from: frame.from,
-                    sent_tick: frame.sent_tick,
-                    channel: frame.channel,
-                    expected: core::any::type_name::<T>(),
-                    detail: e.to_string(),
-                })
-            }
+            Err(e) => Err(malformed::<T>(frame, seen_malformed, self.malformed, e)),
         })
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {
         self.frames.size_hint()
+    }
+}
+
+/// The error of a frame that did not decode as `T`, counted once per frame.
+#[cold]
+#[inline(never)]
+fn malformed<T>(
+    frame: &InFrame,
+    seen_malformed: &mut bool,
+    malformed: &mut u32,
+    e: postcard::Error,
+) -> DecodeError {
+    if !*seen_malformed {
+        *seen_malformed = true;
+        *malformed += 1;
+    }
+    DecodeError {
+        from: frame.from,
+        sent_tick: frame.sent_tick,
+        channel: frame.channel,
+        expected: core::any::type_name::<T>(),
+        detail: e.to_string(),
     }
 }
 
