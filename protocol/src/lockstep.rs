@@ -190,15 +190,13 @@ pub(crate) fn wait_on(
     Ok(true)
 }
 
-/// The newest state sample `subscriber` holds, dropping older ones.
+/// The newest state sample of `subscriber`, whose buffer holds one sample (`buffer_size(1)`):
+/// a newer sample replaces an unread one, so one receive is all it takes (a second, to see
+/// that nothing follows, cost an agent a cache miss a tick).
 pub(crate) fn newest_state(
     subscriber: &Subscriber<ipc::Service, [BodyState], StateHeader>,
 ) -> Result<Option<StateSample>, TransferError> {
-    let mut latest = None;
-    while let Some(sample) = subscriber.receive()? {
-        latest = Some(sample);
-    }
-    Ok(latest)
+    Ok(subscriber.receive()?)
 }
 
 /// The world's end: publishes state, wakes agents, collects commands.
@@ -439,6 +437,7 @@ impl AgentLink {
         let port = |service: String, e: String| OpenError::Port { service, detail: e };
         let state = state_service
             .subscriber_builder()
+            .buffer_size(1)
             .create()
             .map_err(|e| port(ns.root() + "/world/state", describe(e)))?;
         let tick = tick_service
@@ -497,6 +496,7 @@ impl StateObserver {
         let service = open_state(node, ns)?;
         let state = service
             .subscriber_builder()
+            .buffer_size(1)
             .create()
             .map_err(|e| OpenError::Port {
                 service: ns.root() + "/world/state",

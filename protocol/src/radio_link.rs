@@ -332,10 +332,12 @@ impl RadioLink {
         Ok(Self {
             state: state_service
                 .subscriber_builder()
+                .buffer_size(1)
                 .create()
                 .map_err(|e| port_error(&state_name, e))?,
             route: route_service
                 .subscriber_builder()
+                .buffer_size(1)
                 .create()
                 .map_err(|e| port_error(&route_name, e))?,
             tick: tick_service
@@ -477,18 +479,18 @@ impl InboxReader {
         receiver: u32,
         frames: &mut Vec<InFrame>,
     ) -> Result<Result<(), WireError>, TransferError> {
-        let mut result = Ok(());
-        let mut found = false;
-        while let Some(sample) = self.inbox.receive()? {
-            let header = *sample.user_header();
-            if header.tick == tick {
-                found = true;
-                result = inbox_frames_into(&header, sample.payload(), receiver, frames);
-            }
+        // The buffer holds one sample, the newest: one receive finds it.
+        if let Some(sample) = self.inbox.receive()?
+            && sample.user_header().tick == tick
+        {
+            return Ok(inbox_frames_into(
+                sample.user_header(),
+                sample.payload(),
+                receiver,
+                frames,
+            ));
         }
-        if !found {
-            frames.clear();
-        }
-        Ok(result)
+        frames.clear();
+        Ok(Ok(()))
     }
 }
