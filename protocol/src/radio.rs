@@ -152,7 +152,7 @@ pub fn uplinks_in(batch: &[u8]) -> impl Iterator<Item = Result<(UplinkHeader, &[
 
 /// User header of an inbox sample: every frame due at one tick, for every receiver. 24 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.InboxHeader.v1")]
+#[type_name("uavsim.InboxHeader.v2")]
 #[repr(C)]
 pub struct InboxHeader {
     /// The tick the frames are delivered at.
@@ -163,8 +163,9 @@ pub struct InboxHeader {
     pub frame_count: u32,
     /// Frame-receiver pairs.
     pub delivery_count: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// u64 words in each receiver's row of the delivery bitmap (at least
+    /// `frame_count / 64` rounded up).
+    pub row_words: u32,
 }
 
 /// What the radio counts for one agent. 80 bytes.
@@ -343,42 +344,58 @@ pub struct InFrame {
     pub bytes: Vec<u8>,
 }
 
-/// Builds an inbox payload: frames stored once, and for every receiver the list of frames
-/// it gets (compressed rows).
+/// Builds an inbox payload: frames stored once, and for every receiver a bitmap of the frames
+/// it gets. A broadcast to 99 UAVs is one record and 99 bits, and a receiver reads its row
+/// (a bit per frame of the tick) instead of a list of indices.
 #[derive(Debug, Default)]
 pub struct InboxBuilder {
     frames: Vec<u8>,
     bytes: Vec<u8>,
     frame_count: u32,
-    /// (receiver, frame index) pairs in routing order.
-    deliveries: Vec<(u32, u32)>,
-    /// Scratch of [`InboxBuilder::finish`], kept from tick to tick: row starts, the next free
-    /// place of each row, the rows, and the payload.
-    starts: Vec<u32>,
-    next: Vec<u32>,
-    rows: Vec<u32>,
+    receivers: u32,
+    /// u64 words per receiver row; rows are receiver-major in `bits`.
+    row_words: usize,
+    bits: Vec<u64>,
+    delivery_count: u32,
+    /// The payload of [`InboxBuilder::finish`], kept from tick to tick.
     out: Vec<u8>,
 }
 
-/// Appends `values` to `out` as little-endian u32s.
-fn put_u32s(out: &mut Vec<u8>, values: &[u32]) {
-    let at = out.len();
-    out.resize(at + 4 * values.len(), 0);
-    for (chunk, v) in out[at..].chunks_exact_mut(4).zip(values) {
-        chunk.copy_from_slice(&v.to_le_bytes());
-    }
+/// u64 words of a bitmap row of `frames` bits.
+fn words_for(frames: usize) -> usize {
+    frames.div_ceil(64)
 }
 
 impl InboxBuilder {
-    /// Clears the builder for the next tick, keeping its memory.
-    pub fn clear(&mut self) {
+    /// Starts an inbox for `receivers` receivers and about `frames` frames (more are
+    /// accepted, at the cost of a re-layout), keeping the builder's memory.
+    pub fn begin(&mut self, receivers: u32, frames: usize) {
         self.frames.clear();
         self.bytes.clear();
         self.frame_count = 0;
-        self.deliveries.clear();
+        self.receivers = receivers;
+        self.row_words = words_for(frames).max(1);
+        self.bits.clear();
+        self.bits.resize(receivers as usize * self.row_words, 0);
+        self.delivery_count = 0;
     }
 
-    /// Stores a frame; returns its index for [`InboxBuilder::deliver`].
+    /// Widens every row to `row_words` words.
+    fn widen(&mut self, row_words: usize) {
+        let old = self.row_words;
+        let mut bits = vec![0; self.receivers as usize * row_words];
+        for (to, from) in bits
+            .chunks_exact_mut(row_words)
+            .zip(self.bits.chunks_exact(old))
+        {
+            to[..old].copy_from_slice(from);
+        }
+        self.bits = bits;
+        self.row_words = row_words;
+    }
+
+    /// Stores a frame; returns its index for [`InboxBuilder::deliver`]. Receivers get their
+    /// frames in the order they were stored.
     pub fn add_frame(
         &mut self,
         from: u32,
@@ -388,74 +405,87 @@ impl InboxBuilder {
         seq: u32,
         bytes: &[u8],
     ) -> u32 {
+        if self.frame_count as usize >= 64 * self.row_words {
+            self.widen(2 * self.row_words);
+        }
         let offset = self.bytes.len() as u32;
         self.bytes.extend_from_slice(bytes);
-        self.frames.extend_from_slice(&from.to_le_bytes());
-        self.frames.push(match channel {
+        let mut record = [0u8; INBOX_FRAME_RECORD];
+        record[0..4].copy_from_slice(&from.to_le_bytes());
+        record[4] = match channel {
             Channel::ShortRange => 0,
             Channel::LongRange => 1,
-        });
-        self.frames.push(u8::from(broadcast));
-        self.frames.extend_from_slice(&[0, 0]);
-        self.frames.extend_from_slice(&sent_tick.to_le_bytes());
-        self.frames.extend_from_slice(&seq.to_le_bytes());
-        self.frames.extend_from_slice(&offset.to_le_bytes());
-        self.frames
-            .extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+        };
+        record[5] = u8::from(broadcast);
+        record[8..16].copy_from_slice(&sent_tick.to_le_bytes());
+        record[16..20].copy_from_slice(&seq.to_le_bytes());
+        record[20..24].copy_from_slice(&offset.to_le_bytes());
+        record[24..28].copy_from_slice(&(bytes.len() as u32).to_le_bytes());
+        self.frames.extend_from_slice(&record);
         self.frame_count += 1;
         self.frame_count - 1
     }
 
-    /// Delivers frame `frame` to `receiver` (below the receiver count given to `finish`).
-    #[inline]
+    /// Delivers frame `frame` to `receiver`; a receiver outside the inbox, a frame not
+    /// stored, or a second delivery of the same pair changes nothing.
     pub fn deliver(&mut self, receiver: u32, frame: u32) {
-        self.deliveries.push((receiver, frame));
+        self.deliver_to(frame, &[receiver]);
+    }
+
+    /// Delivers frame `frame` to each of `receivers`, as [`InboxBuilder::deliver`] does one.
+    pub fn deliver_to(&mut self, frame: u32, receivers: &[u32]) {
+        if frame >= self.frame_count {
+            return;
+        }
+        let (word, bit) = (frame as usize / 64, 1u64 << (frame % 64));
+        let mut added = 0;
+        for &to in receivers {
+            if to >= self.receivers {
+                continue;
+            }
+            if let Some(w) = self.bits.get_mut(to as usize * self.row_words + word) {
+                // Branch-free: a broadcast to every UAV is a run of these.
+                added += u32::from(*w & bit == 0);
+                *w |= bit;
+            }
+        }
+        self.delivery_count += added;
     }
 
     /// Number of frame-receiver pairs so far.
     pub fn delivery_count(&self) -> usize {
-        self.deliveries.len()
+        self.delivery_count as usize
     }
 
-    /// The header and payload for `receivers` receivers at `tick`; the payload is the
-    /// builder's, valid until it is next used.
-    pub fn finish(&mut self, tick: u64, receivers: u32) -> (InboxHeader, &[u8]) {
-        // Rows by counting: each receiver gets its frames in routing order, in O(n).
-        let starts = &mut self.starts;
-        starts.clear();
-        starts.resize(receivers as usize + 1, 0);
-        for (r, _) in &self.deliveries {
-            if let Some(count) = starts.get_mut(*r as usize + 1) {
-                *count += 1;
-            }
-        }
-        for r in 0..receivers as usize {
-            starts[r + 1] += starts[r];
-        }
-        let placed = starts[receivers as usize] as usize;
-        self.rows.clear();
-        self.rows.resize(placed, 0);
-        self.next.clear();
-        self.next.extend_from_slice(starts);
-        for (r, frame) in &self.deliveries {
-            if let Some(at) = self.next.get_mut(*r as usize) {
-                self.rows[*at as usize] = *frame;
-                *at += 1;
-            }
-        }
+    /// Number of frames delivered to `receiver` so far.
+    pub fn received_by(&self, receiver: u32) -> u32 {
+        let at = receiver as usize * self.row_words;
+        self.bits
+            .get(at..at + self.row_words)
+            .map_or(0, |row| row.iter().map(|w| w.count_ones()).sum())
+    }
+
+    /// The header and payload of the inbox of `tick`; the payload is the builder's, valid
+    /// until it is next used.
+    pub fn finish(&mut self, tick: u64) -> (InboxHeader, &[u8]) {
+        // Rows as narrow as the frames stored need.
+        let row_words = words_for(self.frame_count as usize).max(1);
         let out = &mut self.out;
         out.clear();
-        out.reserve(4 * starts.len() + 4 * placed + self.frames.len() + self.bytes.len());
-        put_u32s(out, starts);
-        put_u32s(out, &self.rows);
+        out.reserve(8 * self.receivers as usize * row_words + self.frames.len() + self.bytes.len());
+        for row in self.bits.chunks_exact(self.row_words) {
+            for word in &row[..row_words] {
+                out.extend_from_slice(&word.to_le_bytes());
+            }
+        }
         out.extend_from_slice(&self.frames);
         out.extend_from_slice(&self.bytes);
         let header = InboxHeader {
             tick,
-            receiver_count: receivers,
+            receiver_count: self.receivers,
             frame_count: self.frame_count,
-            delivery_count: placed as u32,
-            reserved: 0,
+            delivery_count: self.delivery_count,
+            row_words: row_words as u32,
         };
         (header, &self.out)
     }
@@ -486,6 +516,26 @@ pub fn inbox_frames_into(
     result
 }
 
+/// Where the parts of an inbox payload start: (row bytes, records, message bytes).
+fn inbox_layout(header: &InboxHeader, payload: &[u8]) -> Result<(usize, usize, usize), WireError> {
+    let row_words = header.row_words as usize;
+    if words_for(header.frame_count as usize) > row_words {
+        return Err(WireError::Invalid("inbox row words"));
+    }
+    let row_bytes = 8 * row_words;
+    let records_at = row_bytes
+        .checked_mul(header.receiver_count as usize)
+        .ok_or(WireError::Invalid("inbox size"))?;
+    let bytes_at = (header.frame_count as usize)
+        .checked_mul(INBOX_FRAME_RECORD)
+        .and_then(|r| r.checked_add(records_at))
+        .ok_or(WireError::Invalid("inbox size"))?;
+    if payload.len() < bytes_at {
+        return Err(WireError::Truncated("inbox tables"));
+    }
+    Ok((row_bytes, records_at, bytes_at))
+}
+
 fn fill_frames(
     header: &InboxHeader,
     payload: &[u8],
@@ -493,62 +543,59 @@ fn fill_frames(
     frames: &mut Vec<InFrame>,
     used: &mut usize,
 ) -> Result<(), WireError> {
+    let (row_bytes, records_at, bytes_at) = inbox_layout(header, payload)?;
     if receiver >= header.receiver_count {
         return Ok(());
     }
-    let rows = 4 * (header.receiver_count as usize + 1);
-    let deliveries_at = rows;
-    let frames_at = deliveries_at + 4 * header.delivery_count as usize;
-    let bytes_at = frames_at + INBOX_FRAME_RECORD * header.frame_count as usize;
-    if payload.len() < bytes_at {
-        return Err(WireError::Truncated("inbox tables"));
-    }
-    let first = u32_at(payload, 4 * receiver as usize, "inbox row")? as usize;
-    let last = u32_at(payload, 4 * (receiver as usize + 1), "inbox row")? as usize;
-    if first > last || last > header.delivery_count as usize {
-        return Err(WireError::Invalid("inbox row"));
-    }
-    for d in first..last {
-        let index = u32_at(payload, deliveries_at + 4 * d, "delivery")?;
-        if index >= header.frame_count {
-            return Err(WireError::Invalid("delivery frame index"));
+    let row_at = row_bytes * receiver as usize;
+    let row = &payload[row_at..row_at + row_bytes];
+    let records = &payload[records_at..bytes_at];
+    let message_bytes = &payload[bytes_at..];
+    for (k, word) in row.chunks_exact(8).enumerate() {
+        let mut bits = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+        while bits != 0 {
+            let index = 64 * k + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let at = INBOX_FRAME_RECORD * index;
+            let record: &[u8; INBOX_FRAME_RECORD] = records
+                .get(at..at + INBOX_FRAME_RECORD)
+                .and_then(|r| r.try_into().ok())
+                .ok_or(WireError::Invalid("delivery frame index"))?;
+            let u32_of = |at: usize| {
+                u32::from_le_bytes([record[at], record[at + 1], record[at + 2], record[at + 3]])
+            };
+            let from = u32_of(0);
+            let channel = match record[4] {
+                0 => Channel::ShortRange,
+                1 => Channel::LongRange,
+                _ => return Err(WireError::Invalid("frame channel")),
+            };
+            let broadcast = record[5] != 0;
+            let sent_tick = u64::from(u32_of(8)) | (u64::from(u32_of(12)) << 32);
+            let seq = u32_of(16);
+            let offset = u32_of(20) as usize;
+            let len = u32_of(24) as usize;
+            let bytes = message_bytes
+                .get(offset..offset.saturating_add(len))
+                .ok_or(WireError::Truncated("frame bytes"))?;
+            if *used == frames.len() {
+                frames.push(InFrame {
+                    from,
+                    channel,
+                    broadcast,
+                    sent_tick,
+                    seq,
+                    bytes: bytes.to_vec(),
+                });
+            } else {
+                let f = &mut frames[*used];
+                (f.from, f.channel, f.broadcast, f.sent_tick, f.seq) =
+                    (from, channel, broadcast, sent_tick, seq);
+                f.bytes.clear();
+                f.bytes.extend_from_slice(bytes);
+            }
+            *used += 1;
         }
-        let at = frames_at + INBOX_FRAME_RECORD * index as usize;
-        let from = u32_at(payload, at, "frame sender")?;
-        let channel = match payload.get(at + 4) {
-            Some(0) => Channel::ShortRange,
-            Some(1) => Channel::LongRange,
-            _ => return Err(WireError::Invalid("frame channel")),
-        };
-        let broadcast = payload
-            .get(at + 5)
-            .copied()
-            .ok_or(WireError::Truncated("frame flags"))?
-            != 0;
-        let sent_tick = u64_at(payload, at + 8, "frame tick")?;
-        let seq = u32_at(payload, at + 16, "frame sequence")?;
-        let offset = u32_at(payload, at + 20, "frame offset")? as usize;
-        let len = u32_at(payload, at + 24, "frame length")? as usize;
-        let bytes = payload
-            .get(bytes_at + offset..bytes_at + offset + len)
-            .ok_or(WireError::Truncated("frame bytes"))?;
-        if *used == frames.len() {
-            frames.push(InFrame {
-                from,
-                channel,
-                broadcast,
-                sent_tick,
-                seq,
-                bytes: bytes.to_vec(),
-            });
-        } else {
-            let f = &mut frames[*used];
-            (f.from, f.channel, f.broadcast, f.sent_tick, f.seq) =
-                (from, channel, broadcast, sent_tick, seq);
-            f.bytes.clear();
-            f.bytes.extend_from_slice(bytes);
-        }
-        *used += 1;
     }
     Ok(())
 }
@@ -640,12 +687,16 @@ mod tests {
     #[test]
     fn inbox_rows_give_each_receiver_its_frames_in_order() {
         let mut b = InboxBuilder::default();
+        b.begin(4, 2);
         let f0 = b.add_frame(7, Channel::ShortRange, true, 10, 1, b"hello");
         let f1 = b.add_frame(8, Channel::LongRange, false, 11, 5, b"base");
         b.deliver(2, f0);
         b.deliver(0, f0);
         b.deliver(2, f1);
-        let (header, payload) = b.finish(12, 4);
+        b.deliver(2, f1);
+        b.deliver(4, f1);
+        b.deliver(1, 9);
+        let (header, payload) = b.finish(12);
         assert_eq!(
             (header.tick, header.delivery_count, header.frame_count),
             (12, 3, 2)
@@ -665,9 +716,79 @@ mod tests {
         assert!(inbox_frames_for(&header, payload, 3).unwrap().is_empty());
         assert!(inbox_frames_for(&header, payload, 9).unwrap().is_empty());
         assert!(inbox_frames_for(&header, &payload[..10], 2).is_err());
-        b.clear();
-        let (h, p) = b.finish(13, 4);
+        b.begin(4, 0);
+        let (h, p) = b.finish(13);
         assert_eq!(h.delivery_count, 0);
         assert!(inbox_frames_for(&h, p, 0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn inbox_rows_widen_past_the_frames_announced() {
+        let mut b = InboxBuilder::default();
+        b.begin(3, 1);
+        for i in 0..150u32 {
+            let f = b.add_frame(i, Channel::ShortRange, false, 1, i, &i.to_le_bytes());
+            if i % 7 == 0 {
+                b.deliver(1, f);
+            }
+            b.deliver(2, f);
+        }
+        let (header, payload) = b.finish(2);
+        assert_eq!(header.row_words, 3);
+        assert_eq!(header.delivery_count, 22 + 150);
+        let r1 = inbox_frames_for(&header, payload, 1).unwrap();
+        let from: Vec<u32> = r1.iter().map(|f| f.from).collect();
+        assert_eq!(from, (0..150).step_by(7).collect::<Vec<_>>());
+        assert_eq!(r1[3].bytes, 21u32.to_le_bytes());
+        assert_eq!(inbox_frames_for(&header, payload, 2).unwrap().len(), 150);
+        assert!(inbox_frames_for(&header, payload, 0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_broken_inbox_is_an_error_never_a_panic() {
+        let mut b = InboxBuilder::default();
+        b.begin(2, 70);
+        for i in 0..70 {
+            let f = b.add_frame(i, Channel::LongRange, true, 3, i, b"abc");
+            b.deliver(i % 2, f);
+        }
+        let (header, payload) = b.finish(4);
+        assert_eq!(header.row_words, 2);
+        let payload = payload.to_vec();
+        assert_eq!(inbox_frames_for(&header, &payload, 1).unwrap().len(), 35);
+        let narrow = InboxHeader {
+            row_words: 1,
+            ..header
+        };
+        assert_eq!(
+            inbox_frames_for(&narrow, &payload, 0),
+            Err(WireError::Invalid("inbox row words"))
+        );
+        let huge = InboxHeader {
+            receiver_count: u32::MAX,
+            row_words: u32::MAX,
+            ..header
+        };
+        assert!(inbox_frames_for(&huge, &payload, 0).is_err());
+        // Bits past the last frame point at no record.
+        let mut stray = payload.clone();
+        stray[15] = 0x80;
+        assert_eq!(
+            inbox_frames_for(&header, &stray, 0),
+            Err(WireError::Invalid("delivery frame index"))
+        );
+        for cut in 0..payload.len() {
+            let _ = inbox_frames_for(&header, &payload[..cut], 0);
+        }
+        for n in 0..64u8 {
+            let junk: Vec<u8> = (0..n).map(|i| i.wrapping_mul(91).wrapping_add(n)).collect();
+            let h = InboxHeader {
+                receiver_count: u32::from(n % 4),
+                frame_count: u32::from(n % 9),
+                row_words: u32::from(n % 3),
+                ..header
+            };
+            let _ = inbox_frames_for(&h, &junk, u32::from(n % 5));
+        }
     }
 }

@@ -1,11 +1,13 @@
 //! The channel model, apart from any process: frames in, deliveries and counters out.
 //!
-//! To fill the inboxes of tick `now` the router takes the frames sent at earlier ticks (in
-//! practice at `now − 1`) and routes them with the world view it is given — the radio process
-//! gives it `state(now − 1)`, where everyone was when the frames left — in a fixed order: sent
-//! tick, sender slot, the sender's sequence. It draws losses from its seeded stream and files
-//! each delivery under its due tick, `sent + latency` (latency in whole ticks, at least one).
-//! Then it hands out every delivery due at `now` whose receiver is alive in that view.
+//! To fill the inboxes of tick `now` the router first hands out the frames filed for `now` at
+//! earlier ticks, to every receiver alive in the world view it is given. Then it takes the
+//! frames sent since (in practice at `now − 1`) and routes them with that view — the radio
+//! process gives it `state(now − 1)`, where everyone was when the frames left — in a fixed
+//! order: sent tick, sender slot, the sender's sequence. It draws losses from its seeded stream;
+//! a frame due at `sent + latency` (latency in whole ticks, at least one) is handed out at once
+//! when that is `now`, and filed under its due tick otherwise. A receiver gets its frames in
+//! that order: filed ones, then those routed now.
 
 use protocol::mission::RadioParams;
 use protocol::radio::{
@@ -69,9 +71,14 @@ pub struct Router {
     rng: Rng,
     counters: Vec<RadioCounters>,
     due: BTreeMap<u64, Bucket>,
+    /// Buckets handed out, emptied, for the next ticks to file into: their arenas keep their
+    /// size (a tick of broadcasts at 100 UAVs fills some 40 KB of receivers).
+    spare: Vec<Bucket>,
     inbox: InboxBuilder,
-    /// Scratch list of one frame's receivers, kept to save an allocation per frame.
-    receivers: Vec<usize>,
+    /// Scratch lists of one frame's receivers and of those alive when it is due, kept to save
+    /// allocations per frame.
+    receivers: Vec<u32>,
+    live: Vec<u32>,
 }
 
 /// Squared distance, m²: compared with the squared range, no square root per pair.
@@ -116,8 +123,10 @@ impl Router {
             rng: Rng::for_stream(seed, protocol::rng::stream::RADIO),
             counters: vec![RadioCounters::default(); agents],
             due: BTreeMap::new(),
+            spare: Vec::new(),
             inbox: InboxBuilder::default(),
             receivers: Vec::new(),
+            live: Vec::new(),
         }
     }
 
@@ -135,17 +144,21 @@ impl Router {
         self.uav_ids.len()
     }
 
-    fn file(&mut self, due: u64, mut frame: StoredFrame, bytes: &[u8], receivers: &[usize]) {
-        let bucket = self.due.entry(due).or_default();
+    fn file(&mut self, due: u64, mut frame: StoredFrame, bytes: &[u8], receivers: &[u32]) {
+        let spare = &mut self.spare;
+        let bucket = self
+            .due
+            .entry(due)
+            .or_insert_with(|| spare.pop().unwrap_or_default());
         frame.bytes = bucket.bytes.len()..bucket.bytes.len() + bytes.len();
         bucket.bytes.extend_from_slice(bytes);
         frame.receivers = bucket.receivers.len()..bucket.receivers.len() + receivers.len();
-        bucket.receivers.extend(receivers.iter().map(|r| *r as u32));
+        bucket.receivers.extend_from_slice(receivers);
         bucket.frames.push(frame);
     }
 
-    /// Routes `uplinks` with `world`, then returns the inbox of every frame due at `now`
-    /// (`None` when nothing is due). `uplinks` is left empty.
+    /// Hands out every frame due at `now` and returns their inbox (`None` when nothing is
+    /// due): those filed earlier, then `uplinks` routed with `world`. `uplinks` is left empty.
     pub fn step(
         &mut self,
         now: u64,
@@ -153,10 +166,43 @@ impl Router {
         uplinks: &mut Vec<Uplink>,
     ) -> Option<(InboxHeader, &[u8])> {
         uplinks.sort_by_key(|u| (u.header.tick, u.header.slot));
+        // Anything due earlier was handed out at its tick; a bucket is only ever due now.
+        let filed = self.due.remove(&now);
+        let sent: usize = uplinks.iter().map(|u| u.header.frame_count as usize).sum();
+        self.inbox.begin(
+            self.counters.len() as u32,
+            filed.as_ref().map_or(0, |b| b.frames.len()) + sent,
+        );
+        if let Some(mut bucket) = filed {
+            let mut live = std::mem::take(&mut self.live);
+            for frame in &bucket.frames {
+                // A receiver may have died since the frame was routed.
+                live.clear();
+                live.extend(
+                    bucket.receivers[frame.receivers.clone()]
+                        .iter()
+                        .copied()
+                        .filter(|to| self.alive(world, *to)),
+                );
+                let dead = frame.receivers.len() - live.len();
+                self.hand_out(frame, &bucket.bytes[frame.bytes.clone()], &live, dead);
+            }
+            self.live = live;
+            bucket.frames.clear();
+            bucket.bytes.clear();
+            bucket.receivers.clear();
+            self.spare.push(bucket);
+        }
         for uplink in uplinks.drain(..) {
             self.route(now, world, &uplink);
         }
-        self.deliver(now, world)
+        if self.inbox.delivery_count() == 0 {
+            return None;
+        }
+        for (receiver, counters) in self.counters.iter_mut().enumerate() {
+            counters.received += u64::from(self.inbox.received_by(receiver as u32));
+        }
+        Some(self.inbox.finish(now))
     }
 
     fn route(&mut self, now: u64, world: &WorldView, uplink: &Uplink) {
@@ -230,7 +276,7 @@ impl Router {
                         } else if lost(&mut self.rng, loss) {
                             self.counters[slot].lost_loss_draw += 1;
                         } else {
-                            receivers.push(to);
+                            receivers.push(to as u32);
                         }
                     }
                     _ => self.counters[slot].lost_receiver_dead += 1,
@@ -246,19 +292,19 @@ impl Router {
                         if lost(&mut self.rng, loss) {
                             self.counters[slot].lost_loss_draw += 1;
                         } else {
-                            receivers.push(to);
+                            receivers.push(to as u32);
                         }
                     }
                 }
                 Destination::AllUavs => {
-                    for to in 0..self.uav_ids.len() {
-                        if !world.alive[to] {
+                    for (to, alive) in world.alive.iter().take(self.uav_ids.len()).enumerate() {
+                        if !*alive {
                             continue;
                         }
                         if lost(&mut self.rng, loss) {
                             self.counters[slot].lost_loss_draw += 1;
                         } else {
-                            receivers.push(to);
+                            receivers.push(to as u32);
                         }
                     }
                 }
@@ -268,7 +314,7 @@ impl Router {
                     } else if lost(&mut self.rng, loss) {
                         self.counters[slot].lost_loss_draw += 1;
                     } else {
-                        receivers.push(self.base_slot());
+                        receivers.push(self.base_slot() as u32);
                     }
                 }
             }
@@ -288,54 +334,45 @@ impl Router {
                 bytes: 0..0,
                 receivers: 0..0,
             };
-            self.file(sent_tick + latency, stored, frame.bytes, &receivers);
+            // Due now (a one-tick latency): straight into the inbox, after the filed ones.
+            let due = sent_tick + latency;
+            if due <= now {
+                // Routed with the view it is due in: every receiver is alive.
+                self.hand_out(&stored, frame.bytes, &receivers, 0);
+            } else {
+                self.file(due, stored, frame.bytes, &receivers);
+            }
         }
         self.receivers = receivers;
     }
 
-    fn deliver(&mut self, now: u64, world: &WorldView) -> Option<(InboxHeader, &[u8])> {
-        // Anything due earlier was delivered at its tick; a bucket is only ever due now.
-        let bucket = self.due.remove(&now)?;
-        self.inbox.clear();
-        let base_slot = self.base_slot();
-        let has_base = self.base.is_some();
-        for frame in &bucket.frames {
-            let mut inbox_frame = None;
-            let (mut delivered, mut dead) = (0, 0);
-            for &to in &bucket.receivers[frame.receivers.clone()] {
-                let to = to as usize;
-                let alive = if to == base_slot && has_base {
-                    world.base_alive
-                } else {
-                    world.alive.get(to).copied().unwrap_or(false)
-                };
-                let Some(receiver) = self.counters.get_mut(to).filter(|_| alive) else {
-                    dead += 1;
-                    continue;
-                };
-                receiver.received += 1;
-                delivered += 1;
-                // Stored once, on its first live receiver.
-                let index = *inbox_frame.get_or_insert_with(|| {
-                    self.inbox.add_frame(
-                        frame.from_id,
-                        frame.channel,
-                        frame.broadcast,
-                        frame.sent_tick,
-                        frame.seq,
-                        &bucket.bytes[frame.bytes.clone()],
-                    )
-                });
-                self.inbox.deliver(to as u32, index);
-            }
-            let sender = &mut self.counters[frame.from_slot];
-            sender.delivered += delivered;
-            sender.lost_receiver_dead += dead;
+    /// Whether slot `to` is a live receiver in `world`.
+    fn alive(&self, world: &WorldView, to: u32) -> bool {
+        let to = to as usize;
+        if to == self.base_slot() && self.base.is_some() {
+            world.base_alive
+        } else {
+            to < self.counters.len() && world.alive.get(to).copied().unwrap_or(false)
         }
-        if self.inbox.delivery_count() == 0 {
-            return None;
+    }
+
+    /// Delivers `frame` to `receivers` (all alive; `dead` more were not) and counts it for
+    /// the sender; receivers count their frames when the inbox is done.
+    fn hand_out(&mut self, frame: &StoredFrame, bytes: &[u8], receivers: &[u32], dead: usize) {
+        if !receivers.is_empty() {
+            let index = self.inbox.add_frame(
+                frame.from_id,
+                frame.channel,
+                frame.broadcast,
+                frame.sent_tick,
+                frame.seq,
+                bytes,
+            );
+            self.inbox.deliver_to(index, receivers);
         }
-        Some(self.inbox.finish(now, self.counters.len() as u32))
+        let sender = &mut self.counters[frame.from_slot];
+        sender.delivered += receivers.len() as u64;
+        sender.lost_receiver_dead += dead as u64;
     }
 }
 
