@@ -14,7 +14,7 @@ use protocol::mission::{AgentLaunch, AgentRole};
 use protocol::radio_link::InboxReader;
 use protocol::rng::Rng;
 use protocol::services::RunNamespace;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
+use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, state_flags};
 use protocol::{TICK_S, ipc, signals};
 use std::io::Read;
 use std::process::ExitCode;
@@ -224,14 +224,15 @@ where
         };
         if let Some(behaviour) = behaviour.as_mut() {
             match &radio_link {
-                Some(r) => {
+                Some(r) if header.flags & state_flags::INBOX != 0 => {
                     if r.take(header.tick, launch.slot, radio.inbox_buffer())?
                         .is_err()
                     {
                         radio.count_malformed();
                     }
                 }
-                None => radio.inbox_buffer().clear(),
+                // No inbox this tick (or no radio): nothing to receive.
+                _ => radio.inbox_buffer().clear(),
             }
             radio.begin_tick();
             let dt_s = last_tick.map_or(TICK_S, |t| (header.tick - t) as f64 * TICK_S);

@@ -88,8 +88,16 @@ pub struct StateHeader {
     pub body_count: u32,
     /// The base station's [`AgentStatus`], or [`NO_BASE_STATION`].
     pub base_station: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// [`state_flags`] bits (zero in uavsim before the flags were defined).
+    pub flags: u32,
+}
+
+/// Bits of [`StateHeader::flags`].
+pub mod state_flags {
+    /// The radio fills the inboxes of this tick: an agent takes its frames from
+    /// `radio/inbox`. Without it there is no inbox for the tick (the radio slept through it),
+    /// and an agent spares itself the receive.
+    pub const INBOX: u32 = 1;
 }
 
 /// Bits of [`BodyState::faults`].

@@ -38,6 +38,7 @@ use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::wire::{
     AgentCommand, AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader,
+    state_flags,
 };
 use protocol::{signals, sim_time_s, ticks_in};
 use std::path::PathBuf;
@@ -626,7 +627,15 @@ impl World<'_> {
             phase: phase as u32,
             body_count: self.bodies.len() as u32,
             base_station: self.base_station_status(),
-            reserved: 0,
+            flags: if self
+                .radio
+                .as_ref()
+                .is_some_and(|r| r.routing_for == Some(tick))
+            {
+                state_flags::INBOX
+            } else {
+                0
+            },
         };
         self.link.publish(header, &self.bodies)?;
         Ok(())
@@ -833,7 +842,7 @@ impl World<'_> {
                 phase: RunPhase::Running as u32,
                 body_count: self.bodies.len() as u32,
                 base_station,
-                reserved: 0,
+                flags: 0,
             };
             radio
                 .link
