@@ -152,7 +152,14 @@ impl Airframe {
         const AIR_DENSITY_KG_M3: f64 = 1.225;
         let disc_m2 = core::f64::consts::PI * self.prop_radius_m * self.prop_radius_m;
         let per_thrust = 1.0 / ((2.0 * AIR_DENSITY_KG_M3 * disc_m2).sqrt() * self.power_efficiency);
-        let induced: f64 = thrust_n.iter().map(|t| t.max(0.0).powf(1.5)).sum();
+        // T^1.5 as T·√T: a square root is one instruction, powf a library call.
+        let induced: f64 = thrust_n
+            .iter()
+            .map(|t| {
+                let t = t.max(0.0);
+                t * t.sqrt()
+            })
+            .sum();
         induced * per_thrust + self.avionics_power_w
     }
 }

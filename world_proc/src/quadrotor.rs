@@ -9,6 +9,19 @@ use protocol::airframe::{Airframe, MOTOR_SPIN};
 pub struct Motors {
     /// Thrust each motor produces now, N.
     pub thrust_n: [f64; 4],
+    /// The lag's factors 1 − e^(−dt/τ) for rising and falling thrust, with the (dt, τ up,
+    /// τ down) they were worked out for: the same every step, and eight exponentials a UAV
+    /// a step were a tenth of the physics.
+    lag: Option<([f64; 3], [f64; 2])>,
+}
+
+/// 1 − e^(−dt/τ): the share of the gap a first-order lag closes in one step.
+fn lag_factor(dt_s: f64, tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        1.0 - (-dt_s / tau_s).exp()
+    } else {
+        1.0
+    }
 }
 
 impl Motors {
@@ -16,18 +29,18 @@ impl Motors {
     /// command held constant over the step: T += (T_cmd − T)(1 − e^(−dt/τ)), with the
     /// airframe's rise or fall time constant.
     pub fn update(&mut self, command: [f64; 4], airframe: &Airframe, dt_s: f64) {
+        let key = [dt_s, airframe.motor_tau_up_s, airframe.motor_tau_down_s];
+        let [up, down] = match self.lag {
+            Some((k, factors)) if k == key => factors,
+            _ => {
+                let factors = [lag_factor(dt_s, key[1]), lag_factor(dt_s, key[2])];
+                self.lag = Some((key, factors));
+                factors
+            }
+        };
         for (thrust, cmd) in self.thrust_n.iter_mut().zip(command) {
             let target = cmd.clamp(0.0, 1.0) * airframe.max_thrust_per_motor_n;
-            let tau = if target > *thrust {
-                airframe.motor_tau_up_s
-            } else {
-                airframe.motor_tau_down_s
-            };
-            let alpha = if tau > 0.0 {
-                1.0 - (-dt_s / tau).exp()
-            } else {
-                1.0
-            };
+            let alpha = if target > *thrust { up } else { down };
             *thrust += (target - *thrust) * alpha;
         }
     }
@@ -77,12 +90,34 @@ mod tests {
     }
 
     #[test]
+    fn the_lag_follows_a_change_of_step_or_airframe() {
+        let (cf, iris) = (Airframe::crazyflie(), Airframe::iris());
+        let mut m = Motors::default();
+        m.update([0.5; 4], &cf, 0.0025);
+        let mut fresh = Motors {
+            thrust_n: m.thrust_n,
+            ..Default::default()
+        };
+        m.update([1.0; 4], &cf, 0.01);
+        fresh.update([1.0; 4], &cf, 0.01);
+        assert_eq!(m.thrust_n, fresh.thrust_n);
+        let mut fresh = Motors {
+            thrust_n: m.thrust_n,
+            ..Default::default()
+        };
+        m.update([1.0; 4], &iris, 0.01);
+        fresh.update([1.0; 4], &iris, 0.01);
+        assert_eq!(m.thrust_n, fresh.thrust_n);
+    }
+
+    #[test]
     fn iris_motors_fall_slower_than_they_rise() {
         let a = Airframe::iris();
         let mut up = Motors::default();
         up.update([1.0; 4], &a, 0.01);
         let mut down = Motors {
             thrust_n: [a.max_thrust_per_motor_n; 4],
+            ..Default::default()
         };
         down.update([0.0; 4], &a, 0.01);
         let rose = up.thrust_n[0];
