@@ -16,6 +16,11 @@ pub fn heading_deg_from_yaw(yaw_rad: f64) -> f64 {
 
 /// An angle wrapped into (-π, π].
 pub fn wrap_pi(angle_rad: f64) -> f64 {
+    // Already wrapped, as a controller's angles almost always are: returned as it is, without
+    // a floating remainder (a library call, a tenth of an agent's control step).
+    if angle_rad > -PI && angle_rad <= PI {
+        return angle_rad;
+    }
     let wrapped = (angle_rad + PI).rem_euclid(2.0 * PI) - PI;
     if wrapped <= -PI {
         wrapped + 2.0 * PI
@@ -48,6 +53,10 @@ mod tests {
         assert!(close(wrap_pi(3.0 * PI), PI));
         assert!(close(wrap_pi(-PI), PI));
         assert!(close(wrap_pi(0.5), 0.5));
+        for a in [0.0, -0.0, 1e-300, -3.0, 3.1, PI] {
+            assert_eq!(wrap_pi(a).to_bits(), a.to_bits(), "{a}");
+        }
+        assert!(close(wrap_pi(-PI - 1e-9), PI - 1e-9));
         assert!(close(wrap_pi(-2.0 * PI - 0.5), -0.5));
     }
 }

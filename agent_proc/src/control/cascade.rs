@@ -55,13 +55,16 @@ pub struct FlightController {
     mode: Option<ControlMode>,
     /// Heading held by the modes that do not set one, rad.
     held_yaw_rad: f64,
+    /// tan of the attitude loop's tilt limit, which is fixed at construction.
+    tan_max_tilt: f64,
 }
 
 impl FlightController {
     /// A controller for `airframe` under `gravity_m_s2`.
     pub fn new(params: ControllerParams, airframe: Airframe, gravity_m_s2: f64) -> Self {
         let mut velocity = params.velocity;
-        velocity.horizontal.output_limit = gravity_m_s2 * params.attitude.max_tilt_rad.tan();
+        let tan_max_tilt = params.attitude.max_tilt_rad.tan();
+        velocity.horizontal.output_limit = gravity_m_s2 * tan_max_tilt;
         Self {
             airframe,
             gravity_m_s2,
@@ -73,6 +76,7 @@ impl FlightController {
             altitude: AltitudeController::new(params.altitude),
             mode: None,
             held_yaw_rad: 0.0,
+            tan_max_tilt,
         }
     }
 
@@ -217,9 +221,8 @@ impl FlightController {
         let accel = self.velocity.update(s.vel_in_yaw_frame_m_s(), vel_sp, dt_s);
         // Never ask for less than a tenth of g upwards: the UAV stays upright while it sinks.
         let up = (accel.z + self.gravity_m_s2).max(0.1 * self.gravity_m_s2);
-        let max_tilt = self.attitude.params.max_tilt_rad;
         let mut horizontal = DVec3::new(accel.x, accel.y, 0.0);
-        let limit = up * max_tilt.tan();
+        let limit = up * self.tan_max_tilt;
         if horizontal.length() > limit {
             horizontal *= limit / horizontal.length();
         }
