@@ -295,32 +295,70 @@ pub struct UplinkFrame<'a> {
     pub bytes: &'a [u8],
 }
 
+/// Where a frame of an uplink payload sits: [`UplinkFrame`] with its bytes as a range of the
+/// payload, so that a list of them can be kept from uplink to uplink.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UplinkSpan {
+    /// Where it goes.
+    pub destination: Destination,
+    /// The sender's running number.
+    pub seq: u32,
+    /// Its encoded message: this range of the payload.
+    pub bytes: core::ops::Range<usize>,
+}
+
 /// Reads `count` frames from an uplink payload; refuses trailing or missing bytes.
 pub fn decode_uplink(bytes: &[u8], count: u32) -> Result<Vec<UplinkFrame<'_>>, WireError> {
-    let mut frames = Vec::with_capacity(count as usize);
-    let mut at = 0;
-    for _ in 0..count {
-        let kind = *bytes.get(at).ok_or(WireError::Truncated("frame head"))?;
-        let id = u32_at(bytes, at + 4, "frame destination")?;
-        let seq = u32_at(bytes, at + 8, "frame sequence")?;
-        let len = u32_at(bytes, at + 12, "frame length")? as usize;
-        let destination =
-            Destination::decode(kind, id).ok_or(WireError::Invalid("destination kind"))?;
-        let start = at + UPLINK_FRAME_HEAD;
-        let body = bytes
-            .get(start..start + len)
-            .ok_or(WireError::Truncated("frame bytes"))?;
-        frames.push(UplinkFrame {
-            destination,
-            seq,
-            bytes: body,
-        });
-        at = start + len;
+    let mut spans = Vec::with_capacity(count as usize);
+    decode_uplink_into(bytes, count, &mut spans)?;
+    Ok(spans
+        .into_iter()
+        .map(|s| UplinkFrame {
+            destination: s.destination,
+            seq: s.seq,
+            bytes: &bytes[s.bytes],
+        })
+        .collect())
+}
+
+/// [`decode_uplink`] into `spans` (emptied first; empty again on an error), whose memory a
+/// radio keeps from uplink to uplink.
+pub fn decode_uplink_into(
+    bytes: &[u8],
+    count: u32,
+    spans: &mut Vec<UplinkSpan>,
+) -> Result<(), WireError> {
+    spans.clear();
+    let result = (|| {
+        let mut at = 0;
+        for _ in 0..count {
+            let kind = *bytes.get(at).ok_or(WireError::Truncated("frame head"))?;
+            let id = u32_at(bytes, at + 4, "frame destination")?;
+            let seq = u32_at(bytes, at + 8, "frame sequence")?;
+            let len = u32_at(bytes, at + 12, "frame length")? as usize;
+            let destination =
+                Destination::decode(kind, id).ok_or(WireError::Invalid("destination kind"))?;
+            let start = at + UPLINK_FRAME_HEAD;
+            let end = start
+                .checked_add(len)
+                .filter(|end| *end <= bytes.len())
+                .ok_or(WireError::Truncated("frame bytes"))?;
+            spans.push(UplinkSpan {
+                destination,
+                seq,
+                bytes: start..end,
+            });
+            at = end;
+        }
+        if at != bytes.len() {
+            return Err(WireError::Invalid("trailing bytes after the last frame"));
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        spans.clear();
     }
-    if at != bytes.len() {
-        return Err(WireError::Invalid("trailing bytes after the last frame"));
-    }
-    Ok(frames)
+    result
 }
 
 /// Size of one frame record in an inbox: sender u32, channel u8, broadcast u8, 2 reserved,
@@ -670,6 +708,12 @@ mod tests {
             Err(WireError::Truncated("frame head"))
         );
         assert!(decode_uplink(&bytes, 2).is_err(), "trailing frame");
+        let mut spans = Vec::new();
+        decode_uplink_into(&bytes, 3, &mut spans).unwrap();
+        assert_eq!(spans[2].bytes.len(), 300);
+        assert_eq!(&bytes[spans[0].bytes.clone()], &[1, 2, 3]);
+        assert!(decode_uplink_into(&bytes, 4, &mut spans).is_err());
+        assert!(spans.is_empty(), "nothing half-read is left");
         assert!(decode_uplink(&bytes[..bytes.len() - 1], 3).is_err());
         let mut bad = bytes.clone();
         bad[0] = 9;

@@ -122,14 +122,20 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
                     && AgentStatus::from_wire(header.base_station as u8)
                         == Some(AgentStatus::Alive);
                 drop(sample);
+                // The buffers of earlier ticks' uplinks are filled again, not reallocated.
+                let mut count = 0;
                 link.take_uplinks(header.tick, |h, payload| {
-                    uplinks.push(Uplink {
-                        header: *h,
-                        payload: payload.to_vec(),
-                    })
+                    if count == uplinks.len() {
+                        uplinks.push(Uplink::default());
+                    }
+                    let uplink = &mut uplinks[count];
+                    uplink.header = *h;
+                    uplink.payload.clear();
+                    uplink.payload.extend_from_slice(payload);
+                    count += 1;
                 })?
                 .map_err(|e| RadioError::Batch(header.tick, e))?;
-                if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks) {
+                if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks[..count]) {
                     link.publish_inbox(inbox, payload)?;
                 }
                 link.publish_stats(now, router.next_due_tick(), router.counters())?;

@@ -11,7 +11,8 @@
 
 use protocol::mission::RadioParams;
 use protocol::radio::{
-    Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkHeader, decode_uplink,
+    Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkFrame, UplinkHeader,
+    UplinkSpan, decode_uplink_into,
 };
 use protocol::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
@@ -79,6 +80,8 @@ pub struct Router {
     /// allocations per frame.
     receivers: Vec<u32>,
     live: Vec<u32>,
+    /// Scratch list of one uplink's frames.
+    spans: Vec<UplinkSpan>,
 }
 
 /// Squared distance, m²: compared with the squared range, no square root per pair.
@@ -127,6 +130,7 @@ impl Router {
             inbox: InboxBuilder::default(),
             receivers: Vec::new(),
             live: Vec::new(),
+            spans: Vec::new(),
         }
     }
 
@@ -158,12 +162,13 @@ impl Router {
     }
 
     /// Hands out every frame due at `now` and returns their inbox (`None` when nothing is
-    /// due): those filed earlier, then `uplinks` routed with `world`. `uplinks` is left empty.
+    /// due): those filed earlier, then `uplinks` routed with `world`. `uplinks` is left sorted
+    /// in routing order, its buffers for the caller to use again.
     pub fn step(
         &mut self,
         now: u64,
         world: &WorldView,
-        uplinks: &mut Vec<Uplink>,
+        uplinks: &mut [Uplink],
     ) -> Option<(InboxHeader, &[u8])> {
         uplinks.sort_by_key(|u| (u.header.tick, u.header.slot));
         // Anything due earlier was handed out at its tick; a bucket is only ever due now.
@@ -193,8 +198,8 @@ impl Router {
             bucket.receivers.clear();
             self.spare.push(bucket);
         }
-        for uplink in uplinks.drain(..) {
-            self.route(now, world, &uplink);
+        for uplink in uplinks.iter() {
+            self.route(now, world, uplink);
         }
         if self.inbox.delivery_count() == 0 {
             return None;
@@ -220,13 +225,12 @@ impl Router {
         counters.received_malformed = counters
             .received_malformed
             .max(u64::from(uplink.header.malformed));
-        let frames = match decode_uplink(&uplink.payload, uplink.header.frame_count) {
-            Ok(frames) if uplink.header.tick < now => frames,
-            _ => {
-                counters.rejected_malformed_uplink += u64::from(uplink.header.frame_count.max(1));
-                return;
-            }
-        };
+        let decoded =
+            decode_uplink_into(&uplink.payload, uplink.header.frame_count, &mut self.spans);
+        if decoded.is_err() || uplink.header.tick >= now {
+            counters.rejected_malformed_uplink += u64::from(uplink.header.frame_count.max(1));
+            return;
+        }
         let from_base = slot == self.base_slot() && self.base.is_some();
         let (from_id, from_pos) = if from_base {
             let Some((id, pos)) = self.base else { return };
@@ -240,7 +244,13 @@ impl Router {
         let sent_tick = uplink.header.tick;
         let range2 = self.params.short_range_m * self.params.short_range_m;
         let mut receivers = std::mem::take(&mut self.receivers);
-        for frame in frames {
+        let spans = std::mem::take(&mut self.spans);
+        for span in &spans {
+            let frame = UplinkFrame {
+                destination: span.destination,
+                seq: span.seq,
+                bytes: &uplink.payload[span.bytes.clone()],
+            };
             // The base station talks only on the long-range link.
             let channel = if from_base {
                 Channel::LongRange
@@ -344,6 +354,7 @@ impl Router {
             }
         }
         self.receivers = receivers;
+        self.spans = spans;
     }
 
     /// Whether slot `to` is a live receiver in `world`.
