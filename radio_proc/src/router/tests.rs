@@ -301,7 +301,7 @@ fn malformed_uplinks_are_counted_and_dropped() {
         let mut ups = vec![u.clone(), wrong_role.clone()];
         r.step(6, &w, &mut ups);
         u.header.tick = 9;
-        r.step(7, &w, &mut vec![u]);
+        r.step(7, &w, &mut [u]);
     }
 }
 
@@ -313,7 +313,7 @@ fn senders_counters_from_the_uplink_are_kept() {
     u.header.refused_oversize = 3;
     u.header.refused_rate = 2;
     u.header.malformed = 1;
-    r.step(2, &w, &mut vec![u]);
+    r.step(2, &w, &mut [u]);
     let c = r.counters()[0];
     assert_eq!(
         (
