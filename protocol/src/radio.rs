@@ -382,6 +382,37 @@ pub struct InFrame {
     pub bytes: Vec<u8>,
 }
 
+impl InFrame {
+    /// The frame as a [`FrameRef`].
+    pub fn as_ref(&self) -> FrameRef<'_> {
+        FrameRef {
+            from: self.from,
+            channel: self.channel,
+            broadcast: self.broadcast,
+            sent_tick: self.sent_tick,
+            seq: self.seq,
+            bytes: &self.bytes,
+        }
+    }
+}
+
+/// A frame as delivered, read where it lies (in an inbox sample or an [`InFrame`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameRef<'a> {
+    /// The sender's agent id.
+    pub from: u32,
+    /// The channel it came on.
+    pub channel: Channel,
+    /// True when it was a broadcast.
+    pub broadcast: bool,
+    /// The tick it was sent at.
+    pub sent_tick: u64,
+    /// The sender's running number.
+    pub seq: u32,
+    /// The encoded message.
+    pub bytes: &'a [u8],
+}
+
 /// Builds an inbox payload: frames stored once, and for every receiver a bitmap of the frames
 /// it gets. A broadcast to 99 UAVs is one record and 99 bits, and a receiver reads its row
 /// (a bit per frame of the tick) instead of a list of indices.
@@ -554,24 +585,121 @@ pub fn inbox_frames_into(
     result
 }
 
-/// Where the parts of an inbox payload start: (row bytes, records, message bytes).
-fn inbox_layout(header: &InboxHeader, payload: &[u8]) -> Result<(usize, usize, usize), WireError> {
-    let row_words = header.row_words as usize;
-    if words_for(header.frame_count as usize) > row_words {
-        return Err(WireError::Invalid("inbox row words"));
+/// One receiver's frames in an inbox payload, read in place: its row of the delivery bitmap,
+/// and the records and bytes the row points into. Making one checks the layout (O(1));
+/// [`InboxRow::frames`] checks each frame as it reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct InboxRow<'a> {
+    row: &'a [u8],
+    records: &'a [u8],
+    message_bytes: &'a [u8],
+}
+
+impl<'a> InboxRow<'a> {
+    /// The row of `receiver` (an empty row for a receiver the inbox does not have).
+    pub fn new(header: &InboxHeader, payload: &'a [u8], receiver: u32) -> Result<Self, WireError> {
+        let row_words = header.row_words as usize;
+        if words_for(header.frame_count as usize) > row_words {
+            return Err(WireError::Invalid("inbox row words"));
+        }
+        let row_bytes = 8 * row_words;
+        let records_at = row_bytes
+            .checked_mul(header.receiver_count as usize)
+            .ok_or(WireError::Invalid("inbox size"))?;
+        let bytes_at = (header.frame_count as usize)
+            .checked_mul(INBOX_FRAME_RECORD)
+            .and_then(|r| r.checked_add(records_at))
+            .ok_or(WireError::Invalid("inbox size"))?;
+        if payload.len() < bytes_at {
+            return Err(WireError::Truncated("inbox tables"));
+        }
+        let row = if receiver < header.receiver_count {
+            let at = row_bytes * receiver as usize;
+            &payload[at..at + row_bytes]
+        } else {
+            &[]
+        };
+        Ok(Self {
+            row,
+            records: &payload[records_at..bytes_at],
+            message_bytes: &payload[bytes_at..],
+        })
     }
-    let row_bytes = 8 * row_words;
-    let records_at = row_bytes
-        .checked_mul(header.receiver_count as usize)
-        .ok_or(WireError::Invalid("inbox size"))?;
-    let bytes_at = (header.frame_count as usize)
-        .checked_mul(INBOX_FRAME_RECORD)
-        .and_then(|r| r.checked_add(records_at))
-        .ok_or(WireError::Invalid("inbox size"))?;
-    if payload.len() < bytes_at {
-        return Err(WireError::Truncated("inbox tables"));
+
+    /// The receiver's frames in delivery order; an error in place of a broken frame ends it.
+    pub fn frames(&self) -> RowFrames<'a> {
+        RowFrames {
+            row: *self,
+            word: 0,
+            bits: 0,
+            done: false,
+        }
     }
-    Ok((row_bytes, records_at, bytes_at))
+}
+
+/// The frames of an [`InboxRow`].
+#[derive(Debug, Clone)]
+pub struct RowFrames<'a> {
+    row: InboxRow<'a>,
+    /// The next word of the row to load, and what is left of the loaded one.
+    word: usize,
+    bits: u64,
+    done: bool,
+}
+
+impl<'a> RowFrames<'a> {
+    fn frame(&self, index: usize) -> Result<FrameRef<'a>, WireError> {
+        let at = INBOX_FRAME_RECORD * index;
+        let record: &[u8; INBOX_FRAME_RECORD] = self
+            .row
+            .records
+            .get(at..at + INBOX_FRAME_RECORD)
+            .and_then(|r| r.try_into().ok())
+            .ok_or(WireError::Invalid("delivery frame index"))?;
+        let u32_of = |at: usize| {
+            u32::from_le_bytes([record[at], record[at + 1], record[at + 2], record[at + 3]])
+        };
+        let channel = match record[4] {
+            0 => Channel::ShortRange,
+            1 => Channel::LongRange,
+            _ => return Err(WireError::Invalid("frame channel")),
+        };
+        let offset = u32_of(20) as usize;
+        let len = u32_of(24) as usize;
+        let bytes = self
+            .row
+            .message_bytes
+            .get(offset..offset.saturating_add(len))
+            .ok_or(WireError::Truncated("frame bytes"))?;
+        Ok(FrameRef {
+            from: u32_of(0),
+            channel,
+            broadcast: record[5] != 0,
+            sent_tick: u64::from(u32_of(8)) | (u64::from(u32_of(12)) << 32),
+            seq: u32_of(16),
+            bytes,
+        })
+    }
+}
+
+impl<'a> Iterator for RowFrames<'a> {
+    type Item = Result<FrameRef<'a>, WireError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        while self.bits == 0 {
+            let word = self.row.row.get(8 * self.word..8 * self.word + 8)?;
+            self.bits = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
+            self.word += 1;
+        }
+        let index = 64 * (self.word - 1) + self.bits.trailing_zeros() as usize;
+        self.bits &= self.bits - 1;
+        let frame = self.frame(index);
+        self.done = frame.is_err();
+        Some(frame)
+    }
 }
 
 fn fill_frames(
@@ -581,59 +709,30 @@ fn fill_frames(
     frames: &mut Vec<InFrame>,
     used: &mut usize,
 ) -> Result<(), WireError> {
-    let (row_bytes, records_at, bytes_at) = inbox_layout(header, payload)?;
-    if receiver >= header.receiver_count {
-        return Ok(());
-    }
-    let row_at = row_bytes * receiver as usize;
-    let row = &payload[row_at..row_at + row_bytes];
-    let records = &payload[records_at..bytes_at];
-    let message_bytes = &payload[bytes_at..];
-    for (k, word) in row.chunks_exact(8).enumerate() {
-        let mut bits = u64::from_le_bytes(word.try_into().unwrap_or([0; 8]));
-        while bits != 0 {
-            let index = 64 * k + bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let at = INBOX_FRAME_RECORD * index;
-            let record: &[u8; INBOX_FRAME_RECORD] = records
-                .get(at..at + INBOX_FRAME_RECORD)
-                .and_then(|r| r.try_into().ok())
-                .ok_or(WireError::Invalid("delivery frame index"))?;
-            let u32_of = |at: usize| {
-                u32::from_le_bytes([record[at], record[at + 1], record[at + 2], record[at + 3]])
-            };
-            let from = u32_of(0);
-            let channel = match record[4] {
-                0 => Channel::ShortRange,
-                1 => Channel::LongRange,
-                _ => return Err(WireError::Invalid("frame channel")),
-            };
-            let broadcast = record[5] != 0;
-            let sent_tick = u64::from(u32_of(8)) | (u64::from(u32_of(12)) << 32);
-            let seq = u32_of(16);
-            let offset = u32_of(20) as usize;
-            let len = u32_of(24) as usize;
-            let bytes = message_bytes
-                .get(offset..offset.saturating_add(len))
-                .ok_or(WireError::Truncated("frame bytes"))?;
-            if *used == frames.len() {
-                frames.push(InFrame {
-                    from,
-                    channel,
-                    broadcast,
-                    sent_tick,
-                    seq,
-                    bytes: bytes.to_vec(),
-                });
-            } else {
-                let f = &mut frames[*used];
-                (f.from, f.channel, f.broadcast, f.sent_tick, f.seq) =
-                    (from, channel, broadcast, sent_tick, seq);
-                f.bytes.clear();
-                f.bytes.extend_from_slice(bytes);
-            }
-            *used += 1;
+    for frame in InboxRow::new(header, payload, receiver)?.frames() {
+        let frame = frame?;
+        if *used == frames.len() {
+            frames.push(InFrame {
+                from: frame.from,
+                channel: frame.channel,
+                broadcast: frame.broadcast,
+                sent_tick: frame.sent_tick,
+                seq: frame.seq,
+                bytes: frame.bytes.to_vec(),
+            });
+        } else {
+            let f = &mut frames[*used];
+            (f.from, f.channel, f.broadcast, f.sent_tick, f.seq) = (
+                frame.from,
+                frame.channel,
+                frame.broadcast,
+                frame.sent_tick,
+                frame.seq,
+            );
+            f.bytes.clear();
+            f.bytes.extend_from_slice(frame.bytes);
         }
+        *used += 1;
     }
     Ok(())
 }
