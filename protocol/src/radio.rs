@@ -382,20 +382,6 @@ pub struct InFrame {
     pub bytes: Vec<u8>,
 }
 
-impl InFrame {
-    /// The frame as a [`FrameRef`].
-    pub fn as_ref(&self) -> FrameRef<'_> {
-        FrameRef {
-            from: self.from,
-            channel: self.channel,
-            broadcast: self.broadcast,
-            sent_tick: self.sent_tick,
-            seq: self.seq,
-            bytes: &self.bytes,
-        }
-    }
-}
-
 /// A frame as delivered, read where it lies (in an inbox sample or an [`InFrame`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FrameRef<'a> {
