@@ -45,6 +45,8 @@ struct StoredFrame {
     broadcast: bool,
     sent_tick: u64,
     seq: u32,
+    /// The step (`now`) it was routed at, with the view of that step.
+    routed_at: u64,
     /// Where its bytes sit in the bucket's arena.
     bytes: core::ops::Range<usize>,
     /// Where its receivers sit in the bucket's list of receivers.
@@ -82,6 +84,11 @@ pub struct Router {
     live: Vec<u32>,
     /// Scratch list of one uplink's frames.
     spans: Vec<UplinkSpan>,
+    /// Who was alive in the last view (UAVs, then the base station), and the last step whose
+    /// view had someone dead who was alive in the one before: a frame routed after it has only
+    /// live receivers, and is handed out without looking again.
+    seen_alive: (Vec<bool>, bool),
+    last_death: u64,
 }
 
 /// Squared distance, m²: compared with the squared range, no square root per pair.
@@ -131,6 +138,8 @@ impl Router {
             receivers: Vec::new(),
             live: Vec::new(),
             spans: Vec::new(),
+            seen_alive: (Vec::new(), false),
+            last_death: 0,
         }
     }
 
@@ -178,13 +187,19 @@ impl Router {
             self.counters.len() as u32,
             filed.as_ref().map_or(0, |b| b.frames.len()) + sent,
         );
+        self.note_deaths(now, world);
         if let Some(mut bucket) = filed {
             let mut live = std::mem::take(&mut self.live);
             for frame in &bucket.frames {
+                let receivers = &bucket.receivers[frame.receivers.clone()];
+                if self.last_death <= frame.routed_at {
+                    self.hand_out(frame, &bucket.bytes[frame.bytes.clone()], receivers, 0);
+                    continue;
+                }
                 // A receiver may have died since the frame was routed.
                 live.clear();
                 live.extend(
-                    bucket.receivers[frame.receivers.clone()]
+                    receivers
                         .iter()
                         .copied()
                         .filter(|to| self.alive(world, *to)),
@@ -341,6 +356,7 @@ impl Router {
                 ),
                 sent_tick,
                 seq: frame.seq,
+                routed_at: now,
                 bytes: 0..0,
                 receivers: 0..0,
             };
@@ -355,6 +371,21 @@ impl Router {
         }
         self.receivers = receivers;
         self.spans = spans;
+    }
+
+    /// Marks step `now` as one with a death when `world` has someone dead who was alive in
+    /// the view before (or the views differ in size).
+    fn note_deaths(&mut self, now: u64, world: &WorldView) {
+        let (alive, base_alive) = &mut self.seen_alive;
+        let died = alive.len() != world.alive.len()
+            || alive.iter().zip(&world.alive).any(|(was, is)| *was && !*is)
+            || (*base_alive && !world.base_alive);
+        if died {
+            self.last_death = now;
+        }
+        alive.clear();
+        alive.extend_from_slice(&world.alive);
+        *base_alive = world.base_alive;
     }
 
     /// Whether slot `to` is a live receiver in `world`.

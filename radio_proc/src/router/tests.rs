@@ -186,6 +186,44 @@ fn dead_receivers_lose_frames_at_routing_and_at_delivery() {
     assert_eq!(r.counters()[0].lost_receiver_dead, 4);
 }
 
+#[test]
+fn frames_routed_before_a_death_are_checked_again_and_those_after_are_not_lost() {
+    let p = RadioParams {
+        long_latency_s: 0.01, // 4 ticks, filed like the short range
+        ..params()
+    };
+    let mut w = world(&[[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]);
+    let mut r = Router::new(p, 1, vec![1, 2, 3], Some((BASE, [0.0; 3])));
+    let mut ups = vec![uplink(
+        1,
+        0,
+        &[
+            (Destination::Broadcast, b"a"),
+            (Destination::BaseStation, b"b"),
+        ],
+    )];
+    r.step(2, &w, &mut ups);
+    // UAV 3 and the base station die; a broadcast routed after that goes to UAV 2 alone.
+    w.alive[2] = false;
+    w.base_alive = false;
+    let mut ups = vec![uplink(2, 0, &[(Destination::Broadcast, b"c")])];
+    r.step(3, &w, &mut ups);
+    let mut got = Vec::new();
+    for now in 4..8 {
+        if let Some((header, payload)) = r.step(now, &w, &mut Vec::new()) {
+            for receiver in 0..4 {
+                for f in inbox_frames_for(&header, payload, receiver).unwrap() {
+                    got.push((now, receiver, f.bytes));
+                }
+            }
+        }
+    }
+    assert_eq!(got, vec![(5, 1, b"a".to_vec()), (6, 1, b"c".to_vec())]);
+    let c = r.counters()[0];
+    assert_eq!((c.sent, c.delivered, c.lost_receiver_dead), (3, 2, 2));
+    assert_eq!(r.counters()[1].received, 2);
+}
+
 fn delivered_fraction(p: f64, n: u64, seed: u64) -> f64 {
     let mut params = params();
     params.short_loss = p;
