@@ -94,20 +94,16 @@ mod tests {
         let (cf, iris) = (Airframe::crazyflie(), Airframe::iris());
         let mut m = Motors::default();
         m.update([0.5; 4], &cf, 0.0025);
-        let mut fresh = Motors {
-            thrust_n: m.thrust_n,
-            ..Default::default()
-        };
-        m.update([1.0; 4], &cf, 0.01);
-        fresh.update([1.0; 4], &cf, 0.01);
-        assert_eq!(m.thrust_n, fresh.thrust_n);
-        let mut fresh = Motors {
-            thrust_n: m.thrust_n,
-            ..Default::default()
-        };
-        m.update([1.0; 4], &iris, 0.01);
-        fresh.update([1.0; 4], &iris, 0.01);
-        assert_eq!(m.thrust_n, fresh.thrust_n);
+        // Each time the cached factors must give what motors without a cache work out.
+        for (airframe, dt_s) in [(cf, 0.01), (iris, 0.01), (iris, 0.0025)] {
+            let mut fresh = Motors {
+                thrust_n: m.thrust_n,
+                ..Default::default()
+            };
+            m.update([1.0; 4], &airframe, dt_s);
+            fresh.update([1.0; 4], &airframe, dt_s);
+            assert_eq!(m.thrust_n, fresh.thrust_n);
+        }
     }
 
     #[test]
