@@ -83,6 +83,47 @@ pub struct WorldRadioLink {
     ),
 }
 
+/// A service the world writes once a tick for the radio alone: one publisher, the radio and a
+/// spare subscriber, only the newest sample kept.
+fn world_to_radio<T, H>(
+    node: &Node<ipc::Service>,
+    name: &ServiceName,
+    ns: &RunNamespace,
+    sizes: ServiceSizes,
+) -> Result<publish_subscribe::PortFactory<ipc::Service, [T], H>, CreateError>
+where
+    T: core::fmt::Debug + IceoryxSend + ZeroCopySend,
+    H: core::fmt::Debug + ZeroCopySend,
+{
+    node.service_builder(name)
+        .publish_subscribe::<[T]>()
+        .user_header::<H>()
+        .max_publishers(1)
+        .max_subscribers(2)
+        .max_nodes(sizes.nodes())
+        .history_size(0)
+        .subscriber_max_buffer_size(1)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| create_error(name, ns, e))
+}
+
+/// Opens a run's service of `[T]` samples with the user header `H`.
+fn open_slices<T, H>(
+    node: &Node<ipc::Service>,
+    name: &ServiceName,
+) -> Result<publish_subscribe::PortFactory<ipc::Service, [T], H>, OpenError>
+where
+    T: core::fmt::Debug + IceoryxSend + ZeroCopySend,
+    H: core::fmt::Debug + ZeroCopySend,
+{
+    node.service_builder(name)
+        .publish_subscribe::<[T]>()
+        .user_header::<H>()
+        .open()
+        .map_err(|e| open_error(name, e))
+}
+
 impl WorldRadioLink {
     /// Creates the run's radio services.
     pub fn create(
@@ -105,31 +146,10 @@ impl WorldRadioLink {
         let tick_service = event(tick_name)?;
         let done_service = event(done_name)?;
         let route_name = ns.radio_route()?;
-        let route_service = node
-            .service_builder(&route_name)
-            .publish_subscribe::<[BodyState]>()
-            .user_header::<StateHeader>()
-            .max_publishers(1)
-            .max_subscribers(2)
-            .max_nodes(sizes.nodes())
-            .history_size(0)
-            .subscriber_max_buffer_size(1)
-            .enable_safe_overflow(true)
-            .create()
-            .map_err(|e| create_error(&route_name, ns, e))?;
+        let route_service = world_to_radio::<BodyState, StateHeader>(node, &route_name, ns, sizes)?;
         let uplinks_name = ns.radio_uplinks()?;
-        let uplinks_service = node
-            .service_builder(&uplinks_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<UplinkBatchHeader>()
-            .max_publishers(1)
-            .max_subscribers(2)
-            .max_nodes(sizes.nodes())
-            .history_size(0)
-            .subscriber_max_buffer_size(1)
-            .enable_safe_overflow(true)
-            .create()
-            .map_err(|e| create_error(&uplinks_name, ns, e))?;
+        let uplinks_service =
+            world_to_radio::<u8, UplinkBatchHeader>(node, &uplinks_name, ns, sizes)?;
         let inbox_name = ns.radio_inbox()?;
         let inbox_service = node
             .service_builder(&inbox_name)
@@ -297,37 +317,17 @@ impl RadioLink {
         let tick_service = event(tick_name)?;
         let done_service = event(done_name)?;
         let route_name = ns.radio_route()?;
-        let route_service = node
-            .service_builder(&route_name)
-            .publish_subscribe::<[BodyState]>()
-            .user_header::<StateHeader>()
-            .open()
-            .map_err(|e| open_error(&route_name, e))?;
+        let route_service = open_slices::<BodyState, StateHeader>(node, &route_name)?;
         let uplinks_name = ns.radio_uplinks()?;
-        let uplinks_service = node
-            .service_builder(&uplinks_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<UplinkBatchHeader>()
-            .open()
-            .map_err(|e| open_error(&uplinks_name, e))?;
+        let uplinks_service = open_slices::<u8, UplinkBatchHeader>(node, &uplinks_name)?;
         let uplinks = uplinks_service
             .subscriber_builder()
             .create()
             .map_err(|e| port_error(&uplinks_name, e))?;
         let inbox_name = ns.radio_inbox()?;
-        let inbox_service = node
-            .service_builder(&inbox_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<InboxHeader>()
-            .open()
-            .map_err(|e| open_error(&inbox_name, e))?;
+        let inbox_service = open_slices::<u8, InboxHeader>(node, &inbox_name)?;
         let stats_name = ns.radio_stats()?;
-        let stats_service = node
-            .service_builder(&stats_name)
-            .publish_subscribe::<[RadioCounters]>()
-            .user_header::<RadioStatsHeader>()
-            .open()
-            .map_err(|e| open_error(&stats_name, e))?;
+        let stats_service = open_slices::<RadioCounters, RadioStatsHeader>(node, &stats_name)?;
         let state_name = ns.state()?;
         Ok(Self {
             state: state_service
@@ -459,12 +459,7 @@ impl InboxReader {
     /// Subscribes to a running world's inboxes.
     pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
         let name = ns.radio_inbox()?;
-        let service = node
-            .service_builder(&name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<InboxHeader>()
-            .open()
-            .map_err(|e| open_error(&name, e))?;
+        let service = open_slices::<u8, InboxHeader>(node, &name)?;
         Ok(Self {
             inbox: service
                 .subscriber_builder()
