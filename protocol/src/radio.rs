@@ -382,7 +382,7 @@ pub struct InFrame {
     pub bytes: Vec<u8>,
 }
 
-/// A frame as delivered, read where it lies (in an inbox sample or an [`InFrame`]).
+/// A frame as delivered, read where it lies in an inbox payload ([`InboxRow::frames`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FrameRef<'a> {
     /// The sender's agent id.

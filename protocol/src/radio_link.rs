@@ -444,9 +444,6 @@ impl RadioLink {
     }
 }
 
-/// An inbox sample: every frame due at one tick, for every receiver.
-pub type InboxSample = Sample<ipc::Service, [u8], InboxHeader>;
-
 /// A reader of the inboxes: an agent's end (its frames leave with its command, see
 /// [`crate::lockstep::AgentLink::send`]), or a read-only observer (the world scores what the
 /// base station received).
@@ -469,26 +466,20 @@ impl InboxReader {
         })
     }
 
-    /// The inbox of `tick`, if there is one; older inboxes are dropped. Read it in place with
-    /// [`crate::radio::InboxRow`], and drop it before answering the tick: the radio fills
-    /// the next one only once every agent answered.
-    pub fn take_sample(&self, tick: u64) -> Result<Option<InboxSample>, TransferError> {
-        // The buffer holds one sample, the newest: one receive finds it.
-        Ok(self
-            .inbox
-            .receive()?
-            .filter(|sample| sample.user_header().tick == tick))
-    }
-
     /// The frames delivered to `receiver` at `tick`, copied into `frames` (emptied first; its
-    /// buffers are reused).
+    /// buffers are reused); older inboxes are dropped.
     pub fn take(
         &self,
         tick: u64,
         receiver: u32,
         frames: &mut Vec<InFrame>,
     ) -> Result<Result<(), WireError>, TransferError> {
-        if let Some(sample) = self.take_sample(tick)? {
+        // The buffer holds one sample, the newest: one receive finds it.
+        if let Some(sample) = self
+            .inbox
+            .receive()?
+            .filter(|sample| sample.user_header().tick == tick)
+        {
             return Ok(inbox_frames_into(
                 sample.user_header(),
                 sample.payload(),
