@@ -12,6 +12,8 @@ use std::process::ExitCode;
 
 /// Exit code for bad input: a mission file, a flag or a run name that cannot be used.
 const EXIT_BAD_INPUT: u8 = 2;
+/// Names the viewer's executable, instead of `uavsim-viewer` beside `uavsim`.
+const VIEWER_ENV: &str = "UAVSIM_VIEWER";
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells do).
 const EXIT_INTERRUPTED: u8 = 130;
 
@@ -42,7 +44,17 @@ enum Command {
     /// List the running simulations.
     List,
     /// Watch a running simulation in 3D and steer it (or, with --screenshot, write one frame).
-    View(ViewArgs),
+    ///
+    /// The viewer is its own executable, `uavsim-viewer` beside `uavsim` (built by
+    /// `cargo build --release -p viewer_proc`); every argument goes to it
+    /// (`uavsim view --help` lists them).
+    #[command(disable_help_flag = true)]
+    View {
+        /// The viewer's arguments: [SIM] [--screenshot FILE.png] [--view 3d|top|agent:ID]
+        /// [--size WxH] [--wait S].
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<std::ffi::OsString>,
+    },
     /// Control a running simulation (named as `uavsim run` printed it; see `uavsim list`).
     Ctl {
         /// The run's name.
@@ -101,24 +113,6 @@ enum CtlAction {
 }
 
 #[derive(Args, Clone)]
-struct ViewArgs {
-    /// The run's name; with one simulation running it may be left out.
-    sim: Option<String>,
-    /// Render one frame of the live state offscreen to this PNG, then exit (no window).
-    #[arg(long)]
-    screenshot: Option<PathBuf>,
-    /// The view of the screenshot: 3d, top or agent:ID.
-    #[arg(long, default_value = "3d")]
-    view: String,
-    /// Size of the screenshot, WIDTHxHEIGHT pixels.
-    #[arg(long, default_value = "1280x720")]
-    size: String,
-    /// Seconds to wait for the simulation to appear (as `uavsim run --viewer` does).
-    #[arg(long, default_value_t = 0.0)]
-    wait: f64,
-}
-
-#[derive(Args, Clone)]
 struct RunArgs {
     /// The mission file (INI).
     file: PathBuf,
@@ -174,7 +168,7 @@ fn main() -> ExitCode {
         },
         Command::Clean => clean(),
         Command::List => list(),
-        Command::View(args) => view(&args),
+        Command::View { args } => view(&args),
         Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
@@ -265,9 +259,16 @@ fn run(mut args: RunArgs) -> ExitCode {
     };
     if args.viewer {
         // Its own process: it waits for the world to come up, and the run never waits for it.
+        let viewer = match viewer_exe() {
+            Ok(viewer) => viewer,
+            Err(message) => {
+                eprintln!("uavsim: error: --viewer: {message}");
+                return ExitCode::FAILURE;
+            }
+        };
         let startup_s = resolved(&args).map_or(30.0, |m| m.startup_timeout_s + 5.0);
-        if let Err(e) = std::process::Command::new(&exe)
-            .args(["view", &name, "--wait", &startup_s.to_string()])
+        if let Err(e) = std::process::Command::new(&viewer)
+            .args([name.as_str(), "--wait", &startup_s.min(3600.0).to_string()])
             .spawn()
         {
             return fail(&anyhow::Error::new(e).context("cannot start the viewer"));
@@ -351,10 +352,10 @@ fn world(args: RunArgs) -> ExitCode {
             let t = &report.timing;
             eprintln!(
                 "uavsim: {name} {}: {:.1} s simulated in {:.1} s (RTF {:.1}), {}/{} UAV(s) alive",
-                if s.end == world_proc::results::RunEnd::Completed {
-                    "completed"
-                } else {
-                    "interrupted"
+                match s.end {
+                    world_proc::results::RunEnd::Completed => "completed",
+                    world_proc::results::RunEnd::Interrupted => "interrupted",
+                    world_proc::results::RunEnd::Failed => "failed",
                 },
                 s.sim_time_s,
                 t.wall_s,
@@ -429,96 +430,55 @@ fn control_client(
     }
 }
 
-/// `uavsim view`: a window on a running simulation, or one frame of it as a PNG.
-fn view(args: &ViewArgs) -> ExitCode {
-    let prefix = ipc::prefix_from_env();
-    let kind = match viewer_proc::ViewKind::parse(&args.view) {
-        Ok(k) => k,
-        Err(e) => return bad_input(&format!("--view: {e}")),
-    };
-    let Some((width, height)) = args
-        .size
-        .split_once('x')
-        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
-        .filter(|(w, h)| *w > 0 && *h > 0)
-    else {
-        return bad_input(&format!(
-            "--size: expected WIDTHxHEIGHT in pixels, such as 1280x720, found '{}'",
-            args.size
-        ));
-    };
-    if !(args.wait.is_finite() && args.wait >= 0.0) {
-        return bad_input(&format!("--wait: expected seconds, found {}", args.wait));
+/// The viewer's executable, `uavsim-viewer`: where `UAVSIM_VIEWER` says, else beside this
+/// executable (where cargo builds it), else on `PATH`.
+fn viewer_exe() -> Result<PathBuf, String> {
+    const NAME: &str = "uavsim-viewer";
+    if let Some(path) = std::env::var_os(VIEWER_ENV) {
+        let path = PathBuf::from(path);
+        return if path.is_file() {
+            Ok(path)
+        } else {
+            Err(format!(
+                "{VIEWER_ENV}={} names no file; unset it to use the viewer built beside uavsim",
+                path.display()
+            ))
+        };
     }
-    let name = match pick_simulation(&prefix, args.sim.as_deref(), args.wait) {
-        Ok(n) => n,
-        Err(message) => return bad_input(&message),
-    };
-    let session = match viewer_proc::Session::attach(&prefix, &name) {
-        Ok(s) => s,
-        Err(e) => return bad_input(&e.to_string()),
-    };
-    match &args.screenshot {
-        Some(path) => {
-            let options = viewer_proc::ScreenshotOptions {
-                view: kind,
-                width,
-                height,
-            };
-            match viewer_proc::screenshot(&session, &options, path) {
-                Ok(shot) => {
-                    println!(
-                        "uavsim: wrote {} ({width}x{height}, {} view of {name} at tick {}, drawn by {})",
-                        path.display(),
-                        args.view,
-                        shot.tick,
-                        shot.adapter
-                    );
-                    ExitCode::SUCCESS
-                }
-                Err(viewer_proc::screenshot::ScreenshotError::UnknownAgent(id)) => {
-                    bad_input(&format!("--view agent:{id}: no UAV with id {id} in {name}"))
-                }
-                Err(e) => fail(&e.into()),
-            }
-        }
-        None => match viewer_proc::app::run(session, kind) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(&e.into()),
-        },
-    }
+    let beside = std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.parent().map(|dir| dir.join(NAME)));
+    let on_path = std::env::var_os("PATH")
+        .map(|paths| {
+            std::env::split_paths(&paths)
+                .map(|dir| dir.join(NAME))
+                .collect()
+        })
+        .unwrap_or_default();
+    beside
+        .into_iter()
+        .chain(on_path)
+        .find(|path| path.is_file())
+        .ok_or_else(|| {
+            "the viewer is not built: it is its own executable, uavsim-viewer, so that the \
+             headless simulator builds without the GPU stack; build it with \
+             `cargo build --release -p viewer_proc` (a few minutes) and run this again"
+                .to_string()
+        })
 }
 
-/// The simulation to view: the one named, the only one running, or the user's pick.
-fn pick_simulation(prefix: &str, name: Option<&str>, wait_s: f64) -> Result<String, String> {
-    use std::io::IsTerminal as _;
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs_f64(wait_s);
-    loop {
-        match viewer_proc::choose(prefix, name) {
-            Ok(n) => return Ok(n),
-            Err(viewer_proc::session::AttachError::Ambiguous(names))
-                if std::io::stdin().is_terminal() =>
-            {
-                eprintln!("uavsim: several simulations are running:");
-                for (i, n) in names.iter().enumerate() {
-                    eprintln!("  {}  {n}", i + 1);
-                }
-                eprint!("view which (1-{})? ", names.len());
-                let mut line = String::new();
-                std::io::stdin()
-                    .read_line(&mut line)
-                    .map_err(|e| e.to_string())?;
-                return line
-                    .trim()
-                    .parse::<usize>()
-                    .ok()
-                    .and_then(|k| names.get(k.wrapping_sub(1)).cloned())
-                    .ok_or_else(|| format!("expected a number from 1 to {}", names.len()));
-            }
-            Err(e) if std::time::Instant::now() >= deadline => return Err(e.to_string()),
-            Err(_) => std::thread::sleep(std::time::Duration::from_millis(100)),
+/// `uavsim view ARGS`: becomes the viewer, `uavsim-viewer ARGS`.
+fn view(args: &[std::ffi::OsString]) -> ExitCode {
+    let exe = match viewer_exe() {
+        Ok(exe) => exe,
+        Err(message) => {
+            eprintln!("uavsim: error: {message}");
+            return ExitCode::FAILURE;
         }
-    }
+    };
+    // exec only returns on failure; on success this process is the viewer.
+    let e = std::process::Command::new(&exe).args(args).exec();
+    fail(&anyhow::Error::new(e).context(format!("cannot start the viewer {}", exe.display())))
 }
 
 /// `uavsim list`: one line per running simulation.

@@ -304,3 +304,49 @@ fn bench_prints_a_row_per_swarm_size() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--repeat"));
     sb.assert_nothing_left();
 }
+
+#[test]
+fn view_without_a_built_viewer_says_how_to_build_it_and_starts_nothing() {
+    let sb = Sandbox::new("noviewer");
+    // A copy of uavsim alone in a folder: no uavsim-viewer beside it, none on PATH.
+    let lonely = sb.dir.join("bin");
+    std::fs::create_dir_all(&lonely).unwrap();
+    let exe = lonely.join("uavsim");
+    std::fs::copy(env!("CARGO_BIN_EXE_uavsim"), &exe).unwrap();
+    let mission = sb.mission("h.ini", &hover_mission(1, 1.0, 1.0, ""));
+    for args in [
+        vec!["view".to_string(), "some-run".to_string()],
+        vec![
+            "run".to_string(),
+            mission.display().to_string(),
+            "--viewer".to_string(),
+            "--name".to_string(),
+            "nv".to_string(),
+            "--out".to_string(),
+            sb.dir.join("nv").display().to_string(),
+        ],
+    ] {
+        let out = std::process::Command::new(&exe)
+            .args(&args)
+            .env(protocol::ipc::PREFIX_ENV, &sb.prefix)
+            .env("PATH", "")
+            .env_remove("UAVSIM_VIEWER")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(exit_code(out.status), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("cargo build --release -p viewer_proc"),
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(!sb.dir.join("nv").exists(), "nothing was started");
+    let out = std::process::Command::new(&exe)
+        .args(["view", "x"])
+        .env("UAVSIM_VIEWER", sb.dir.join("nothing-here"))
+        .output()
+        .unwrap();
+    assert_eq!(exit_code(out.status), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("UAVSIM_VIEWER"));
+    sb.assert_nothing_left();
+}

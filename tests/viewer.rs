@@ -2,10 +2,16 @@
 //! on a machine without a GPU), viewers attaching and detaching during a run without changing
 //! its results, a window killed with SIGKILL (under xvfb), and the viewer's control path:
 //! pause, step, kill and flying a UAV by hand.
+//!
+//! A machine with only a Rust toolchain lacks a graphics adapter and a virtual X server: the
+//! tests that need them are skipped there and named at the end, with the command that
+//! installs them ([`optional`]); CI makes them mandatory.
 
 mod common;
+mod optional;
 
 use common::*;
+use optional::{Need, Test};
 use std::path::Path;
 use std::time::{Duration, Instant};
 use viewer_proc::camera::ViewKind;
@@ -86,13 +92,14 @@ fn screenshot(sb: &Sandbox, run: &str, view: &str, size: &str, file: &str) -> st
         .unwrap()
 }
 
-/// The `uavsim view RUN` process itself (not the xvfb-run script around it).
+/// The viewer process of `uavsim view RUN` (which becomes `uavsim-viewer RUN`), not the
+/// xvfb-run script around it.
 fn viewer_process(run: &str) -> u32 {
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        for pid in processes_with(&["view", run]) {
+        for pid in processes_with(&[run]) {
             if std::fs::read_to_string(format!("/proc/{pid}/comm"))
-                .is_ok_and(|c| c.trim() == "uavsim")
+                .is_ok_and(|c| c.trim() == "uavsim-viewer")
             {
                 return pid;
             }
@@ -114,7 +121,6 @@ fn attach(sb: &Sandbox, run: &str) -> viewer_proc::Session {
     }
 }
 
-#[test]
 fn a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere() {
     let sb = Sandbox::new("shot-top");
     let mission = sb.mission("k.ini", &known_state());
@@ -154,7 +160,6 @@ fn a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere() {
     finish(&sb, session, run);
 }
 
-#[test]
 fn the_3d_and_chase_views_are_not_blank_and_have_the_size_asked() {
     let sb = Sandbox::new("shot-3d");
     let mission = sb.mission("k.ini", &known_state());
@@ -191,7 +196,6 @@ fn the_3d_and_chase_views_are_not_blank_and_have_the_size_asked() {
     finish(&sb, session, run);
 }
 
-#[test]
 fn viewers_coming_and_going_leave_the_results_byte_identical() {
     let sb = Sandbox::new("attach");
     // Paced so that viewers have time to come and go during the run.
@@ -220,7 +224,7 @@ fn viewers_coming_and_going_leave_the_results_byte_identical() {
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
-        .expect("xvfb-run is needed for the window tests (Debian: xvfb; .ci/run installs it)");
+        .expect("xvfb-run runs");
     let viewer = viewer_process("att-b");
     std::thread::sleep(Duration::from_millis(1500));
     let alive =
@@ -248,7 +252,6 @@ fn viewers_coming_and_going_leave_the_results_byte_identical() {
     sb.assert_nothing_left();
 }
 
-#[test]
 fn the_viewers_control_path_pauses_steps_kills_and_flies_by_hand() {
     use protocol::control::ManualMode;
     let sb = Sandbox::new("vctl");
@@ -344,4 +347,29 @@ fn the_viewers_control_path_pauses_steps_kills_and_flies_by_hand() {
     assert_eq!(agent(&summary, 2)["cause"], "manual");
     assert_eq!(agent(&summary, 1)["status"], "alive");
     sb.assert_nothing_left();
+}
+
+fn main() {
+    optional::main(&[
+        Test {
+            name: "a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere",
+            needs: &[Need::ViewerExe, Need::Adapter],
+            run: a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere,
+        },
+        Test {
+            name: "the_3d_and_chase_views_are_not_blank_and_have_the_size_asked",
+            needs: &[Need::ViewerExe, Need::Adapter],
+            run: the_3d_and_chase_views_are_not_blank_and_have_the_size_asked,
+        },
+        Test {
+            name: "viewers_coming_and_going_leave_the_results_byte_identical",
+            needs: &[Need::ViewerExe, Need::Adapter, Need::Xvfb],
+            run: viewers_coming_and_going_leave_the_results_byte_identical,
+        },
+        Test {
+            name: "the_viewers_control_path_pauses_steps_kills_and_flies_by_hand",
+            needs: &[],
+            run: the_viewers_control_path_pauses_steps_kills_and_flies_by_hand,
+        },
+    ])
 }

@@ -149,6 +149,10 @@ pub fn write_png(
         path: path.to_path_buf(),
         detail,
     };
+    // A folder that does not exist yet is made, as `--out` does for results.
+    if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| err(e.to_string()))?;
+    }
     let file = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     encoder.set_color(png::ColorType::Rgba);
