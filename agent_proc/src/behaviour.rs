@@ -1,16 +1,22 @@
-//! The behaviour interface: what a user writes to make a UAV do something.
+//! The behaviour interfaces: what a user writes to make a UAV, or the base station, do
+//! something.
 //!
-//! A behaviour sees only its own UAV (the state its sensors give), the tick and the
+//! A UAV's [`Behaviour`] sees only its own UAV (the state its sensors give), the tick and the
 //! simulated time, a seeded random stream, and its own entry of the mission. It never sees
 //! the world. Each tick it returns a [`Setpoint`] in one of the five control modes; the
 //! flight controller does the rest.
+//!
+//! The base station has no body: its [`Station`] sees the same but for the state (it stays
+//! at its fixed position) and returns nothing; it acts through its radio.
 
 use crate::control::{Setpoint, VehicleState};
 use crate::radio::Radio;
-use protocol::mission::{AgentRole, AgentSpec};
+use glam::DVec3;
+use protocol::coverage::CameraSpec;
+use protocol::mission::{AgentSpec, Area};
 use protocol::rng::Rng;
 
-/// Everything a behaviour may look at during one tick.
+/// Everything a UAV's behaviour may look at during one tick.
 pub struct Context<'a> {
     /// The tick being computed.
     pub tick: u64,
@@ -22,15 +28,33 @@ pub struct Context<'a> {
     pub rng: &'a mut Rng,
     /// This agent's entry of the mission: id, start pose, parameters.
     pub agent: &'a AgentSpec,
-    /// A UAV, or the base station (which has no body: its state is its fixed position, and
-    /// the setpoints it returns are not used).
-    pub role: AgentRole,
     /// This agent's radio: this tick's inbox, and sending.
     pub radio: &'a mut Radio,
     /// The mission's areas to explore.
-    pub areas: &'a [protocol::mission::Area],
+    pub areas: &'a [Area],
     /// The mission's camera (every UAV has one).
-    pub camera: protocol::coverage::CameraSpec,
+    pub camera: CameraSpec,
+}
+
+/// Everything the base station's behaviour may look at during one tick.
+pub struct StationContext<'a> {
+    /// The tick being computed.
+    pub tick: u64,
+    /// Simulated time of the tick, s.
+    pub sim_time_s: f64,
+    /// Where the base station stands (it never moves), world frame, m.
+    pub position_m: DVec3,
+    /// This agent's random stream, seeded from (mission seed, agent id).
+    pub rng: &'a mut Rng,
+    /// The base station's entry of the mission, in the form of a UAV's: id, position,
+    /// parameters.
+    pub agent: &'a AgentSpec,
+    /// The base station's radio: this tick's inbox, and sending (long range).
+    pub radio: &'a mut Radio,
+    /// The mission's areas to explore.
+    pub areas: &'a [Area],
+    /// The mission's camera (the UAVs').
+    pub camera: CameraSpec,
 }
 
 /// Why a behaviour could not start or go on.
@@ -50,7 +74,7 @@ pub enum BehaviourError {
 }
 
 /// A UAV behaviour, in the manner of ARGoS controllers: `init` once, `step` every tick,
-/// `reset` to start over.
+/// `finish` at the end.
 pub trait Behaviour {
     /// Called once, with the first state, before the first `step`.
     fn init(&mut self, _ctx: &mut Context<'_>) -> Result<(), BehaviourError> {
@@ -59,9 +83,6 @@ pub trait Behaviour {
 
     /// The setpoint for this tick.
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint;
-
-    /// Forget everything learnt since `init`; the next tick calls `init` again.
-    fn reset(&mut self) {}
 
     /// Called once when the run reaches its end (not when it is interrupted), with the last
     /// state; a place to log what the behaviour gathered.
@@ -77,11 +98,37 @@ impl<B: Behaviour + ?Sized> Behaviour for Box<B> {
         (**self).step(ctx)
     }
 
-    fn reset(&mut self) {
-        (**self).reset()
+    fn finish(&mut self, ctx: &mut Context<'_>) {
+        (**self).finish(ctx)
+    }
+}
+
+/// The base station's behaviour: `init` once, `step` every tick, `finish` at the end, like a
+/// UAV's; it has no body to fly, so a step returns nothing.
+pub trait Station {
+    /// Called once, before the first `step`.
+    fn init(&mut self, _ctx: &mut StationContext<'_>) -> Result<(), BehaviourError> {
+        Ok(())
     }
 
-    fn finish(&mut self, ctx: &mut Context<'_>) {
+    /// One tick: read the inbox, send.
+    fn step(&mut self, ctx: &mut StationContext<'_>);
+
+    /// Called once when the run reaches its end (not when it is interrupted); a place to log
+    /// what the base station gathered.
+    fn finish(&mut self, _ctx: &mut StationContext<'_>) {}
+}
+
+impl<S: Station + ?Sized> Station for Box<S> {
+    fn init(&mut self, ctx: &mut StationContext<'_>) -> Result<(), BehaviourError> {
+        (**self).init(ctx)
+    }
+
+    fn step(&mut self, ctx: &mut StationContext<'_>) {
+        (**self).step(ctx)
+    }
+
+    fn finish(&mut self, ctx: &mut StationContext<'_>) {
         (**self).finish(ctx)
     }
 }

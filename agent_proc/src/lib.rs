@@ -20,6 +20,11 @@
 //! ```
 //!
 //! and a mission file names it by path: `1\behaviour=./target/release/climb`.
+//!
+//! The base station has no body: its behaviour is a [`Station`], whose step reads the inbox
+//! and sends but returns nothing, and its executable's `main` calls [`run_station`]. An
+//! executable the mission may name for UAVs and for the base station calls [`run_either`]
+//! with both makers; the launch's role picks one.
 
 pub mod behaviour;
 pub mod behaviours;
@@ -27,7 +32,7 @@ pub mod control;
 pub mod radio;
 pub mod runtime;
 
-pub use behaviour::{Behaviour, BehaviourError, Context};
+pub use behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 pub use control::{ControlMode, Setpoint, VehicleState};
 pub use radio::{DecodeError, Message, Radio, SendError};
-pub use runtime::{run, run_builtin};
+pub use runtime::{run, run_builtin, run_either, run_station};

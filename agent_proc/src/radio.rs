@@ -270,6 +270,7 @@ impl Radio {
         }
     }
 
+    /// The frames delivered this tick, undecoded: for behaviours that count or forward them.
     pub fn frames(&self) -> &[InFrame] {
         &self.inbox
     }

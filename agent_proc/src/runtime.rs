@@ -1,20 +1,26 @@
-//! The agent process: reads its launch from standard input, joins the barrier, and runs
-//! behaviour and controller once per tick until the world says the run is over.
+//! The agent process: reads its launch from standard input, joins the barrier, and runs its
+//! behaviour once per tick until the world says the run is over.
 //!
-//! A user's own agent executable is a `main` that calls [`run`] with its behaviour; the
-//! built-in `uavsim agent` calls [`run_builtin`].
+//! Each tick goes the way of an ARGoS control step: wait for the tick, read the state and the
+//! inbox, step the behaviour, turn its setpoint into motor commands (on a UAV), send the
+//! command with the frames sent.
+//!
+//! A user's UAV executable is a `main` that calls [`run`] with its behaviour; a base
+//! station's calls [`run_station`], and one the mission may name for either calls
+//! [`run_either`]. The built-in `uavsim agent` calls [`run_builtin`].
 
-use crate::behaviour::{Behaviour, BehaviourError, Context};
+use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 use crate::behaviours;
 use crate::control::{ControllerParams, FlightController, Setpoint, VehicleState};
 use crate::radio::Radio;
 use core::time::Duration;
-use protocol::lockstep::AgentLink;
-use protocol::mission::{AgentLaunch, AgentRole};
+use glam::DVec3;
+use protocol::lockstep::{AgentLink, StateSample};
+use protocol::mission::{AgentLaunch, AgentRole, AgentSpec};
 use protocol::radio_link::InboxReader;
 use protocol::rng::Rng;
 use protocol::services::RunNamespace;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, state_flags};
+use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader, state_flags};
 use protocol::{TICK_S, ipc, signals};
 use std::io::Read;
 use std::process::ExitCode;
@@ -56,15 +62,56 @@ pub enum AgentError {
 
 /// Runs the built-in behaviour named in the launch description (`uavsim agent`).
 pub fn run_builtin() -> ExitCode {
-    run(|agent| behaviours::create(&agent.behaviour, agent))
+    run_either(
+        |agent| behaviours::create(&agent.behaviour, agent),
+        |agent| behaviours::create_station(&agent.behaviour, agent),
+    )
 }
 
-/// Runs an agent whose behaviour `make` builds from its mission entry; returns the process's
-/// exit code (0 when the world ended the run).
+/// Runs a UAV whose behaviour `make` builds from its mission entry; returns the process's
+/// exit code (0 when the world ended the run). Named as the base station's behaviour, it
+/// refuses to start.
 pub fn run<B, F>(make: F) -> ExitCode
 where
     B: Behaviour,
-    F: FnOnce(&protocol::mission::AgentSpec) -> Result<B, BehaviourError>,
+    F: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
+{
+    run_either(make, |_| -> Result<Box<dyn Station>, _> {
+        Err(wrong_role(
+            "a UAV behaviour (agent_proc::run)",
+            "the base station",
+        ))
+    })
+}
+
+/// Runs the base station, whose behaviour `make` builds from its mission entry; returns the
+/// process's exit code (0 when the world ended the run). Named as a UAV's behaviour, it
+/// refuses to start.
+pub fn run_station<S, F>(make: F) -> ExitCode
+where
+    S: Station,
+    F: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
+{
+    run_either(
+        |_| -> Result<Box<dyn Behaviour>, _> {
+            Err(wrong_role(
+                "a base station behaviour (agent_proc::run_station)",
+                "a UAV",
+            ))
+        },
+        make,
+    )
+}
+
+/// Runs an agent the mission may name for UAVs and for the base station: `make_uav` or
+/// `make_station` builds its behaviour from its mission entry, as the launch's role says.
+/// Returns the process's exit code (0 when the world ended the run).
+pub fn run_either<B, S, FU, FS>(make_uav: FU, make_station: FS) -> ExitCode
+where
+    B: Behaviour,
+    S: Station,
+    FU: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
+    FS: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
 {
     let launch = match read_launch() {
         Ok(launch) => launch,
@@ -73,13 +120,20 @@ where
             return ExitCode::from(2);
         }
     };
-    match run_launch(&launch, make) {
+    match run_launch(&launch, make_uav, make_station) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("uavsim agent {}: error: {e}", launch.agent.id);
             ExitCode::FAILURE
         }
     }
+}
+
+/// The refusal of an executable built for one role and named for the other.
+fn wrong_role(built_as: &str, named_for: &str) -> BehaviourError {
+    BehaviourError::Failed(format!(
+        "this executable is {built_as}, but the mission names it for {named_for}"
+    ))
 }
 
 fn read_launch() -> Result<AgentLaunch, AgentError> {
@@ -90,10 +144,15 @@ fn read_launch() -> Result<AgentLaunch, AgentError> {
     serde_json::from_str(&text).map_err(|e| AgentError::Launch(e.to_string()))
 }
 
-fn run_launch<B, F>(launch: &AgentLaunch, make: F) -> Result<(), AgentError>
+/// Joins the run `launch` describes and runs the agent's loop to its end.
+fn run_launch<B, S>(
+    launch: &AgentLaunch,
+    make_uav: impl FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
+    make_station: impl FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
+) -> Result<(), AgentError>
 where
     B: Behaviour,
-    F: FnOnce(&protocol::mission::AgentSpec) -> Result<B, BehaviourError>,
+    S: Station,
 {
     let parent = signals::parent_pid();
     signals::install_termination_handlers().map_err(AgentError::Signals)?;
@@ -110,173 +169,395 @@ where
         launch.slot as usize,
         launch.radio.max_uplink_bytes(),
     )?;
-    let radio_link = if launch.radio.enabled {
+    let inbox = if launch.radio.enabled {
         Some(InboxReader::open(&node, &ns)?)
     } else {
         None
     };
+    let mind = Mind::make(launch, make_uav, make_station)?;
+    // `run` consumes the loop: its ports on the world's services are closed before the
+    // cleanup removes those.
+    if let End::CleanUpAfterWorld = AgentLoop::new(launch, parent, link, inbox, mind).run()? {
+        // Every orphaned agent tries; iceoryx2 lets one of them do it.
+        ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
+    }
+    Ok(())
+}
 
-    let agent = &launch.agent;
-    let slot = launch.slot as usize;
-    let mut behaviour = if launch.bare {
-        None
-    } else {
-        Some(make(agent)?)
-    };
-    let mut controller = FlightController::new(
-        ControllerParams::default(),
-        agent.airframe,
-        launch.gravity_m_s2,
-    );
-    let mut rng = Rng::for_stream(launch.seed, u64::from(agent.id));
-    let mut radio = Radio::new(launch.radio, launch.role, launch.base_station_id);
-    let station_state = VehicleState::at_rest(glam::DVec3::from_array(agent.initial_pos_m), 0.0);
-    let mut last_state = station_state;
-    let mut initialised = false;
-    let mut last_tick: Option<u64> = None;
-    let mut uplink_bytes: Vec<u8> = Vec::new();
+/// The behaviour an agent runs: a UAV's or the base station's.
+enum Mind<B, S> {
+    /// A UAV's: its setpoints fly the UAV.
+    Uav(B),
+    /// The base station's.
+    Station(S),
+}
 
-    link.send(
-        AgentCommand {
-            slot: launch.slot,
+impl<B, S> Mind<B, S> {
+    /// The behaviour for `launch`'s role; none in a bare run.
+    fn make(
+        launch: &AgentLaunch,
+        make_uav: impl FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
+        make_station: impl FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
+    ) -> Result<Option<Self>, BehaviourError> {
+        if launch.bare {
+            return Ok(None);
+        }
+        Ok(Some(match launch.role {
+            AgentRole::Uav => Self::Uav(make_uav(&launch.agent)?),
+            AgentRole::BaseStation => Self::Station(make_station(&launch.agent)?),
+        }))
+    }
+}
+
+/// What the loop does after reading the state.
+enum Next {
+    /// Compute this tick.
+    Tick(Tick),
+    /// Nothing new (no state yet, a state already answered, a paused run): wait again.
+    Skip,
+    /// The run reached its end: let the behaviour finish, then exit.
+    Finish(StateHeader),
+    /// Exit now: this agent is dead, or the world's phase is unknown.
+    Exit,
+}
+
+/// How the loop ended.
+enum End {
+    /// Nothing is left to do: the run is over for this agent, or it was asked to stop.
+    Done,
+    /// The world died without ending the run: what it left behind must be removed.
+    CleanUpAfterWorld,
+}
+
+/// The viewer's manual input: a `ManualMode` value (0: the behaviour flies) and the axes.
+type ManualInput = (u8, [f32; 4]);
+
+/// What the agent read of one running tick.
+struct Tick {
+    /// The tick number.
+    number: u64,
+    /// Its simulated time, s.
+    sim_time_s: f64,
+    /// The agent's state: its UAV's, or the base station's (at rest where it stands).
+    state: VehicleState,
+    /// The viewer's input, when a person flies this UAV.
+    manual: ManualInput,
+}
+
+/// What a behaviour's context is made of, besides the tick and the state.
+struct Env<'a> {
+    launch: &'a AgentLaunch,
+    radio: Radio,
+    rng: Rng,
+}
+
+impl Env<'_> {
+    /// A UAV behaviour's context for tick `tick` in `state`.
+    fn uav_context<'c>(
+        &'c mut self,
+        tick: u64,
+        sim_time_s: f64,
+        state: &'c VehicleState,
+    ) -> Context<'c> {
+        Context {
+            tick,
+            sim_time_s,
+            state,
+            rng: &mut self.rng,
+            agent: &self.launch.agent,
+            radio: &mut self.radio,
+            areas: &self.launch.areas,
+            camera: self.launch.camera,
+        }
+    }
+
+    /// The base station behaviour's context for tick `tick`.
+    fn station_context(&mut self, tick: u64, sim_time_s: f64) -> StationContext<'_> {
+        StationContext {
+            tick,
+            sim_time_s,
+            position_m: self.position_m(),
+            rng: &mut self.rng,
+            agent: &self.launch.agent,
+            radio: &mut self.radio,
+            areas: &self.launch.areas,
+            camera: self.launch.camera,
+        }
+    }
+
+    /// The agent's start position; the base station's for good, m.
+    fn position_m(&self) -> DVec3 {
+        DVec3::from_array(self.launch.agent.initial_pos_m)
+    }
+}
+
+/// One agent's loop, and what it keeps from tick to tick.
+struct AgentLoop<'a, B, S> {
+    /// The world's process id: another parent means the world died.
+    parent: u32,
+    link: AgentLink,
+    /// This tick's frames, when the mission has a radio.
+    inbox: Option<InboxReader>,
+    /// The behaviour; none in a bare run (no physics, no control: the benchmark's floor).
+    mind: Option<Mind<B, S>>,
+    controller: FlightController,
+    env: Env<'a>,
+    /// `init` has run.
+    initialised: bool,
+    /// The state of the last tick computed, which `finish` sees.
+    last_state: VehicleState,
+    last_tick: Option<u64>,
+}
+
+impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
+    /// The loop of the agent `launch` describes, before its first tick.
+    fn new(
+        launch: &'a AgentLaunch,
+        parent: u32,
+        link: AgentLink,
+        inbox: Option<InboxReader>,
+        mind: Option<Mind<B, S>>,
+    ) -> Self {
+        let agent = &launch.agent;
+        let env = Env {
+            launch,
+            radio: Radio::new(launch.radio, launch.role, launch.base_station_id),
+            rng: Rng::for_stream(launch.seed, u64::from(agent.id)),
+        };
+        Self {
+            parent,
+            link,
+            inbox,
+            mind,
+            controller: FlightController::new(
+                ControllerParams::default(),
+                agent.airframe,
+                launch.gravity_m_s2,
+            ),
+            last_state: VehicleState::at_rest(env.position_m(), 0.0),
+            env,
+            initialised: false,
+            last_tick: None,
+        }
+    }
+
+    /// Joins the barrier, then computes every tick the world hands over until the end.
+    fn run(mut self) -> Result<End, AgentError> {
+        self.send_ready()?;
+        loop {
+            if let Some(exit) = self.wait()? {
+                return Ok(exit);
+            }
+            match self.read()? {
+                Next::Tick(tick) => {
+                    let setpoint = self.behave(&tick)?;
+                    let command = self.control(&tick, setpoint);
+                    self.send(&tick, command)?;
+                }
+                Next::Skip => {}
+                Next::Finish(header) => {
+                    self.finish(&header);
+                    return Ok(End::Done);
+                }
+                Next::Exit => return Ok(End::Done),
+            }
+        }
+    }
+
+    /// Tells the world the agent is there: the barrier counts it.
+    fn send_ready(&self) -> Result<(), AgentError> {
+        let ready = AgentCommand {
+            slot: self.env.launch.slot,
             kind: CommandKind::Ready as u32,
             ..Default::default()
-        },
-        &[],
-    )?;
+        };
+        self.link.send(ready, &[])?;
+        Ok(())
+    }
 
-    loop {
+    /// Waits for a tick, a slice at most; `Some` when the agent must stop instead.
+    fn wait(&self) -> Result<Option<End>, AgentError> {
         // The parent is checked only when a wait ends without a tick or a signal arrives
         // (the kernel sends SIGTERM when the world dies): no system call on the fast path.
-        let woken = link.wait(WAIT_SLICE)?;
+        let woken = self.link.wait(WAIT_SLICE)?;
         let signalled = signals::termination_signal().is_some();
-        if (!woken || signalled) && signals::parent_pid() != parent {
-            // The world died without ending the run: remove what it left behind (every
-            // orphaned agent tries; iceoryx2 lets one of them do it).
-            drop(link);
-            drop(radio_link);
-            ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
-            return Ok(());
+        if (!woken || signalled) && signals::parent_pid() != self.parent {
+            return Ok(Some(End::CleanUpAfterWorld));
         }
-        if signalled {
-            return Ok(());
-        }
-        let Some(sample) = link.latest_state()? else {
-            continue;
+        Ok(signalled.then_some(End::Done))
+    }
+
+    /// Reads the newest state and, for a tick to compute, this agent's inbox.
+    fn read(&mut self) -> Result<Next, AgentError> {
+        let Some(sample) = self.link.latest_state()? else {
+            return Ok(Next::Skip);
         };
         let header = *sample.user_header();
         match RunPhase::from_wire(header.phase) {
             Some(RunPhase::Running) => {}
             // The world waits for a resume; so does the agent.
-            Some(RunPhase::Paused) => continue,
-            Some(RunPhase::Finished) => {
-                if let (Some(behaviour), true) = (behaviour.as_mut(), initialised) {
-                    radio.inbox_buffer().clear();
-                    radio.begin_tick();
-                    let mut ctx = Context {
-                        tick: header.tick,
-                        sim_time_s: header.sim_time_s,
-                        state: &last_state,
-                        rng: &mut rng,
-                        agent,
-                        role: launch.role,
-                        radio: &mut radio,
-                        areas: &launch.areas,
-                        camera: launch.camera,
-                    };
-                    behaviour.finish(&mut ctx);
-                }
-                return Ok(());
-            }
-            _ => return Ok(()),
+            Some(RunPhase::Paused) => return Ok(Next::Skip),
+            Some(RunPhase::Finished) => return Ok(Next::Finish(header)),
+            _ => return Ok(Next::Exit),
         }
-        if last_tick.is_some_and(|t| header.tick <= t) {
-            continue;
+        if self.last_tick.is_some_and(|t| header.tick <= t) {
+            return Ok(Next::Skip);
         }
-        let mut manual = (0, [0.0; 4]);
-        let state = match launch.role {
-            AgentRole::Uav => {
-                let Some(body) = sample.payload().get(slot).copied() else {
-                    return Ok(());
-                };
-                if body.status() != AgentStatus::Alive {
-                    return Ok(());
-                }
-                manual = (body.manual_mode, body.manual_axes);
-                VehicleState::from_body(&body)
-            }
-            AgentRole::BaseStation => {
-                if AgentStatus::from_wire(header.base_station as u8) != Some(AgentStatus::Alive) {
-                    return Ok(());
-                }
-                station_state
-            }
+        let Some((state, manual)) = self.sense(&sample) else {
+            return Ok(Next::Exit);
         };
         drop(sample);
-        let mut command = AgentCommand {
-            tick: header.tick,
-            slot: launch.slot,
-            kind: match launch.role {
-                AgentRole::Uav => CommandKind::Motors as u32,
-                AgentRole::BaseStation => CommandKind::Done as u32,
-            },
-            ..Default::default()
-        };
-        if let Some(behaviour) = behaviour.as_mut() {
-            match &radio_link {
-                Some(r) if header.flags & state_flags::INBOX != 0 => {
-                    if r.take(header.tick, launch.slot, radio.inbox_buffer())?
-                        .is_err()
-                    {
-                        radio.count_malformed();
-                    }
-                }
-                // No inbox this tick (or no radio): nothing to receive.
-                _ => radio.inbox_buffer().clear(),
+        if self.mind.is_some() {
+            self.receive(&header)?;
+        }
+        Ok(Next::Tick(Tick {
+            number: header.tick,
+            sim_time_s: header.sim_time_s,
+            state,
+            manual,
+        }))
+    }
+
+    /// This agent's state in a running tick's `sample`; `None` once it is no longer alive.
+    fn sense(&self, sample: &StateSample) -> Option<(VehicleState, ManualInput)> {
+        let launch = self.env.launch;
+        match launch.role {
+            AgentRole::Uav => {
+                let body = sample.payload().get(launch.slot as usize).copied()?;
+                (body.status() == AgentStatus::Alive).then(|| {
+                    let manual = (body.manual_mode, body.manual_axes);
+                    (VehicleState::from_body(&body), manual)
+                })
             }
-            radio.begin_tick();
-            let dt_s = last_tick.map_or(TICK_S, |t| (header.tick - t) as f64 * TICK_S);
-            let mut ctx = Context {
-                tick: header.tick,
-                sim_time_s: header.sim_time_s,
-                state: &state,
-                rng: &mut rng,
-                agent,
-                role: launch.role,
-                radio: &mut radio,
-                areas: &launch.areas,
-                camera: launch.camera,
-            };
-            if !initialised {
-                behaviour.init(&mut ctx)?;
-                initialised = true;
-            }
-            // Flown by hand, the behaviour still steps (its radio and plans go on) but the
-            // person's input flies the UAV.
-            let from_behaviour = behaviour.step(&mut ctx);
-            let setpoint =
-                Setpoint::from_manual(manual.0, manual.1, state.yaw_rad).unwrap_or(from_behaviour);
-            if launch.role == AgentRole::Uav {
-                let out = controller.update(&state, &setpoint, dt_s);
-                command.motors = out.motors.map(|m| m as f32);
-                command.mode = out.mode as u32;
-                command.setpoint = setpoint.values().map(|v| v as f32);
-            }
-            // Frames leave with the command; the world hands them to the radio.
-            if radio_link.is_some()
-                && let Some((uplink, payload)) = radio.end_tick(header.tick, launch.slot)
-            {
-                command.uplink = 1;
-                command.frame_count = uplink.frame_count;
-                command.refused_oversize = uplink.refused_oversize;
-                command.refused_rate = uplink.refused_rate;
-                command.malformed = uplink.malformed;
-                uplink_bytes = payload;
+            AgentRole::BaseStation => {
+                let status = AgentStatus::from_wire(sample.user_header().base_station as u8);
+                let at_rest = VehicleState::at_rest(self.env.position_m(), 0.0);
+                (status == Some(AgentStatus::Alive)).then_some((at_rest, (0, [0.0; 4])))
             }
         }
-        link.send(command, &uplink_bytes)?;
-        uplink_bytes.clear();
-        last_state = state;
-        last_tick = Some(header.tick);
+    }
+
+    /// Puts the frames delivered at `header`'s tick in the radio and starts its tick.
+    fn receive(&mut self, header: &StateHeader) -> Result<(), AgentError> {
+        let radio = &mut self.env.radio;
+        match &self.inbox {
+            Some(reader) if header.flags & state_flags::INBOX != 0 => {
+                let frames = radio.inbox_buffer();
+                if reader
+                    .take(header.tick, self.env.launch.slot, frames)?
+                    .is_err()
+                {
+                    radio.count_malformed();
+                }
+            }
+            // No inbox this tick (or no radio): nothing to receive.
+            _ => radio.inbox_buffer().clear(),
+        }
+        radio.begin_tick();
+        Ok(())
+    }
+
+    /// Steps the behaviour (after `init`, the first time): the setpoint a UAV's asks for;
+    /// none from the base station's, nor in a bare run.
+    fn behave(&mut self, tick: &Tick) -> Result<Option<Setpoint>, AgentError> {
+        let first = !self.initialised;
+        let setpoint = match &mut self.mind {
+            None => return Ok(None),
+            Some(Mind::Uav(behaviour)) => {
+                let mut ctx = self
+                    .env
+                    .uav_context(tick.number, tick.sim_time_s, &tick.state);
+                if first {
+                    behaviour.init(&mut ctx)?;
+                }
+                Some(behaviour.step(&mut ctx))
+            }
+            Some(Mind::Station(station)) => {
+                let mut ctx = self.env.station_context(tick.number, tick.sim_time_s);
+                if first {
+                    station.init(&mut ctx)?;
+                }
+                station.step(&mut ctx);
+                None
+            }
+        };
+        self.initialised = true;
+        Ok(setpoint)
+    }
+
+    /// The command that answers `tick`: on a UAV with a setpoint, the flight controller's
+    /// motor commands for it.
+    fn control(&mut self, tick: &Tick, setpoint: Option<Setpoint>) -> AgentCommand {
+        let launch = self.env.launch;
+        let kind = match launch.role {
+            AgentRole::Uav => CommandKind::Motors,
+            AgentRole::BaseStation => CommandKind::Done,
+        };
+        let mut command = AgentCommand {
+            tick: tick.number,
+            slot: launch.slot,
+            kind: kind as u32,
+            ..Default::default()
+        };
+        let Some(from_behaviour) = setpoint else {
+            return command;
+        };
+        // Flown by hand, the behaviour still steps (its radio and plans go on) but the
+        // person's input flies the UAV.
+        let (mode, axes) = tick.manual;
+        let setpoint =
+            Setpoint::from_manual(mode, axes, tick.state.yaw_rad).unwrap_or(from_behaviour);
+        let dt_s = self
+            .last_tick
+            .map_or(TICK_S, |t| (tick.number - t) as f64 * TICK_S);
+        let out = self.controller.update(&tick.state, &setpoint, dt_s);
+        command.motors = out.motors.map(|m| m as f32);
+        command.mode = out.mode as u32;
+        command.setpoint = setpoint.values().map(|v| v as f32);
+        command
+    }
+
+    /// Sends `command` with the frames the behaviour sent this tick, and keeps the tick.
+    fn send(&mut self, tick: &Tick, mut command: AgentCommand) -> Result<(), AgentError> {
+        let mut uplink_bytes = Vec::new();
+        // Frames leave with the command; the world hands them to the radio.
+        if self.inbox.is_some()
+            && self.mind.is_some()
+            && let Some((uplink, payload)) =
+                self.env.radio.end_tick(tick.number, self.env.launch.slot)
+        {
+            command.uplink = 1;
+            command.frame_count = uplink.frame_count;
+            command.refused_oversize = uplink.refused_oversize;
+            command.refused_rate = uplink.refused_rate;
+            command.malformed = uplink.malformed;
+            uplink_bytes = payload;
+        }
+        self.link.send(command, &uplink_bytes)?;
+        self.last_state = tick.state;
+        self.last_tick = Some(tick.number);
+        Ok(())
+    }
+
+    /// The run's end: the behaviour, if it ever started, logs what it gathered.
+    fn finish(&mut self, header: &StateHeader) {
+        if !self.initialised {
+            return;
+        }
+        // Nothing is delivered at the end, and nothing sent then leaves.
+        self.env.radio.inbox_buffer().clear();
+        self.env.radio.begin_tick();
+        match &mut self.mind {
+            Some(Mind::Uav(behaviour)) => {
+                let mut ctx =
+                    self.env
+                        .uav_context(header.tick, header.sim_time_s, &self.last_state);
+                behaviour.finish(&mut ctx);
+            }
+            Some(Mind::Station(station)) => {
+                station.finish(&mut self.env.station_context(header.tick, header.sim_time_s));
+            }
+            None => {}
+        }
     }
 }

@@ -2,18 +2,19 @@
 //! its position every `period`; every `reportEvery` broadcasts it also reports to the base
 //! station. The base station answers every `answerEvery`-th report of each UAV.
 
-use super::{Builtin, velocity_towards};
-use crate::behaviour::{Behaviour, BehaviourError, Context, log_line, number_param};
+use super::{Builtin, Create, velocity_towards};
+use crate::behaviour::{
+    Behaviour, BehaviourError, Context, Station, StationContext, log_line, number_param,
+};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentRole, AgentSpec, ParamKind, ParamSpec, RunsOn};
+use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
 use serde::{Deserialize, Serialize};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "chatter",
     doc: "fly waypoints or hover and broadcast the position; the base station answers",
     needs_base_station: false,
-    runs_on: RunsOn::Both,
     params: &[
         ParamSpec {
             name: "altitude",
@@ -52,7 +53,10 @@ pub(super) const BUILTIN: Builtin = Builtin {
             doc: "the base station answers every this many reports of a UAV",
         },
     ],
-    create: |agent| Ok(Box::new(Chatter::new(agent)?)),
+    create: Create::Both {
+        uav: |agent| Ok(Box::new(Chatter::new(agent)?)),
+        station: |agent| Ok(Box::new(ChatterStation::new(agent)?)),
+    },
 };
 
 /// What chatter agents say.
@@ -70,7 +74,6 @@ pub enum ChatterMessage {
     },
 }
 
-/// The chatter behaviour, UAV or base station.
 /// Frames heard per sender, sorted by id. Every UAV hears every other one every period, in
 /// the same order each time: the slot after the last hit is tried first, so a tick of
 /// broadcasts costs one compare per frame instead of a tree search (a `BTreeMap` here was
@@ -99,6 +102,25 @@ impl Tally {
     }
 }
 
+/// "Every n" parameter `name` of `agent`, a whole number of at least 1.
+fn every(agent: &AgentSpec, name: &str) -> Result<u64, BehaviourError> {
+    number_param(agent, name).map(|v| v.round().max(1.0) as u64)
+}
+
+/// "id: count, ..." of a tally, or `none` when it is empty.
+fn listed(tally: &Tally, none: &str) -> String {
+    if tally.entries.is_empty() {
+        return none.to_string();
+    }
+    let entries: Vec<String> = tally
+        .entries
+        .iter()
+        .map(|(id, n)| format!("{id}: {n}"))
+        .collect();
+    entries.join(", ")
+}
+
+/// The chatter behaviour of a UAV.
 #[derive(Debug, Clone)]
 pub struct Chatter {
     altitude_m: f64,
@@ -106,19 +128,18 @@ pub struct Chatter {
     speed_m_s: f64,
     period_ticks: u64,
     report_every: u64,
-    answer_every: u64,
     next: usize,
     hold: Option<(DVec3, f64)>,
     broadcasts: u64,
+    /// Positions heard, by sender.
     heard: Tally,
     acks: u64,
     refused: u64,
 }
 
 impl Chatter {
-    /// A chatter behaviour from the agent's parameters.
+    /// A chatter behaviour from the UAV's parameters.
     pub fn new(agent: &AgentSpec) -> Result<Self, BehaviourError> {
-        let whole = |name: &str| number_param(agent, name).map(|v| v.round().max(1.0) as u64);
         Ok(Self {
             altitude_m: number_param(agent, "altitude")?,
             waypoints: agent
@@ -127,8 +148,7 @@ impl Chatter {
                 .unwrap_or_default(),
             speed_m_s: number_param(agent, "speed")?,
             period_ticks: protocol::ticks_in(number_param(agent, "period")?).max(1),
-            report_every: whole("reportEvery")?,
-            answer_every: whole("answerEvery")?,
+            report_every: every(agent, "reportEvery")?,
             next: 0,
             hold: None,
             broadcasts: 0,
@@ -137,8 +157,10 @@ impl Chatter {
             refused: 0,
         })
     }
+}
 
-    fn uav_step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+impl Behaviour for Chatter {
+    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
         for message in ctx.radio.messages::<ChatterMessage>().flatten() {
             match message.body {
                 ChatterMessage::Position { .. } => *self.heard.count(message.from) += 1,
@@ -190,10 +212,44 @@ impl Chatter {
         }
     }
 
-    fn base_step(&mut self, ctx: &mut Context<'_>) {
+    fn finish(&mut self, ctx: &mut Context<'_>) {
+        log_line(&format!(
+            "uavsim chatter {}: {} broadcasts, {} answers from the base station, {} refused sends; heard {}",
+            ctx.agent.id,
+            self.broadcasts,
+            self.acks,
+            self.refused,
+            listed(&self.heard, "nobody")
+        ));
+    }
+}
+
+/// The chatter behaviour of the base station: it answers every `answerEvery`-th report of
+/// each UAV.
+#[derive(Debug, Clone)]
+pub struct ChatterStation {
+    answer_every: u64,
+    /// Reports received, by sender.
+    reports: Tally,
+    refused: u64,
+}
+
+impl ChatterStation {
+    /// A chatter base station from its parameters.
+    pub fn new(agent: &AgentSpec) -> Result<Self, BehaviourError> {
+        Ok(Self {
+            answer_every: every(agent, "answerEvery")?,
+            reports: Tally::default(),
+            refused: 0,
+        })
+    }
+}
+
+impl Station for ChatterStation {
+    fn step(&mut self, ctx: &mut StationContext<'_>) {
         for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
             if let ChatterMessage::Position { .. } = message.body {
-                let reports = self.heard.count(message.from);
+                let reports = self.reports.count(message.from);
                 *reports += 1;
                 if reports.is_multiple_of(self.answer_every) {
                     let ack = ChatterMessage::Ack { reports: *reports };
@@ -204,61 +260,14 @@ impl Chatter {
             }
         }
     }
-}
 
-impl Behaviour for Chatter {
-    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
-        match ctx.role {
-            AgentRole::Uav => self.uav_step(ctx),
-            AgentRole::BaseStation => {
-                self.base_step(ctx);
-                // The base station has no body: this setpoint is not used.
-                Setpoint::Manual {
-                    throttle: 0.0,
-                    roll: 0.0,
-                    pitch: 0.0,
-                    yaw: 0.0,
-                }
-            }
-        }
-    }
-
-    fn reset(&mut self) {
-        self.next = 0;
-        self.hold = None;
-    }
-
-    fn finish(&mut self, ctx: &mut Context<'_>) {
-        let heard: Vec<String> = self
-            .heard
-            .entries
-            .iter()
-            .map(|(id, n)| format!("{id}: {n}"))
-            .collect();
-        match ctx.role {
-            AgentRole::Uav => log_line(&format!(
-                "uavsim chatter {}: {} broadcasts, {} answers from the base station, {} refused sends; heard {}",
-                ctx.agent.id,
-                self.broadcasts,
-                self.acks,
-                self.refused,
-                if heard.is_empty() {
-                    "nobody".to_string()
-                } else {
-                    heard.join(", ")
-                }
-            )),
-            AgentRole::BaseStation => log_line(&format!(
-                "uavsim chatter base station {}: reports {}; {} answers refused",
-                ctx.agent.id,
-                if heard.is_empty() {
-                    "none".to_string()
-                } else {
-                    heard.join(", ")
-                },
-                self.refused
-            )),
-        }
+    fn finish(&mut self, ctx: &mut StationContext<'_>) {
+        log_line(&format!(
+            "uavsim chatter base station {}: reports {}; {} answers refused",
+            ctx.agent.id,
+            listed(&self.reports, "none"),
+            self.refused
+        ));
     }
 }
 

@@ -1,23 +1,22 @@
 //! `hover`: take off to an altitude and hold position and heading there.
 
-use super::{Builtin, velocity_towards};
+use super::{Builtin, Create, velocity_towards};
 use crate::behaviour::{Behaviour, BehaviourError, Context, number_param};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec, RunsOn};
+use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "hover",
     doc: "take off to an altitude and hold position and heading there",
     needs_base_station: false,
-    runs_on: RunsOn::Uav,
     params: &[ParamSpec {
         name: "altitude",
         kind: ParamKind::PositiveNumber,
         default: Some("1.0"),
         doc: "hover altitude of the UAV's centre above the ground, m",
     }],
-    create: |agent| Ok(Box::new(Hover::new(agent)?)),
+    create: Create::Uav(|agent| Ok(Box::new(Hover::new(agent)?))),
 };
 
 /// Takes off to `altitude` and holds the take-off point and heading.
@@ -58,9 +57,5 @@ impl Behaviour for Hover {
             altitude_m: target.z,
             yaw_rad: yaw,
         }
-    }
-
-    fn reset(&mut self) {
-        self.hold = None;
     }
 }

@@ -1,19 +1,16 @@
 //! `logger`: the default base-station behaviour. It logs the first frame from each agent and
 //! aggregates what it receives; at the end of the run it prints the tally.
 
-use super::Builtin;
-use crate::behaviour::{Behaviour, Context, log_line};
-use crate::control::Setpoint;
-use protocol::mission::RunsOn;
+use super::{Builtin, Create};
+use crate::behaviour::{Station, StationContext, log_line};
 use std::collections::BTreeMap;
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "logger",
     doc: "base station: log the first frame from each agent, count everything received",
     needs_base_station: false,
-    runs_on: RunsOn::BaseStation,
     params: &[],
-    create: |_| Ok(Box::new(Logger::default())),
+    create: Create::Station(|_| Ok(Box::new(Logger::default()))),
 };
 
 /// What the base station heard from one agent.
@@ -42,8 +39,8 @@ impl Logger {
     }
 }
 
-impl Behaviour for Logger {
-    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+impl Station for Logger {
+    fn step(&mut self, ctx: &mut StationContext<'_>) {
         for frame in ctx.radio.frames() {
             let entry = self.heard.entry(frame.from).or_insert_with(|| {
                 log_line(&format!(
@@ -59,16 +56,9 @@ impl Behaviour for Logger {
             entry.bytes += frame.bytes.len() as u64;
             entry.last_tick = ctx.tick;
         }
-        // The base station has no body: this setpoint is not used.
-        Setpoint::Manual {
-            throttle: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-        }
     }
 
-    fn finish(&mut self, ctx: &mut Context<'_>) {
+    fn finish(&mut self, ctx: &mut StationContext<'_>) {
         let mut table = format!(
             "uavsim base station {}: received from {} agent(s)",
             ctx.agent.id,

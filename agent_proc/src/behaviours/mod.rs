@@ -6,14 +6,38 @@ mod hover;
 mod logger;
 mod waypoints;
 
-use crate::behaviour::{Behaviour, BehaviourError};
+use crate::behaviour::{Behaviour, BehaviourError, Station};
 use glam::{DVec2, DVec3};
 use protocol::mission::{AgentSpec, BehaviourCatalog, ParamSpec, RunsOn};
 
-pub use chatter::{Chatter, ChatterMessage};
+pub use chatter::{Chatter, ChatterMessage, ChatterStation};
 pub use hover::Hover;
 pub use logger::{Heard, Logger};
 pub use waypoints::Waypoints;
+
+/// Makes a built-in's UAV behaviour for an agent whose parameters the mission reader has
+/// already checked.
+pub type MakeUav = fn(&AgentSpec) -> Result<Box<dyn Behaviour>, BehaviourError>;
+
+/// Makes a built-in's base station behaviour for the base station's entry, whose
+/// parameters the mission reader has already checked.
+pub type MakeStation = fn(&AgentSpec) -> Result<Box<dyn Station>, BehaviourError>;
+
+/// How a built-in makes its behaviour, for each role it runs on.
+#[derive(Clone, Copy)]
+pub enum Create {
+    /// It runs on UAVs only.
+    Uav(MakeUav),
+    /// It runs on the base station only.
+    Station(MakeStation),
+    /// It runs on either, with one behaviour for each.
+    Both {
+        /// The UAVs' behaviour.
+        uav: MakeUav,
+        /// The base station's.
+        station: MakeStation,
+    },
+}
 
 /// A built-in behaviour: its name, its parameters and how to make one.
 pub struct Builtin {
@@ -23,12 +47,37 @@ pub struct Builtin {
     pub doc: &'static str,
     /// The parameters it takes.
     pub params: &'static [ParamSpec],
-    /// Where it can run.
-    pub runs_on: RunsOn,
     /// UAVs running it need a base station.
     pub needs_base_station: bool,
-    /// Makes one for `agent`, whose parameters the mission reader has already checked.
-    pub create: fn(&AgentSpec) -> Result<Box<dyn Behaviour>, BehaviourError>,
+    /// How to make one, for each role it runs on.
+    pub create: Create,
+}
+
+impl Builtin {
+    /// Where it can run.
+    pub fn runs_on(&self) -> RunsOn {
+        match self.create {
+            Create::Uav(_) => RunsOn::Uav,
+            Create::Station(_) => RunsOn::BaseStation,
+            Create::Both { .. } => RunsOn::Both,
+        }
+    }
+
+    /// Its UAV behaviour maker, when it runs on UAVs.
+    fn uav(&self) -> Option<MakeUav> {
+        match self.create {
+            Create::Uav(uav) | Create::Both { uav, .. } => Some(uav),
+            Create::Station(_) => None,
+        }
+    }
+
+    /// Its base station behaviour maker, when it runs on the base station.
+    fn station(&self) -> Option<MakeStation> {
+        match self.create {
+            Create::Station(station) | Create::Both { station, .. } => Some(station),
+            Create::Uav(_) => None,
+        }
+    }
 }
 
 /// Every built-in behaviour.
@@ -46,7 +95,7 @@ pub struct Catalog;
 
 impl BehaviourCatalog for Catalog {
     fn params_of(&self, name: &str) -> Option<&'static [ParamSpec]> {
-        BUILTINS.iter().find(|b| b.name == name).map(|b| b.params)
+        find(name).map(|b| b.params)
     }
 
     fn names(&self) -> Vec<&'static str> {
@@ -54,26 +103,41 @@ impl BehaviourCatalog for Catalog {
     }
 
     fn needs_base_station(&self, name: &str) -> bool {
-        BUILTINS
-            .iter()
-            .any(|b| b.name == name && b.needs_base_station)
+        find(name).is_some_and(|b| b.needs_base_station)
     }
 
     fn runs_on(&self, name: &str) -> RunsOn {
-        BUILTINS
-            .iter()
-            .find(|b| b.name == name)
-            .map_or(RunsOn::Both, |b| b.runs_on)
+        find(name).map_or(RunsOn::Both, Builtin::runs_on)
     }
 }
 
-/// A new built-in behaviour named `name` for `agent`.
+/// The built-in named `name`.
+fn find(name: &str) -> Option<&'static Builtin> {
+    BUILTINS.iter().find(|b| b.name == name)
+}
+
+/// The built-in named `name`, or an error that says there is none.
+fn builtin(name: &str) -> Result<&'static Builtin, BehaviourError> {
+    find(name)
+        .ok_or_else(|| BehaviourError::Failed(format!("no built-in behaviour named '{name}'")))
+}
+
+/// A new built-in UAV behaviour named `name` for `agent`.
 pub fn create(name: &str, agent: &AgentSpec) -> Result<Box<dyn Behaviour>, BehaviourError> {
-    let builtin = BUILTINS
-        .iter()
-        .find(|b| b.name == name)
-        .ok_or_else(|| BehaviourError::Failed(format!("no built-in behaviour named '{name}'")))?;
-    (builtin.create)(agent)
+    let make = builtin(name)?.uav().ok_or_else(|| {
+        BehaviourError::Failed(format!(
+            "the built-in behaviour '{name}' runs on the base station only"
+        ))
+    })?;
+    make(agent)
+}
+
+/// A new built-in base station behaviour named `name` for the base station's entry `agent`.
+pub fn create_station(name: &str, agent: &AgentSpec) -> Result<Box<dyn Station>, BehaviourError> {
+    let make = builtin(name)?.station().ok_or_else(|| {
+        BehaviourError::Failed(format!("the built-in behaviour '{name}' runs on UAVs only"))
+    })?;
+    make(agent)
 }
 
 /// Horizontal velocity (yaw-aligned frame, m/s) that flies from `position_m` towards
@@ -122,6 +186,28 @@ mod tests {
                 .any(|p| p.name == "altitude")
         );
         assert!(Catalog.params_of("nope").is_none());
+        assert_eq!(Catalog.runs_on("nope"), RunsOn::Both);
+        assert!(Catalog.needs_base_station("FullAgentWithBaseStation"));
+    }
+
+    #[test]
+    fn each_role_gets_the_builtins_that_run_on_it() {
+        let agent = protocol::mission::BaseStationSpec {
+            id: 9,
+            position_m: [0.0; 3],
+            behaviour: "logger".into(),
+            executable: None,
+            params: Default::default(),
+        }
+        .as_agent();
+        assert!(create_station("logger", &agent).is_ok());
+        let on_uav = create("logger", &agent).err().map(|e| e.to_string());
+        assert_eq!(
+            on_uav.as_deref(),
+            Some("the built-in behaviour 'logger' runs on the base station only")
+        );
+        assert!(create_station("hover", &agent).is_err());
+        assert!(create("nope", &agent).is_err());
     }
 
     #[test]

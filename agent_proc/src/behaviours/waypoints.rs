@@ -1,16 +1,15 @@
 //! `waypoints`: fly a list of points in order, then hold the last one (or start over).
 
-use super::{Builtin, velocity_towards};
+use super::{Builtin, Create, velocity_towards};
 use crate::behaviour::{Behaviour, BehaviourError, Context, number_param};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec, RunsOn};
+use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "waypoints",
     doc: "fly a list of waypoints in order, then hold the last one",
     needs_base_station: false,
-    runs_on: RunsOn::Uav,
     params: &[
         ParamSpec {
             name: "waypoints",
@@ -37,7 +36,7 @@ pub(super) const BUILTIN: Builtin = Builtin {
             doc: "after the last waypoint, start over with the first",
         },
     ],
-    create: |agent| Ok(Box::new(Waypoints::new(agent)?)),
+    create: Create::Uav(|agent| Ok(Box::new(Waypoints::new(agent)?))),
 };
 
 /// Flies its waypoints in order.
@@ -114,10 +113,5 @@ impl Behaviour for Waypoints {
             altitude_m: target.z,
             yaw_rad: yaw,
         }
-    }
-
-    fn reset(&mut self) {
-        self.next = 0;
-        self.yaw_rad = None;
     }
 }

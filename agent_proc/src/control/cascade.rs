@@ -114,8 +114,28 @@ impl FlightController {
             self.held_yaw_rad = state.yaw_rad;
             self.mode = Some(mode);
         }
+        let (thrust_n, torque) = self.thrust_and_torque(state, setpoint, dt_s);
+        let torque_nm = torque.to_array();
+        let mixed = self.mixer.mix(thrust_n, torque_nm);
+        ControlOutput {
+            motors: mixed.motors,
+            mode,
+            thrust_n,
+            torque_nm,
+            saturated: mixed.saturated,
+        }
+    }
+
+    /// What `setpoint` asks of the mixer, entering the cascade at its mode's depth:
+    /// (collective thrust N, body torque N m).
+    fn thrust_and_torque(
+        &mut self,
+        state: &VehicleState,
+        setpoint: &Setpoint,
+        dt_s: f64,
+    ) -> (f64, DVec3) {
         let max_total = self.airframe.max_total_thrust_n();
-        let (thrust_n, torque) = match *setpoint {
+        match *setpoint {
             Setpoint::Manual {
                 throttle,
                 roll,
@@ -174,15 +194,6 @@ impl FlightController {
                 let vz = self.altitude.update(state.position_m.z, altitude_m);
                 self.velocity_to_torque(state, DVec3::new(vx_m_s, vy_m_s, vz), yaw_rad, dt_s)
             }
-        };
-        let torque_nm = torque.to_array();
-        let mixed = self.mixer.mix(thrust_n, torque_nm);
-        ControlOutput {
-            motors: mixed.motors,
-            mode,
-            thrust_n,
-            torque_nm,
-            saturated: mixed.saturated,
         }
     }
 

@@ -67,10 +67,6 @@ impl Behaviour for Spiral {
             yaw_rad: yaw0 + self.turn_rate_rad_s * t,
         }
     }
-
-    fn reset(&mut self) {
-        self.start = None;
-    }
 }
 
 fn main() -> ExitCode {

@@ -3,15 +3,15 @@
 
 use super::Params;
 use super::knowledge::Knowledge;
-use crate::behaviour::{Context, log_line};
+use crate::behaviour::{StationContext, log_line};
 use protocol::coverage::{AreaGrid, FlockMessage};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Bits of one `Confirmed` chunk (200 bytes: well under a frame).
 const CHUNK_CELLS: usize = 1600;
 
-/// The base station.
-pub struct Station {
+/// The base station's state.
+pub struct Base {
     params: Params,
     knowledge: Knowledge,
     /// Cells it holds, per area.
@@ -25,9 +25,9 @@ pub struct Station {
     first_tick: u64,
 }
 
-impl Station {
+impl Base {
     /// The base station.
-    pub fn new(params: Params, ctx: &Context<'_>) -> Self {
+    pub fn new(params: Params, ctx: &StationContext<'_>) -> Self {
         let grids: Vec<AreaGrid> = AreaGrid::all(ctx.areas, ctx.camera.cell_size_m);
         let held_cells = grids.iter().map(|g| vec![false; g.len()]).collect();
         Self {
@@ -42,7 +42,7 @@ impl Station {
     }
 
     /// One tick.
-    pub fn step(&mut self, ctx: &mut Context<'_>) {
+    pub fn step(&mut self, ctx: &mut StationContext<'_>) {
         for message in ctx.radio.inbox::<FlockMessage>().into_iter().flatten() {
             if let FlockMessage::Pictures { pictures } = message.body {
                 for p in pictures {
@@ -106,7 +106,7 @@ impl Station {
     }
 
     /// Logs what the base station holds.
-    pub fn finish(&self, ctx: &Context<'_>) {
+    pub fn finish(&self, ctx: &StationContext<'_>) {
         let fractions: Vec<String> = self
             .held_cells
             .iter()

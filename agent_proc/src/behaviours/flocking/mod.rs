@@ -24,16 +24,15 @@ mod knowledge;
 mod plan;
 mod uav;
 
-use super::Builtin;
-use crate::behaviour::{Behaviour, BehaviourError, Context, number_param};
+use super::{Builtin, Create};
+use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationContext, number_param};
 use crate::control::Setpoint;
-use protocol::mission::{AgentRole, AgentSpec, ParamKind, ParamSpec, RunsOn};
+use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "FullAgentWithBaseStation",
     doc: "the paper's flock: scout the areas in formation, upload pictures to the base station, recover a failed member's",
     needs_base_station: true,
-    runs_on: RunsOn::Both,
     params: &[
         ParamSpec {
             name: "altitude",
@@ -114,7 +113,10 @@ pub(super) const BUILTIN: Builtin = Builtin {
             doc: "base station: time between broadcasts of the cells it holds, s",
         },
     ],
-    create: |agent| Ok(Box::new(FullAgent::new(agent)?)),
+    create: Create::Both {
+        uav: |agent| Ok(Box::new(FlockUav::new(agent)?)),
+        station: |agent| Ok(Box::new(FlockStation::new(agent)?)),
+    },
 };
 
 /// The behaviour's parameters.
@@ -163,58 +165,62 @@ impl Params {
     }
 }
 
-/// The behaviour, on a UAV or on the base station.
-pub struct FullAgent {
+/// The behaviour of a UAV: a flock member, made at the first step (from the first state).
+pub struct FlockUav {
     params: Params,
-    uav: Option<uav::Member>,
-    base: Option<base::Station>,
+    member: Option<uav::Member>,
 }
 
-impl FullAgent {
-    /// A flocking agent from its parameters.
+impl FlockUav {
+    /// A flock member from its parameters.
     pub fn new(agent: &AgentSpec) -> Result<Self, BehaviourError> {
         Ok(Self {
             params: Params::from(agent)?,
-            uav: None,
+            member: None,
+        })
+    }
+}
+
+impl Behaviour for FlockUav {
+    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+        let params = self.params;
+        self.member
+            .get_or_insert_with(|| uav::Member::new(params, ctx))
+            .step(ctx)
+    }
+
+    fn finish(&mut self, ctx: &mut Context<'_>) {
+        if let Some(member) = &self.member {
+            member.finish(ctx);
+        }
+    }
+}
+
+/// The behaviour of the base station: the flock's base, made at the first step.
+pub struct FlockStation {
+    params: Params,
+    base: Option<base::Base>,
+}
+
+impl FlockStation {
+    /// The flock's base station from its parameters.
+    pub fn new(agent: &AgentSpec) -> Result<Self, BehaviourError> {
+        Ok(Self {
+            params: Params::from(agent)?,
             base: None,
         })
     }
 }
 
-impl Behaviour for FullAgent {
-    fn init(&mut self, ctx: &mut Context<'_>) -> Result<(), BehaviourError> {
-        match ctx.role {
-            AgentRole::Uav => self.uav = Some(uav::Member::new(self.params, ctx)),
-            AgentRole::BaseStation => self.base = Some(base::Station::new(self.params, ctx)),
-        }
-        Ok(())
+impl Station for FlockStation {
+    fn step(&mut self, ctx: &mut StationContext<'_>) {
+        let params = self.params;
+        self.base
+            .get_or_insert_with(|| base::Base::new(params, ctx))
+            .step(ctx);
     }
 
-    fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
-        if let Some(uav) = self.uav.as_mut() {
-            return uav.step(ctx);
-        }
-        if let Some(base) = self.base.as_mut() {
-            base.step(ctx);
-        }
-        // The base station has no body: this setpoint is not used.
-        Setpoint::Manual {
-            throttle: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-        }
-    }
-
-    fn reset(&mut self) {
-        self.uav = None;
-        self.base = None;
-    }
-
-    fn finish(&mut self, ctx: &mut Context<'_>) {
-        if let Some(uav) = &self.uav {
-            uav.finish(ctx);
-        }
+    fn finish(&mut self, ctx: &mut StationContext<'_>) {
         if let Some(base) = &self.base {
             base.finish(ctx);
         }
