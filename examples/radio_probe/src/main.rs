@@ -16,8 +16,8 @@
 //! | `log` | file to append the JSON lines to |
 //! | `altitude`, `waypoints`, `speed` | where to fly |
 
-use agent_proc::{Behaviour, BehaviourError, Context, Setpoint};
-use protocol::mission::{AgentRole, AgentSpec, ParamValue};
+use agent_proc::{Behaviour, BehaviourError, Context, Radio, Setpoint, Station, StationContext};
+use protocol::mission::{AgentSpec, ParamValue};
 use protocol::radio::{Channel, Destination};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -128,7 +128,37 @@ impl RadioProbe {
         }
     }
 
-    fn send_one(&mut self, ctx: &mut Context<'_>) {
+    /// Logs the frames received at `tick` (where the receiver is, `position_m`) and sends
+    /// what is due; `from_base` when it runs as the base station.
+    fn talk(&mut self, radio: &mut Radio, tick: u64, position_m: [f64; 3], from_base: bool) {
+        for message in radio.inbox::<Probe>() {
+            let line = match message {
+                Ok(m) => serde_json::json!({
+                    "tick": tick,
+                    "from": m.from,
+                    "sent_tick": m.sent_tick,
+                    "seq": m.body.seq,
+                    "broadcast": m.broadcast,
+                    "long_range": m.channel == Channel::LongRange,
+                    "position_m": position_m,
+                }),
+                Err(e) => {
+                    serde_json::json!({"tick": tick, "from": e.from, "malformed": e.detail})
+                }
+            };
+            self.write(line);
+        }
+        let due = tick >= self.start_tick
+            && tick < self.stop_tick
+            && tick.is_multiple_of(self.every_ticks);
+        if due && self.send != Send::None {
+            for _ in 0..self.burst {
+                self.send_one(radio, tick, from_base);
+            }
+        }
+    }
+
+    fn send_one(&mut self, radio: &mut Radio, tick: u64, from_base: bool) {
         self.seq += 1;
         let message = Probe {
             seq: self.seq,
@@ -138,56 +168,29 @@ impl RadioProbe {
             let destination = match self.send {
                 Send::To(id) => Destination::Uav(id),
                 Send::Base => Destination::BaseStation,
-                _ if ctx.role == AgentRole::BaseStation => Destination::AllUavs,
+                _ if from_base => Destination::AllUavs,
                 _ => Destination::Broadcast,
             };
-            ctx.radio
-                .send_bytes(destination, vec![0xff; self.size.max(1)])
+            radio.send_bytes(destination, vec![0xff; self.size.max(1)])
         } else {
             match self.send {
                 Send::None => Ok(()),
-                Send::Broadcast => ctx.radio.broadcast(&message),
-                Send::Base => ctx.radio.send_to_base(&message),
-                Send::To(id) => ctx.radio.send_to(id, &message),
+                Send::Broadcast => radio.broadcast(&message),
+                Send::Base => radio.send_to_base(&message),
+                Send::To(id) => radio.send_to(id, &message),
             }
         };
         match result {
-            Ok(()) => self.write(serde_json::json!({"tick": ctx.tick, "sent": self.seq})),
-            Err(e) => {
-                self.write(serde_json::json!({"tick": ctx.tick, "send_error": e.to_string()}))
-            }
+            Ok(()) => self.write(serde_json::json!({"tick": tick, "sent": self.seq})),
+            Err(e) => self.write(serde_json::json!({"tick": tick, "send_error": e.to_string()})),
         }
     }
 }
 
 impl Behaviour for RadioProbe {
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
-        for message in ctx.radio.inbox::<Probe>() {
-            let line = match message {
-                Ok(m) => serde_json::json!({
-                    "tick": ctx.tick,
-                    "from": m.from,
-                    "sent_tick": m.sent_tick,
-                    "seq": m.body.seq,
-                    "broadcast": m.broadcast,
-                    "long_range": m.channel == Channel::LongRange,
-                    "position_m": ctx.state.position_m.to_array(),
-                }),
-                Err(e) => {
-                    serde_json::json!({"tick": ctx.tick, "from": e.from, "malformed": e.detail})
-                }
-            };
-            self.write(line);
-        }
-        let due = ctx.tick >= self.start_tick
-            && ctx.tick < self.stop_tick
-            && ctx.tick.is_multiple_of(self.every_ticks);
-        if due && self.send != Send::None {
-            for _ in 0..self.burst {
-                self.send_one(ctx);
-            }
-        }
         let p = ctx.state.position_m.to_array();
+        self.talk(ctx.radio, ctx.tick, p, false);
         let hold = *self.hold.get_or_insert([p[0], p[1], self.altitude_m]);
         let target = if self.waypoints.is_empty() {
             hold
@@ -218,6 +221,13 @@ impl Behaviour for RadioProbe {
     }
 }
 
+/// As the base station it only talks: it has no body to fly.
+impl Station for RadioProbe {
+    fn step(&mut self, ctx: &mut StationContext<'_>) {
+        self.talk(ctx.radio, ctx.tick, ctx.position_m.to_array(), true);
+    }
+}
+
 fn main() -> ExitCode {
-    agent_proc::run(RadioProbe::new)
+    agent_proc::run_either(RadioProbe::new, RadioProbe::new)
 }
