@@ -1,0 +1,132 @@
+//! `[UavAgents]`: the array of UAVs, each with its start, airframe, behaviour and faults.
+
+use super::behaviour::{AgentBehaviour, Behaviour, Behaviours, named_behaviour};
+use super::context::Ctx;
+use super::faults;
+use super::global::DefaultBehaviour;
+use super::keys::{Keys, UniqueIds, array};
+use crate::MissionError;
+use crate::document::Section;
+use protocol::airframe::Airframe;
+use protocol::mission::{AgentSpec, FaultRates, RunsOn};
+
+/// Every key of a UAV that is not a behaviour parameter.
+const KEYS: [&str; 10] = [
+    "agentId",
+    "initialPos",
+    "initialHeading",
+    "initialAltitude",
+    "behaviour",
+    "model",
+    "faultPropeller",
+    "faultBattery",
+    "faultSoftware",
+    "faults",
+];
+
+/// What a UAV gets when its entry does not say: `[Global]`'s choices.
+pub struct UavDefaults<'a> {
+    /// `[Global] behaviour` or `missionType`, when written.
+    pub behaviour: Option<DefaultBehaviour<'a>>,
+    /// `[Global] model`'s name and airframe, when written (else the Crazyflie).
+    pub model: Option<(String, Airframe)>,
+    /// `[Global]`'s fault rates.
+    pub fault_rates: FaultRates,
+}
+
+/// The UAVs in index order (a UAV's slot is its place here); `behaviours` records what
+/// each took from `[Behaviour]`.
+pub fn uavs(
+    ctx: &Ctx,
+    section: &Section,
+    defaults: &UavDefaults,
+    behaviours: &mut Behaviours,
+) -> Result<Vec<AgentSpec>, MissionError> {
+    let mut seen = Seen::default();
+    array(ctx, section, "agentId", &KEYS)?
+        .iter()
+        .map(|item| uav(ctx, item, defaults, &mut seen, behaviours))
+        .collect()
+}
+
+/// What reading one UAV leaves for the next.
+#[derive(Default)]
+struct Seen {
+    /// The ids taken so far.
+    ids: UniqueIds,
+    /// The default behaviour, once a UAV needed it.
+    default_behaviour: Option<Behaviour>,
+}
+
+/// One UAV.
+fn uav(
+    ctx: &Ctx,
+    item: &Keys,
+    defaults: &UavDefaults,
+    seen: &mut Seen,
+    behaviours: &mut Behaviours,
+) -> Result<AgentSpec, MissionError> {
+    let id = seen
+        .ids
+        .claim_required(ctx, item, "agentId", "the agent's id (a whole number)")?;
+    let [x, y] = item.required_point(ctx, "initialPos", "the start position")?;
+    let heading = item.read("initialHeading", 0.0, |at, v| ctx.number(at, v))?;
+    let altitude = item.read("initialAltitude", 0.0, |at, v| ctx.height(at, v))?;
+    let (model, airframe) = match (item.get("model"), &defaults.model) {
+        (Some(e), _) => (e.value.clone(), ctx.model(item.at(e), &e.value)?),
+        (None, Some(default)) => default.clone(),
+        (None, None) => ("crazyflie".to_string(), Airframe::crazyflie()),
+    };
+    let (name, behaviour) = uav_behaviour(ctx, item, defaults, &mut seen.default_behaviour)?;
+    let (params, executable) = behaviours.take(
+        ctx,
+        &AgentBehaviour {
+            keys: item,
+            core_keys: &KEYS,
+            name: &name,
+            behaviour: &behaviour,
+            role: RunsOn::Uav,
+        },
+    )?;
+    let fault_rates = faults::rates(ctx, item, defaults.fault_rates)?;
+    let scheduled_faults = item.read("faults", Vec::new(), |at, v| faults::schedule(ctx, at, v))?;
+    Ok(AgentSpec {
+        id,
+        initial_pos_m: [x, y, altitude],
+        initial_heading_deg: heading,
+        behaviour: name,
+        executable,
+        model,
+        airframe,
+        params,
+        fault_rates,
+        scheduled_faults,
+    })
+}
+
+/// The UAV's behaviour: its own `i\behaviour`, else the default, resolved once (into
+/// `resolved`) and only when a UAV needs it, so that an unused bad default is no error.
+fn uav_behaviour(
+    ctx: &Ctx,
+    item: &Keys,
+    defaults: &UavDefaults,
+    resolved: &mut Option<Behaviour>,
+) -> Result<(String, Behaviour), MissionError> {
+    if let Some(e) = item.get("behaviour") {
+        return Ok((e.value.clone(), named_behaviour(ctx, item.at(e), &e.value)?));
+    }
+    let default = defaults.behaviour.ok_or_else(|| {
+        item.missing(
+            ctx,
+            "behaviour",
+            "a behaviour here, or [Global] behaviour or missionType",
+        )
+    })?;
+    let behaviour = match resolved {
+        Some(b) => b.clone(),
+        None => resolved
+            .insert(named_behaviour(ctx, default.at, default.name())?)
+            .clone(),
+    };
+    Ok((default.name().to_string(), behaviour))
+}
