@@ -7,7 +7,9 @@
 //! `{"ok":false,"error":"..."}`. After sending, a client notifies the `control/wake` event
 //! so that a paused world, which blocks, sees the request at once.
 
-use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
+use crate::lockstep::{
+    CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
+};
 use crate::mission::Mission;
 use crate::services::RunNamespace;
 use core::time::Duration;
@@ -236,16 +238,6 @@ impl ControlServer {
     /// Creates the run's control services.
     pub fn create(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, CreateError> {
         let name = ns.control()?;
-        let taken = |e: String| {
-            if e.contains("AlreadyExists") {
-                CreateError::RunNameTaken(ns.run_name().to_string())
-            } else {
-                CreateError::Service {
-                    service: name.to_string(),
-                    detail: e,
-                }
-            }
-        };
         let service = node
             .service_builder(&name)
             .request_response::<[u8], [u8]>()
@@ -256,7 +248,7 @@ impl ControlServer {
             .enable_safe_overflow_for_requests(true)
             .enable_safe_overflow_for_responses(true)
             .create()
-            .map_err(|e| taken(describe(e)))?;
+            .map_err(|e| service_create_error(&name, ns, e))?;
         let wake_name = ns.control_wake()?;
         let wake_service = node
             .service_builder(&wake_name)
@@ -266,7 +258,7 @@ impl ControlServer {
             .max_listeners(1)
             .max_nodes(16)
             .create()
-            .map_err(|e| taken(describe(e)))?;
+            .map_err(|e| service_create_error(&wake_name, ns, e))?;
         let port = |e: String| CreateError::Port {
             service: name.to_string(),
             detail: e,

@@ -1,10 +1,7 @@
-//! Both ends of the tick barrier. The step order they implement is written down once, in
-//! `docs/protocol.md`:
-//!
-//! 1. the world publishes `state(n)` and notifies the tick event;
-//! 2. each agent wakes, reads the newest state, and publishes its command for tick n, then
-//!    notifies the done event;
-//! 3. the world collects commands until every live agent answered tick n, or a deadline.
+//! Both ends of the tick barrier: the world's ([`WorldLink`]: publish the state, wake the
+//! agents, collect their commands) and an agent's ([`AgentLink`]: wait for the tick, read the
+//! state, send the command). The step order they take part in is written down once, in
+//! `docs/protocol.md` (section 4, "The tick protocol").
 //!
 //! Events only wake; the truth is in the samples, which carry their tick. A process re-checks
 //! the samples after every wake, so a merged or missed event costs nothing but a wait slice.
@@ -120,8 +117,54 @@ pub enum TransferError {
     },
 }
 
-pub(crate) fn describe(e: impl core::fmt::Debug) -> String {
-    format!("{e:?}")
+/// What iceoryx2 reported, for a message (its errors display as `Type::Variant`).
+pub(crate) fn describe(e: impl core::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// iceoryx2's errors of creating a service, told apart by their variants: which of them
+/// means that a live service of that name exists (another run holds the name).
+pub(crate) trait ServiceCreateFailure: core::fmt::Display {
+    /// True for the variant `AlreadyExists`.
+    fn already_exists(&self) -> bool;
+}
+
+impl ServiceCreateFailure
+    for iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError
+{
+    fn already_exists(&self) -> bool {
+        matches!(self, Self::AlreadyExists)
+    }
+}
+
+impl ServiceCreateFailure for iceoryx2::service::builder::event::EventCreateError {
+    fn already_exists(&self) -> bool {
+        matches!(self, Self::AlreadyExists)
+    }
+}
+
+impl ServiceCreateFailure
+    for iceoryx2::service::builder::request_response::RequestResponseCreateError
+{
+    fn already_exists(&self) -> bool {
+        matches!(self, Self::AlreadyExists)
+    }
+}
+
+/// The [`CreateError`] for `service` of the run `ns` that iceoryx2 could not create.
+pub(crate) fn service_create_error(
+    service: &ServiceName,
+    ns: &RunNamespace,
+    e: impl ServiceCreateFailure,
+) -> CreateError {
+    if e.already_exists() {
+        CreateError::RunNameTaken(ns.run_name().to_string())
+    } else {
+        CreateError::Service {
+            service: service.to_string(),
+            detail: describe(e),
+        }
+    }
 }
 
 /// Who notifies the event a listener waits on.
@@ -224,7 +267,6 @@ impl WorldLink {
         ns: &RunNamespace,
         sizes: ServiceSizes,
     ) -> Result<Self, CreateError> {
-        let taken = || CreateError::RunNameTaken(ns.run_name().to_string());
         let state_name = ns.state()?;
         let state_service = node
             .service_builder(&state_name)
@@ -238,28 +280,23 @@ impl WorldLink {
             .subscriber_max_borrowed_samples(2)
             .enable_safe_overflow(true)
             .create()
-            .map_err(|e| match e {
-                iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
-                e => CreateError::Service { service: state_name.to_string(), detail: describe(e) },
-            })?;
+            .map_err(|e| service_create_error(&state_name, ns, e))?;
         let mut command_services = Vec::with_capacity(sizes.groups());
         for group in 0..sizes.groups() {
             let commands_name = ns.commands(group)?;
-            command_services.push(node
-                .service_builder(&commands_name)
-                .publish_subscribe::<[u8]>()
-                .user_header::<AgentCommand>()
-                .max_publishers(sizes.group_ports())
-                .max_subscribers(2)
-                .max_nodes(sizes.nodes())
-                .history_size(0)
-                .subscriber_max_buffer_size(4)
-                .enable_safe_overflow(true)
-                .create()
-                .map_err(|e| match e {
-                    iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => taken(),
-                    e => CreateError::Service { service: commands_name.to_string(), detail: describe(e) },
-                })?);
+            command_services.push(
+                node.service_builder(&commands_name)
+                    .publish_subscribe::<[u8]>()
+                    .user_header::<AgentCommand>()
+                    .max_publishers(sizes.group_ports())
+                    .max_subscribers(2)
+                    .max_nodes(sizes.nodes())
+                    .history_size(0)
+                    .subscriber_max_buffer_size(4)
+                    .enable_safe_overflow(true)
+                    .create()
+                    .map_err(|e| service_create_error(&commands_name, ns, e))?,
+            );
         }
         let tick_name = ns.tick_event()?;
         let tick_service = node
@@ -270,13 +307,7 @@ impl WorldLink {
             .max_listeners(sizes.tick_listeners())
             .max_nodes(sizes.nodes())
             .create()
-            .map_err(|e| match e {
-                iceoryx2::service::builder::event::EventCreateError::AlreadyExists => taken(),
-                e => CreateError::Service {
-                    service: tick_name.to_string(),
-                    detail: describe(e),
-                },
-            })?;
+            .map_err(|e| service_create_error(&tick_name, ns, e))?;
         let done_name = ns.done_event()?;
         let done_service = node
             .service_builder(&done_name)
@@ -286,13 +317,7 @@ impl WorldLink {
             .max_listeners(2)
             .max_nodes(sizes.nodes())
             .create()
-            .map_err(|e| match e {
-                iceoryx2::service::builder::event::EventCreateError::AlreadyExists => taken(),
-                e => CreateError::Service {
-                    service: done_name.to_string(),
-                    detail: describe(e),
-                },
-            })?;
+            .map_err(|e| service_create_error(&done_name, ns, e))?;
 
         let port = |service: &ServiceName, e: String| CreateError::Port {
             service: service.to_string(),

@@ -10,7 +10,9 @@
 //! (usually there already: the radio worked while physics stepped), and wakes the agents,
 //! which read `state(n + 1)` and their inbox together.
 
-use crate::lockstep::{CreateError, Notifiers, OpenError, TransferError, describe, wait_on};
+use crate::lockstep::{
+    CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
+};
 use crate::radio::{
     InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkBatchHeader, UplinkHeader,
     WireError, inbox_frames_into, uplinks_in,
@@ -39,26 +41,14 @@ const INITIAL_INBOX_BYTES: usize = 4 * 1024;
 /// Size of the first uplink batch slice; it doubles when a tick needs more.
 const INITIAL_UPLINKS_BYTES: usize = 4 * 1024;
 
-fn create_error(service: &ServiceName, ns: &RunNamespace, e: impl core::fmt::Debug) -> CreateError {
-    let detail = describe(&e);
-    if detail.contains("AlreadyExists") {
-        CreateError::RunNameTaken(ns.run_name().to_string())
-    } else {
-        CreateError::Service {
-            service: service.to_string(),
-            detail,
-        }
-    }
-}
-
-fn open_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
+fn open_error(service: &ServiceName, e: impl core::fmt::Display) -> OpenError {
     OpenError::Service {
         service: service.to_string(),
         detail: describe(e),
     }
 }
 
-fn port_error(service: &ServiceName, e: impl core::fmt::Debug) -> OpenError {
+fn port_error(service: &ServiceName, e: impl core::fmt::Display) -> OpenError {
     OpenError::Port {
         service: service.to_string(),
         detail: describe(e),
@@ -105,7 +95,7 @@ where
         .subscriber_max_buffer_size(1)
         .enable_safe_overflow(true)
         .create()
-        .map_err(|e| create_error(name, ns, e))
+        .map_err(|e| service_create_error(name, ns, e))
 }
 
 /// Opens a run's service of `[T]` samples with the user header `H`.
@@ -139,7 +129,7 @@ impl WorldRadioLink {
                 .max_listeners(2)
                 .max_nodes(sizes.nodes())
                 .create()
-                .map_err(|e| create_error(&name, ns, e))
+                .map_err(|e| service_create_error(&name, ns, e))
         };
         let tick_name = ns.radio_tick_event()?;
         let done_name = ns.radio_done_event()?;
@@ -165,7 +155,7 @@ impl WorldRadioLink {
             .subscriber_max_borrowed_samples(1)
             .enable_safe_overflow(true)
             .create()
-            .map_err(|e| create_error(&inbox_name, ns, e))?;
+            .map_err(|e| service_create_error(&inbox_name, ns, e))?;
         let stats_name = ns.radio_stats()?;
         let stats_service = node
             .service_builder(&stats_name)
@@ -178,7 +168,7 @@ impl WorldRadioLink {
             .subscriber_max_buffer_size(2)
             .enable_safe_overflow(true)
             .create()
-            .map_err(|e| create_error(&stats_name, ns, e))?;
+            .map_err(|e| service_create_error(&stats_name, ns, e))?;
         let port = |name: &ServiceName, e: String| CreateError::Port {
             service: name.to_string(),
             detail: e,
