@@ -63,6 +63,24 @@ struct Bucket {
     receivers: Vec<u32>,
 }
 
+/// Who sent an uplink, as routing needs it.
+#[derive(Debug, Clone, Copy)]
+struct Sender {
+    slot: usize,
+    id: u32,
+    position_m: [f64; 3],
+    /// True for the base station.
+    base: bool,
+}
+
+/// What a channel does to a frame.
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    /// Probability that a frame to one receiver is lost.
+    loss: f64,
+    latency_ticks: u64,
+}
+
 /// The channel model of a run.
 pub struct Router {
     params: RadioParams,
@@ -225,39 +243,13 @@ impl Router {
         Some(self.inbox.finish(now))
     }
 
+    /// Routes the frames of one uplink sent before `now` with `world`, in the sender's
+    /// order: each frame is checked, counted as sent, given its receivers (with the loss
+    /// draws), and handed out now or filed under its due tick.
     fn route(&mut self, now: u64, world: &WorldView, uplink: &Uplink) {
-        let slot = uplink.header.slot as usize;
-        let Some(counters) = self.counters.get_mut(slot) else {
+        let Some(sender) = self.accept_uplink(now, world, uplink) else {
             return;
         };
-        // The sender's own counters are cumulative; take the newest.
-        counters.refused_over_size = counters
-            .refused_over_size
-            .max(u64::from(uplink.header.refused_oversize));
-        counters.refused_over_rate = counters
-            .refused_over_rate
-            .max(u64::from(uplink.header.refused_rate));
-        counters.received_malformed = counters
-            .received_malformed
-            .max(u64::from(uplink.header.malformed));
-        let decoded =
-            decode_uplink_into(&uplink.payload, uplink.header.frame_count, &mut self.spans);
-        if decoded.is_err() || uplink.header.tick >= now {
-            counters.rejected_malformed_uplink += u64::from(uplink.header.frame_count.max(1));
-            return;
-        }
-        let from_base = slot == self.base_slot() && self.base.is_some();
-        let (from_id, from_pos) = if from_base {
-            let Some((id, pos)) = self.base else { return };
-            (id, pos)
-        } else {
-            let Some(pos) = world.positions_m.get(slot) else {
-                return;
-            };
-            (self.uav_ids[slot], *pos)
-        };
-        let sent_tick = uplink.header.tick;
-        let range2 = self.params.short_range_m * self.params.short_range_m;
         let mut receivers = std::mem::take(&mut self.receivers);
         let spans = std::mem::take(&mut self.spans);
         for span in &spans {
@@ -266,111 +258,232 @@ impl Router {
                 seq: span.seq,
                 bytes: &uplink.payload[span.bytes.clone()],
             };
-            // The base station talks only on the long-range link.
-            let channel = if from_base {
-                Channel::LongRange
-            } else {
-                frame.destination.channel()
-            };
-            if frame.bytes.len() > self.params.max_frame_bytes as usize {
-                self.counters[slot].rejected_malformed_uplink += 1;
-                continue;
-            }
-            let valid = match frame.destination {
-                Destination::Uav(_) => true,
-                Destination::Broadcast | Destination::BaseStation => !from_base,
-                Destination::AllUavs => from_base,
-            };
-            if !valid {
-                self.counters[slot].rejected_malformed_uplink += 1;
-                continue;
-            }
-            self.counters[slot].sent += 1;
-            let (loss, latency) = match channel {
-                Channel::ShortRange => (self.params.short_loss, self.short_latency_ticks),
-                Channel::LongRange => (self.params.long_loss, self.long_latency_ticks),
-            };
-            receivers.clear();
-            match frame.destination {
-                Destination::Uav(id) => match self.slot_of_id.get(&id).copied() {
-                    Some(to) if world.alive.get(to).copied().unwrap_or(false) => {
-                        let in_range =
-                            from_base || distance2_m2(from_pos, world.positions_m[to]) <= range2;
-                        if !in_range {
-                            self.counters[slot].lost_out_of_range += 1;
-                        } else if lost(&mut self.rng, loss) {
-                            self.counters[slot].lost_loss_draw += 1;
-                        } else {
-                            receivers.push(to as u32);
-                        }
-                    }
-                    _ => self.counters[slot].lost_receiver_dead += 1,
-                },
-                Destination::Broadcast => {
-                    for to in 0..self.uav_ids.len() {
-                        if to == slot || !world.alive[to] {
-                            continue;
-                        }
-                        if distance2_m2(from_pos, world.positions_m[to]) > range2 {
-                            continue;
-                        }
-                        if lost(&mut self.rng, loss) {
-                            self.counters[slot].lost_loss_draw += 1;
-                        } else {
-                            receivers.push(to as u32);
-                        }
-                    }
-                }
-                Destination::AllUavs => {
-                    for (to, alive) in world.alive.iter().take(self.uav_ids.len()).enumerate() {
-                        if !*alive {
-                            continue;
-                        }
-                        if lost(&mut self.rng, loss) {
-                            self.counters[slot].lost_loss_draw += 1;
-                        } else {
-                            receivers.push(to as u32);
-                        }
-                    }
-                }
-                Destination::BaseStation => {
-                    if self.base.is_none() || !world.base_alive {
-                        self.counters[slot].lost_receiver_dead += 1;
-                    } else if lost(&mut self.rng, loss) {
-                        self.counters[slot].lost_loss_draw += 1;
-                    } else {
-                        receivers.push(self.base_slot() as u32);
-                    }
-                }
-            }
-            if receivers.is_empty() {
-                continue;
-            }
-            let stored = StoredFrame {
-                from_slot: slot,
-                from_id,
-                channel,
-                broadcast: matches!(
-                    frame.destination,
-                    Destination::Broadcast | Destination::AllUavs
-                ),
-                sent_tick,
-                seq: frame.seq,
-                routed_at: now,
-                bytes: 0..0,
-                receivers: 0..0,
-            };
-            // Due now (a one-tick latency): straight into the inbox, after the filed ones.
-            let due = sent_tick + latency;
-            if due <= now {
-                // Routed with the view it is due in: every receiver is alive.
-                self.hand_out(&stored, frame.bytes, &receivers, 0);
-            } else {
-                self.file(due, stored, frame.bytes, &receivers);
-            }
+            self.route_frame(
+                now,
+                world,
+                &sender,
+                uplink.header.tick,
+                &frame,
+                &mut receivers,
+            );
         }
         self.receivers = receivers;
         self.spans = spans;
+    }
+
+    /// Keeps the sender's own counters from `uplink` and decodes its frames into
+    /// `self.spans`; returns the sender, or `None` when the uplink is refused (malformed or
+    /// not sent before `now`: counted) or its sender is unknown.
+    fn accept_uplink(&mut self, now: u64, world: &WorldView, uplink: &Uplink) -> Option<Sender> {
+        let header = &uplink.header;
+        let slot = header.slot as usize;
+        let counters = self.counters.get_mut(slot)?;
+        // The sender's own counters are cumulative; take the newest.
+        counters.refused_over_size = counters
+            .refused_over_size
+            .max(u64::from(header.refused_oversize));
+        counters.refused_over_rate = counters
+            .refused_over_rate
+            .max(u64::from(header.refused_rate));
+        counters.received_malformed = counters.received_malformed.max(u64::from(header.malformed));
+        let decoded = decode_uplink_into(&uplink.payload, header.frame_count, &mut self.spans);
+        if decoded.is_err() || header.tick >= now {
+            counters.rejected_malformed_uplink += u64::from(header.frame_count.max(1));
+            return None;
+        }
+        if slot == self.base_slot()
+            && let Some((id, position_m)) = self.base
+        {
+            return Some(Sender {
+                slot,
+                id,
+                position_m,
+                base: true,
+            });
+        }
+        let position_m = *world.positions_m.get(slot)?;
+        Some(Sender {
+            slot,
+            id: self.uav_ids[slot],
+            position_m,
+            base: false,
+        })
+    }
+
+    /// Routes one frame of `sender`, sent at `sent_tick`: a frame too big or to a
+    /// destination the sender cannot reach is counted as malformed; one with receivers is
+    /// handed out now when due now (routed with the view it is due in, every receiver is
+    /// alive), filed otherwise.
+    fn route_frame(
+        &mut self,
+        now: u64,
+        world: &WorldView,
+        sender: &Sender,
+        sent_tick: u64,
+        frame: &UplinkFrame,
+        receivers: &mut Vec<u32>,
+    ) {
+        if !self.valid_frame(sender, frame) {
+            self.counters[sender.slot].rejected_malformed_uplink += 1;
+            return;
+        }
+        self.counters[sender.slot].sent += 1;
+        // The base station talks only on the long-range link.
+        let channel = if sender.base {
+            Channel::LongRange
+        } else {
+            frame.destination.channel()
+        };
+        let link = self.link(channel);
+        receivers.clear();
+        match frame.destination {
+            Destination::Uav(id) => self.pick_uav(world, sender, id, link.loss, receivers),
+            Destination::Broadcast => self.pick_neighbours(world, sender, link.loss, receivers),
+            Destination::AllUavs => self.pick_all_uavs(world, sender, link.loss, receivers),
+            Destination::BaseStation => self.pick_base_station(world, sender, link.loss, receivers),
+        }
+        if receivers.is_empty() {
+            return;
+        }
+        let stored = StoredFrame {
+            from_slot: sender.slot,
+            from_id: sender.id,
+            channel,
+            broadcast: matches!(
+                frame.destination,
+                Destination::Broadcast | Destination::AllUavs
+            ),
+            sent_tick,
+            seq: frame.seq,
+            routed_at: now,
+            bytes: 0..0,
+            receivers: 0..0,
+        };
+        // Due now (a one-tick latency): straight into the inbox, after the filed ones.
+        let due = sent_tick + link.latency_ticks;
+        if due <= now {
+            self.hand_out(&stored, frame.bytes, receivers, 0);
+        } else {
+            self.file(due, stored, frame.bytes, receivers);
+        }
+    }
+
+    /// True when `frame` fits the size limit and its destination is one `sender` may use:
+    /// the base station sends to UAVs, one or all; a UAV to one UAV, its neighbours or the
+    /// base station.
+    fn valid_frame(&self, sender: &Sender, frame: &UplinkFrame) -> bool {
+        if frame.bytes.len() > self.params.max_frame_bytes as usize {
+            return false;
+        }
+        match frame.destination {
+            Destination::Uav(_) => true,
+            Destination::Broadcast | Destination::BaseStation => !sender.base,
+            Destination::AllUavs => sender.base,
+        }
+    }
+
+    /// The loss and latency of `channel`.
+    fn link(&self, channel: Channel) -> Link {
+        match channel {
+            Channel::ShortRange => Link {
+                loss: self.params.short_loss,
+                latency_ticks: self.short_latency_ticks,
+            },
+            Channel::LongRange => Link {
+                loss: self.params.long_loss,
+                latency_ticks: self.long_latency_ticks,
+            },
+        }
+    }
+
+    /// To the UAV with `id`: lost when it is unknown or dead, out of range (the base
+    /// station reaches any distance), or in the loss draw.
+    fn pick_uav(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        id: u32,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        let counters = &mut self.counters[sender.slot];
+        match self.slot_of_id.get(&id).copied() {
+            Some(to) if world.alive.get(to).copied().unwrap_or(false) => {
+                let range2 = self.params.short_range_m * self.params.short_range_m;
+                let in_range =
+                    sender.base || distance2_m2(sender.position_m, world.positions_m[to]) <= range2;
+                if !in_range {
+                    counters.lost_out_of_range += 1;
+                } else if lost(&mut self.rng, loss) {
+                    counters.lost_loss_draw += 1;
+                } else {
+                    receivers.push(to as u32);
+                }
+            }
+            _ => counters.lost_receiver_dead += 1,
+        }
+    }
+
+    /// To every other live UAV within range, by slot, a loss draw each; those out of range
+    /// are not counted as lost (a broadcast has no addressee).
+    fn pick_neighbours(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        let range2 = self.params.short_range_m * self.params.short_range_m;
+        for to in 0..self.uav_ids.len() {
+            if to == sender.slot || !world.alive[to] {
+                continue;
+            }
+            if distance2_m2(sender.position_m, world.positions_m[to]) > range2 {
+                continue;
+            }
+            if lost(&mut self.rng, loss) {
+                self.counters[sender.slot].lost_loss_draw += 1;
+            } else {
+                receivers.push(to as u32);
+            }
+        }
+    }
+
+    /// From the base station to every live UAV, by slot, a loss draw each.
+    fn pick_all_uavs(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        for (to, alive) in world.alive.iter().take(self.uav_ids.len()).enumerate() {
+            if !*alive {
+                continue;
+            }
+            if lost(&mut self.rng, loss) {
+                self.counters[sender.slot].lost_loss_draw += 1;
+            } else {
+                receivers.push(to as u32);
+            }
+        }
+    }
+
+    /// To the base station: lost when there is none or it is dead, or in the loss draw.
+    fn pick_base_station(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        if self.base.is_none() || !world.base_alive {
+            self.counters[sender.slot].lost_receiver_dead += 1;
+        } else if lost(&mut self.rng, loss) {
+            self.counters[sender.slot].lost_loss_draw += 1;
+        } else {
+            receivers.push(self.base_slot() as u32);
+        }
     }
 
     /// Marks step `now` as one with a death when `world` has someone dead who was alive in

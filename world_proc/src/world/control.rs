@@ -1,8 +1,8 @@
 //! The control channel's effect on the run: pause, resume, step, kill, pace, status,
-//! describe, coverage and manual flight; and the waits that pausing and pacing need. Nothing here panics on a request:
-//! a request that cannot be carried out gets a reply that says why.
+//! describe, coverage and manual flight; and the waits that pausing and pacing need. Nothing
+//! here panics on a request: a request that cannot be carried out gets a reply that says why.
 
-use super::{PAUSE_SLICE, Step, World, WorldError};
+use super::{ManualInput, Next, PAUSE_SLICE, PaceAnchor, StopReason, World, WorldError};
 use crate::results::{DeathCause, cause_name};
 use protocol::control::{
     AgentStatusEntry, ControlReply, ControlRequest, ManualMode, RunStatus, parse_request,
@@ -39,41 +39,48 @@ impl World<'_> {
             duration_s: self.mission.duration_s,
             paused: self.clock.paused,
             pace: self.clock.pace,
-            agents: self
-                .slots
-                .iter()
-                .enumerate()
-                .map(|(slot, s)| {
-                    let alive = s.status == AgentStatus::Alive;
-                    AgentStatusEntry {
-                        id: s.id,
-                        status: s.status.as_str().to_string(),
-                        cause: s
-                            .death
-                            .as_ref()
-                            .map(|d| format!("{}: {}", cause_name(d.cause), d.detail)),
-                        base_station: s.role == AgentRole::BaseStation,
-                        mode: s.last_command.filter(|_| alive).map(|c| c.0),
-                        setpoint: s.last_command.filter(|_| alive).map(|c| c.1),
-                        radio: self
-                            .radio
-                            .as_ref()
-                            .and_then(|r| r.counters.get(slot).copied()),
-                        manual: s.manual.is_some(),
-                    }
-                })
+            agents: (0..self.slots.len())
+                .map(|slot| self.agent_status(slot))
                 .collect(),
         }
     }
 
+    /// The status entry of the agent in `slot`; a dead one has no mode or setpoint.
+    fn agent_status(&self, slot: usize) -> AgentStatusEntry {
+        let s = &self.slots[slot];
+        let last_command = s.last_command.filter(|_| s.status == AgentStatus::Alive);
+        AgentStatusEntry {
+            id: s.id,
+            status: s.status.as_str().to_string(),
+            cause: s
+                .death
+                .as_ref()
+                .map(|d| format!("{}: {}", cause_name(d.cause), d.detail)),
+            base_station: s.role == AgentRole::BaseStation,
+            mode: last_command.map(|c| c.mode),
+            setpoint: last_command.map(|c| c.setpoint),
+            radio: self
+                .radio
+                .as_ref()
+                .and_then(|r| r.counters.get(slot).copied()),
+            manual: s.manual.is_some(),
+        }
+    }
+
+    /// Carries out one request and replies with the status after it, or says why not.
     fn handle_request(&mut self, bytes: &[u8], tick: u64) -> ControlReply {
         let request = match parse_request(bytes) {
             Ok(r) => r,
             Err(why) => return ControlReply::error(why),
         };
-        let mut mission = None;
-        let mut coverage = None;
-        let mut working_dir = None;
+        let mut reply = ControlReply {
+            ok: true,
+            error: None,
+            status: None,
+            mission: None,
+            coverage: None,
+            working_dir: None,
+        };
         match request {
             ControlRequest::Status => {}
             ControlRequest::Pause => {
@@ -91,68 +98,84 @@ impl World<'_> {
                 self.clock.anchor = None;
             }
             ControlRequest::Kill { agent } => {
-                let Some(slot) = self.slots.iter().position(|s| s.id == agent) else {
-                    let ids: Vec<String> = self.slots.iter().map(|s| s.id.to_string()).collect();
-                    return ControlReply::error(format!(
-                        "no agent with id {agent} (agents: {})",
-                        ids.join(", ")
-                    ));
-                };
-                if self.slots[slot].status != AgentStatus::Alive {
-                    return ControlReply::error(format!(
-                        "agent {agent} is already {}",
-                        self.slots[slot].status.as_str()
-                    ));
+                if let Err(why) = self.kill_on_request(agent, tick) {
+                    return ControlReply::error(why);
                 }
-                let detail = "killed on request (control channel)".to_string();
-                self.mark_dead(
-                    slot,
-                    AgentStatus::Dead,
-                    DeathCause::Manual,
-                    detail,
-                    tick,
-                    None,
-                );
             }
             ControlRequest::Pace { factor } => {
                 self.clock.pace = factor;
                 self.clock.anchor = None;
             }
             ControlRequest::Describe => {
-                mission = Some(Box::new(self.mission.clone()));
-                working_dir = std::env::current_dir()
+                reply.mission = Some(Box::new(self.mission.clone()));
+                reply.working_dir = std::env::current_dir()
                     .ok()
                     .map(|d| d.to_string_lossy().into_owned());
             }
             ControlRequest::Coverage => {
-                coverage = self.scoring.as_ref().map(|(c, _)| c.snapshot());
+                reply.coverage = self.scoring.as_ref().map(|s| s.coverage.snapshot());
             }
             ControlRequest::Manual { agent, mode, axes } => {
-                let Some(slot) = self
-                    .slots
-                    .iter()
-                    .position(|s| s.id == agent && s.role == AgentRole::Uav)
-                else {
-                    return ControlReply::error(format!("no UAV with id {agent}"));
-                };
-                let s = &mut self.slots[slot];
-                if s.status != AgentStatus::Alive && mode != ManualMode::Release {
-                    return ControlReply::error(format!("agent {agent} is {}", s.status.as_str()));
+                if let Err(why) = self.fly_by_hand(agent, mode, axes) {
+                    return ControlReply::error(why);
                 }
-                s.manual = match mode {
-                    ManualMode::Release => None,
-                    _ => Some((mode, axes, Instant::now())),
-                };
             }
         }
-        ControlReply {
-            ok: true,
-            error: None,
-            status: Some(self.status(tick)),
-            mission,
-            coverage,
-            working_dir,
+        reply.status = Some(self.status(tick));
+        reply
+    }
+
+    /// `kill`: the agent with id `agent` dies at `tick` (cause: manual); refused for an
+    /// unknown or already dead agent.
+    fn kill_on_request(&mut self, agent: u32, tick: u64) -> Result<(), String> {
+        let Some(slot) = self.slots.iter().position(|s| s.id == agent) else {
+            let ids: Vec<String> = self.slots.iter().map(|s| s.id.to_string()).collect();
+            return Err(format!(
+                "no agent with id {agent} (agents: {})",
+                ids.join(", ")
+            ));
+        };
+        if self.slots[slot].status != AgentStatus::Alive {
+            return Err(format!(
+                "agent {agent} is already {}",
+                self.slots[slot].status.as_str()
+            ));
         }
+        let detail = "killed on request (control channel)".to_string();
+        self.mark_dead(
+            slot,
+            AgentStatus::Dead,
+            DeathCause::Manual,
+            detail,
+            tick,
+            None,
+        );
+        Ok(())
+    }
+
+    /// `manual`: the UAV with id `agent` is flown by hand with `axes` in `mode`, or handed
+    /// back to its behaviour on release; refused for an unknown UAV, and for a dead one
+    /// unless it is a release.
+    fn fly_by_hand(&mut self, agent: u32, mode: ManualMode, axes: [f32; 4]) -> Result<(), String> {
+        let Some(s) = self
+            .slots
+            .iter_mut()
+            .find(|s| s.id == agent && s.role == AgentRole::Uav)
+        else {
+            return Err(format!("no UAV with id {agent}"));
+        };
+        if s.status != AgentStatus::Alive && mode != ManualMode::Release {
+            return Err(format!("agent {agent} is {}", s.status.as_str()));
+        }
+        s.manual = match mode {
+            ManualMode::Release => None,
+            _ => Some(ManualInput {
+                mode,
+                axes,
+                received_at: Instant::now(),
+            }),
+        };
+        Ok(())
     }
 
     /// Paused before `tick`: publishes the state once as paused (late joiners see it), then
@@ -161,32 +184,33 @@ impl World<'_> {
     pub(super) fn pause(
         &mut self,
         tick: u64,
-        paused_at: &mut Option<u64>,
-    ) -> Result<Step, WorldError> {
-        if *paused_at != Some(tick) {
-            *paused_at = Some(tick);
+        paused_state_published: &mut bool,
+    ) -> Result<Next, WorldError> {
+        if !*paused_state_published {
+            *paused_state_published = true;
             self.refresh_bodies();
             self.publish(tick, RunPhase::Paused)?;
         }
         if signals::termination_signal().is_some() {
-            return Ok(Step::Interrupted);
+            return Ok(Next::Stop(StopReason::Interrupted));
         }
         let woken = match &self.control {
             Some(control) => control.wait(PAUSE_SLICE)?,
             None => false,
         };
         if !woken && let Some(why) = self.reap(tick, "") {
-            return Ok(Step::Failed(why));
+            return Ok(Next::Stop(StopReason::Failed(why)));
         }
         self.serve_control(tick)?;
         // A viewer that attached meanwhile gets the paused state.
         self.link.update_connections()?;
-        Ok(Step::Complete)
+        Ok(Next::GoOn)
     }
 
     /// After the step into `tick`: spends the step budget, and waits as long as the pace
-    /// asks, answering requests meanwhile.
-    pub(super) fn keep_pace(&mut self, tick: u64) -> Result<Step, WorldError> {
+    /// asks, answering requests meanwhile. A termination signal ends the wait; the next wait
+    /// of the tick stops the run.
+    pub(super) fn keep_pace(&mut self, tick: u64) -> Result<Next, WorldError> {
         if let Some(left) = self.clock.step_budget.as_mut() {
             *left -= 1;
             if *left == 0 {
@@ -195,15 +219,18 @@ impl World<'_> {
             }
         }
         if self.clock.pace <= 0.0 || self.clock.paused {
-            return Ok(Step::Complete);
+            return Ok(Next::GoOn);
         }
-        let (start, start_tick) = *self.clock.anchor.get_or_insert((Instant::now(), tick));
-        let due =
-            start + Duration::from_secs_f64((tick - start_tick) as f64 * TICK_S / self.clock.pace);
+        let anchor = *self.clock.anchor.get_or_insert(PaceAnchor {
+            since: Instant::now(),
+            tick,
+        });
+        let due = anchor.since
+            + Duration::from_secs_f64((tick - anchor.tick) as f64 * TICK_S / self.clock.pace);
         loop {
             let now = Instant::now();
             if now >= due || signals::termination_signal().is_some() {
-                return Ok(Step::Complete);
+                return Ok(Next::GoOn);
             }
             let woken = match &self.control {
                 Some(control) => control.wait(PACE_SLICE.min(due - now))?,
@@ -212,10 +239,10 @@ impl World<'_> {
             if woken {
                 self.serve_control(tick)?;
                 if self.clock.paused || self.clock.anchor.is_none() {
-                    return Ok(Step::Complete);
+                    return Ok(Next::GoOn);
                 }
             } else if let Some(why) = self.reap(tick, "") {
-                return Ok(Step::Failed(why));
+                return Ok(Next::Stop(StopReason::Failed(why)));
             }
         }
     }

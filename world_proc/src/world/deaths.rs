@@ -23,17 +23,7 @@ impl World<'_> {
         if self.slots[slot].status != AgentStatus::Alive {
             return;
         }
-        let position_m = match self.slots[slot].role {
-            AgentRole::Uav => self
-                .physics
-                .uav_state(slot)
-                .map_or(self.bodies[slot].position_m, |s| s.position_m.to_array()),
-            AgentRole::BaseStation => self
-                .mission
-                .base_station
-                .as_ref()
-                .map_or([0.0; 3], |b| b.position_m),
-        };
+        let position_m = self.death_position_m(slot);
         let s = &mut self.slots[slot];
         let what = match s.role {
             AgentRole::Uav => "agent",
@@ -58,26 +48,48 @@ impl World<'_> {
             radio.uplink_pending = true;
         }
         if s.role == AgentRole::Uav {
-            if let Some(state) = self.physics.uav_state(slot) {
-                super::write_body(&mut self.bodies[slot], &state);
-            }
-            self.physics.remove_uav(slot);
-            let body = &mut self.bodies[slot];
-            body.status = status as u8;
-            body.vel_in_world_m_s = [0.0; 3];
-            body.rate_in_body_rad_s = [0.0; 3];
-            body.motor_thrust_n = [0.0; 4];
-            if let Some((coverage, _)) = &mut self.scoring {
-                let alive: Vec<bool> = self.slots[..self.uav_count]
-                    .iter()
-                    .map(|s| s.status == AgentStatus::Alive)
-                    .collect();
-                coverage.on_death(slot, &alive);
-            }
+            self.take_body_out(slot, status);
         }
         // A dead process's ports would otherwise stay registered until the run ends.
         if matches!(status, AgentStatus::Crashed | AgentStatus::Hung) {
             ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
+        }
+    }
+
+    /// Where the agent in `slot` is as it dies, m: a UAV's body (its last published place
+    /// when physics has none), the base station's position.
+    fn death_position_m(&self, slot: usize) -> [f64; 3] {
+        match self.slots[slot].role {
+            AgentRole::Uav => self
+                .physics
+                .uav_state(slot)
+                .map_or(self.bodies[slot].position_m, |s| s.position_m.to_array()),
+            AgentRole::BaseStation => self
+                .mission
+                .base_station
+                .as_ref()
+                .map_or([0.0; 3], |b| b.position_m),
+        }
+    }
+
+    /// The body of the dead UAV in `slot` leaves physics; its published body keeps its last
+    /// place, at rest, with `status`, and coverage stops counting on its camera.
+    fn take_body_out(&mut self, slot: usize, status: AgentStatus) {
+        if let Some(state) = self.physics.uav_state(slot) {
+            super::write_body(&mut self.bodies[slot], &state);
+        }
+        self.physics.remove_uav(slot);
+        let body = &mut self.bodies[slot];
+        body.status = status as u8;
+        body.vel_in_world_m_s = [0.0; 3];
+        body.rate_in_body_rad_s = [0.0; 3];
+        body.motor_thrust_n = [0.0; 4];
+        if let Some(scoring) = &mut self.scoring {
+            let alive: Vec<bool> = self.slots[..self.uav_count]
+                .iter()
+                .map(|s| s.status == AgentStatus::Alive)
+                .collect();
+            scoring.coverage.on_death(slot, &alive);
         }
     }
 
@@ -102,35 +114,46 @@ impl World<'_> {
     /// After the step into `tick`: UAVs that touched die; so do those that hit the terrain
     /// or an obstacle too fast, lie on it too tilted, or touch it unable to fly.
     pub(super) fn judge_contacts(&mut self, tick: u64) {
-        let crash_speed = self.mission.world.crash_speed_m_s;
-        let crash_tilt = self.mission.world.crash_tilt_deg;
         let contacts = self.physics.contacts().to_vec();
         for contact in contacts {
-            match contact {
-                Contact::Uavs { a, b } => {
-                    let (ida, idb) = (self.slots[a].id, self.slots[b].id);
-                    for (me, other) in [(a, idb), (b, ida)] {
-                        let detail = format!("collided with agent {other}");
-                        self.mark_dead(
-                            me,
-                            AgentStatus::Dead,
-                            DeathCause::Collision,
-                            detail,
-                            tick,
-                            Some(other),
-                        );
-                    }
-                }
-                Contact::Static { slot, speed_m_s } if speed_m_s > crash_speed => {
-                    let cause = self.fall_cause(slot);
-                    let detail = format!(
-                        "hit the terrain or an obstacle at {speed_m_s:.2} m/s (crash speed {crash_speed} m/s)"
-                    );
-                    self.mark_dead(slot, AgentStatus::Dead, cause, detail, tick, None);
-                }
-                Contact::Static { .. } => {}
-            }
+            self.judge_contact(contact, tick);
         }
+        self.judge_grounded(tick);
+    }
+
+    /// Two UAVs that touched both die; one that hit the terrain or an obstacle faster than
+    /// the crash speed dies.
+    fn judge_contact(&mut self, contact: Contact, tick: u64) {
+        let crash_speed = self.mission.world.crash_speed_m_s;
+        match contact {
+            Contact::Uavs { a, b } => {
+                let (ida, idb) = (self.slots[a].id, self.slots[b].id);
+                for (me, other) in [(a, idb), (b, ida)] {
+                    let detail = format!("collided with agent {other}");
+                    self.mark_dead(
+                        me,
+                        AgentStatus::Dead,
+                        DeathCause::Collision,
+                        detail,
+                        tick,
+                        Some(other),
+                    );
+                }
+            }
+            Contact::Static { slot, speed_m_s } if speed_m_s > crash_speed => {
+                let cause = self.fall_cause(slot);
+                let detail = format!(
+                    "hit the terrain or an obstacle at {speed_m_s:.2} m/s (crash speed {crash_speed} m/s)"
+                );
+                self.mark_dead(slot, AgentStatus::Dead, cause, detail, tick, None);
+            }
+            Contact::Static { .. } => {}
+        }
+    }
+
+    /// Live UAVs on the terrain or an obstacle die when they lie too tilted or cannot fly.
+    fn judge_grounded(&mut self, tick: u64) {
+        let crash_tilt = self.mission.world.crash_tilt_deg;
         for slot in 0..self.uav_count {
             if self.slots[slot].status != AgentStatus::Alive || !self.physics.touching_static(slot)
             {

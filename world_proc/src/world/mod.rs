@@ -27,12 +27,14 @@ use crate::results::{
 };
 use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
-use protocol::control::ControlServer;
+use protocol::control::{ControlServer, ManualMode};
 use protocol::frames::yaw_from_heading_deg;
 use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
-use protocol::mission::{AgentLaunch, AgentRole, Mission, RadioLaunch, ScheduledFault};
-use protocol::radio::{RadioCounters, put_uplink};
+use protocol::mission::{
+    AgentLaunch, AgentRole, AgentSpec, FaultKind, Mission, RadioLaunch, ScheduledFault,
+};
+use protocol::radio::{RadioCounters, UplinkHeader, put_uplink};
 use protocol::radio_link::{InboxReader, WorldRadioLink};
 use protocol::rng::Rng;
 use protocol::services::{RunNamespace, ServiceSizes};
@@ -133,6 +135,22 @@ struct Death {
     other: Option<u32>,
 }
 
+/// The mode and setpoint of an agent's last command, for the control channel's status.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LastCommand {
+    mode: u32,
+    setpoint: [f32; 4],
+}
+
+/// The input of a UAV flown by hand, and when it came: it lapses after
+/// [`control::MANUAL_HOLD`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ManualInput {
+    mode: ManualMode,
+    axes: [f32; 4],
+    received_at: Instant,
+}
+
 /// The world's view of one agent process.
 struct Slot {
     id: u32,
@@ -146,10 +164,16 @@ struct Slot {
     /// Flight time at which each random fault kind strikes (infinite for a zero rate), s.
     random_at_s: [f64; 3],
     scheduled: Vec<ScheduledFault>,
-    /// Mode and setpoint of its last command, for the control channel's status.
-    last_command: Option<(u32, [f32; 4])>,
-    /// Flown by hand: mode, axes and when the input last came (it lapses after a second).
-    manual: Option<(protocol::control::ManualMode, [f32; 4], Instant)>,
+    last_command: Option<LastCommand>,
+    /// Set while it is flown by hand.
+    manual: Option<ManualInput>,
+}
+
+/// Ticks the radio was woken for, and ticks it was left asleep.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct RadioWakes {
+    ticks_woken: u64,
+    ticks_asleep: u64,
 }
 
 /// The radio process and the world's end of its services.
@@ -166,35 +190,34 @@ struct RadioProc {
     routing_for: Option<u64>,
     /// The next tick with frames due, as the radio last said.
     next_due_tick: u64,
-    /// Ticks the radio was woken for, and ticks it was left asleep.
-    steps: (u64, u64),
+    wakes: RadioWakes,
     counters: Vec<RadioCounters>,
     traffic: TrafficRecorder,
 }
 
-/// How a wait of the world ended.
-enum Step {
-    Complete,
+/// What the run does after a step or a wait.
+#[derive(Debug, Clone, PartialEq)]
+enum Next {
+    /// The run goes on.
+    GoOn,
+    /// The run stops: the world publishes the state once more, as aborted, and ends.
+    Stop(StopReason),
+}
+
+/// Why a run stops before its end.
+#[derive(Debug, Clone, PartialEq)]
+enum StopReason {
+    /// A termination signal came.
     Interrupted,
     /// The radio failed: why.
     Failed(String),
 }
 
-impl Step {
-    /// True when the run must stop; then notes how.
-    fn stops(self, interrupted: &mut bool, failure: &mut Option<String>) -> bool {
-        match self {
-            Step::Complete => false,
-            Step::Interrupted => {
-                *interrupted = true;
-                true
-            }
-            Step::Failed(why) => {
-                *failure = Some(why);
-                true
-            }
-        }
-    }
+/// The wall time and tick the pace counts from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PaceAnchor {
+    since: Instant,
+    tick: u64,
 }
 
 /// Pause, step budget and pacing, all set through the control channel.
@@ -203,10 +226,32 @@ struct Clock {
     /// Ticks left before pausing again, after a `step` request.
     step_budget: Option<u64>,
     pace: f64,
-    /// Wall time and tick the pace counts from (reset on every change).
-    anchor: Option<(Instant, u64)>,
+    /// Reset on every change of pace, pause or step.
+    anchor: Option<PaceAnchor>,
 }
 
+/// One command of a drain, with where the frames it carries sit in `World::inbox_bytes`.
+struct ReceivedCommand {
+    command: AgentCommand,
+    frames: core::ops::Range<usize>,
+}
+
+/// Coverage scored from the base station's inbox, for missions with areas and a base.
+struct Scoring {
+    coverage: Coverage,
+    base_inbox: InboxReader,
+}
+
+/// The closest two live UAVs in the air came: the first tick it happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Closest {
+    /// Between centres, m.
+    distance_m: f64,
+    tick: u64,
+    agents: [u32; 2],
+}
+
+/// The world process while it runs a mission.
 struct World<'a> {
     mission: &'a Mission,
     opts: &'a WorldOptions,
@@ -222,24 +267,54 @@ struct World<'a> {
     slots: Vec<Slot>,
     uav_count: usize,
     bodies: Vec<BodyState>,
-    /// The commands of one drain, with where the frames each carries sit in `inbox_bytes`.
-    inbox: Vec<(AgentCommand, core::ops::Range<usize>)>,
+    /// The commands of one drain.
+    inbox: Vec<ReceivedCommand>,
     inbox_bytes: Vec<u8>,
     recorder: Recorder,
     last_recorded: Option<u64>,
     /// The last tick [`World::observe`] took in.
     observed: Option<u64>,
     cost: TickCost,
-    /// Coverage scored from the base station's inbox, for missions with areas and a base.
-    scoring: Option<(Coverage, InboxReader)>,
-    /// The closest two live UAVs came: distance between centres, m, tick, and their ids.
-    closest: Option<(f64, u64, [u32; 2])>,
+    scoring: Option<Scoring>,
+    closest: Option<Closest>,
     /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
     flying: Vec<(glam::DVec3, u32)>,
 }
 
-/// What `fly` returns: how the run ended, why it failed, ticks, start-up and loop wall time.
-type Flight = (RunEnd, Option<String>, u64, f64, f64);
+/// How the tick loop ended, for the results.
+struct Flight {
+    end: RunEnd,
+    /// Why the run failed, when it did.
+    failure: Option<String>,
+    /// Ticks stepped.
+    ticks: u64,
+    /// Wall time from the start of [`run`] to the first tick, s.
+    startup_s: f64,
+    /// Wall time of the tick loop, s.
+    wall_s: f64,
+}
+
+/// Splits the wall time of a tick into the parts of [`TickCost`]: each charge is the time
+/// since the one before (or the start).
+struct TickTimer {
+    since: Instant,
+}
+
+impl TickTimer {
+    /// A timer whose first charge counts from now.
+    fn start() -> Self {
+        Self {
+            since: Instant::now(),
+        }
+    }
+
+    /// Adds the wall time since the last charge to `part_us`, µs.
+    fn charge(&mut self, part_us: &mut f64) {
+        let now = Instant::now();
+        *part_us += (now - self.since).as_secs_f64() * 1e6;
+        self.since = now;
+    }
+}
 
 /// Loads the terrain and obstacles of the mission.
 fn geometry(mission: &Mission) -> Result<Geometry, WorldError> {
@@ -288,20 +363,57 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     } else {
         None
     };
-    let scoring = match Coverage::new(mission) {
-        Some(coverage) => Some((
-            coverage,
-            InboxReader::open(&node, &ns).map_err(WorldError::Observer)?,
-        )),
-        None => None,
-    };
+    let scoring = open_scoring(mission, &node, &ns)?;
+    let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
+    world.refresh_bodies();
+    world.spawn(radio_link)?;
+    let outcome = world.fly(started);
+    // Whatever happened, every process goes and what they left is cleaned.
+    world.supervisor.stop_all(EXIT_GRACE);
+    ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
+    let flight = outcome?;
+    let results = world.report(flight);
+    drop(world);
+    drop(node);
+    if let Some(dir) = &opts.out_dir {
+        crate::results::write_all(
+            dir,
+            mission,
+            &results.summary,
+            &results.records,
+            &results.timing,
+        )?;
+    }
+    Ok(RunReport {
+        summary: results.summary,
+        timing: results.timing,
+    })
+}
 
+/// Coverage scoring, for a mission with areas and a base station: the world reads the base
+/// station's inbox.
+fn open_scoring(
+    mission: &Mission,
+    node: &iceoryx2::node::Node<iceoryx2::service::ipc::Service>,
+    ns: &RunNamespace,
+) -> Result<Option<Scoring>, WorldError> {
+    let Some(coverage) = Coverage::new(mission) else {
+        return Ok(None);
+    };
+    Ok(Some(Scoring {
+        coverage,
+        base_inbox: InboxReader::open(node, ns).map_err(WorldError::Observer)?,
+    }))
+}
+
+/// The physics of the mission, with every UAV at its start.
+fn new_physics(mission: &Mission, geometry: &Geometry) -> Physics {
     let mut physics = Physics::new(
         PhysicsParams {
             gravity_m_s2: mission.gravity_m_s2,
             ..Default::default()
         },
-        &geometry,
+        geometry,
     );
     for agent in &mission.agents {
         physics.add_uav(
@@ -310,21 +422,17 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
             yaw_from_heading_deg(agent.initial_heading_deg),
         );
     }
-    // Random faults: three draws per UAV, in slot order, whatever the rates, so that one
-    // agent's rates never shift another's draws.
-    let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
-    let mut slots: Vec<Slot> = Vec::with_capacity(sizes.agents);
+    physics
+}
+
+/// A slot for every UAV, in mission order, then one for the base station. Random faults:
+/// three draws per UAV, in slot order, whatever the rates, so that one agent's rates never
+/// shift another's draws.
+fn new_slots(mission: &Mission, rng: &mut Rng) -> Vec<Slot> {
+    let mut slots = Vec::with_capacity(mission.agents.len() + 1);
     for agent in &mission.agents {
-        let mut random_at_s = [f64::INFINITY; 3];
-        for (k, kind) in protocol::mission::FaultKind::ALL.iter().enumerate() {
-            let u = rng.uniform();
-            let per_s = agent.fault_rates.of(*kind) / 3600.0;
-            if per_s > 0.0 {
-                random_at_s[k] = -(1.0 - u).ln() / per_s;
-            }
-        }
         slots.push(Slot {
-            random_at_s,
+            random_at_s: random_fault_times_s(agent, rng),
             scheduled: agent.scheduled_faults.clone(),
             ..Slot::new(agent.id, AgentRole::Uav)
         });
@@ -332,52 +440,21 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     if let Some(base) = &mission.base_station {
         slots.push(Slot::new(base.id, AgentRole::BaseStation));
     }
-    let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
-    let mut world = World {
-        mission,
-        opts,
-        config,
-        link,
-        radio: None,
-        control: Some(control),
-        clock: Clock {
-            paused: !mission.auto_start,
-            step_budget: None,
-            pace: opts.pace,
-            anchor: None,
-        },
-        physics,
-        supervisor: Supervisor::new(),
-        rng,
-        slots,
-        uav_count,
-        bodies: vec![BodyState::default(); uav_count],
-        inbox: Vec::with_capacity(sizes.agents * 2),
-        inbox_bytes: Vec::new(),
-        recorder: Recorder::new(uav_count, interval_ticks),
-        last_recorded: None,
-        observed: None,
-        cost: TickCost::default(),
-        scoring,
-        closest: None,
-        flying: Vec::with_capacity(uav_count),
-    };
-    world.refresh_bodies();
-    world.spawn(radio_link)?;
-    let outcome = world.fly(started);
-    // Whatever happened, every process goes and what they left is cleaned.
-    world.supervisor.stop_all(EXIT_GRACE);
-    ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
-    let flight = outcome?;
-    let report = world.report(flight);
-    drop(world);
-    drop(node);
-    if let Some(dir) = &opts.out_dir {
-        let (summary, timing, records) = &report;
-        crate::results::write_all(dir, mission, summary, records, timing)?;
+    slots
+}
+
+/// The flight time at which each random fault kind strikes `agent` (infinite for a zero
+/// rate), s: one draw per kind, always.
+fn random_fault_times_s(agent: &AgentSpec, rng: &mut Rng) -> [f64; 3] {
+    let mut random_at_s = [f64::INFINITY; 3];
+    for (k, kind) in FaultKind::ALL.iter().enumerate() {
+        let u = rng.uniform();
+        let per_s = agent.fault_rates.of(*kind) / 3600.0;
+        if per_s > 0.0 {
+            random_at_s[k] = -(1.0 - u).ln() / per_s;
+        }
     }
-    let (summary, timing, _) = report;
-    Ok(RunReport { summary, timing })
+    random_at_s
 }
 
 fn report_stale(stale: &CleanupReport) {
@@ -414,13 +491,62 @@ impl Slot {
     }
 }
 
+impl<'a> World<'a> {
+    /// The world of `mission` before any process starts: every UAV at its start in physics,
+    /// the random fault times drawn, nothing recorded yet.
+    fn new(
+        mission: &'a Mission,
+        opts: &'a WorldOptions,
+        config: iceoryx2::config::Config,
+        link: WorldLink,
+        control: ControlServer,
+        scoring: Option<Scoring>,
+        geometry: &Geometry,
+    ) -> Self {
+        let uav_count = mission.agents.len();
+        let physics = new_physics(mission, geometry);
+        let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
+        let slots = new_slots(mission, &mut rng);
+        let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
+        Self {
+            mission,
+            opts,
+            config,
+            link,
+            radio: None,
+            control: Some(control),
+            clock: Clock {
+                paused: !mission.auto_start,
+                step_budget: None,
+                pace: opts.pace,
+                anchor: None,
+            },
+            physics,
+            supervisor: Supervisor::new(),
+            rng,
+            inbox: Vec::with_capacity(slots.len() * 2),
+            slots,
+            uav_count,
+            bodies: vec![BodyState::default(); uav_count],
+            inbox_bytes: Vec::new(),
+            recorder: Recorder::new(uav_count, interval_ticks),
+            last_recorded: None,
+            observed: None,
+            cost: TickCost::default(),
+            scoring,
+            closest: None,
+            flying: Vec::with_capacity(uav_count),
+        }
+    }
+}
+
 impl World<'_> {
     /// Starts every agent, then the radio (when the mission has one). Agents get the indices
     /// 0..N of the supervisor in mission order, the base station N, the radio last.
     fn spawn(&mut self, radio_link: Option<WorldRadioLink>) -> Result<(), WorldError> {
         let mission = self.mission;
         let base_station_id = mission.base_station.as_ref().map(|b| b.id);
-        let mut entries: Vec<(AgentRole, protocol::mission::AgentSpec)> = mission
+        let mut entries: Vec<(AgentRole, AgentSpec)> = mission
             .agents
             .iter()
             .map(|a| (AgentRole::Uav, a.clone()))
@@ -481,7 +607,7 @@ impl World<'_> {
                 batch_count: 0,
                 routing_for: None,
                 next_due_tick: u64::MAX,
-                steps: (0, 0),
+                wakes: RadioWakes::default(),
                 counters: vec![RadioCounters::default(); self.slots.len()],
                 traffic: TrafficRecorder::default(),
             });
@@ -489,121 +615,132 @@ impl World<'_> {
         Ok(())
     }
 
-    /// Startup, then the tick loop.
+    /// Start-up, then the ticks until the end of the mission (or until the run stops), then
+    /// the last state.
     fn fly(&mut self, started: Instant) -> Result<Flight, WorldError> {
         let total_ticks = ticks_in(self.mission.duration_s);
         let mut progress = Progress::new(self.opts.progress, total_ticks);
-        let mut failure = None;
-        let mut interrupted = false;
-        self.wait_until_ready()?
-            .stops(&mut interrupted, &mut failure);
-        if self.clock.paused && !interrupted && failure.is_none() {
+        let ready = self.wait_until_ready()?;
+        if ready == Next::GoOn {
+            self.announce_paused_start();
+        }
+        let loop_started = Instant::now();
+        let mut tick = 0u64;
+        let stop = match ready {
+            Next::Stop(why) => Some(why),
+            Next::GoOn => loop {
+                if let Next::Stop(why) = self.between_ticks(tick, total_ticks)? {
+                    break Some(why);
+                }
+                if tick >= total_ticks {
+                    break None;
+                }
+                if let Next::Stop(why) = self.fly_tick(tick, total_ticks)? {
+                    break Some(why);
+                }
+                tick += 1;
+                self.after_tick(tick);
+                progress.update(tick, self.alive_uavs(), self.uav_count);
+                if let Next::Stop(why) = self.keep_pace(tick)? {
+                    break Some(why);
+                }
+            },
+        };
+        let phase = match stop {
+            None => RunPhase::Finished,
+            Some(_) => RunPhase::Aborted,
+        };
+        self.publish_last_state(tick, phase)?;
+        progress.finish();
+        let (end, failure) = match stop {
+            None => (RunEnd::Completed, None),
+            Some(StopReason::Interrupted) => (RunEnd::Interrupted, None),
+            Some(StopReason::Failed(why)) => {
+                eprintln!("uavsim: error: {why}; the run stops at tick {tick}");
+                (RunEnd::Failed, Some(why))
+            }
+        };
+        Ok(Flight {
+            end,
+            failure,
+            ticks: tick,
+            startup_s: (loop_started - started).as_secs_f64(),
+            wall_s: loop_started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Says, for a run that starts paused, how to start it.
+    fn announce_paused_start(&self) {
+        if self.clock.paused {
             eprintln!(
                 "uavsim: run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
                 self.opts.run_name, self.opts.run_name
             );
         }
-        let loop_started = Instant::now();
-        let startup_s = (loop_started - started).as_secs_f64();
-        let mut tick = 0u64;
-        let mut paused_at: Option<u64> = None;
-        let end = loop {
-            let stopping = interrupted || failure.is_some();
-            if !stopping {
-                self.serve_control(tick)?;
-                if self.clock.paused && tick < total_ticks {
-                    // Resumed, stepped or stopped: the loop looks again either way.
-                    self.pause(tick, &mut paused_at)?
-                        .stops(&mut interrupted, &mut failure);
-                    continue;
-                }
-                paused_at = None;
-                self.inject_faults(tick);
+    }
+
+    /// Between ticks, before `tick` is published: answers the control channel, holds while
+    /// paused (never at the end: the last state is always published), then injects the
+    /// faults due.
+    fn between_ticks(&mut self, tick: u64, total_ticks: u64) -> Result<Next, WorldError> {
+        let mut paused_state_published = false;
+        loop {
+            self.serve_control(tick)?;
+            if !self.clock.paused || tick >= total_ticks {
+                break;
             }
-            self.refresh_bodies();
-            let stopping = interrupted || failure.is_some();
-            let phase = if stopping {
-                RunPhase::Aborted
-            } else if tick >= total_ticks {
-                RunPhase::Finished
-            } else {
-                RunPhase::Running
-            };
-            if phase != RunPhase::Running {
-                // Before the children learn that the run is over and go.
-                self.supervisor.sample_peak_rss();
+            // Resumed, stepped or stopped: it looks again either way.
+            if let Next::Stop(why) = self.pause(tick, &mut paused_state_published)? {
+                return Ok(Next::Stop(why));
             }
-            let t_publish = Instant::now();
-            self.publish(tick, phase)?;
-            let t_radio = Instant::now();
-            self.cost.state_us += (t_radio - t_publish).as_secs_f64() * 1e6;
-            if phase != RunPhase::Running {
-                self.observe(tick);
-                self.record(tick);
-                if let Some(radio) = self.radio.as_mut() {
-                    radio.traffic.row_once(tick, &radio.counters);
-                }
-                // Agents and radio learn that the run is over.
-                self.link.wake_agents()?;
-                if let Some(radio) = &self.radio {
-                    radio.link.wake_radio()?;
-                }
-                break match (phase, &failure) {
-                    (RunPhase::Finished, _) => RunEnd::Completed,
-                    (_, Some(_)) => RunEnd::Failed,
-                    _ => RunEnd::Interrupted,
-                };
-            }
-            // What the world keeps of state(n) it works out while it would wait: for the radio
-            // when the radio is still filling the inboxes of n, else for the agents.
-            if self
-                .radio
-                .as_ref()
-                .is_some_and(|r| r.routing_for == Some(tick))
-            {
-                self.take_in(tick);
-            }
-            let radio = self.radio_step(tick)?;
-            if radio.stops(&mut interrupted, &mut failure) {
-                continue;
-            }
-            let t_barrier = Instant::now();
-            self.cost.radio_us += (t_barrier - t_radio).as_secs_f64() * 1e6;
-            self.link.wake_agents()?;
-            self.take_in(tick);
-            self.score_base_inbox(tick)?;
-            let barrier = self.barrier(tick)?;
-            self.cost.barrier_us += t_barrier.elapsed().as_secs_f64() * 1e6;
-            if barrier.stops(&mut interrupted, &mut failure) {
-                continue;
-            }
-            let t_route = Instant::now();
-            self.hand_to_radio(tick, total_ticks)?;
-            let t_physics = Instant::now();
-            self.cost.radio_us += (t_physics - t_route).as_secs_f64() * 1e6;
-            if !self.opts.bare {
-                self.physics.step();
-                self.judge_contacts(tick + 1);
-            }
-            self.cost.physics_us += t_physics.elapsed().as_secs_f64() * 1e6;
-            tick += 1;
-            self.after_tick(tick);
-            progress.update(tick, self.alive_uavs(), self.uav_count);
-            if let Step::Failed(why) = self.keep_pace(tick)? {
-                failure = Some(why);
-            }
-        };
-        progress.finish();
-        if let Some(why) = &failure {
-            eprintln!("uavsim: error: {why}; the run stops at tick {tick}");
         }
-        Ok((
-            end,
-            failure,
-            tick,
-            startup_s,
-            loop_started.elapsed().as_secs_f64(),
-        ))
+        self.inject_faults(tick);
+        Ok(Next::GoOn)
+    }
+
+    /// Tick `tick` to `tick + 1`, steps 1 to 4 of the protocol, each charged to its part of
+    /// the tick's cost. A radio wait that stops the run is charged to nothing, a barrier that
+    /// does to the barrier (as `timing.json` always counted them).
+    fn fly_tick(&mut self, tick: u64, total_ticks: u64) -> Result<Next, WorldError> {
+        self.refresh_bodies();
+        let mut timer = TickTimer::start();
+        self.publish(tick, RunPhase::Running)?;
+        timer.charge(&mut self.cost.state_us);
+        if let Next::Stop(why) = self.wait_for_inboxes(tick)? {
+            return Ok(Next::Stop(why));
+        }
+        timer.charge(&mut self.cost.radio_us);
+        let commands = self.collect_commands(tick)?;
+        timer.charge(&mut self.cost.barrier_us);
+        if let Next::Stop(why) = commands {
+            return Ok(Next::Stop(why));
+        }
+        self.hand_to_radio(tick, total_ticks)?;
+        timer.charge(&mut self.cost.radio_us);
+        self.step_physics(tick);
+        timer.charge(&mut self.cost.physics_us);
+        Ok(Next::GoOn)
+    }
+
+    /// The last state, finished or aborted: published after a last look at the children's
+    /// memory, taken in and recorded, then announced to agents and radio, which exit.
+    fn publish_last_state(&mut self, tick: u64, phase: RunPhase) -> Result<(), WorldError> {
+        self.refresh_bodies();
+        // Before the children learn that the run is over and go.
+        self.supervisor.sample_peak_rss();
+        let mut timer = TickTimer::start();
+        self.publish(tick, phase)?;
+        timer.charge(&mut self.cost.state_us);
+        self.observe(tick);
+        self.record(tick);
+        if let Some(radio) = self.radio.as_mut() {
+            radio.traffic.row_once(tick, &radio.counters);
+        }
+        self.link.wake_agents()?;
+        if let Some(radio) = &self.radio {
+            radio.link.wake_radio()?;
+        }
+        Ok(())
     }
 
     fn alive_uavs(&self) -> usize {
@@ -649,11 +786,11 @@ impl World<'_> {
             let s = &mut self.slots[slot];
             // A client that stopped sending (closed, killed) hands the UAV back.
             if s.manual
-                .is_some_and(|(_, _, at)| now - at > control::MANUAL_HOLD)
+                .is_some_and(|m| now - m.received_at > control::MANUAL_HOLD)
             {
                 s.manual = None;
             }
-            let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |(m, a, _)| (m as u8, a));
+            let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |m| (m.mode as u8, m.axes));
             body.manual_mode = mode;
             body.manual_axes = axes;
             let status = s.status;
@@ -671,7 +808,8 @@ impl World<'_> {
 
     /// What the world keeps of `state(tick)`, once, in the order it always had: the state,
     /// then the sample; the pictures received at `tick` come after
-    /// ([`World::score_base_inbox`]).
+    /// ([`World::score_base_inbox`]). It is called from both waits that may come first, the
+    /// radio's and the agents', and does its work in the first.
     fn take_in(&mut self, tick: u64) {
         self.observe(tick);
         if self.recorder.due(tick) {
@@ -687,8 +825,8 @@ impl World<'_> {
         }
         self.observed = Some(tick);
         self.note_closest_approach(tick);
-        if let Some((coverage, _)) = &mut self.scoring {
-            coverage.observe_state(tick, &self.bodies);
+        if let Some(scoring) = &mut self.scoring {
+            scoring.coverage.observe_state(tick, &self.bodies);
         }
     }
 
@@ -707,19 +845,26 @@ impl World<'_> {
                 })
                 .map(|(_, b)| (glam::DVec3::from_array(b.position_m), b.agent_id)),
         );
-        let mut best = self.closest.map_or(f64::INFINITY, |(d, _, _)| d * d);
+        let mut best = self
+            .closest
+            .map_or(f64::INFINITY, |c| c.distance_m * c.distance_m);
         for (i, (a, id_a)) in flying.iter().enumerate() {
             for (b, id_b) in &flying[i + 1..] {
                 let d2 = a.distance_squared(*b);
                 if d2 < best {
                     best = d2;
-                    self.closest = Some((d2.sqrt(), tick, [*id_a, *id_b]));
+                    self.closest = Some(Closest {
+                        distance_m: d2.sqrt(),
+                        tick,
+                        agents: [*id_a, *id_b],
+                    });
                 }
             }
         }
         self.flying = flying;
     }
 
+    /// Records the rows of `tick` once: every live UAV, then the coverage sample.
     fn record(&mut self, tick: u64) {
         if self.last_recorded == Some(tick) {
             return;
@@ -734,20 +879,24 @@ impl World<'_> {
                 self.recorder.row(tick, slot, s.id, s.status, &state);
             }
         }
-        if let Some((coverage, _)) = &mut self.scoring {
-            coverage.sample(tick);
+        if let Some(scoring) = &mut self.scoring {
+            scoring.coverage.sample(tick);
         }
     }
 
     /// Scores the pictures the base station received at `tick`.
     fn score_base_inbox(&mut self, tick: u64) -> Result<(), WorldError> {
-        let Some((coverage, observer)) = &mut self.scoring else {
+        let Some(Scoring {
+            coverage,
+            base_inbox,
+        }) = &mut self.scoring
+        else {
             return Ok(());
         };
         let base_slot = coverage.base_slot();
         // A malformed inbox is the radio's fault and is counted by the base station itself;
         // the world scores the frames it could read.
-        let _ = observer.take(tick, base_slot, coverage.frames_buffer())?;
+        let _ = base_inbox.take(tick, base_slot, coverage.frames_buffer())?;
         // The radio filled this inbox a tick ago: a base station that died since never
         // read it.
         if self.slots.get(base_slot as usize).map(|s| s.status) != Some(AgentStatus::Alive) {
@@ -759,56 +908,25 @@ impl World<'_> {
 
     /// Waits for the radio and every agent to connect; agents that die or time out are
     /// marked, a radio that does neither fails the run.
-    fn wait_until_ready(&mut self) -> Result<Step, WorldError> {
+    fn wait_until_ready(&mut self) -> Result<Next, WorldError> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.mission.startup_timeout_s);
         let mut ready = vec![false; self.slots.len()];
         let mut radio_ready = self.radio.is_none();
         loop {
-            self.inbox.clear();
-            let inbox = &mut self.inbox;
-            self.link.drain(|c, _| inbox.push((*c, 0..0)))?;
-            for (c, _) in &self.inbox {
-                if c.kind == CommandKind::Ready as u32
-                    && let Some(r) = ready.get_mut(c.slot as usize)
-                {
-                    *r = true;
-                }
-            }
-            if let Some(radio) = &self.radio
-                && let Some(stats) = radio.link.latest_stats()?
-            {
-                radio_ready |= stats.user_header().tick == RADIO_READY_TICK;
-            }
+            self.note_ready_agents(&mut ready)?;
+            radio_ready |= self.radio_connected()?;
             let waiting: Vec<usize> = (0..self.slots.len())
                 .filter(|&s| self.slots[s].status == AgentStatus::Alive && !ready[s])
                 .collect();
             if waiting.is_empty() && radio_ready {
-                return Ok(Step::Complete);
+                return Ok(Next::GoOn);
             }
             if signals::termination_signal().is_some() {
-                return Ok(Step::Interrupted);
+                return Ok(Next::Stop(StopReason::Interrupted));
             }
             let now = Instant::now();
             if now >= deadline {
-                let timeout = self.mission.startup_timeout_s;
-                if !radio_ready {
-                    return Ok(Step::Failed(format!(
-                        "the radio did not connect within the start-up timeout of {timeout} s"
-                    )));
-                }
-                let cause = format!("did not connect within the start-up timeout of {timeout} s");
-                for slot in waiting {
-                    self.supervisor.kill(slot);
-                    self.mark_dead(
-                        slot,
-                        AgentStatus::Hung,
-                        DeathCause::Hung,
-                        cause.clone(),
-                        0,
-                        None,
-                    );
-                }
-                return Ok(Step::Complete);
+                return Ok(self.startup_timed_out(&waiting, radio_ready));
             }
             let slice = REAP_SLICE.min(deadline - now);
             let woken = match &self.radio {
@@ -816,17 +934,256 @@ impl World<'_> {
                 _ => self.link.wait(slice)?,
             };
             if !woken && let Some(why) = self.reap(0, "during start-up: ") {
-                return Ok(Step::Failed(why));
+                return Ok(Next::Stop(StopReason::Failed(why)));
             }
         }
     }
 
-    /// Once every agent answered `tick`: hands `state(tick)` to the radio, which routes the
-    /// frames sent at `tick` with it and fills the inboxes of `tick + 1` while physics steps.
-    /// With nothing sent and nothing due at `tick + 1` the radio would only repeat its
-    /// counters, so it is left asleep: the result is the same, and a mission that does not use
-    /// the radio does not pay for it. Nobody reads the inboxes of the last tick (the run ends
-    /// there), so they are never filled.
+    /// Marks in `ready`, by slot, the agents whose `ready` command has come.
+    fn note_ready_agents(&mut self, ready: &mut [bool]) -> Result<(), WorldError> {
+        self.inbox.clear();
+        let inbox = &mut self.inbox;
+        self.link.drain(|c, _| {
+            inbox.push(ReceivedCommand {
+                command: *c,
+                frames: 0..0,
+            })
+        })?;
+        for c in self.inbox.iter().map(|r| &r.command) {
+            if c.kind == CommandKind::Ready as u32
+                && let Some(r) = ready.get_mut(c.slot as usize)
+            {
+                *r = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// True when the radio's stats say it is connected.
+    fn radio_connected(&self) -> Result<bool, WorldError> {
+        let Some(radio) = &self.radio else {
+            return Ok(false);
+        };
+        Ok(radio
+            .link
+            .latest_stats()?
+            .is_some_and(|stats| stats.user_header().tick == RADIO_READY_TICK))
+    }
+
+    /// The start-up timeout expired: without the radio the run fails; agents still
+    /// `waiting` (by slot) are killed and marked hung, and the run goes on without them.
+    fn startup_timed_out(&mut self, waiting: &[usize], radio_ready: bool) -> Next {
+        let timeout = self.mission.startup_timeout_s;
+        if !radio_ready {
+            return Next::Stop(StopReason::Failed(format!(
+                "the radio did not connect within the start-up timeout of {timeout} s"
+            )));
+        }
+        let cause = format!("did not connect within the start-up timeout of {timeout} s");
+        for &slot in waiting {
+            self.supervisor.kill(slot);
+            self.mark_dead(
+                slot,
+                AgentStatus::Hung,
+                DeathCause::Hung,
+                cause.clone(),
+                0,
+                None,
+            );
+        }
+        Next::GoOn
+    }
+
+    /// Step 2: waits until the radio has filled the inboxes of `tick`, when it was handed
+    /// the state of the tick before (see [`World::hand_to_radio`]); meanwhile takes in
+    /// `state(tick)`.
+    fn wait_for_inboxes(&mut self, tick: u64) -> Result<Next, WorldError> {
+        let Some(radio) = &mut self.radio else {
+            return Ok(Next::GoOn);
+        };
+        if radio.routing_for != Some(tick) {
+            radio.wakes.ticks_asleep += 1;
+            if self.recorder.due(tick) {
+                radio.traffic.row_once(tick, &radio.counters);
+            }
+            return Ok(Next::GoOn);
+        }
+        radio.wakes.ticks_woken += 1;
+        // Worked out while the radio still fills the inboxes, not while the agents think.
+        self.take_in(tick);
+        self.wait_for_radio(tick)
+    }
+
+    /// Waits until the radio says it filled the inboxes of `tick`, or the watchdog; a radio
+    /// that exits or misses the watchdog (then it is killed) stops the run.
+    fn wait_for_radio(&mut self, tick: u64) -> Result<Next, WorldError> {
+        let watchdog = self.mission.watchdog_s;
+        let deadline = Instant::now() + Duration::from_secs_f64(watchdog);
+        loop {
+            if self.radio_answered(tick)? {
+                return Ok(Next::GoOn);
+            }
+            if signals::termination_signal().is_some() {
+                return Ok(Next::Stop(StopReason::Interrupted));
+            }
+            // Borrowed anew each round: `reap` below needs the whole world.
+            let Some(radio) = self.radio.as_mut() else {
+                return Ok(Next::GoOn);
+            };
+            let now = Instant::now();
+            if now >= deadline {
+                let proc = radio.proc;
+                self.supervisor.kill(proc);
+                return Ok(Next::Stop(StopReason::Failed(format!(
+                    "the radio did not answer tick {tick} within the watchdog of {watchdog} s; killed"
+                ))));
+            }
+            if !radio.link.wait(REAP_SLICE.min(deadline - now))?
+                && let Some(why) = self.reap(tick, "")
+            {
+                return Ok(Next::Stop(StopReason::Failed(why)));
+            }
+        }
+    }
+
+    /// True when the radio's latest stats are those of `tick`; then keeps its counters and
+    /// next due tick, and the traffic row when one is due. Without a radio, true.
+    fn radio_answered(&mut self, tick: u64) -> Result<bool, WorldError> {
+        let Some(radio) = self.radio.as_mut() else {
+            return Ok(true);
+        };
+        let Some(stats) = radio.link.latest_stats()? else {
+            return Ok(false);
+        };
+        let header = *stats.user_header();
+        if header.tick != tick {
+            return Ok(false);
+        }
+        radio.next_due_tick = header.next_due_tick;
+        radio.counters.clear();
+        radio.counters.extend_from_slice(stats.payload());
+        drop(stats);
+        if self.recorder.due(tick) {
+            radio.traffic.row_once(tick, &radio.counters);
+        }
+        Ok(true)
+    }
+
+    /// Step 3: wakes the agents and collects their commands for `tick`; meanwhile takes in
+    /// `state(tick)` (unless the radio's wait did) and scores what the base station received.
+    fn collect_commands(&mut self, tick: u64) -> Result<Next, WorldError> {
+        self.link.wake_agents()?;
+        self.take_in(tick);
+        self.score_base_inbox(tick)?;
+        self.barrier(tick)
+    }
+
+    /// Waits until every live agent's command for `tick` has come; those that miss the
+    /// watchdog are killed and marked hung, those that exit crashed. A radio that exits
+    /// stops the run.
+    fn barrier(&mut self, tick: u64) -> Result<Next, WorldError> {
+        for s in &mut self.slots {
+            s.answered = s.status != AgentStatus::Alive;
+        }
+        let watchdog = Duration::from_secs_f64(self.mission.watchdog_s);
+        let deadline = Instant::now() + watchdog;
+        loop {
+            self.drain_commands()?;
+            self.take_commands(tick);
+            if self.slots.iter().all(|s| s.answered) {
+                return Ok(Next::GoOn);
+            }
+            if signals::termination_signal().is_some() {
+                return Ok(Next::Stop(StopReason::Interrupted));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                self.kill_unanswered(tick);
+                return Ok(Next::GoOn);
+            }
+            if !self.link.wait(REAP_SLICE.min(deadline - now))?
+                && let Some(why) = self.reap(tick, "")
+            {
+                return Ok(Next::Stop(StopReason::Failed(why)));
+            }
+        }
+    }
+
+    /// Receives every command waiting, with the frames each carries.
+    fn drain_commands(&mut self) -> Result<(), WorldError> {
+        self.inbox.clear();
+        self.inbox_bytes.clear();
+        let (inbox, bytes) = (&mut self.inbox, &mut self.inbox_bytes);
+        self.link.drain(|c, frames| {
+            let at = bytes.len();
+            bytes.extend_from_slice(frames);
+            inbox.push(ReceivedCommand {
+                command: *c,
+                frames: at..bytes.len(),
+            });
+        })?;
+        Ok(())
+    }
+
+    /// Takes the first command of `tick` of each agent from the drained ones: its uplink
+    /// goes into the radio's batch, a UAV's motors to physics.
+    fn take_commands(&mut self, tick: u64) {
+        for ReceivedCommand { command: c, frames } in &self.inbox {
+            let slot = c.slot as usize;
+            let Some(s) = self.slots.get_mut(slot) else {
+                continue;
+            };
+            if c.tick != tick || s.answered {
+                continue;
+            }
+            if let Some(uplink) = c.uplink_header()
+                && let Some(radio) = self.radio.as_mut()
+            {
+                radio.add_uplink(&uplink, &self.inbox_bytes[frames.clone()]);
+            }
+            match (s.role, c.kind) {
+                (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
+                    s.answered = true;
+                    s.last_command = Some(LastCommand {
+                        mode: c.mode,
+                        setpoint: c.setpoint,
+                    });
+                    self.physics.set_command(slot, c.motors);
+                }
+                (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => s.answered = true,
+                _ => {}
+            }
+        }
+    }
+
+    /// The watchdog expired at `tick`: every agent that did not answer is killed and marked
+    /// hung.
+    fn kill_unanswered(&mut self, tick: u64) {
+        let cause = format!(
+            "no answer to tick {tick} within the watchdog of {} s; killed",
+            self.mission.watchdog_s
+        );
+        for slot in 0..self.slots.len() {
+            if !self.slots[slot].answered {
+                self.supervisor.kill(slot);
+                self.mark_dead(
+                    slot,
+                    AgentStatus::Hung,
+                    DeathCause::Hung,
+                    cause.clone(),
+                    tick,
+                    None,
+                );
+            }
+        }
+    }
+
+    /// Step 4, once every agent answered `tick`: hands `state(tick)` to the radio, which
+    /// routes the frames sent at `tick` with it and fills the inboxes of `tick + 1` while
+    /// physics steps. With nothing sent and nothing due at `tick + 1` the radio would only
+    /// repeat its counters, so it is left asleep: the result is the same, and a mission that
+    /// does not use the radio does not pay for it. Nobody reads the inboxes of the last tick
+    /// (the run ends there), so they are never filled.
     fn hand_to_radio(&mut self, tick: u64, total_ticks: u64) -> Result<(), WorldError> {
         let base_station = self.base_station_status();
         let Some(radio) = &mut self.radio else {
@@ -854,134 +1211,12 @@ impl World<'_> {
         Ok(())
     }
 
-    /// Step 2: waits until the radio has filled the inboxes of `tick`, when it was handed
-    /// the state of the tick before (see [`World::hand_to_radio`]).
-    fn radio_step(&mut self, tick: u64) -> Result<Step, WorldError> {
-        let Some(radio) = &mut self.radio else {
-            return Ok(Step::Complete);
-        };
-        if radio.routing_for != Some(tick) {
-            radio.steps.1 += 1;
-            if self.recorder.due(tick) {
-                radio.traffic.row_once(tick, &radio.counters);
-            }
-            return Ok(Step::Complete);
-        }
-        radio.steps.0 += 1;
-        let watchdog = self.mission.watchdog_s;
-        let deadline = Instant::now() + Duration::from_secs_f64(watchdog);
-        loop {
-            // Borrowed anew each round: `reap` below needs the whole world.
-            let Some(radio) = self.radio.as_mut() else {
-                return Ok(Step::Complete);
-            };
-            if let Some(stats) = radio.link.latest_stats()? {
-                let header = *stats.user_header();
-                if header.tick == tick {
-                    radio.next_due_tick = header.next_due_tick;
-                    radio.counters.clear();
-                    radio.counters.extend_from_slice(stats.payload());
-                    drop(stats);
-                    if self.recorder.due(tick) {
-                        radio.traffic.row_once(tick, &radio.counters);
-                    }
-                    return Ok(Step::Complete);
-                }
-            }
-            if signals::termination_signal().is_some() {
-                return Ok(Step::Interrupted);
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                let proc = radio.proc;
-                self.supervisor.kill(proc);
-                return Ok(Step::Failed(format!(
-                    "the radio did not answer tick {tick} within the watchdog of {watchdog} s; killed"
-                )));
-            }
-            if !radio.link.wait(REAP_SLICE.min(deadline - now))?
-                && let Some(why) = self.reap(tick, "")
-            {
-                return Ok(Step::Failed(why));
-            }
-        }
-    }
-
-    /// Step 3: collects the command of every live agent for `tick`.
-    fn barrier(&mut self, tick: u64) -> Result<Step, WorldError> {
-        for s in &mut self.slots {
-            s.answered = s.status != AgentStatus::Alive;
-        }
-        let watchdog = Duration::from_secs_f64(self.mission.watchdog_s);
-        let deadline = Instant::now() + watchdog;
-        loop {
-            self.inbox.clear();
-            self.inbox_bytes.clear();
-            let (inbox, bytes) = (&mut self.inbox, &mut self.inbox_bytes);
-            self.link.drain(|c, frames| {
-                let at = bytes.len();
-                bytes.extend_from_slice(frames);
-                inbox.push((*c, at..bytes.len()));
-            })?;
-            for (c, frames) in &self.inbox {
-                let slot = c.slot as usize;
-                let Some(s) = self.slots.get_mut(slot) else {
-                    continue;
-                };
-                if c.tick != tick || s.answered {
-                    continue;
-                }
-                if let Some(uplink) = c.uplink_header()
-                    && let Some(radio) = self.radio.as_mut()
-                {
-                    radio.uplink_pending = true;
-                    put_uplink(&mut radio.batch, &uplink, &self.inbox_bytes[frames.clone()]);
-                    radio.batch_count += 1;
-                }
-                match (s.role, c.kind) {
-                    (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
-                        s.answered = true;
-                        s.last_command = Some((c.mode, c.setpoint));
-                        self.physics.set_command(slot, c.motors);
-                    }
-                    (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => {
-                        s.answered = true
-                    }
-                    _ => {}
-                }
-            }
-            if self.slots.iter().all(|s| s.answered) {
-                return Ok(Step::Complete);
-            }
-            if signals::termination_signal().is_some() {
-                return Ok(Step::Interrupted);
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                let cause = format!(
-                    "no answer to tick {tick} within the watchdog of {} s; killed",
-                    self.mission.watchdog_s
-                );
-                for slot in 0..self.slots.len() {
-                    if !self.slots[slot].answered {
-                        self.supervisor.kill(slot);
-                        self.mark_dead(
-                            slot,
-                            AgentStatus::Hung,
-                            DeathCause::Hung,
-                            cause.clone(),
-                            tick,
-                            None,
-                        );
-                    }
-                }
-                return Ok(Step::Complete);
-            }
-            if !self.link.wait(REAP_SLICE.min(deadline - now))?
-                && let Some(why) = self.reap(tick, "")
-            {
-                return Ok(Step::Failed(why));
-            }
+    /// Step 4, the world's part: the motor commands applied, physics stepped by one tick and
+    /// the contacts of `tick + 1` judged (none of it in a bare run).
+    fn step_physics(&mut self, tick: u64) {
+        if !self.opts.bare {
+            self.physics.step();
+            self.judge_contacts(tick + 1);
         }
     }
 
@@ -1009,6 +1244,15 @@ impl World<'_> {
             );
         }
         failure
+    }
+}
+
+impl RadioProc {
+    /// Adds an agent's uplink of this tick to the batch for the radio.
+    fn add_uplink(&mut self, uplink: &UplinkHeader, frames: &[u8]) {
+        self.uplink_pending = true;
+        put_uplink(&mut self.batch, uplink, frames);
+        self.batch_count += 1;
     }
 }
 

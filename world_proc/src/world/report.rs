@@ -3,6 +3,7 @@
 use super::{Flight, World};
 use crate::results::{self, AgentRecord, ClosestApproach, Records, Summary, Timing};
 use protocol::mission::AgentRole;
+use protocol::radio::RadioCounters;
 use protocol::sim_time_s;
 use protocol::wire::AgentStatus;
 
@@ -17,77 +18,114 @@ fn peak_rss_bytes() -> u64 {
     }
 }
 
+/// What a finished run leaves: `summary.json`, `timing.json`, and the recorders of the
+/// other files.
+pub(super) struct RunResults {
+    pub(super) summary: Summary,
+    pub(super) timing: Timing,
+    pub(super) records: Records,
+}
+
 impl World<'_> {
     /// Builds the results of the run; the recorders are handed over for writing.
-    pub(super) fn report(&mut self, flight: Flight) -> (Summary, Timing, Records) {
-        let (end, failure, ticks, startup_s, wall_s) = flight;
-        let mission = self.mission;
-        let counters = self.radio.as_ref().map(|r| r.counters.clone());
-        let record = |slot: usize| {
-            let s = &self.slots[slot];
-            AgentRecord {
-                id: s.id,
-                status: s.status,
-                cause: s.death.as_ref().map(|d| d.cause),
-                cause_detail: s.death.as_ref().map(|d| d.detail.clone()),
-                collided_with: s.death.as_ref().and_then(|d| d.other),
-                death_tick: s.death.as_ref().map(|d| d.tick),
-                death_time_s: s.death.as_ref().map(|d| sim_time_s(d.tick)),
-                death_position_m: s
-                    .death
-                    .as_ref()
-                    .map(|d| results::rounded(glam::DVec3::from_array(d.position_m))),
-                faults: s.faults.clone(),
-                final_position_m: match s.role {
-                    AgentRole::Uav => {
-                        results::rounded(glam::DVec3::from_array(self.bodies[slot].position_m))
-                    }
-                    AgentRole::BaseStation => mission
-                        .base_station
-                        .as_ref()
-                        .map_or([0.0; 3], |b| b.position_m),
-                },
-                distance_flown_m: if s.role == AgentRole::Uav {
-                    self.recorder.distance_m(slot)
-                } else {
-                    0.0
-                },
-                energy_used_wh: match (s.role, mission.agents.get(slot)) {
-                    (AgentRole::Uav, Some(agent)) => results::micro(
-                        agent.airframe.battery_capacity_wh
-                            * (1.0 - f64::from(self.bodies[slot].battery_fraction)),
-                    ),
-                    _ => 0.0,
-                },
-                radio: counters.as_ref().and_then(|c| c.get(slot).copied()),
-            }
+    pub(super) fn report(&mut self, flight: Flight) -> RunResults {
+        let summary = self.summary(&flight);
+        let timing = self.timing(&flight);
+        let records = Records {
+            recorder: std::mem::replace(&mut self.recorder, results::Recorder::new(0, 1)),
+            traffic: self.radio.as_mut().map(|r| std::mem::take(&mut r.traffic)),
+            coverage: self.scoring.take().map(|s| s.coverage),
         };
-        let agents: Vec<AgentRecord> = (0..self.uav_count).map(record).collect();
-        let base_station = (self.uav_count < self.slots.len()).then(|| record(self.uav_count));
-        let summary = Summary {
+        RunResults {
+            summary,
+            timing,
+            records,
+        }
+    }
+
+    /// `summary.json`: how the run ended and what became of every agent.
+    fn summary(&self, flight: &Flight) -> Summary {
+        let mission = self.mission;
+        let counters = self.radio.as_ref().map(|r| r.counters.as_slice());
+        let agents: Vec<AgentRecord> = (0..self.uav_count)
+            .map(|slot| self.agent_record(slot, counters))
+            .collect();
+        let base_station = (self.uav_count < self.slots.len())
+            .then(|| self.agent_record(self.uav_count, counters));
+        Summary {
             mission: mission.source.clone(),
             mission_type: mission.mission_type.clone(),
             seed: mission.seed,
-            end,
-            ticks,
-            sim_time_s: sim_time_s(ticks),
-            failure,
+            end: flight.end,
+            ticks: flight.ticks,
+            sim_time_s: sim_time_s(flight.ticks),
+            failure: flight.failure.clone(),
             agents_alive: agents
                 .iter()
                 .filter(|a| a.status == AgentStatus::Alive)
                 .count(),
             agents,
             base_station,
-            radio_totals: counters.as_ref().map(|c| results::totals(c)),
-            closest_approach: self
-                .closest
-                .map(|(distance_m, tick, agents)| ClosestApproach {
-                    distance_m: results::micro(distance_m),
-                    time_s: sim_time_s(tick),
-                    agents,
-                }),
-            coverage: self.scoring.as_ref().map(|(c, _)| c.summary()),
-        };
+            radio_totals: counters.map(results::totals),
+            closest_approach: self.closest.map(|c| ClosestApproach {
+                distance_m: results::micro(c.distance_m),
+                time_s: sim_time_s(c.tick),
+                agents: c.agents,
+            }),
+            coverage: self.scoring.as_ref().map(|s| s.coverage.summary()),
+        }
+    }
+
+    /// The record of the agent in `slot`, with its radio counters when the run had a radio.
+    fn agent_record(&self, slot: usize, counters: Option<&[RadioCounters]>) -> AgentRecord {
+        let mission = self.mission;
+        let s = &self.slots[slot];
+        AgentRecord {
+            id: s.id,
+            status: s.status,
+            cause: s.death.as_ref().map(|d| d.cause),
+            cause_detail: s.death.as_ref().map(|d| d.detail.clone()),
+            collided_with: s.death.as_ref().and_then(|d| d.other),
+            death_tick: s.death.as_ref().map(|d| d.tick),
+            death_time_s: s.death.as_ref().map(|d| sim_time_s(d.tick)),
+            death_position_m: s
+                .death
+                .as_ref()
+                .map(|d| results::rounded(glam::DVec3::from_array(d.position_m))),
+            faults: s.faults.clone(),
+            final_position_m: match s.role {
+                AgentRole::Uav => {
+                    results::rounded(glam::DVec3::from_array(self.bodies[slot].position_m))
+                }
+                AgentRole::BaseStation => mission
+                    .base_station
+                    .as_ref()
+                    .map_or([0.0; 3], |b| b.position_m),
+            },
+            distance_flown_m: if s.role == AgentRole::Uav {
+                self.recorder.distance_m(slot)
+            } else {
+                0.0
+            },
+            energy_used_wh: match (s.role, mission.agents.get(slot)) {
+                (AgentRole::Uav, Some(agent)) => results::micro(
+                    agent.airframe.battery_capacity_wh
+                        * (1.0 - f64::from(self.bodies[slot].battery_fraction)),
+                ),
+                _ => 0.0,
+            },
+            radio: counters.and_then(|c| c.get(slot).copied()),
+        }
+    }
+
+    /// `timing.json`: wall times, the cost of a tick by part, peak memory, radio wakes.
+    fn timing(&self, flight: &Flight) -> Timing {
+        let Flight {
+            ticks,
+            startup_s,
+            wall_s,
+            ..
+        } = *flight;
         let agent_rss = (0..self.slots.len())
             .map(|s| self.supervisor.peak_rss_bytes(s))
             .max()
@@ -96,8 +134,8 @@ impl World<'_> {
             .radio
             .as_ref()
             .map_or(0, |r| self.supervisor.peak_rss_bytes(r.proc));
-        let radio_steps = self.radio.as_ref().map_or((0, 0), |r| r.steps);
-        let timing = Timing {
+        let wakes = self.radio.as_ref().map(|r| r.wakes).unwrap_or_default();
+        Timing {
             startup_s,
             wall_s,
             ticks,
@@ -115,14 +153,8 @@ impl World<'_> {
             world_peak_rss_bytes: peak_rss_bytes(),
             agent_peak_rss_bytes: agent_rss,
             radio_peak_rss_bytes: radio_rss,
-            radio_ticks_woken: radio_steps.0,
-            radio_ticks_asleep: radio_steps.1,
-        };
-        let records = Records {
-            recorder: std::mem::replace(&mut self.recorder, results::Recorder::new(0, 1)),
-            traffic: self.radio.as_mut().map(|r| std::mem::take(&mut r.traffic)),
-            coverage: self.scoring.take().map(|(c, _)| c),
-        };
-        (summary, timing, records)
+            radio_ticks_woken: wakes.ticks_woken,
+            radio_ticks_asleep: wakes.ticks_asleep,
+        }
     }
 }
