@@ -24,6 +24,38 @@ pub(crate) fn register_font() {
     });
 }
 
+/// Draws a picture of `size` pixels with `draw` and writes it to `path` as a PNG.
+///
+/// Plotters draws into memory here: its own file writer would bring in the whole `image`
+/// crate (a fifth of the headless build). The encoder's settings are those `image` used
+/// (fast compression, adaptive filtering from `Sub`), so the files keep their bytes.
+pub(crate) fn draw_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), String>
+where
+    F: FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+{
+    let mut rgb = vec![0_u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    write_rgb_png(path, size, &rgb).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+fn write_rgb_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> std::io::Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(file, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Sub);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(())
+}
+
 /// Draws the legend of `chart`'s labelled series at `position`, in the plots' one style.
 pub(crate) fn draw_legend<'a, DB, CT>(
     chart: &mut ChartContext<'a, DB, CT>,

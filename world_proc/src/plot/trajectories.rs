@@ -1,6 +1,6 @@
 //! `trajectories.png`: the run seen from above.
 
-use super::{area_corners, draw_legend, obstacle_outlines, register_font, short_name};
+use super::{area_corners, draw_legend, draw_png, obstacle_outlines, register_font, short_name};
 use crate::results::{DeathCause, Summary, cause_name};
 use core::ops::Range;
 use plotters::coord::types::RangedCoordf64;
@@ -39,18 +39,18 @@ pub fn trajectories(
     register_font();
     let obstacles = obstacle_outlines(mission);
     let frame = frame(mission, tracks, &obstacles);
-    let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| err(&x))?;
-    let mut chart = axes(&root, mission, summary, &frame)?;
-    draw_areas(&mut chart, mission)?;
-    draw_obstacles(&mut chart, &obstacles)?;
-    let legend = mission.agents.len() <= MAX_LEGEND_AGENTS;
-    draw_tracks(&mut chart, mission, summary, tracks, frame.span_m, legend)?;
-    if legend {
-        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 15)?;
-    }
-    root.present().map_err(|x| err(&x))?;
-    Ok(())
+    draw_png(path, (900, 900), |root| {
+        root.fill(&WHITE).map_err(|x| err(&x))?;
+        let mut chart = axes(&root, mission, summary, &frame)?;
+        draw_areas(&mut chart, mission)?;
+        draw_obstacles(&mut chart, &obstacles)?;
+        let legend = mission.agents.len() <= MAX_LEGEND_AGENTS;
+        draw_tracks(&mut chart, mission, summary, tracks, frame.span_m, legend)?;
+        if legend {
+            draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 15)?;
+        }
+        Ok(())
+    })
 }
 
 /// The square around every track, start, area corner and obstacle outline, equal scales on
