@@ -19,10 +19,8 @@ use protocol::lockstep::{AgentLink, StateSample};
 use protocol::mission::{AgentLaunch, AgentRole, AgentSpec};
 use protocol::radio_link::InboxReader;
 use protocol::rng::Rng;
-use protocol::services::RunNamespace;
 use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader, state_flags};
 use protocol::{TICK_S, ipc, signals};
-use std::io::Read;
 use std::process::ExitCode;
 
 /// How long one wait for a tick lasts before the loop checks for termination requests and
@@ -33,22 +31,11 @@ const WAIT_SLICE: Duration = Duration::from_millis(100);
 #[derive(Debug, thiserror::Error)]
 pub enum AgentError {
     /// Standard input did not hold a launch description (the world starts agents).
-    #[error(
-        "cannot read the launch description on standard input ({0}); agents are started by `uavsim run`"
-    )]
-    Launch(String),
-    /// Signal handling could not be set up.
-    #[error("cannot set up signal handling: {0}")]
-    Signals(std::io::Error),
-    /// The iceoryx2 configuration was refused.
     #[error(transparent)]
-    Config(#[from] ipc::ConfigError),
-    /// The iceoryx2 node could not be created.
+    Launch(#[from] protocol::mission::LaunchError),
+    /// Signal handling, the iceoryx2 node or the run name failed.
     #[error(transparent)]
-    Node(#[from] ipc::NodeError),
-    /// The run name was refused.
-    #[error(transparent)]
-    Namespace(#[from] protocol::services::NamespaceError),
+    Join(#[from] ipc::JoinError),
     /// The world's services could not be opened.
     #[error(transparent)]
     Open(#[from] protocol::lockstep::OpenError),
@@ -113,7 +100,7 @@ where
     FU: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
     FS: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
 {
-    let launch = match read_launch() {
+    let launch: AgentLaunch = match protocol::mission::read_launch() {
         Ok(launch) => launch,
         Err(e) => {
             eprintln!("uavsim agent: error: {e}");
@@ -136,14 +123,6 @@ fn wrong_role(built_as: &str, named_for: &str) -> BehaviourError {
     ))
 }
 
-fn read_launch() -> Result<AgentLaunch, AgentError> {
-    let mut text = String::new();
-    std::io::stdin()
-        .read_to_string(&mut text)
-        .map_err(|e| AgentError::Launch(e.to_string()))?;
-    serde_json::from_str(&text).map_err(|e| AgentError::Launch(e.to_string()))
-}
-
 /// Joins the run `launch` describes and runs the agent's loop to its end.
 fn run_launch<B, S>(
     launch: &AgentLaunch,
@@ -155,14 +134,15 @@ where
     S: Station,
 {
     let parent = signals::parent_pid();
-    signals::install_termination_handlers().map_err(AgentError::Signals)?;
+    let ipc::Joined { config, node, ns } = ipc::join_run(
+        &launch.ipc_prefix,
+        &ipc::agent_node_name(launch.agent.id),
+        &launch.run_name,
+    )?;
     // The world may die without a word: the kernel then sends SIGTERM.
-    if !signals::terminate_with_parent(parent).map_err(AgentError::Signals)? {
+    if !signals::terminate_with_parent(parent).map_err(ipc::JoinError::Signals)? {
         return Ok(());
     }
-    let config = ipc::config(&launch.ipc_prefix)?;
-    let node = ipc::create_node(&config, &ipc::agent_node_name(launch.agent.id))?;
-    let ns = RunNamespace::new(&launch.run_name)?;
     let link = AgentLink::open(
         &node,
         &ns,

@@ -103,6 +103,44 @@ pub fn create_node(config: &Config, name: &str) -> Result<Node<ipc::Service>, No
         })
 }
 
+/// Why a process could not take its place in a run: the setup that the world, every agent
+/// and the radio do first ([`join_run`]).
+#[derive(Debug, thiserror::Error)]
+pub enum JoinError {
+    /// Signal handling could not be set up.
+    #[error("cannot set up signal handling: {0}")]
+    Signals(std::io::Error),
+    /// The iceoryx2 configuration was refused.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The process's iceoryx2 node could not be created.
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    /// The run name was refused.
+    #[error(transparent)]
+    Namespace(#[from] crate::services::NamespaceError),
+}
+
+/// A process's place in a run: the configuration, its node and the run's namespace.
+pub struct Joined {
+    /// The configuration every process of the run uses.
+    pub config: Config,
+    /// This process's node.
+    pub node: Node<ipc::Service>,
+    /// The run's service names.
+    pub ns: crate::services::RunNamespace,
+}
+
+/// Takes SIGINT and SIGTERM over ([`crate::signals`]), then creates the node `node_name`
+/// under `prefix` for the run `run_name`.
+pub fn join_run(prefix: &str, node_name: &str, run_name: &str) -> Result<Joined, JoinError> {
+    crate::signals::install_termination_handlers().map_err(JoinError::Signals)?;
+    let config = config(prefix)?;
+    let node = create_node(&config, node_name)?;
+    let ns = crate::services::RunNamespace::new(run_name)?;
+    Ok(Joined { config, node, ns })
+}
+
 /// What [`cleanup_dead_nodes`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct CleanupReport {

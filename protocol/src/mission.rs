@@ -467,3 +467,22 @@ mod tests {
         assert_eq!(back, params);
     }
 }
+
+/// Why a child process could not read the launch description the world writes to its
+/// standard input.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "cannot read the launch description on standard input ({0}); agents and the radio are started by `uavsim run`"
+)]
+pub struct LaunchError(String);
+
+/// Reads a launch description ([`AgentLaunch`], [`RadioLaunch`]) from standard input, as
+/// the world writes it.
+pub fn read_launch<T: serde::de::DeserializeOwned>() -> Result<T, LaunchError> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .map_err(|e| LaunchError(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| LaunchError(e.to_string()))
+}

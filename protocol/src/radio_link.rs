@@ -35,6 +35,9 @@ type EventService = event::PortFactory<ipc::Service>;
 /// A stats sample: the counters of every agent.
 pub type StatsSample = Sample<ipc::Service, [RadioCounters], RadioStatsHeader>;
 
+/// The tick of the radio's first stats sample, which says that it is connected and ready.
+pub const RADIO_READY_TICK: u64 = u64::MAX;
+
 /// Size of the first inbox slice; it doubles when a tick needs more.
 const INITIAL_INBOX_BYTES: usize = 4 * 1024;
 

@@ -6,38 +6,22 @@ use crate::router::{Router, Uplink, WorldView};
 use core::time::Duration;
 use protocol::mission::RadioLaunch;
 use protocol::radio_link::RadioLink;
-use protocol::services::RunNamespace;
 use protocol::wire::{AgentStatus, NO_BASE_STATION, RunPhase};
 use protocol::{ipc, signals};
-use std::io::Read;
 use std::process::ExitCode;
 
 /// How long one wait lasts before the loop checks for termination requests and its parent.
 const WAIT_SLICE: Duration = Duration::from_millis(100);
 
-/// The tick of the stats sample that says the radio is connected.
-pub const READY_TICK: u64 = u64::MAX;
-
 /// Why the radio process stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum RadioError {
     /// Standard input did not hold a launch description.
-    #[error(
-        "cannot read the launch description on standard input ({0}); the radio is started by `uavsim run`"
-    )]
-    Launch(String),
-    /// Signal handling could not be set up.
-    #[error("cannot set up signal handling: {0}")]
-    Signals(std::io::Error),
-    /// The iceoryx2 configuration was refused.
     #[error(transparent)]
-    Config(#[from] ipc::ConfigError),
-    /// The iceoryx2 node could not be created.
+    Launch(#[from] protocol::mission::LaunchError),
+    /// Signal handling, the iceoryx2 node or the run name failed.
     #[error(transparent)]
-    Node(#[from] ipc::NodeError),
-    /// The run name was refused.
-    #[error(transparent)]
-    Namespace(#[from] protocol::services::NamespaceError),
+    Join(#[from] ipc::JoinError),
     /// The world's radio services could not be opened.
     #[error(transparent)]
     Open(#[from] protocol::lockstep::OpenError),
@@ -51,14 +35,7 @@ pub enum RadioError {
 
 /// `uavsim radio`: runs until the world ends the run; returns the exit code.
 pub fn run() -> ExitCode {
-    let mut text = String::new();
-    let launch = std::io::stdin()
-        .read_to_string(&mut text)
-        .map_err(|e| RadioError::Launch(e.to_string()))
-        .and_then(|_| {
-            serde_json::from_str::<RadioLaunch>(&text)
-                .map_err(|e| RadioError::Launch(e.to_string()))
-        });
+    let launch: Result<RadioLaunch, _> = protocol::mission::read_launch();
     let launch = match launch {
         Ok(l) => l,
         Err(e) => {
@@ -77,14 +54,16 @@ pub fn run() -> ExitCode {
 
 fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
     let parent = signals::parent_pid();
-    signals::install_termination_handlers().map_err(RadioError::Signals)?;
-    if !signals::terminate_with_parent(parent).map_err(RadioError::Signals)? {
+    let ipc::Joined { config, node, ns } = ipc::join_run(
+        &launch.ipc_prefix,
+        &ipc::radio_node_name(&launch.run_name),
+        &launch.run_name,
+    )?;
+    if !signals::terminate_with_parent(parent).map_err(ipc::JoinError::Signals)? {
         return Ok(());
     }
-    let config = ipc::config(&launch.ipc_prefix)?;
-    let node = ipc::create_node(&config, &ipc::radio_node_name(&launch.run_name))?;
     let agents = launch.uav_ids.len() + usize::from(launch.base_station.is_some());
-    let link = RadioLink::open(&node, &RunNamespace::new(&launch.run_name)?, agents)?;
+    let link = RadioLink::open(&node, &ns, agents)?;
     let mut router = Router::new(
         launch.radio,
         launch.seed,
@@ -95,7 +74,11 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
     let mut view = WorldView::default();
     let mut last_tick: Option<u64> = None;
 
-    link.publish_stats(READY_TICK, router.next_due_tick(), router.counters())?;
+    link.publish_stats(
+        protocol::radio_link::RADIO_READY_TICK,
+        router.next_due_tick(),
+        router.counters(),
+    )?;
     link.signal_done()?;
     loop {
         let woken = link.wait(WAIT_SLICE)?;

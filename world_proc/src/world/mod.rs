@@ -1,12 +1,7 @@
-//! The world's main loop, in the step order of `docs/protocol.md`:
-//!
-//! 1. publish `state(n)` (every body, status, tick, time);
-//! 2. wait until the radio has delivered every frame due at tick n into the inboxes;
-//! 3. wake the agents and wait until every live agent's command for tick n has arrived, or
-//!    the watchdog;
-//! 4. hand `state(n)` to the radio, which routes the frames sent at n with it and fills the
-//!    inboxes of n + 1 while the world applies the motor commands, steps physics by 2.5 ms,
-//!    and judges the contacts: tick n + 1.
+//! The world's main loop: it steps the tick order written down once, in section 4 of
+//! `docs/protocol.md` ([`World::fly`] calls one function per step: publish the state, wait
+//! for the radio's inboxes, collect every live agent's command, hand the state to the radio,
+//! step physics and judge the contacts).
 //!
 //! Between ticks the world answers the control channel, injects faults that are due, and
 //! keeps the pace. An agent whose process exits is marked `crashed`, one that misses the
@@ -53,8 +48,6 @@ const REAP_SLICE: Duration = Duration::from_millis(10);
 const PAUSE_SLICE: Duration = Duration::from_millis(100);
 /// How long agents have to exit on their own once the run is over.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
-/// The tick of the radio's stats sample that says it is connected.
-const RADIO_READY_TICK: u64 = u64::MAX;
 
 /// How to run a mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,18 +81,9 @@ pub struct RunReport {
 /// Why the world could not run the mission.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
-    /// Signal handlers could not be installed.
-    #[error("cannot set up signal handling: {0}")]
-    Signals(std::io::Error),
-    /// The iceoryx2 configuration was refused.
+    /// Signal handling, the world's iceoryx2 node or the run name failed.
     #[error(transparent)]
-    Config(#[from] ipc::ConfigError),
-    /// The world's iceoryx2 node could not be created.
-    #[error(transparent)]
-    Node(#[from] ipc::NodeError),
-    /// The run name was refused.
-    #[error(transparent)]
-    Namespace(#[from] protocol::services::NamespaceError),
+    Join(#[from] ipc::JoinError),
     /// The run's services could not be created (for instance, the name is taken).
     #[error(transparent)]
     Link(#[from] protocol::lockstep::CreateError),
@@ -344,13 +328,14 @@ fn geometry(mission: &Mission) -> Result<Geometry, WorldError> {
 /// Runs `mission` to its end (or to an interruption or failure) and writes the results.
 pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldError> {
     let started = Instant::now();
-    signals::install_termination_handlers().map_err(WorldError::Signals)?;
     let geometry = geometry(mission)?;
-    let config = ipc::config(&opts.ipc_prefix)?;
-    let stale = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
-    report_stale(&stale);
-    let node = ipc::create_node(&config, &ipc::world_node_name(&opts.run_name))?;
-    let ns = RunNamespace::new(&opts.run_name)?;
+    let ipc::Joined { config, node, ns } = ipc::join_run(
+        &opts.ipc_prefix,
+        &ipc::world_node_name(&opts.run_name),
+        &opts.run_name,
+    )?;
+    // Before the run's services are created: a dead run of the same name left its own.
+    report_stale(&ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX));
     let uav_count = mission.agents.len();
     let sizes = ServiceSizes {
         agents: uav_count + usize::from(mission.base_station.is_some()),
@@ -964,10 +949,9 @@ impl World<'_> {
         let Some(radio) = &self.radio else {
             return Ok(false);
         };
-        Ok(radio
-            .link
-            .latest_stats()?
-            .is_some_and(|stats| stats.user_header().tick == RADIO_READY_TICK))
+        Ok(radio.link.latest_stats()?.is_some_and(|stats| {
+            stats.user_header().tick == protocol::radio_link::RADIO_READY_TICK
+        }))
     }
 
     /// The start-up timeout expired: without the radio the run fails; agents still
