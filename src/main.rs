@@ -206,11 +206,9 @@ fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
         mission.auto_start = true;
     }
     if let Some(pace) = args.pace
-        && !(pace.is_finite() && pace >= 0.0)
+        && let Err(e) = protocol::control::check_pace(pace)
     {
-        return Err(bad_input(&format!(
-            "--pace: expected a factor of at least 0, found {pace}"
-        )));
+        return Err(bad_input(&format!("--pace: {e}")));
     }
     Ok(mission)
 }

@@ -219,7 +219,8 @@ fn garbage_on_the_control_channel_gets_an_error_reply_and_the_run_goes_on() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("--pace: expected a factor of at least 0")
+        String::from_utf8_lossy(&out.stderr)
+            .contains("--pace: expected 0 (as fast as possible) or a factor from 0.001")
     );
     let (code, _, err) = ctl(&sb, "nosuchrun", &["status"]);
     assert_eq!(code, Some(2));
@@ -230,6 +231,47 @@ fn garbage_on_the_control_channel_gets_an_error_reply_and_the_run_goes_on() {
     ctl(&sb, "garbage", &["pace", "0"]);
     ctl(&sb, "garbage", &["resume"]);
     assert_success(&wait_output(run, 60));
+    assert_eq!(sb.summary("r")["end"], "completed");
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn a_pace_out_of_its_range_is_refused_and_the_run_goes_on() {
+    let sb = Sandbox::new("pacerange");
+    let mission = sb.mission("p.ini", &hover_mission(1, 1.0, 3.0, ""));
+    // On the command line: exit 2, naming the flag and its range, nothing started.
+    for bad in ["1e-300", "0.0005", "2e6", "-1", "NaN", "inf"] {
+        let out = sb
+            .uavsim()
+            .args(["run"])
+            .arg(&mission)
+            .args(["--quiet", "--pace", bad, "--out"])
+            .arg(sb.out("never"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--pace {bad}: {stderr}");
+        assert!(
+            stderr.contains("--pace") && stderr.contains("from 0.001 to 1000000"),
+            "{stderr}"
+        );
+    }
+    assert!(!sb.out("never").exists());
+    // Over the control channel: an error reply, and the run goes on.
+    let run = sb.spawn_run(&mission, "r", "pacerange", &["--pace", "1"]);
+    wait_for_control(&sb, "pacerange");
+    for bad in ["1e-300", "1e300"] {
+        let (code, _, stderr) = ctl(&sb, "pacerange", &["pace", bad]);
+        assert_eq!(code, Some(2), "pace {bad}: {stderr}");
+        assert!(stderr.contains("from 0.001 to 1000000"), "{stderr}");
+    }
+    let (code, _, _) = ctl(&sb, "pacerange", &["pace", "0.001"]);
+    assert_eq!(code, Some(0), "the lower bound is a pace");
+    let (code, status, _) = ctl(&sb, "pacerange", &["pace", "0"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(status["paused"], false);
+    let out = wait_output(run, 60);
+    assert_success(&out);
     assert_eq!(sb.summary("r")["end"], "completed");
     sb.assert_nothing_left();
 }

@@ -211,14 +211,31 @@ impl ControlReply {
     }
 }
 
+/// The slowest pacing but 0 (as fast as possible): simulated seconds per wall second.
+pub const MIN_PACE: f64 = 1e-3;
+/// The fastest pacing asked for: beyond it, pace 0 (as fast as possible) is what is meant.
+pub const MAX_PACE: f64 = 1e6;
+
+/// Checks a pacing factor: 0 (as fast as possible), or [`MIN_PACE`] to [`MAX_PACE`]
+/// simulated seconds per wall second; the error names the range.
+pub fn check_pace(factor: f64) -> Result<f64, String> {
+    if factor == 0.0 || (MIN_PACE..=MAX_PACE).contains(&factor) {
+        Ok(factor)
+    } else {
+        Err(format!(
+            "expected 0 (as fast as possible) or a factor from {MIN_PACE} to {MAX_PACE}, found {factor}"
+        ))
+    }
+}
+
 /// Reads a request; the error says what is wrong with it, for the reply.
 pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
     let request: ControlRequest =
         serde_json::from_slice(bytes).map_err(|e| format!("malformed request: {e}"))?;
+    if let ControlRequest::Pace { factor } = &request {
+        check_pace(*factor).map_err(|e| format!("pace: {e}"))?;
+    }
     match &request {
-        ControlRequest::Pace { factor } if !(factor.is_finite() && *factor >= 0.0) => Err(format!(
-            "pace: expected a factor of at least 0, found {factor}"
-        )),
         ControlRequest::Step { ticks: 0 } => Err("step: expected at least 1 tick".to_string()),
         ControlRequest::Manual { axes, .. } if axes.iter().any(|a| !a.is_finite()) => {
             Err("manual: expected finite axes".to_string())
@@ -443,11 +460,21 @@ mod tests {
                 .unwrap_err()
                 .contains("at least 1 tick")
         );
-        assert!(
-            parse_request(br#"{"command":"pace","factor":-1}"#)
-                .unwrap_err()
-                .contains("at least 0")
-        );
+        for bad in ["-1", "1e-300", "0.000999", "1000001", "1e300"] {
+            let request = format!(r#"{{"command":"pace","factor":{bad}}}"#);
+            let e = parse_request(request.as_bytes()).unwrap_err();
+            assert!(
+                e.contains("pace") && e.contains("from 0.001 to 1000000"),
+                "{e}"
+            );
+        }
+        for good in [0.0, MIN_PACE, 1.0, MAX_PACE] {
+            let request = format!(r#"{{"command":"pace","factor":{good}}}"#);
+            assert_eq!(
+                parse_request(request.as_bytes()),
+                Ok(ControlRequest::Pace { factor: good })
+            );
+        }
         for garbage in [
             &b"\xff\xfe"[..],
             b"{}",

@@ -70,7 +70,7 @@ pub fn coverage_over_time(
         if let Some(c) = &summary.coverage {
             caption.push_str(&format!(": {:.1} %", c.total_fraction * 100.0));
         }
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(caption, ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(40)

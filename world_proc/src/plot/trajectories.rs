@@ -41,7 +41,7 @@ pub fn trajectories(
     let frame = frame(mission, tracks, &obstacles);
     draw_png(path, (900, 900), |root| {
         root.fill(&WHITE).map_err(|x| err(&x))?;
-        let mut chart = axes(&root, mission, summary, &frame)?;
+        let mut chart = axes(root, mission, summary, &frame)?;
         draw_areas(&mut chart, mission)?;
         draw_obstacles(&mut chart, &obstacles)?;
         let legend = mission.agents.len() <= MAX_LEGEND_AGENTS;

@@ -894,7 +894,7 @@ impl World<'_> {
     /// Waits for the radio and every agent to connect; agents that die or time out are
     /// marked, a radio that does neither fails the run.
     fn wait_until_ready(&mut self) -> Result<Next, WorldError> {
-        let deadline = Instant::now() + Duration::from_secs_f64(self.mission.startup_timeout_s);
+        let deadline = deadline_in(self.mission.startup_timeout_s);
         let mut ready = vec![false; self.slots.len()];
         let mut radio_ready = self.radio.is_none();
         loop {
@@ -1002,7 +1002,7 @@ impl World<'_> {
     /// that exits or misses the watchdog (then it is killed) stops the run.
     fn wait_for_radio(&mut self, tick: u64) -> Result<Next, WorldError> {
         let watchdog = self.mission.watchdog_s;
-        let deadline = Instant::now() + Duration::from_secs_f64(watchdog);
+        let deadline = deadline_in(watchdog);
         loop {
             if self.radio_answered(tick)? {
                 return Ok(Next::GoOn);
@@ -1069,8 +1069,7 @@ impl World<'_> {
         for s in &mut self.slots {
             s.answered = s.status != AgentStatus::Alive;
         }
-        let watchdog = Duration::from_secs_f64(self.mission.watchdog_s);
-        let deadline = Instant::now() + watchdog;
+        let deadline = deadline_in(self.mission.watchdog_s);
         loop {
             self.drain_commands()?;
             self.take_commands(tick);
@@ -1238,6 +1237,16 @@ impl RadioProc {
         put_uplink(&mut self.batch, uplink, frames);
         self.batch_count += 1;
     }
+}
+
+/// The wall-clock instant `seconds` from now. The mission reader bounds the watchdog and
+/// the start-up timeout; a value beyond what a `Duration` holds waits a day instead of
+/// panicking.
+fn deadline_in(seconds: f64) -> Instant {
+    let now = Instant::now();
+    control::wall_duration(seconds)
+        .and_then(|wait| now.checked_add(wait))
+        .unwrap_or(now + Duration::from_secs(86_400))
 }
 
 fn radio_died(tick: u64, status: ExitStatus) -> String {
