@@ -46,7 +46,8 @@ pub enum MissionError {
         /// What the key must hold.
         expected: String,
     },
-    /// A value has the wrong form or is out of range.
+    /// A value that is not a number has the wrong form (a boolean that is neither `true`
+    /// nor `false`, say); numbers are [`MissionError::OutOfRange`].
     #[error("{file}:{line}: [{section}] {key}: expected {expected}, found '{found}'")]
     InvalidValue {
         /// The file.
@@ -62,12 +63,32 @@ pub enum MissionError {
         /// The value as written.
         found: String,
     },
+    /// A number is not one, is not finite, or lies outside its documented range.
+    #[error(
+        "{file}:{line}: [{section}] {key}: expected {expected}, found '{found}' (range: {range})"
+    )]
+    OutOfRange {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// What the key must hold, with its unit.
+        expected: String,
+        /// The value as written.
+        found: String,
+        /// Where the value must lie, as docs/mission-files.md writes it.
+        range: String,
+    },
     /// An array's `size` counts entries that are not written.
     #[error(
         "{file}:{line}: [{section}] size={size} but entries {} are missing: expected keys \
          such as {}\\{first_key} for each of 1..={size}",
-        .missing.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
-        .missing[0]
+        listed(.missing, *.more),
+        .missing.first().copied().unwrap_or(1)
     )]
     MissingEntries {
         /// The file.
@@ -78,10 +99,36 @@ pub enum MissionError {
         section: String,
         /// The declared size.
         size: usize,
-        /// The 1-based indices without any key.
+        /// The first 1-based indices without any key (a few; `more` counts the rest).
         missing: Vec<usize>,
+        /// How many more are missing than `missing` lists.
+        more: usize,
         /// The key every entry needs.
         first_key: String,
+    },
+    /// The areas' coverage grids would hold more cells than the world and the agents keep.
+    #[error(
+        "{file}:{line}: [{section}] {key}: this area makes {cells} cells of {cell_size_m} m, \
+         {total} in all areas: expected at most {max} cells in all areas (a larger [Global] \
+         cellSize, or smaller areas)"
+    )]
+    TooManyCells {
+        /// The file.
+        file: String,
+        /// The line of the area's size.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key (`2\rectSize`).
+        key: String,
+        /// The cells of this area.
+        cells: u64,
+        /// `[Global] cellSize`, m.
+        cell_size_m: f64,
+        /// The cells of this area and those before it.
+        total: u64,
+        /// The most all areas may hold.
+        max: u64,
     },
     /// An array entry's index is 0 or above `size`.
     #[error("{file}:{line}: [{section}] {key}: entry {index} is outside 1..={size} (size={size})")]
@@ -236,4 +283,18 @@ pub enum MissionError {
         /// What is wrong with it.
         problem: String,
     },
+}
+
+/// Indices as a refusal lists them: `3, 4, 5`, then `and 7 more` when some are left out.
+fn listed(indices: &[usize], more: usize) -> String {
+    let list = indices
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(", ");
+    if more == 0 {
+        list
+    } else {
+        format!("{list} and {more} more")
+    }
 }

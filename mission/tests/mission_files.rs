@@ -153,7 +153,8 @@ fn behaviour_parameters_are_typed_and_checked() {
         refusal(
             "[Global]\nbehaviour=waypoints\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints=0 0\n"
         ),
-        "m.ini:7: [UavAgents] 1\\waypoints: expected points 'x y z, x y z, ...' in metres, found '0 0'"
+        "m.ini:7: [UavAgents] 1\\waypoints: expected points 'x y z, x y z, ...' in metres, found '0 0' \
+         (range: from -1000000 to 1000000 each)"
     );
     assert_eq!(
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
@@ -198,14 +199,16 @@ fn a_bad_point_is_refused() {
         assert_eq!(
             refusal(&text),
             format!(
-                "m.ini:6: [UavAgents] 1\\initialPos: expected @Point(x y) with two numbers in metres, found '{bad}'"
+                "m.ini:6: [UavAgents] 1\\initialPos: expected @Point(x y) with two numbers in metres, found '{bad}' \
+                 (range: from -1000000 to 1000000 each)"
             )
         );
     }
     let area = "[AreasToExplore]\nsize=1\n1\\areaId=1\n1\\rectCenter=@Point(0 0)\n1\\rectSize=@Size(0 5)\n";
     assert_eq!(
         refusal(&format!("{}{area}", with_global(""))),
-        "m.ini:12: [AreasToExplore] 1\\rectSize: expected @Size(width height) with two positive numbers in metres, found '@Size(0 5)'"
+        "m.ini:12: [AreasToExplore] 1\\rectSize: expected @Size(width height) with two positive numbers in metres, \
+         found '@Size(0 5)' (range: above 0, up to 1000000 each)"
     );
 }
 
@@ -244,11 +247,11 @@ fn a_duplicate_agent_id_is_refused() {
 fn non_numeric_and_out_of_range_values_are_refused() {
     assert_eq!(
         refusal(&with_global("seed=abc")),
-        "m.ini:3: [Global] seed: expected a whole number from 0 to 18446744073709551615, found 'abc'"
+        "m.ini:3: [Global] seed: expected a whole number, found 'abc' (range: from 0 to 18446744073709551615)"
     );
     assert_eq!(
         refusal(&with_global("duration=-5")),
-        "m.ini:3: [Global] duration: expected a positive number of seconds, found '-5'"
+        "m.ini:3: [Global] duration: expected a positive number of seconds, found '-5' (range: above 0, up to 1000000)"
     );
     assert_eq!(
         refusal(&with_global("autoStart=maybe")),
@@ -258,13 +261,13 @@ fn non_numeric_and_out_of_range_values_are_refused() {
         refusal(&format!(
             "[Global]\nmissionType=uav/hover\n{AGENTS}1\\initialHeading=north\n"
         )),
-        "m.ini:7: [UavAgents] 1\\initialHeading: expected a number, found 'north'"
+        "m.ini:7: [UavAgents] 1\\initialHeading: expected a heading in degrees, found 'north' (range: from -360 to 360)"
     );
     assert_eq!(
         refusal(&with_global("watchdog=0")),
-        "m.ini:3: [Global] watchdog: expected a positive number of seconds, found '0'"
+        "m.ini:3: [Global] watchdog: expected a positive number of seconds, found '0' (range: above 0, up to 3600)"
     );
-    assert!(refusal(&with_global("sampleInterval=0.001")).contains("at least 0.0025"));
+    assert!(refusal(&with_global("sampleInterval=0.001")).contains("from 0.0025 to 1000000"));
     assert!(
         refusal(&with_global("colour=red")).starts_with("m.ini:3: [Global] unknown key 'colour'")
     );
@@ -355,13 +358,18 @@ fn radio_keys_and_their_defaults() {
     assert_eq!(protocol::mission::RadioParams::latency_ticks(0.0), 1);
     assert_eq!(
         refusal(&with_global("shortLoss=1.5")),
-        "m.ini:3: [Global] shortLoss: expected a probability from 0 to 1, found '1.5'"
+        "m.ini:3: [Global] shortLoss: expected a probability, found '1.5' (range: from 0 to 1)"
     );
-    assert!(refusal(&with_global("shortRange=0")).contains("expected a positive number of metres"));
-    assert!(refusal(&with_global("longLatency=-1")).contains("expected a latency of at least 0 s"));
+    assert!(refusal(&with_global("shortRange=0")).contains(
+        "expected a positive number of metres, found '0' (range: above 0, up to 1000000)"
+    ));
+    assert!(
+        refusal(&with_global("longLatency=-1"))
+            .contains("expected a latency in seconds, found '-1' (range: from 0 to 3600)")
+    );
     assert!(
         refusal(&with_global("maxFramesPerTick=0"))
-            .contains("a whole number of frames of at least 1")
+            .contains("a whole number of frames, found '0' (range: from 1 to 1024)")
     );
     assert!(refusal(&with_global("radio=maybe")).contains("expected true or false"));
 }
@@ -539,8 +547,9 @@ fn world_obstacles_and_their_refusals() {
         "{err}"
     );
     assert!(
-        refusal(&format!("{}\n[World]\ncrashSpeed=-1\n", with_global("")))
-            .contains("crashSpeed: expected a positive number of m/s")
+        refusal(&format!("{}\n[World]\ncrashSpeed=-1\n", with_global(""))).contains(
+            "crashSpeed: expected a positive speed in m/s, found '-1' (range: above 0, up to 1000)"
+        )
     );
     assert!(
         refusal(&format!("{}\n[World]\nfloor=lava\n", with_global("")))
@@ -594,7 +603,7 @@ fn fault_rates_and_schedules() {
     );
     assert_eq!(
         refusal(&with_global("faultBattery=-1")),
-        "m.ini:3: [Global] faultBattery: expected a rate of at least 0 per hour of flight, found '-1'"
+        "m.ini:3: [Global] faultBattery: expected a rate per hour of flight, found '-1' (range: from 0 to 1000000)"
     );
     assert!(
         refusal(&format!(
@@ -620,5 +629,8 @@ fn fault_rates_and_schedules() {
             "{bad}: {err}"
         );
     }
-    assert!(refusal(&with_global("batteryDrainFactor=0.5")).contains("a factor of at least 1"));
+    assert!(
+        refusal(&with_global("batteryDrainFactor=0.5"))
+            .contains("a factor, found '0.5' (range: from 1 to 1000000)")
+    );
 }

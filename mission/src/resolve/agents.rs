@@ -70,7 +70,7 @@ fn uav(
         .ids
         .claim_required(ctx, item, "agentId", "the agent's id (a whole number)")?;
     let [x, y] = item.required_point(ctx, "initialPos", "the start position")?;
-    let heading = item.read("initialHeading", 0.0, |at, v| ctx.number(at, v))?;
+    let heading = item.read("initialHeading", 0.0, |at, v| ctx.heading(at, v))?;
     let altitude = item.read("initialAltitude", 0.0, |at, v| ctx.height(at, v))?;
     let (model, airframe) = match (item.get("model"), &defaults.model) {
         (Some(e), _) => (e.value.clone(), ctx.model(item.at(e), &e.value)?),

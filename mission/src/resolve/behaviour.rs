@@ -2,6 +2,7 @@
 //! gets (its own keys, then `[Behaviour]`, then the behaviour's defaults), where a built-in
 //! may run, and the `[Behaviour]` keys no agent took.
 
+use super::bounds;
 use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
@@ -73,13 +74,22 @@ pub fn typed_param(
 ) -> Result<ParamValue, MissionError> {
     match kind {
         ParamKind::Bool => ctx.boolean(at, value).map(ParamValue::Bool),
-        ParamKind::Number => ctx.number(at, value).map(ParamValue::Number),
-        ParamKind::PositiveNumber => ctx
-            .number_where(at, value, "a positive number", |v| v > 0.0)
+        ParamKind::Number => ctx
+            .in_range(at, value, bounds::PARAM_NUMBER, "a number")
             .map(ParamValue::Number),
-        ParamKind::Points => values::points3(value)
-            .map(ParamValue::Points)
-            .ok_or_else(|| ctx.invalid(at, "points 'x y z, x y z, ...' in metres", value)),
+        ParamKind::PositiveNumber => ctx
+            .in_range(at, value, bounds::PARAM_POSITIVE, "a positive number")
+            .map(ParamValue::Number),
+        ParamKind::Points => {
+            let range = bounds::COORDINATE_M;
+            values::points3(value)
+                .filter(|points| points.iter().flatten().all(|x| range.contains(*x)))
+                .map(ParamValue::Points)
+                .ok_or_else(|| {
+                    let expected = "points 'x y z, x y z, ...' in metres";
+                    ctx.out_of_range(at, expected, value, &format!("{range} each"))
+                })
+        }
     }
 }
 

@@ -1,15 +1,14 @@
 //! What every section's reader shares: the errors that name the file, and the checks of
-//! one value (a number in range, an id, a point), each written once with its wording.
+//! one value (a number in its range, an id, a point), each written once with its wording.
 
+use super::bounds::{self, Range};
 use crate::MissionError;
 use crate::document::{Entry, Section};
 use crate::values;
 use protocol::airframe::{Airframe, PRESETS};
 use protocol::mission::BehaviourCatalog;
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
-
-/// How an interval of whole ticks is described (`sampleInterval`, `pictureInterval`).
-pub const ONE_TICK_OR_MORE: &str = "a number of seconds of at least 0.0025 (one tick)";
 
 /// The mission being read: its file (for errors), its folder and the behaviours known.
 pub struct Ctx<'a> {
@@ -100,45 +99,60 @@ impl Ctx<'_> {
         }
     }
 
-    /// A number for which `fits` holds, else refused as not `expected`.
-    pub fn number_where(
+    /// `found` at `at` is not `expected`, or lies outside `range`.
+    pub fn out_of_range(&self, at: At, expected: &str, found: &str, range: &str) -> MissionError {
+        MissionError::OutOfRange {
+            file: self.file.to_string(),
+            line: at.line,
+            section: at.section.to_string(),
+            key: at.key.to_string(),
+            expected: expected.to_string(),
+            found: found.to_string(),
+            range: range.to_string(),
+        }
+    }
+
+    /// A finite number in `range`; `what` says what it is (with its unit) in the refusal.
+    pub fn in_range(
         &self,
         at: At,
         value: &str,
-        expected: &str,
-        fits: impl Fn(f64) -> bool,
+        range: Range,
+        what: &str,
     ) -> Result<f64, MissionError> {
         values::number(value)
-            .filter(|x| fits(*x))
-            .ok_or_else(|| self.invalid(at, expected, value))
+            .filter(|x| range.contains(*x))
+            .ok_or_else(|| self.out_of_range(at, what, value, &range.to_string()))
     }
 
-    /// Any finite number (a heading in degrees, an elevation in metres).
-    pub fn number(&self, at: At, value: &str) -> Result<f64, MissionError> {
-        self.number_where(at, value, "a number", |_| true)
-    }
-
-    /// A number of at least `min`, else refused as not `expected`.
-    pub fn at_least(
+    /// A whole number in `range`, as `T` (which holds the whole range); `what` says what it
+    /// counts in the refusal.
+    pub fn whole_in<T: TryFrom<u64>>(
         &self,
         at: At,
         value: &str,
-        min: f64,
-        expected: &str,
-    ) -> Result<f64, MissionError> {
-        self.number_where(at, value, expected, |x| x >= min)
-    }
-
-    /// A number above 0, of `unit` (named in the refusal).
-    pub fn positive(&self, at: At, value: &str, unit: &str) -> Result<f64, MissionError> {
-        self.number_where(at, value, &format!("a positive number of {unit}"), |x| {
-            x > 0.0
-        })
+        range: RangeInclusive<u64>,
+        what: &str,
+    ) -> Result<T, MissionError> {
+        values::unsigned(value)
+            .filter(|n| range.contains(n))
+            .and_then(|n| T::try_from(n).ok())
+            .ok_or_else(|| self.out_of_range(at, what, value, &bounds::whole(&range)))
     }
 
     /// A height above the ground, m: a UAV's start or the base station's.
     pub fn height(&self, at: At, value: &str) -> Result<f64, MissionError> {
-        self.at_least(at, value, 0.0, "a height above the ground of at least 0 m")
+        self.in_range(
+            at,
+            value,
+            bounds::HEIGHT_M,
+            "a height above the ground in metres",
+        )
+    }
+
+    /// A heading, degrees clockwise from north.
+    pub fn heading(&self, at: At, value: &str) -> Result<f64, MissionError> {
+        self.in_range(at, value, bounds::HEADING_DEG, "a heading in degrees")
     }
 
     /// `true` or `false`.
@@ -148,15 +162,22 @@ impl Ctx<'_> {
 
     /// An agent's or an area's id: it must fit `u32`.
     pub fn id(&self, at: At, value: &str) -> Result<u32, MissionError> {
-        values::unsigned(value)
-            .and_then(|v| u32::try_from(v).ok())
-            .ok_or_else(|| self.invalid(at, "a whole number from 0 to 4294967295", value))
+        self.whole_in(at, value, 0..=u64::from(u32::MAX), "a whole number")
     }
 
-    /// `@Point(x y)`, m.
+    /// `@Point(x y)`, m, each coordinate in [`bounds::COORDINATE_M`].
     pub fn point(&self, at: At, value: &str) -> Result<[f64; 2], MissionError> {
+        let range = bounds::COORDINATE_M;
         values::point(value)
-            .ok_or_else(|| self.invalid(at, "@Point(x y) with two numbers in metres", value))
+            .filter(|p| p.iter().all(|x| range.contains(*x)))
+            .ok_or_else(|| {
+                self.out_of_range(
+                    at,
+                    "@Point(x y) with two numbers in metres",
+                    value,
+                    &format!("{range} each"),
+                )
+            })
     }
 
     /// The airframe preset `name`.

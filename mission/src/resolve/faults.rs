@@ -1,6 +1,7 @@
 //! Fault keys: random rates (`faultPropeller`, ... in `[Global]` and per UAV) and a UAV's
 //! faults at fixed times (`i\faults`).
 
+use super::bounds;
 use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
@@ -15,7 +16,7 @@ const SCHEDULE: &str = "faults as 'kind@seconds, ...' with kind propeller, prope
 pub fn rates(ctx: &Ctx, keys: &Keys, defaults: FaultRates) -> Result<FaultRates, MissionError> {
     let rate = |field: &str, default: f64| {
         keys.read(field, default, |at, v| {
-            ctx.at_least(at, v, 0.0, "a rate of at least 0 per hour of flight")
+            ctx.in_range(at, v, bounds::FAULT_RATE_PER_H, "a rate per hour of flight")
         })
     };
     Ok(FaultRates {
@@ -29,14 +30,19 @@ pub fn rates(ctx: &Ctx, keys: &Keys, defaults: FaultRates) -> Result<FaultRates,
 pub fn schedule(ctx: &Ctx, at: At, value: &str) -> Result<Vec<ScheduledFault>, MissionError> {
     value
         .split(',')
-        .map(|item| scheduled_fault(item).ok_or_else(|| ctx.invalid(at, SCHEDULE, value)))
+        .map(|item| {
+            scheduled_fault(item).ok_or_else(|| {
+                let range = format!("seconds {}", bounds::FAULT_AT_S);
+                ctx.out_of_range(at, SCHEDULE, value, &range)
+            })
+        })
         .collect()
 }
 
 /// One item of a schedule; `None` when it is not one.
 fn scheduled_fault(item: &str) -> Option<ScheduledFault> {
     let (what, when) = item.trim().split_once('@')?;
-    let at_s = values::number(when).filter(|t| *t >= 0.0)?;
+    let at_s = values::number(when).filter(|t| bounds::FAULT_AT_S.contains(*t))?;
     let (kind, motor) = match what.trim().split_once(':') {
         // Motors are numbered 0 to 3 (docs/mission-files.md gives their places).
         Some(("propeller", m)) => (

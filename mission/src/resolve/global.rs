@@ -2,10 +2,10 @@
 //! every UAV falls back on (behaviour, model). Its radio keys are read in `radio`, its
 //! fault rates in `faults`.
 
-use super::context::{At, Ctx, ONE_TICK_OR_MORE};
+use super::bounds;
+use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
-use crate::values;
 use protocol::airframe::Airframe;
 use protocol::coverage::CameraSpec;
 use protocol::mission::{FaultParams, STANDARD_GRAVITY_M_S2};
@@ -62,24 +62,34 @@ pub struct RunParams {
 
 /// The run's parameters, with their defaults (docs/mission-files.md).
 pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
-    let seconds = |at, v: &str| ctx.positive(at, v, "seconds");
+    let wall_clock =
+        |at, v: &str| ctx.in_range(at, v, bounds::WALL_CLOCK_S, "a positive number of seconds");
     Ok(RunParams {
         mission_type: global.read("missionType", String::new(), |_, v| Ok(v.to_string()))?,
         auto_start: global.read("autoStart", true, |at, v| ctx.boolean(at, v))?,
         seed: global.read("seed", 1, |at, v| {
-            values::unsigned(v)
-                .ok_or_else(|| ctx.invalid(at, "a whole number from 0 to 18446744073709551615", v))
+            ctx.whole_in(at, v, 0..=u64::MAX, "a whole number")
         })?,
-        duration_s: global.read("duration", 60.0, seconds)?,
-        watchdog_s: global.read("watchdog", 2.0, seconds)?,
-        startup_timeout_s: global.read("startupTimeout", 30.0, seconds)?,
-        sample_interval_s: global.read("sampleInterval", 0.1, |at, v| {
-            ctx.at_least(at, v, protocol::TICK_S, ONE_TICK_OR_MORE)
+        duration_s: global.read("duration", 60.0, |at, v| {
+            ctx.in_range(at, v, bounds::DURATION_S, "a positive number of seconds")
         })?,
+        watchdog_s: global.read("watchdog", 2.0, wall_clock)?,
+        startup_timeout_s: global.read("startupTimeout", 30.0, wall_clock)?,
+        sample_interval_s: global.read("sampleInterval", 0.1, |at, v| interval(ctx, at, v))?,
         gravity_m_s2: global.read("gravity", STANDARD_GRAVITY_M_S2, |at, v| {
-            ctx.at_least(at, v, 0.0, "a non-negative acceleration in m/s²")
+            ctx.in_range(at, v, bounds::GRAVITY_M_S2, "an acceleration in m/s²")
         })?,
     })
+}
+
+/// A simulated interval of whole ticks (`sampleInterval`, `pictureInterval`), s.
+fn interval(ctx: &Ctx, at: At, value: &str) -> Result<f64, MissionError> {
+    ctx.in_range(
+        at,
+        value,
+        bounds::INTERVAL_S,
+        "a number of seconds (whole 2.5 ms ticks)",
+    )
 }
 
 /// `[Global] model`, checked here so that a bad one is refused even when every UAV sets
@@ -131,18 +141,16 @@ pub fn camera(ctx: &Ctx, global: &Keys) -> Result<CameraSpec, MissionError> {
     let defaults = CameraSpec::default();
     Ok(CameraSpec {
         fov_deg: global.read("cameraFov", defaults.fov_deg, |at, v| {
-            ctx.number_where(at, v, "a field of view in degrees between 0 and 180", |f| {
-                f > 0.0 && f < 180.0
-            })
+            ctx.in_range(at, v, bounds::FOV_DEG, "a field of view in degrees")
         })?,
         cell_size_m: global.read("cellSize", defaults.cell_size_m, |at, v| {
-            ctx.positive(at, v, "metres")
+            ctx.in_range(at, v, bounds::CELL_SIZE_M, "a length in metres")
         })?,
         interval_s: global.read("pictureInterval", defaults.interval_s, |at, v| {
-            ctx.at_least(at, v, protocol::TICK_S, ONE_TICK_OR_MORE)
+            interval(ctx, at, v)
         })?,
         min_altitude_m: global.read("pictureMinAltitude", defaults.min_altitude_m, |at, v| {
-            ctx.at_least(at, v, 0.0, "an altitude of at least 0 m")
+            ctx.height(at, v)
         })?,
     })
 }
@@ -154,7 +162,7 @@ pub fn fault_params(ctx: &Ctx, global: &Keys) -> Result<FaultParams, MissionErro
         battery_drain_factor: global.read(
             "batteryDrainFactor",
             defaults.battery_drain_factor,
-            |at, v| ctx.at_least(at, v, 1.0, "a factor of at least 1"),
+            |at, v| ctx.in_range(at, v, bounds::DRAIN_FACTOR, "a factor"),
         )?,
     })
 }

@@ -2,10 +2,10 @@
 //! `i\field=value`), and the checks every place shares: unknown keys, required keys,
 //! unique ids, and the array's own (its size, entries outside it, entries missing).
 
+use super::bounds;
 use super::context::{At, Ctx};
 use crate::MissionError;
 use crate::document::{Entry, Section};
-use crate::values;
 use std::collections::{BTreeMap, HashMap};
 
 /// The keys of a whole section, or of one array entry (`3\agentId` read as `agentId`).
@@ -158,13 +158,19 @@ pub fn array<'a>(
 ) -> Result<Vec<Keys<'a>>, MissionError> {
     let (size_entry, size) = array_size(ctx, section)?;
     let by_index = entries_by_index(ctx, section, size, fields)?;
-    let missing: Vec<usize> = (1..=size).filter(|i| !by_index.contains_key(i)).collect();
-    if !missing.is_empty() {
+    // Every index is in 1..=size, so the count of those missing needs no list of them.
+    let missing_count = size - by_index.len();
+    if missing_count > 0 {
+        let missing: Vec<usize> = (1..=size)
+            .filter(|i| !by_index.contains_key(i))
+            .take(bounds::MISSING_LISTED)
+            .collect();
         return Err(MissionError::MissingEntries {
             file: ctx.file.to_string(),
             line: size_entry.line,
             section: section.name.clone(),
             size,
+            more: missing_count - missing.len(),
             missing,
             first_key: first_key.to_string(),
         });
@@ -172,20 +178,17 @@ pub fn array<'a>(
     Ok(by_index.into_values().collect())
 }
 
-/// The `size` entry and its value, at least 1.
+/// The `size` entry and its value, in [`bounds::ARRAY_SIZE`]: checked before anything is
+/// sized from it.
 fn array_size<'a>(ctx: &Ctx, section: &'a Section) -> Result<(&'a Entry, usize), MissionError> {
     let size_entry =
         Keys::whole(section).required(ctx, "size", "the number of entries (size=N)")?;
-    let size = values::unsigned(&size_entry.value)
-        .and_then(|v| usize::try_from(v).ok())
-        .filter(|v| *v >= 1)
-        .ok_or_else(|| {
-            ctx.invalid(
-                At::of(section, size_entry),
-                "a whole number of at least 1",
-                &size_entry.value,
-            )
-        })?;
+    let size = ctx.whole_in(
+        At::of(section, size_entry),
+        &size_entry.value,
+        bounds::ARRAY_SIZE,
+        "a whole number of entries",
+    )?;
     Ok((size_entry, size))
 }
 
@@ -297,7 +300,7 @@ mod tests {
         );
         assert_eq!(
             refusal("[A]\nsize=0\n"),
-            "k.ini:2: [A] size: expected a whole number of at least 1, found '0'"
+            "k.ini:2: [A] size: expected a whole number of entries, found '0' (range: from 1 to 10000)"
         );
     }
 
@@ -306,8 +309,9 @@ mod tests {
         let doc = Document::parse("[A]\nx=2\n", "k.ini").unwrap();
         let keys = Keys::whole(&doc.sections[0]);
         let ctx = ctx();
-        assert_eq!(keys.read("X", 0.0, |at, v| ctx.number(at, v)).unwrap(), 2.0);
-        assert_eq!(keys.read("y", 7.0, |at, v| ctx.number(at, v)).unwrap(), 7.0);
+        let number = |at, v: &str| ctx.heading(at, v);
+        assert_eq!(keys.read("X", 0.0, number).unwrap(), 2.0);
+        assert_eq!(keys.read("y", 7.0, number).unwrap(), 7.0);
         assert_eq!(
             keys.required_point(&ctx, "p", "the point")
                 .unwrap_err()

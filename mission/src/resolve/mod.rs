@@ -1,13 +1,14 @@
 //! From sections of entries to the resolved mission, with every default filled in.
 //!
 //! One module per section of the file (`docs/mission-files.md`); `keys` and `context` hold
-//! the checks they share. The sections are read in a fixed order, which decides the one
-//! refusal a file with several problems gets.
+//! the checks they share, `bounds` every number's range. The sections are read in a fixed
+//! order, which decides the one refusal a file with several problems gets.
 
 mod agents;
 mod areas;
 mod base_station;
 mod behaviour;
+mod bounds;
 mod context;
 mod faults;
 mod global;
@@ -80,7 +81,7 @@ pub fn resolve(
     world.obstacles = obstacles::obstacles(&ctx, doc.section("Obstacles"))?;
     let camera = global::camera(&ctx, &global)?;
     let faults = global::fault_params(&ctx, &global)?;
-    let areas = areas::areas(&ctx, doc.section("AreasToExplore"))?;
+    let areas = areas::areas(&ctx, doc.section("AreasToExplore"), camera.cell_size_m)?;
     Ok(Mission {
         source: doc.file.clone(),
         mission_type: run.mission_type,

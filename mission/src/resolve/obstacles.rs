@@ -1,5 +1,6 @@
 //! `[Obstacles]`: an array of OBJ models placed in the world.
 
+use super::bounds;
 use super::context::Ctx;
 use super::keys::{Keys, array};
 use super::world::obj_model;
@@ -27,15 +28,22 @@ fn obstacle(ctx: &Ctx, item: &Keys) -> Result<ObstacleSpec, MissionError> {
     let model = item.required(ctx, "model", "the obstacle's OBJ file")?;
     let model = obj_model(ctx, item.at(model), &model.value)?;
     let [x, y] = item.required_point(ctx, "position", "where the model's origin goes,")?;
-    let number = |field: &str| item.read(field, 0.0, |at, v| ctx.number(at, v));
+    let elevation = item.read("elevation", 0.0, |at, v| {
+        ctx.in_range(at, v, bounds::COORDINATE_M, "an elevation in metres")
+    })?;
     let scale = item.read("scale", 1.0, |at, v| {
-        ctx.positive(at, v, "times the model's size")
+        ctx.in_range(
+            at,
+            v,
+            bounds::SCALE,
+            "a positive factor of the model's size",
+        )
     })?;
     Ok(ObstacleSpec {
         id: item.index.unwrap_or_default() as u32,
         model,
-        position_m: [x, y, number("elevation")?],
-        heading_deg: number("heading")?,
+        position_m: [x, y, elevation],
+        heading_deg: item.read("heading", 0.0, |at, v| ctx.heading(at, v))?,
         scale,
     })
 }

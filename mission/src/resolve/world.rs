@@ -1,5 +1,6 @@
 //! `[World]`: the terrain, the crash limits and the model the viewer draws for every UAV.
 
+use super::bounds;
 use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
@@ -22,12 +23,10 @@ pub fn world(ctx: &Ctx, section: Option<&Section>) -> Result<WorldSpec, MissionE
     world.terrain = keys.read("terrain", world.terrain, model)?;
     world.uav_model = keys.read("uavModel", world.uav_model, model)?;
     world.crash_speed_m_s = keys.read("crashSpeed", world.crash_speed_m_s, |at, v| {
-        ctx.positive(at, v, "m/s")
+        ctx.in_range(at, v, bounds::CRASH_SPEED_M_S, "a positive speed in m/s")
     })?;
     world.crash_tilt_deg = keys.read("crashTilt", world.crash_tilt_deg, |at, v| {
-        ctx.number_where(at, v, "an angle in degrees from above 0 to 180", |t| {
-            t > 0.0 && t <= 180.0
-        })
+        ctx.in_range(at, v, bounds::CRASH_TILT_DEG, "an angle in degrees")
     })?;
     Ok(world)
 }
