@@ -192,9 +192,10 @@ fn load_mission(file: &Path) -> Result<protocol::mission::Mission, ExitCode> {
 fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
     let mut mission = load_mission(&args.file)?;
     if let Some(duration) = args.duration {
-        if !(duration.is_finite() && duration > 0.0) {
+        let range = mission::bounds::DURATION_S;
+        if !range.contains(duration) {
             return Err(bad_input(&format!(
-                "--duration: expected a positive number of seconds, found {duration}"
+                "--duration: expected a positive number of seconds, found {duration:?} (range: {range})"
             )));
         }
         mission.duration_s = duration;

@@ -26,6 +26,8 @@ mod document;
 mod error;
 pub mod obj;
 mod resolve;
+/// The range of every number a mission file holds, for the command line's overrides too.
+pub use resolve::bounds;
 mod values;
 
 pub use error::MissionError;

@@ -8,7 +8,7 @@ mod agents;
 mod areas;
 mod base_station;
 mod behaviour;
-mod bounds;
+pub mod bounds;
 mod context;
 mod faults;
 mod global;
