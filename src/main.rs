@@ -346,6 +346,14 @@ fn world(args: RunArgs) -> ExitCode {
         out_dir.display()
     );
     match world_proc::run(&mission, &options) {
+        Ok(report) if !report.results_complete => {
+            eprintln!(
+                "uavsim: {name} stopped at once by a second interrupt at {:.1} s simulated: the results in {} are incomplete",
+                report.summary.sim_time_s,
+                out_dir.display()
+            );
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
         Ok(report) => {
             let s = &report.summary;
             let t = &report.timing;

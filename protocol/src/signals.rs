@@ -3,13 +3,17 @@
 //! The handler only records the signal, so that the process finishes its tick, writes what
 //! it must and drops its iceoryx2 ports (which removes their shared memory). It is installed
 //! without `SA_RESTART`, so a blocking wait returns early and the loop sees the request.
+//! A second signal asks for more: stop at once ([`stop_at_once`]), as a second Ctrl-C does
+//! in most tools, for a user who will not wait for the results to be written.
 
-use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::atomic::{AtomicI32, AtomicU32, Ordering};
 
 static LAST_SIGNAL: AtomicI32 = AtomicI32::new(0);
+static SIGNALS: AtomicU32 = AtomicU32::new(0);
 
 extern "C" fn record_signal(signal: libc::c_int) {
     LAST_SIGNAL.store(signal, Ordering::SeqCst);
+    SIGNALS.fetch_add(1, Ordering::SeqCst);
 }
 
 /// Records SIGINT and SIGTERM instead of dying on them; see [`termination_signal`].
@@ -37,6 +41,12 @@ pub fn termination_signal() -> Option<i32> {
         0 => None,
         signal => Some(signal),
     }
+}
+
+/// True once a second termination signal came: the process ends at once, without
+/// finishing what the first one let it finish.
+pub fn stop_at_once() -> bool {
+    SIGNALS.load(Ordering::SeqCst) >= 2
 }
 
 /// Asks the kernel to send SIGTERM to this process when its parent exits (Linux).

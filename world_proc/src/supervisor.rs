@@ -131,23 +131,24 @@ impl Supervisor {
         args: &[String],
         launch: &impl serde::Serialize,
     ) -> Result<usize, SpawnError> {
+        let handover = launch_file(launch).map_err(|source| SpawnError::Handover {
+            who: who.to_string(),
+            source,
+        })?;
         let mut command = Command::new(exe);
-        command.args(args).stdin(Stdio::piped()).process_group(0);
+        command
+            .args(args)
+            .stdin(Stdio::from(handover))
+            .process_group(0);
         // A behaviour's println! lands on the world's stderr, not in its stdout.
         if let Ok(stderr) = std::io::stderr().as_fd().try_clone_to_owned() {
             command.stdout(Stdio::from(stderr));
         }
-        let mut child = command.spawn().map_err(|source| SpawnError::Start {
+        let child = command.spawn().map_err(|source| SpawnError::Start {
             who: who.to_string(),
             exe: exe.display().to_string(),
             source,
         })?;
-        let handover = serde_json::to_vec(launch)
-            .map_err(std::io::Error::other)
-            .and_then(|json| match child.stdin.take() {
-                Some(mut stdin) => stdin.write_all(&json),
-                None => Err(std::io::Error::other("no standard input")),
-            });
         let slot = self.procs.len();
         self.procs.push(AgentProcess {
             child,
@@ -155,10 +156,6 @@ impl Supervisor {
             peak_rss_bytes: 0,
             sampled: false,
         });
-        handover.map_err(|source| SpawnError::Handover {
-            who: who.to_string(),
-            source,
-        })?;
         Ok(slot)
     }
 
@@ -214,7 +211,11 @@ impl Supervisor {
     /// Waits up to `grace` for every agent to exit on its own, then kills the rest.
     pub fn stop_all(&mut self, grace: Duration) {
         let deadline = Instant::now() + grace;
-        while self.procs.iter().any(|p| p.exit.is_none()) && Instant::now() < deadline {
+        // A second Ctrl-C cuts the grace short.
+        while self.procs.iter().any(|p| p.exit.is_none())
+            && Instant::now() < deadline
+            && !protocol::signals::stop_at_once()
+        {
             self.reap();
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -237,6 +238,26 @@ impl Drop for Supervisor {
             self.kill(slot);
         }
     }
+}
+
+/// The launch description as an in-memory file to be the child's standard input. A pipe
+/// would block the world once full if the child never read it (a user's executable may
+/// not); a file is read at the child's leisure, and `startupTimeout` deals with a child that
+/// never connects.
+fn launch_file(launch: &impl serde::Serialize) -> std::io::Result<std::fs::File> {
+    use std::io::{Seek, SeekFrom};
+    use std::os::fd::FromRawFd;
+    let json = serde_json::to_vec(launch).map_err(std::io::Error::other)?;
+    // SAFETY: memfd_create takes a NUL-terminated name and flags and returns a new fd or -1.
+    let fd = unsafe { libc::memfd_create(c"uavsim-launch".as_ptr(), libc::MFD_CLOEXEC) };
+    if fd < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // SAFETY: fd is a fresh descriptor that nothing else owns.
+    let mut file = unsafe { std::fs::File::from_raw_fd(fd) };
+    file.write_all(&json)?;
+    file.seek(SeekFrom::Start(0))?;
+    Ok(file)
 }
 
 /// Where the agent of a mission entry comes from: the user's executable, or `uavsim agent`.

@@ -76,6 +76,9 @@ pub struct RunReport {
     pub summary: Summary,
     /// `timing.json`.
     pub timing: Timing,
+    /// False when a second termination signal stopped the world before it wrote its
+    /// results: what is in the results folder is incomplete.
+    pub results_complete: bool,
 }
 
 /// Why the world could not run the mission.
@@ -360,7 +363,9 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let results = world.report(flight);
     drop(world);
     drop(node);
-    if let Some(dir) = &opts.out_dir {
+    // A second Ctrl-C: the user will not wait for the results to be written.
+    let results_complete = !signals::stop_at_once();
+    if let Some(dir) = opts.out_dir.as_ref().filter(|_| results_complete) {
         crate::results::write_all(
             dir,
             mission,
@@ -372,6 +377,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     Ok(RunReport {
         summary: results.summary,
         timing: results.timing,
+        results_complete,
     })
 }
 
