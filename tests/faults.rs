@@ -193,3 +193,40 @@ fn a_run_name_in_use_is_refused_and_the_first_run_is_untouched() {
     assert_eq!(sb.summary("a")["agents_alive"], 2);
     sb.assert_nothing_left();
 }
+
+#[test]
+fn a_panicking_world_still_ends_cleanly_with_results_up_to_its_last_tick() {
+    let sb = Sandbox::new("panic");
+    let mission = sb.mission("p.ini", &hover_mission(2, 1.0, 3.0, ""));
+    // Only a test build knows this variable (world_proc's fault-injection feature).
+    let out = sb
+        .uavsim()
+        .arg("run")
+        .arg(&mission)
+        .arg("--out")
+        .arg(sb.out("r"))
+        .args(["--name", "panic", "--quiet"])
+        .env("UAVSIM_TEST_PANIC_AT_TICK", "400")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(exit_code(out.status), Some(1), "{stderr}");
+    let summary = sb.summary("r");
+    assert_eq!(summary["end"], "failed");
+    let failure = summary["failure"].as_str().unwrap();
+    assert!(
+        failure.contains("panicked") && failure.contains("before tick 400"),
+        "{failure}"
+    );
+    assert_eq!(summary["ticks"], 400);
+    // Rows up to the last complete tick (every 0.1 s: the last at 1.0 s), none after.
+    let rows = trajectory(&sb.out("r"));
+    let last = rows.iter().map(|r| r.0).fold(0.0, f64::max);
+    assert!((0.9..=1.0).contains(&last), "last row at {last} s");
+    assert!(rows.iter().filter(|r| r.1 == 2).count() >= 9);
+    assert!(
+        processes_with(&["--run panic "]).is_empty(),
+        "agents and radio are gone"
+    );
+    sb.assert_nothing_left();
+}

@@ -38,6 +38,7 @@ use protocol::wire::{
     state_flags,
 };
 use protocol::{signals, sim_time_s, ticks_in};
+use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::process::ExitStatus;
 use std::time::Instant;
@@ -262,6 +263,8 @@ struct World<'a> {
     /// The last tick [`World::observe`] took in.
     observed: Option<u64>,
     cost: TickCost,
+    /// Ticks completed so far (what the results cover if the loop panics).
+    ticks_flown: u64,
     scoring: Option<Scoring>,
     closest: Option<Closest>,
     /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
@@ -355,7 +358,12 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
     world.refresh_bodies();
     world.spawn(radio_link)?;
-    let outcome = world.fly(started);
+    // A panic is a bug, but still a clean end: children stopped, results up to the last
+    // complete tick, shared memory removed.
+    let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| world.fly(started))) {
+        Ok(outcome) => outcome,
+        Err(payload) => Ok(world.after_panic(started, panic_message(payload.as_ref()))),
+    };
     // Whatever happened, every process goes and what they left is cleaned.
     world.supervisor.stop_all(EXIT_GRACE);
     ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
@@ -524,6 +532,7 @@ impl<'a> World<'a> {
             last_recorded: None,
             observed: None,
             cost: TickCost::default(),
+            ticks_flown: 0,
             scoring,
             closest: None,
             flying: Vec::with_capacity(uav_count),
@@ -626,10 +635,13 @@ impl World<'_> {
                 if tick >= total_ticks {
                     break None;
                 }
+                #[cfg(feature = "fault-injection")]
+                injected::panic_if_due(tick);
                 if let Next::Stop(why) = self.fly_tick(tick, total_ticks)? {
                     break Some(why);
                 }
                 tick += 1;
+                self.ticks_flown = tick;
                 self.after_tick(tick);
                 progress.update(tick, self.alive_uavs(), self.uav_count);
                 if let Next::Stop(why) = self.keep_pace(tick)? {
@@ -658,6 +670,24 @@ impl World<'_> {
             startup_s: (loop_started - started).as_secs_f64(),
             wall_s: loop_started.elapsed().as_secs_f64(),
         })
+    }
+
+    /// The flight of a tick loop that panicked with `message`: failed after the last complete
+    /// tick. The agents are told the run is over, if the world still can.
+    fn after_panic(&mut self, started: Instant, message: String) -> Flight {
+        let ticks = self.ticks_flown;
+        let why = format!("the world panicked: {message}");
+        eprintln!("uavsim: error: {why}; the run stops at tick {ticks}");
+        let _ = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            self.publish_last_state(ticks, RunPhase::Aborted)
+        }));
+        Flight {
+            end: RunEnd::Failed,
+            failure: Some(why),
+            ticks,
+            startup_s: 0.0,
+            wall_s: started.elapsed().as_secs_f64(),
+        }
     }
 
     /// Says, for a run that starts paused, how to start it.
@@ -1253,6 +1283,32 @@ fn deadline_in(seconds: f64) -> Instant {
     control::wall_duration(seconds)
         .and_then(|wait| now.checked_add(wait))
         .unwrap_or(now + Duration::from_secs(86_400))
+}
+
+/// The text a panic was raised with.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_string())
+}
+
+/// Faults that only a test build can trigger: the `fault-injection` feature, which the
+/// root package turns on for its tests alone.
+#[cfg(feature = "fault-injection")]
+mod injected {
+    /// Names the tick before which the world panics.
+    pub const PANIC_AT_TICK_ENV: &str = "UAVSIM_TEST_PANIC_AT_TICK";
+
+    /// Panics before `tick` when [`PANIC_AT_TICK_ENV`] names it.
+    pub fn panic_if_due(tick: u64) {
+        static AT: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+        let at = AT.get_or_init(|| std::env::var(PANIC_AT_TICK_ENV).ok()?.parse().ok());
+        if *at == Some(tick) {
+            panic!("injected by {PANIC_AT_TICK_ENV} before tick {tick}");
+        }
+    }
 }
 
 fn radio_died(tick: u64, status: ExitStatus) -> String {
