@@ -5,7 +5,7 @@ use crate::camera::ViewKind;
 use crate::gpu::{Gpu, GpuError};
 use crate::live::Live;
 use crate::panels::{self, Pane};
-use crate::render::{Camera, Frame, Renderer, Target};
+use crate::render::{Camera, Frame, Renderer, Target, cleared_color};
 use crate::session::Session;
 use crate::views::View;
 use std::sync::Arc;
@@ -50,6 +50,7 @@ pub fn run(session: Session, first: ViewKind) -> Result<(), AppError> {
 /// in the registry for this version, and the viewer needs no system fonts either way.
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
+/// egui's fonts: DejaVu Sans for both families, proportional and monospace.
 fn fonts() -> egui::FontDefinitions {
     let mut fonts = egui::FontDefinitions::empty();
     fonts
@@ -61,6 +62,7 @@ fn fonts() -> egui::FontDefinitions {
     fonts
 }
 
+/// The viewer's state between window events; the window once it is open.
 struct App {
     live: Live,
     first: ViewKind,
@@ -68,6 +70,7 @@ struct App {
     error: Option<AppError>,
 }
 
+/// The open window, its surface and what draws into it.
 struct WindowState {
     window: Arc<Window>,
     gpu: Gpu,
@@ -81,6 +84,7 @@ struct WindowState {
 }
 
 impl App {
+    /// Opens the window with its surface, egui and the renderer, and the first panes.
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<WindowState, AppError> {
         let attributes = Window::default_attributes()
             .with_title(format!("uavsim — {}", self.live.session.run))
@@ -214,28 +218,47 @@ impl ApplicationHandler for App {
     }
 }
 
+/// What the window shows where no panel or view covers it.
+const WINDOW_BACKGROUND: [f64; 3] = [0.1, 0.1, 0.1];
+
 /// One frame: read the run, draw every pane into its texture, lay out egui, present.
 fn frame(w: &mut WindowState, live: &mut Live) -> Result<(), AppError> {
     live.update();
+    let Some(surface_texture) = next_surface_texture(w) else {
+        return Ok(());
+    };
+    let mut encoder = w
+        .gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("uavsim frame"),
+        });
+    draw_views(w, live, &mut encoder);
+    let output = run_panels(w, live);
+    paint_egui(w, encoder, output, surface_texture);
+    Ok(())
+}
+
+/// The window's next texture, or `None` when there is none this frame (the surface is then
+/// set up again where it went out of date or was lost).
+fn next_surface_texture(w: &mut WindowState) -> Option<wgpu::SurfaceTexture> {
+    match w.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+            Some(t)
+        }
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            w.surface.configure(&w.gpu.device, &w.config);
+            None
+        }
+        // Timeout or occluded: try again at the next frame.
+        _ => None,
+    }
+}
+
+/// Every pane's view into its target, at the size egui gave the pane last frame.
+fn draw_views(w: &mut WindowState, live: &Live, encoder: &mut wgpu::CommandEncoder) {
     let device = &w.gpu.device;
     let queue = &w.gpu.queue;
-    let surface_texture = match w.surface.get_current_texture() {
-        wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-            w.surface.configure(device, &w.config);
-            return Ok(());
-        }
-        other => {
-            // Timeout or occluded: try again at the next frame.
-            let _ = other;
-            return Ok(());
-        }
-    };
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("uavsim frame"),
-    });
-
-    // The views, at the sizes egui gave them last frame.
     let empty = Vec::new();
     let bodies = live.snapshot.as_ref().map_or(&empty, |s| &s.bodies);
     let frame_data = Frame {
@@ -246,47 +269,58 @@ fn frame(w: &mut WindowState, live: &mut Live) -> Result<(), AppError> {
     };
     w.renderer.prepare(device, queue, &live.scene, &frame_data);
     for (k, pane) in w.panes.iter_mut().enumerate() {
-        let (width, height) = pane.wanted_px;
-        if pane
-            .target
-            .as_ref()
-            .is_none_or(|t| t.size != (width, height))
-        {
-            let target = Target::new(device, width, height);
-            match pane.texture {
-                Some(id) => w.egui_renderer.update_egui_texture_from_wgpu_texture(
-                    device,
-                    &target.color_view,
-                    wgpu::FilterMode::Linear,
-                    id,
-                ),
-                None => {
-                    pane.texture = Some(w.egui_renderer.register_native_texture(
-                        device,
-                        &target.color_view,
-                        wgpu::FilterMode::Linear,
-                    ));
-                }
-            }
-            pane.target = Some(target);
-        }
+        let (width_px, height_px) = pane.wanted_px;
+        fit_target(device, &mut w.egui_renderer, pane);
         let Some(target) = &pane.target else { continue };
-        let aspect = f64::from(width) / f64::from(height.max(1));
+        let aspect = f64::from(width_px) / f64::from(height_px.max(1));
         if let Some(clip) = pane.view.clip_from_world(&live.scene, bodies, aspect) {
             let camera = Camera {
                 view: k,
                 clip_from_world: clip,
                 clear: pane.view.clear_color(),
             };
-            w.renderer
-                .draw(device, queue, &mut encoder, target, &camera);
+            w.renderer.draw(device, queue, encoder, target, &camera);
         }
     }
+}
 
+/// Makes `pane`'s target anew (and shows it in the pane's egui texture) when it has none or
+/// egui asked for another size.
+fn fit_target(device: &wgpu::Device, egui_renderer: &mut egui_wgpu::Renderer, pane: &mut Pane) {
+    let (width_px, height_px) = pane.wanted_px;
+    if pane
+        .target
+        .as_ref()
+        .is_some_and(|t| t.size == (width_px, height_px))
+    {
+        return;
+    }
+    let target = Target::new(device, width_px, height_px);
+    match pane.texture {
+        Some(id) => egui_renderer.update_egui_texture_from_wgpu_texture(
+            device,
+            &target.color_view,
+            wgpu::FilterMode::Linear,
+            id,
+        ),
+        None => {
+            pane.texture = Some(egui_renderer.register_native_texture(
+                device,
+                &target.color_view,
+                wgpu::FilterMode::Linear,
+            ));
+        }
+    }
+    pane.target = Some(target);
+}
+
+/// Lays out the panels on this frame's input, frees the textures of panes closed in them,
+/// and hands egui's requests (cursor, clipboard) to the window.
+fn run_panels(w: &mut WindowState, live: &mut Live) -> egui::FullOutput {
     let raw = w.egui_state.take_egui_input(&w.window);
     let ppp = w.egui_ctx.pixels_per_point();
     let panes = &mut w.panes;
-    let output = w
+    let mut output = w
         .egui_ctx
         .run_ui(raw, |ui| panels::show(ui, live, panes, ppp));
     for pane in w.panes.iter_mut().filter(|p| p.closed) {
@@ -295,7 +329,20 @@ fn frame(w: &mut WindowState, live: &mut Live) -> Result<(), AppError> {
         }
     }
     w.egui_state
-        .handle_platform_output(&w.window, output.platform_output);
+        .handle_platform_output(&w.window, std::mem::take(&mut output.platform_output));
+    output
+}
+
+/// Paints egui's `output` over the window's background into `surface_texture`, submits
+/// `encoder` (the views first) and presents.
+fn paint_egui(
+    w: &mut WindowState,
+    mut encoder: wgpu::CommandEncoder,
+    output: egui::FullOutput,
+    surface_texture: wgpu::SurfaceTexture,
+) {
+    let device = &w.gpu.device;
+    let queue = &w.gpu.queue;
     let jobs = w
         .egui_ctx
         .tessellate(output.shapes, output.pixels_per_point);
@@ -317,25 +364,13 @@ fn frame(w: &mut WindowState, live: &mut Live) -> Result<(), AppError> {
     {
         let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("uavsim egui"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.1,
-                        g: 0.1,
-                        b: 0.1,
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[Some(cleared_color(&view, WINDOW_BACKGROUND))],
             depth_stencil_attachment: None,
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        // egui's renderer wants a pass that does not borrow the encoder.
         let mut pass = pass.forget_lifetime();
         w.egui_renderer.render(&mut pass, &jobs, &screen);
     }
@@ -345,5 +380,4 @@ fn frame(w: &mut WindowState, live: &mut Live) -> Result<(), AppError> {
     for id in &output.textures_delta.free {
         w.egui_renderer.free_texture(id);
     }
-    Ok(())
 }

@@ -196,6 +196,8 @@ impl Live {
         self.send_manual(now);
     }
 
+    /// Sends the sticks of the UAV flown by hand, at most every `MANUAL_EVERY`; an error
+    /// ends manual flight with a message.
     fn send_manual(&mut self, now: Instant) {
         let Some(id) = self.manual.flying else {
             return;

@@ -8,9 +8,9 @@ use crate::live::Live;
 use crate::render::{DEAD_COLOR, Target, uav_color};
 use crate::views::View;
 use egui::{Color32, RichText, Sense, Ui};
-use glam::{DQuat, DVec3};
-use protocol::control::ManualMode;
-use protocol::wire::{AgentStatus, RunPhase};
+use glam::{DMat4, DQuat, DVec3};
+use protocol::control::{AgentStatusEntry, ManualMode};
+use protocol::wire::{AgentStatus, BodyState, RunPhase};
 
 /// One view in the window, with the texture it is drawn into.
 pub struct Pane {
@@ -39,6 +39,7 @@ impl Pane {
     }
 }
 
+/// `c` (RGBA 0..1) as egui's colour, opaque.
 fn color32(c: [f32; 4]) -> Color32 {
     Color32::from_rgb(
         (c[0] * 255.0) as u8,
@@ -46,6 +47,9 @@ fn color32(c: [f32; 4]) -> Color32 {
         (c[2] * 255.0) as u8,
     )
 }
+
+/// Text of a failure: a cause, a dead agent's name.
+const FAILURE_TEXT: Color32 = Color32::from_rgb(200, 80, 80);
 
 /// The whole window.
 pub fn show(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>, pixels_per_point: f32) {
@@ -67,104 +71,19 @@ pub fn show(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>, pixels_per_poin
     egui::CentralPanel::default().show(ui, |ui| views(ui, live, panes, pixels_per_point));
 }
 
+/// The bar on top: what the run is doing, its controls, more views, the last message.
 fn run_bar(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>) {
     ui.horizontal_wrapped(|ui| {
-        ui.label(RichText::new(&live.session.run).strong());
-        let phase = live.snapshot.as_ref().and_then(|s| s.phase());
         let paused = live.status.as_ref().is_some_and(|s| s.paused);
-        let state = match (live.ended, phase, paused) {
-            (true, Some(RunPhase::Finished), _) => "finished",
-            (true, _, _) => "ended",
-            (_, _, true) | (_, Some(RunPhase::Paused), _) => "paused",
-            _ => "running",
-        };
-        ui.label(state);
-        if let Some(s) = &live.snapshot {
-            ui.label(format!(
-                "t = {:.2} / {:.0} s   tick {}",
-                s.header.sim_time_s, live.session.mission.duration_s, s.header.tick
-            ));
-        }
-        ui.label(match live.rtf {
-            Some(r) => format!("RTF {r:.1}"),
-            None => "RTF –".to_string(),
-        });
-        if let Some(c) = &live.coverage {
-            let (held, total) =
-                c.areas
-                    .iter()
-                    .zip(&live.scene.areas)
-                    .fold((0usize, 0usize), |(h, t), (a, g)| {
-                        let n = (0..g.len())
-                            .filter(|i| protocol::control::bit(&a.held, *i))
-                            .count();
-                        (h + n, t + g.len())
-                    });
-            ui.label(format!(
-                "coverage {:.1} %",
-                100.0 * held as f64 / total.max(1) as f64
-            ));
-        }
+        run_state(ui, live, paused);
         ui.separator();
         ui.add_enabled_ui(!live.ended, |ui| {
-            if paused {
-                if ui.button("Start").clicked() {
-                    let r = live.session.resume();
-                    live.report("resumed", r);
-                }
-            } else if ui.button("Pause").clicked() {
-                let r = live.session.pause();
-                live.report("paused", r);
-            }
-            let id = egui::Id::unique("uavsim step ticks");
-            let mut ticks: u64 = ui.data(|d| d.get_temp(id)).unwrap_or(40);
-            if ui.button("Step").clicked() {
-                let r = live.session.step(ticks);
-                live.report(&format!("stepping {ticks} ticks"), r);
-            }
-            ui.add(
-                egui::DragValue::new(&mut ticks)
-                    .range(1..=400_000)
-                    .suffix(" ticks"),
-            );
-            ui.data_mut(|d| d.insert_temp(id, ticks));
-            ui.label("pace");
-            let mut pace = live.status.as_ref().map_or(0.0, |s| s.pace);
-            let response = ui.add(
-                egui::DragValue::new(&mut pace)
-                    .range(0.0..=1000.0)
-                    .speed(0.05)
-                    .custom_formatter(|v, _| {
-                        if v == 0.0 {
-                            "max".to_string()
-                        } else {
-                            format!("{v:.2}×")
-                        }
-                    }),
-            );
-            if response.changed() {
-                let r = live.session.pace(pace);
-                live.report(&format!("pace {pace:.2}"), r);
-            }
+            pause_button(ui, live, paused);
+            step_control(ui, live);
+            pace_control(ui, live);
         });
         ui.separator();
-        ui.menu_button("Add view", |ui| {
-            let scene = &live.scene;
-            if ui.button("3D").clicked() {
-                panes.push(Pane::new(View::framing(ViewKind::Orbit, scene)));
-                ui.close();
-            }
-            if ui.button("Top").clicked() {
-                panes.push(Pane::new(View::framing(ViewKind::Top, scene)));
-                ui.close();
-            }
-            if let Some(id) = live.selected
-                && ui.button(format!("Chase UAV {id}")).clicked()
-            {
-                panes.push(Pane::new(View::framing(ViewKind::Chase(id), scene)));
-                ui.close();
-            }
-        });
+        ui.menu_button("Add view", |ui| add_view_menu(ui, live, panes));
         if let Some(m) = &live.message {
             ui.separator();
             ui.label(RichText::new(m).italics());
@@ -172,6 +91,119 @@ fn run_bar(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>) {
     });
 }
 
+/// The run's name, phase, time, real-time factor and, where scored, coverage.
+fn run_state(ui: &mut Ui, live: &Live, paused: bool) {
+    ui.label(RichText::new(&live.session.run).strong());
+    let phase = live.snapshot.as_ref().and_then(|s| s.phase());
+    let state = match (live.ended, phase, paused) {
+        (true, Some(RunPhase::Finished), _) => "finished",
+        (true, _, _) => "ended",
+        (_, _, true) | (_, Some(RunPhase::Paused), _) => "paused",
+        _ => "running",
+    };
+    ui.label(state);
+    if let Some(s) = &live.snapshot {
+        ui.label(format!(
+            "t = {:.2} / {:.0} s   tick {}",
+            s.header.sim_time_s, live.session.mission.duration_s, s.header.tick
+        ));
+    }
+    ui.label(match live.rtf {
+        Some(r) => format!("RTF {r:.1}"),
+        None => "RTF –".to_string(),
+    });
+    if let Some(percent) = coverage_percent(live) {
+        ui.label(format!("coverage {percent:.1} %"));
+    }
+}
+
+/// The share of all areas' cells that the base station holds, %: `None` without coverage.
+fn coverage_percent(live: &Live) -> Option<f64> {
+    let c = live.coverage.as_ref()?;
+    let (held, total) =
+        c.areas
+            .iter()
+            .zip(&live.scene.areas)
+            .fold((0usize, 0usize), |(h, t), (a, g)| {
+                let n = (0..g.len())
+                    .filter(|i| protocol::control::bit(&a.held, *i))
+                    .count();
+                (h + n, t + g.len())
+            });
+    Some(100.0 * held as f64 / total.max(1) as f64)
+}
+
+/// Start when `paused`, else Pause.
+fn pause_button(ui: &mut Ui, live: &mut Live, paused: bool) {
+    if paused {
+        if ui.button("Start").clicked() {
+            let r = live.session.resume();
+            live.report("resumed", r);
+        }
+    } else if ui.button("Pause").clicked() {
+        let r = live.session.pause();
+        live.report("paused", r);
+    }
+}
+
+/// Step, and how many ticks a step is (kept in egui's memory between frames).
+fn step_control(ui: &mut Ui, live: &mut Live) {
+    let id = egui::Id::unique("uavsim step ticks");
+    let mut ticks: u64 = ui.data(|d| d.get_temp(id)).unwrap_or(40);
+    if ui.button("Step").clicked() {
+        let r = live.session.step(ticks);
+        live.report(&format!("stepping {ticks} ticks"), r);
+    }
+    ui.add(
+        egui::DragValue::new(&mut ticks)
+            .range(1..=400_000)
+            .suffix(" ticks"),
+    );
+    ui.data_mut(|d| d.insert_temp(id, ticks));
+}
+
+/// The pace, times real time (0 as fast as it goes), sent as soon as it is changed.
+fn pace_control(ui: &mut Ui, live: &mut Live) {
+    ui.label("pace");
+    let mut pace = live.status.as_ref().map_or(0.0, |s| s.pace);
+    let response = ui.add(
+        egui::DragValue::new(&mut pace)
+            .range(0.0..=1000.0)
+            .speed(0.05)
+            .custom_formatter(|v, _| {
+                if v == 0.0 {
+                    "max".to_string()
+                } else {
+                    format!("{v:.2}×")
+                }
+            }),
+    );
+    if response.changed() {
+        let r = live.session.pace(pace);
+        live.report(&format!("pace {pace:.2}"), r);
+    }
+}
+
+/// The "Add view" menu: a 3D or top view, or a chase view of the selected UAV.
+fn add_view_menu(ui: &mut Ui, live: &Live, panes: &mut Vec<Pane>) {
+    let scene = &live.scene;
+    if ui.button("3D").clicked() {
+        panes.push(Pane::new(View::framing(ViewKind::Orbit, scene)));
+        ui.close();
+    }
+    if ui.button("Top").clicked() {
+        panes.push(Pane::new(View::framing(ViewKind::Top, scene)));
+        ui.close();
+    }
+    if let Some(id) = live.selected
+        && ui.button(format!("Chase UAV {id}")).clicked()
+    {
+        panes.push(Pane::new(View::framing(ViewKind::Chase(id), scene)));
+        ui.close();
+    }
+}
+
+/// Every agent with its colour and status; a click selects it.
 fn agent_list(ui: &mut Ui, live: &mut Live) {
     ui.heading("Agents");
     egui::ScrollArea::vertical().show(ui, |ui| {
@@ -200,8 +232,7 @@ fn agent_list(ui: &mut Ui, live: &mut Live) {
                 let text = if alive {
                     RichText::new(label)
                 } else {
-                    RichText::new(format!("{label} ({})", a.status))
-                        .color(Color32::from_rgb(200, 80, 80))
+                    RichText::new(format!("{label} ({})", a.status)).color(FAILURE_TEXT)
                 };
                 let response = ui.selectable_label(live.selected == Some(a.id), text);
                 let response = match &a.cause {
@@ -219,6 +250,7 @@ fn agent_list(ui: &mut Ui, live: &mut Live) {
     });
 }
 
+/// The controller's modes by number, as the status reports them.
 const MODES: [&str; 5] = [
     "manual",
     "attitude",
@@ -227,6 +259,7 @@ const MODES: [&str; 5] = [
     "speed + altitude + heading",
 ];
 
+/// The selected agent: what it is, its state, its controller and radio, and Kill.
 fn inspector(ui: &mut Ui, live: &mut Live) {
     ui.heading("Inspector");
     let Some(id) = live.selected else {
@@ -238,7 +271,28 @@ fn inspector(ui: &mut Ui, live: &mut Live) {
         .snapshot
         .as_ref()
         .and_then(|s| s.bodies.iter().find(|b| b.agent_id == id).copied());
-    let is_base = entry.as_ref().is_some_and(|e| e.base_station);
+    inspector_title(ui, id, entry.as_ref());
+    egui::Grid::new("inspect")
+        .num_columns(2)
+        .striped(true)
+        .show(ui, |ui| {
+            if let Some(b) = &body {
+                pose_rows(ui, b);
+                power_rows(ui, b);
+                airframe_rows(ui, live, id);
+            }
+            if let Some(e) = &entry {
+                control_rows(ui, e);
+                radio_row(ui, e);
+            }
+        });
+    let alive = entry.as_ref().is_some_and(|e| e.status == "alive");
+    kill_button(ui, live, id, alive);
+}
+
+/// Which agent `id` is, its status and, once it failed, why.
+fn inspector_title(ui: &mut Ui, id: u32, entry: Option<&AgentStatusEntry>) {
+    let is_base = entry.is_some_and(|e| e.base_station);
     ui.label(
         RichText::new(if is_base {
             format!("base station {id}")
@@ -247,92 +301,155 @@ fn inspector(ui: &mut Ui, live: &mut Live) {
         })
         .strong(),
     );
-    if let Some(e) = &entry {
+    if let Some(e) = entry {
         ui.label(format!("status: {}", e.status));
         if let Some(c) = &e.cause {
-            ui.label(RichText::new(c).color(Color32::from_rgb(200, 80, 80)));
+            ui.label(RichText::new(c).color(FAILURE_TEXT));
         }
     }
-    egui::Grid::new("inspect").num_columns(2).striped(true).show(ui, |ui| {
-        if let Some(b) = body {
-            let [x, y, z, w] = b.world_from_body_xyzw;
-            let (yaw, pitch, roll) = DQuat::from_xyzw(x, y, z, w)
-                .normalize()
-                .to_euler(glam::EulerRot::ZYX);
-            let p = b.position_m;
-            let v = DVec3::from_array(b.vel_in_world_m_s);
-            let row = |ui: &mut Ui, k: &str, v: String| {
-                ui.label(k);
-                ui.label(v);
-                ui.end_row();
-            };
-            row(ui, "position", format!("{:.2}, {:.2}, {:.2} m", p[0], p[1], p[2]));
-            row(ui, "velocity", format!("{:.2}, {:.2}, {:.2} m/s  ({:.2})", v.x, v.y, v.z, v.length()));
-            row(
-                ui,
-                "attitude",
-                format!(
-                    "roll {:.1}°  pitch {:.1}°  heading {:.1}°",
-                    roll.to_degrees(),
-                    pitch.to_degrees(),
-                    // Shown to one decimal: 359.97 reads as 0.0, not 360.0.
-                    {
-                        let h = protocol::frames::heading_deg_from_yaw(yaw);
-                        if h >= 359.95 { 0.0 } else { h }
-                    }
-                ),
-            );
-            let r = b.rate_in_body_rad_s;
-            row(ui, "body rates", format!("{:.2}, {:.2}, {:.2} rad/s", r[0], r[1], r[2]));
-            let t = b.motor_thrust_n;
-            row(ui, "motors", format!("{:.3} {:.3} {:.3} {:.3} N", t[0], t[1], t[2], t[3]));
-            row(ui, "battery", format!("{:.1} %", f64::from(b.battery_fraction) * 100.0));
-            if b.faults != 0 {
-                let mut f = Vec::new();
-                if b.faults & protocol::wire::fault_bits::PROPELLER != 0 {
-                    f.push("motor failed");
-                }
-                if b.faults & protocol::wire::fault_bits::BATTERY_DRAIN != 0 {
-                    f.push("battery drain");
-                }
-                if b.faults & protocol::wire::fault_bits::BATTERY_EMPTY != 0 {
-                    f.push("battery empty");
-                }
-                row(ui, "faults", f.join(", "));
-            }
-            if let Some(i) = live.session.mission.agents.iter().position(|a| a.id == id) {
-                let a = &live.session.mission.agents[i];
-                row(ui, "airframe", format!("{} (arm {:.3} m)", a.model, a.airframe.arm_m));
-                row(ui, "behaviour", a.behaviour.clone());
-            }
-        }
-        if let Some(e) = &entry {
-            if let (Some(m), Some(s)) = (e.mode, e.setpoint) {
-                ui.label("mode");
-                ui.label(MODES.get(m as usize).copied().unwrap_or("?"));
-                ui.end_row();
-                ui.label("setpoint");
-                ui.label(format!("{:.2} {:.2} {:.2} {:.2}", s[0], s[1], s[2], s[3]));
-                ui.end_row();
-            }
-            if let Some(r) = &e.radio {
-                ui.label("radio");
-                ui.label(format!(
-                    "sent {}  delivered {}  received {}\nlost: range {}  loss {}  dead {}\nrefused: size {}  rate {}",
-                    r.sent,
-                    r.delivered,
-                    r.received,
-                    r.lost_out_of_range,
-                    r.lost_loss_draw,
-                    r.lost_receiver_dead,
-                    r.refused_over_size,
-                    r.refused_over_rate
-                ));
-                ui.end_row();
-            }
-        }
-    });
-    let alive = entry.as_ref().is_some_and(|e| e.status == "alive");
+}
+
+/// One row of the inspector's grid: `key` and its `value`.
+fn grid_row(ui: &mut Ui, key: &str, value: String) {
+    ui.label(key);
+    ui.label(value);
+    ui.end_row();
+}
+
+/// Position, velocity, attitude and body rates.
+fn pose_rows(ui: &mut Ui, b: &BodyState) {
+    let [x, y, z, w] = b.world_from_body_xyzw;
+    let (yaw_rad, pitch_rad, roll_rad) = DQuat::from_xyzw(x, y, z, w)
+        .normalize()
+        .to_euler(glam::EulerRot::ZYX);
+    let p = b.position_m;
+    let v = DVec3::from_array(b.vel_in_world_m_s);
+    grid_row(
+        ui,
+        "position",
+        format!("{:.2}, {:.2}, {:.2} m", p[0], p[1], p[2]),
+    );
+    grid_row(
+        ui,
+        "velocity",
+        format!(
+            "{:.2}, {:.2}, {:.2} m/s  ({:.2})",
+            v.x,
+            v.y,
+            v.z,
+            v.length()
+        ),
+    );
+    grid_row(
+        ui,
+        "attitude",
+        format!(
+            "roll {:.1}°  pitch {:.1}°  heading {:.1}°",
+            roll_rad.to_degrees(),
+            pitch_rad.to_degrees(),
+            shown_heading_deg(yaw_rad)
+        ),
+    );
+    let r = b.rate_in_body_rad_s;
+    grid_row(
+        ui,
+        "body rates",
+        format!("{:.2}, {:.2}, {:.2} rad/s", r[0], r[1], r[2]),
+    );
+}
+
+/// The heading of `yaw_rad`, as shown to one decimal: 359.97 reads as 0.0, not 360.0.
+fn shown_heading_deg(yaw_rad: f64) -> f64 {
+    let heading_deg = protocol::frames::heading_deg_from_yaw(yaw_rad);
+    if heading_deg >= 359.95 {
+        0.0
+    } else {
+        heading_deg
+    }
+}
+
+/// Motor thrusts, battery and, while there are any, faults.
+fn power_rows(ui: &mut Ui, b: &BodyState) {
+    let t = b.motor_thrust_n;
+    grid_row(
+        ui,
+        "motors",
+        format!("{:.3} {:.3} {:.3} {:.3} N", t[0], t[1], t[2], t[3]),
+    );
+    grid_row(
+        ui,
+        "battery",
+        format!("{:.1} %", f64::from(b.battery_fraction) * 100.0),
+    );
+    if b.faults != 0 {
+        grid_row(ui, "faults", fault_names(b.faults).join(", "));
+    }
+}
+
+/// The faults set in `faults` ([`protocol::wire::fault_bits`]), in words.
+fn fault_names(faults: u32) -> Vec<&'static str> {
+    use protocol::wire::fault_bits;
+    [
+        (fault_bits::PROPELLER, "motor failed"),
+        (fault_bits::BATTERY_DRAIN, "battery drain"),
+        (fault_bits::BATTERY_EMPTY, "battery empty"),
+    ]
+    .into_iter()
+    .filter(|(bit, _)| faults & bit != 0)
+    .map(|(_, name)| name)
+    .collect()
+}
+
+/// The airframe and behaviour the mission gives UAV `id`.
+fn airframe_rows(ui: &mut Ui, live: &Live, id: u32) {
+    if let Some(a) = live.session.mission.agents.iter().find(|a| a.id == id) {
+        grid_row(
+            ui,
+            "airframe",
+            format!("{} (arm {:.3} m)", a.model, a.airframe.arm_m),
+        );
+        grid_row(ui, "behaviour", a.behaviour.clone());
+    }
+}
+
+/// The controller's mode and setpoint, while the agent sends them.
+fn control_rows(ui: &mut Ui, e: &AgentStatusEntry) {
+    if let (Some(m), Some(s)) = (e.mode, e.setpoint) {
+        ui.label("mode");
+        ui.label(MODES.get(m as usize).copied().unwrap_or("?"));
+        ui.end_row();
+        grid_row(
+            ui,
+            "setpoint",
+            format!("{:.2} {:.2} {:.2} {:.2}", s[0], s[1], s[2], s[3]),
+        );
+    }
+}
+
+/// The agent's radio counters, once it has any.
+fn radio_row(ui: &mut Ui, e: &AgentStatusEntry) {
+    if let Some(r) = &e.radio {
+        grid_row(
+            ui,
+            "radio",
+            format!(
+                "sent {}  delivered {}  received {}\nlost: range {}  loss {}  dead {}\n\
+                 refused: size {}  rate {}",
+                r.sent,
+                r.delivered,
+                r.received,
+                r.lost_out_of_range,
+                r.lost_loss_draw,
+                r.lost_receiver_dead,
+                r.refused_over_size,
+                r.refused_over_rate
+            ),
+        );
+    }
+}
+
+/// Kill, for an `alive` agent of a run that goes on; a UAV flown by hand is let go first.
+fn kill_button(ui: &mut Ui, live: &mut Live, id: u32, alive: bool) {
     ui.add_enabled_ui(alive && !live.ended, |ui| {
         if ui
             .button(RichText::new("Kill").color(Color32::from_rgb(220, 70, 70)))
@@ -348,6 +465,7 @@ fn inspector(ui: &mut Ui, live: &mut Live) {
     });
 }
 
+/// Taking the selected UAV over, its mode and the on-screen sticks.
 fn manual_flight(ui: &mut Ui, live: &mut Live) {
     ui.heading("Fly by hand");
     let Some(id) = live.selected else {
@@ -399,6 +517,7 @@ fn manual_flight(ui: &mut Ui, live: &mut Live) {
     );
 }
 
+/// The open panes in a grid of two columns, each with its title bar.
 fn views(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>, pixels_per_point: f32) {
     panes.retain(|p| !p.closed);
     if panes.is_empty() {
@@ -459,25 +578,36 @@ fn steer(
     response: &egui::Response,
     pane: &mut Pane,
     live: &mut Live,
-    bodies: &[protocol::wire::BodyState],
+    bodies: &[BodyState],
 ) {
-    let rect = response.rect;
-    let d = response.drag_delta();
     let view = &mut pane.view;
+    move_camera(ui, response, view);
+    let rect = response.rect;
+    let aspect = f64::from(rect.width()) / f64::from(rect.height().max(1.0));
+    let Some(clip) = view.clip_from_world(&live.scene, bodies, aspect) else {
+        return;
+    };
+    if let Some(id) = label_uavs(ui, response, clip, bodies) {
+        live.selected = Some(id);
+    }
+}
+
+/// Drags and the wheel on `response` move `view`'s cameras.
+fn move_camera(ui: &Ui, response: &egui::Response, view: &mut View) {
+    let height_px = f64::from(response.rect.height());
+    let d = response.drag_delta();
     match view.kind {
         ViewKind::Orbit => {
             if response.dragged_by(egui::PointerButton::Primary) {
                 view.orbit.rotate(f64::from(d.x), f64::from(d.y));
             }
             if response.dragged_by(egui::PointerButton::Secondary) {
-                view.orbit
-                    .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+                view.orbit.pan(f64::from(d.x), f64::from(d.y), height_px);
             }
         }
         ViewKind::Top => {
             if response.dragged() {
-                view.top
-                    .pan(f64::from(d.x), f64::from(d.y), f64::from(rect.height()));
+                view.top.pan(f64::from(d.x), f64::from(d.y), height_px);
             }
         }
         ViewKind::Chase(_) => {}
@@ -490,20 +620,29 @@ fn steer(
             view.top.zoom(factor);
         }
     }
-    let aspect = f64::from(rect.width()) / f64::from(rect.height().max(1.0));
-    let Some(clip) = view.clip_from_world(&live.scene, bodies, aspect) else {
-        return;
-    };
-    let to_screen = |p: DVec3| {
-        let c = clip * p.extend(1.0);
-        (c.w > 0.0).then(|| {
-            let n = c.truncate() / c.w;
-            egui::pos2(
-                rect.left() + (n.x as f32 + 1.0) / 2.0 * rect.width(),
-                rect.top() + (1.0 - n.y as f32) / 2.0 * rect.height(),
-            )
-        })
-    };
+}
+
+/// Where `position_m` lies in `rect` as `clip` sees it; `None` behind the camera.
+fn to_screen(clip: DMat4, rect: egui::Rect, position_m: DVec3) -> Option<egui::Pos2> {
+    let c = clip * position_m.extend(1.0);
+    (c.w > 0.0).then(|| {
+        let n = c.truncate() / c.w;
+        egui::pos2(
+            rect.left() + (n.x as f32 + 1.0) / 2.0 * rect.width(),
+            rect.top() + (1.0 - n.y as f32) / 2.0 * rect.height(),
+        )
+    })
+}
+
+/// Writes each UAV's id beside it in the view `response` shows through `clip`; returns the
+/// UAV clicked on (the nearest within 20 points of the click), if any.
+fn label_uavs(
+    ui: &Ui,
+    response: &egui::Response,
+    clip: DMat4,
+    bodies: &[BodyState],
+) -> Option<u32> {
+    let rect = response.rect;
     let painter = ui.painter_at(rect);
     let mut nearest: Option<(f32, u32)> = None;
     let click = response
@@ -511,7 +650,7 @@ fn steer(
         .then(|| response.interact_pointer_pos())
         .flatten();
     for b in bodies {
-        let Some(s) = to_screen(DVec3::from_array(b.position_m)) else {
+        let Some(s) = to_screen(clip, rect, DVec3::from_array(b.position_m)) else {
             continue;
         };
         if !rect.contains(s) {
@@ -536,7 +675,29 @@ fn steer(
             }
         }
     }
-    if let Some((_, id)) = nearest {
-        live.selected = Some(id);
+    nearest.map(|(_, id)| id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::wire::fault_bits;
+
+    #[test]
+    fn faults_are_named_in_bit_order() {
+        assert!(fault_names(0).is_empty());
+        assert_eq!(fault_names(fault_bits::BATTERY_DRAIN), ["battery drain"]);
+        assert_eq!(
+            fault_names(fault_bits::PROPELLER | fault_bits::BATTERY_EMPTY),
+            ["motor failed", "battery empty"]
+        );
+    }
+
+    #[test]
+    fn a_heading_just_short_of_north_reads_as_north() {
+        // Yaw 90.03° (CCW from east) is heading 359.97° (clockwise from north).
+        assert_eq!(shown_heading_deg(90.03f64.to_radians()), 0.0);
+        assert!((shown_heading_deg(0.0) - 90.0).abs() < 1e-9);
+        assert!((shown_heading_deg(90.1f64.to_radians()) - 359.9).abs() < 1e-9);
     }
 }

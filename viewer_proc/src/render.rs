@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 
 /// The colour format of every target.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// The depth format of every target.
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// UAV colours by slot, the same as the plots' (plotters' Palette99).
@@ -46,15 +47,25 @@ pub fn uav_color(slot: usize) -> [f32; 4] {
 pub const DEAD_COLOR: [f32; 4] = [0.22, 0.22, 0.22, 1.0];
 /// The sky behind the perspective views.
 pub const SKY_COLOR: [f64; 3] = [0.78, 0.85, 0.93];
+/// Flat ground.
 const GROUND_COLOR: [f32; 4] = [0.62, 0.68, 0.58, 1.0];
+/// A terrain mesh.
 const TERRAIN_COLOR: [f32; 4] = [0.55, 0.62, 0.45, 1.0];
+/// Obstacles.
 const OBSTACLE_COLOR: [f32; 4] = [0.55, 0.55, 0.58, 1.0];
+/// The base station.
 const BASE_COLOR: [f32; 4] = [0.15, 0.2, 0.55, 1.0];
+/// A cell no picture of which the base station holds.
 const CELL_OPEN: [f32; 4] = [0.86, 0.86, 0.72, 1.0];
+/// A cell the base station holds a picture of.
 const CELL_HELD: [f32; 4] = [0.35, 0.72, 0.4, 1.0];
+/// A cell whose only pictures died with a UAV.
 const CELL_LOST: [f32; 4] = [0.85, 0.2, 0.2, 1.0];
+/// Area outlines.
 const AREA_LINE: [f32; 4] = [0.2, 0.45, 0.2, 1.0];
+/// The 10 m grid on flat ground.
 const GRID_LINE: [f32; 4] = [0.55, 0.6, 0.52, 1.0];
+/// The selected UAV's ring and drop line.
 const SELECTED_LINE: [f32; 4] = [1.0, 0.95, 0.2, 1.0];
 
 /// One instance of a mesh: where it is and its colour.
@@ -66,6 +77,7 @@ struct Instance {
 }
 
 impl Instance {
+    /// An instance at `world_from_model` in `color`.
     fn new(world_from_model: DMat4, color: [f32; 4]) -> Self {
         Self {
             world_from_model: world_from_model.as_mat4().to_cols_array_2d(),
@@ -82,6 +94,7 @@ struct LineVertex {
     color: [f32; 4],
 }
 
+/// A view's uniforms, as `scene.wgsl` reads them.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Globals {
@@ -131,28 +144,22 @@ impl Target {
             height: height.max(1),
             depth_or_array_layers: 1,
         };
-        let color = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("uavsim view"),
+        let color = texture(
+            device,
+            "uavsim view",
             size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: COLOR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            COLOR_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("uavsim depth"),
+        );
+        let depth = texture(
+            device,
+            "uavsim depth",
             size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         Self {
             color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
             depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
@@ -162,12 +169,54 @@ impl Target {
     }
 }
 
+/// A single-sampled 2D texture without mipmaps, as every target's colour and depth are.
+fn texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: wgpu::Extent3d,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// A colour attachment cleared to `rgb` (opaque) and kept: a view's target, or the window.
+pub fn cleared_color(
+    view: &wgpu::TextureView,
+    rgb: [f64; 3],
+) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color {
+                r: rgb[0],
+                g: rgb[1],
+                b: rgb[2],
+                a: 1.0,
+            }),
+            store: wgpu::StoreOp::Store,
+        },
+    }
+}
+
 /// A static mesh on the GPU.
 struct GpuMesh {
     vertices: wgpu::Buffer,
     count: u32,
 }
 
+/// Uploads `mesh` as a vertex buffer.
 fn upload_mesh(device: &wgpu::Device, label: &str, mesh: &MeshData) -> GpuMesh {
     // A buffer may not be empty: one degenerate triangle stands in.
     let fallback = [Vertex {
@@ -192,37 +241,45 @@ fn upload_mesh(device: &wgpu::Device, label: &str, mesh: &MeshData) -> GpuMesh {
 /// A buffer rewritten every frame, grown as needed.
 struct Dynamic {
     buffer: wgpu::Buffer,
-    capacity: u64,
+    capacity_bytes: u64,
     label: &'static str,
     usage: wgpu::BufferUsages,
 }
 
 impl Dynamic {
+    /// An empty buffer of `usage`, with room for a few instances before it first grows.
     fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages) -> Self {
-        let capacity = 4096;
+        let capacity_bytes = 4096;
         Self {
-            buffer: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: capacity,
-                usage: usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
-            capacity,
+            buffer: Self::allocate(device, label, capacity_bytes, usage),
+            capacity_bytes,
             label,
             usage,
         }
     }
 
+    /// A buffer of `size_bytes` that the queue can write into.
+    fn allocate(
+        device: &wgpu::Device,
+        label: &str,
+        size_bytes: u64,
+        usage: wgpu::BufferUsages,
+    ) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size_bytes,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Replaces the contents with `bytes`, in a larger buffer when they do not fit.
     fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
-        let needed = (bytes.len() as u64).max(4).next_multiple_of(4);
-        if needed > self.capacity {
-            self.capacity = needed.next_power_of_two();
-            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(self.label),
-                size: self.capacity,
-                usage: self.usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+        // Writes are sized in multiples of 4 bytes, and a buffer may not be empty.
+        let needed_bytes = (bytes.len() as u64).max(4).next_multiple_of(4);
+        if needed_bytes > self.capacity_bytes {
+            self.capacity_bytes = needed_bytes.next_power_of_two();
+            self.buffer = Self::allocate(device, self.label, self.capacity_bytes, self.usage);
         }
         if !bytes.is_empty() {
             queue.write_buffer(&self.buffer, 0, bytes);
@@ -254,6 +311,7 @@ pub struct Renderer {
     has_base_station: bool,
 }
 
+/// A cube of side 1 centred on the origin, drawn for the base station.
 fn unit_cube() -> MeshData {
     let mut m = MeshData::default();
     let faces: [(Vec3, Vec3, Vec3); 6] = [
@@ -282,141 +340,286 @@ fn unit_cube() -> MeshData {
     m
 }
 
+/// A square of side 1 centred on the origin, facing up: one coverage cell.
+fn unit_cell() -> MeshData {
+    let mut cell = MeshData::rectangle(-0.5, -0.5, 0.5, 0.5, 0.0);
+    cell.vertices
+        .iter_mut()
+        .for_each(|v| v.normal = [0.0, 0.0, 1.0]);
+    cell
+}
+
+/// The one bind group layout of both pipelines: the view's [`Globals`] at binding 0.
+fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("uavsim globals"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    })
+}
+
+/// What tells the mesh pipeline from the line pipeline.
+struct PipelineSpec<'a> {
+    label: &'static str,
+    vertex_entry: &'static str,
+    fragment_entry: &'static str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    topology: wgpu::PrimitiveTopology,
+    /// False for lines: they lie on what is drawn without hiding one another.
+    depth_write: bool,
+}
+
+/// A pipeline of `scene.wgsl` that draws into a [`Target`].
+fn scene_pipeline(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    spec: &PipelineSpec<'_>,
+) -> wgpu::RenderPipeline {
+    let target = [Some(wgpu::ColorTargetState {
+        format: COLOR_FORMAT,
+        blend: None,
+        write_mask: wgpu::ColorWrites::ALL,
+    })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: spec.topology,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(spec.depth_write),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(spec.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &target,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The mesh pipeline (a vertex buffer of [`Vertex`], one of [`Instance`]) and the line
+/// pipeline (one of [`LineVertex`]), both bound to `globals_layout`.
+fn pipelines(
+    device: &wgpu::Device,
+    globals_layout: &wgpu::BindGroupLayout,
+) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("uavsim scene"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("uavsim scene"),
+        bind_group_layouts: &[Some(globals_layout)],
+        immediate_size: 0,
+    });
+    let mesh_buffers = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: core::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: core::mem::size_of::<Instance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &wgpu::vertex_attr_array![
+                2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
+            ],
+        }),
+    ];
+    let mesh = scene_pipeline(
+        device,
+        &shader,
+        &layout,
+        &PipelineSpec {
+            label: "uavsim meshes",
+            vertex_entry: "vs_mesh",
+            fragment_entry: "fs_mesh",
+            buffers: &mesh_buffers,
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            depth_write: true,
+        },
+    );
+    let line_buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: core::mem::size_of::<LineVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4],
+    })];
+    let line = scene_pipeline(
+        device,
+        &shader,
+        &layout,
+        &PipelineSpec {
+            label: "uavsim lines",
+            vertex_entry: "vs_line",
+            fragment_entry: "fs_line",
+            buffers: &line_buffers,
+            topology: wgpu::PrimitiveTopology::LineList,
+            depth_write: false,
+        },
+    );
+    (mesh, line)
+}
+
+/// The instances that never move: 0 the ground, 1 the obstacles, 2 the base station (when
+/// there is one), as [`Renderer::draw`] numbers them.
+fn fixed_instances(device: &wgpu::Device, scene: &Scene) -> wgpu::Buffer {
+    let ground_color = if scene.has_terrain {
+        TERRAIN_COLOR
+    } else {
+        GROUND_COLOR
+    };
+    let mut fixed = vec![
+        Instance::new(DMat4::IDENTITY, ground_color),
+        Instance::new(DMat4::IDENTITY, OBSTACLE_COLOR),
+    ];
+    if let Some(b) = scene.base_station {
+        // As large as the UAVs are drawn at least, twice as tall as wide, standing on b.
+        let (_, side_m) = scene.extent();
+        let width_m = (side_m / 80.0).max(0.5);
+        fixed.push(Instance::new(
+            DMat4::from_scale_rotation_translation(
+                DVec3::new(width_m, width_m, width_m * 2.0),
+                DQuat::IDENTITY,
+                b + DVec3::Z * width_m,
+            ),
+            BASE_COLOR,
+        ));
+    }
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("uavsim fixed instances"),
+        contents: bytemuck::cast_slice(&fixed),
+        usage: wgpu::BufferUsages::VERTEX,
+    })
+}
+
+/// Where the UAV in `slot` is drawn, and in its colour (grey once dead).
+fn uav_instance(scene: &Scene, slot: usize, b: &BodyState, color: [f32; 4]) -> Instance {
+    let [x, y, z, w] = b.world_from_body_xyzw;
+    let world_from_body = DQuat::from_xyzw(x, y, z, w).normalize();
+    Instance::new(
+        DMat4::from_scale_rotation_translation(
+            DVec3::splat(scene.uav_scale(slot)),
+            world_from_body,
+            DVec3::from_array(b.position_m),
+        ),
+        color,
+    )
+}
+
+/// A line from `position_m` down to the ground under it: it helps judge height in 3D.
+fn push_drop_line(lines: &mut Vec<LineVertex>, scene: &Scene, position_m: DVec3, selected: bool) {
+    let ground_m = scene.ground_height(position_m.x, position_m.y);
+    let color = if selected {
+        SELECTED_LINE
+    } else {
+        [0.3, 0.3, 0.3, 1.0]
+    };
+    push_line(
+        lines,
+        position_m.as_vec3(),
+        DVec3::new(position_m.x, position_m.y, ground_m).as_vec3(),
+        color,
+    );
+}
+
+/// A horizontal ring of `radius_m` around `centre_m`, marking the selected UAV.
+fn push_ring(lines: &mut Vec<LineVertex>, centre_m: Vec3, radius_m: f32) {
+    let n = 24;
+    for k in 0..n {
+        let a0 = k as f32 / n as f32 * core::f32::consts::TAU;
+        let a1 = (k + 1) as f32 / n as f32 * core::f32::consts::TAU;
+        push_line(
+            lines,
+            centre_m + Vec3::new(a0.cos(), a0.sin(), 0.0) * radius_m,
+            centre_m + Vec3::new(a1.cos(), a1.sin(), 0.0) * radius_m,
+            SELECTED_LINE,
+        );
+    }
+}
+
+/// The recent positions `trail_m` joined, in a darker `color` than the UAV's.
+fn push_trail(lines: &mut Vec<LineVertex>, trail_m: &[[f32; 3]], color: [f32; 4]) {
+    let darker = [color[0] * 0.8, color[1] * 0.8, color[2] * 0.8, 1.0];
+    for pair in trail_m.windows(2) {
+        push_line(
+            lines,
+            Vec3::from_array(pair[0]),
+            Vec3::from_array(pair[1]),
+            darker,
+        );
+    }
+}
+
+/// Every area's cells, coloured by `coverage` (open where there is none).
+fn cell_instances(scene: &Scene, coverage: Option<&CoverageCells>) -> Vec<Instance> {
+    let mut cells = Vec::new();
+    for (a, grid) in scene.areas.iter().enumerate() {
+        let area_cells = coverage.and_then(|c| c.areas.get(a));
+        let heading_rad = -grid.area.heading_deg.to_radians();
+        for c in 0..grid.len() {
+            let (u, v) = grid.cell_centre(c);
+            let (x, y) = grid.to_world(u, v);
+            // Just above the ground, so that the ground does not hide it.
+            let z = f64::from(scene.cell_heights[a][c]) + 0.05;
+            let color = match area_cells {
+                Some(ac) if bit(&ac.held, c) => CELL_HELD,
+                Some(ac) if bit(&ac.lost, c) => CELL_LOST,
+                _ => CELL_OPEN,
+            };
+            // A gap between cells shows the grid.
+            let side_m = grid.cell_m * 0.94;
+            cells.push(Instance::new(
+                DMat4::from_scale_rotation_translation(
+                    DVec3::new(side_m, side_m, 1.0),
+                    DQuat::from_rotation_z(heading_rad),
+                    DVec3::new(x, y, z),
+                ),
+                color,
+            ));
+        }
+    }
+    cells
+}
+
+/// A view's uniforms: its camera and the light, from above and a little aside.
+fn globals(clip_from_world: DMat4) -> Globals {
+    let light = Vec3::new(0.3, 0.4, 1.0).normalize();
+    Globals {
+        clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
+        light: light.extend(0.0).to_array(),
+    }
+}
+
 impl Renderer {
     /// Uploads `scene` and builds the pipelines.
     pub fn new(device: &wgpu::Device, scene: &Scene) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("uavsim scene"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
-        });
-        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("uavsim globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("uavsim scene"),
-            bind_group_layouts: &[Some(&globals_layout)],
-            immediate_size: 0,
-        });
-        let depth = |write: bool| {
-            Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(write),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            })
-        };
-        let target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
-            blend: None,
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
-        let mesh_buffers = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: core::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: core::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![
-                    2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
-                ],
-            }),
-        ];
-        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("uavsim meshes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_mesh"),
-                compilation_options: Default::default(),
-                buffers: &mesh_buffers,
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: depth(true),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_mesh"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let line_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: core::mem::size_of::<LineVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4],
-        })];
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("uavsim lines"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_line"),
-                compilation_options: Default::default(),
-                buffers: &line_buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
-            depth_stencil: depth(false),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_line"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        // Instance 0 the ground, 1 the obstacles, 2 the base station.
-        let ground_color = if scene.has_terrain {
-            TERRAIN_COLOR
-        } else {
-            GROUND_COLOR
-        };
-        let mut fixed = vec![
-            Instance::new(DMat4::IDENTITY, ground_color),
-            Instance::new(DMat4::IDENTITY, OBSTACLE_COLOR),
-        ];
-        if let Some(b) = scene.base_station {
-            let (_, side) = scene.extent();
-            let s = (side / 80.0).max(0.5);
-            fixed.push(Instance::new(
-                DMat4::from_scale_rotation_translation(
-                    DVec3::new(s, s, s * 2.0),
-                    DQuat::IDENTITY,
-                    b + DVec3::Z * s,
-                ),
-                BASE_COLOR,
-            ));
-        }
-        let fixed_instances = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("uavsim fixed instances"),
-            contents: bytemuck::cast_slice(&fixed),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let mut cell = MeshData::rectangle(-0.5, -0.5, 0.5, 0.5, 0.0);
-        cell.vertices
-            .iter_mut()
-            .for_each(|v| v.normal = [0.0, 0.0, 1.0]);
+        let globals_layout = globals_layout(device);
+        let (mesh_pipeline, line_pipeline) = pipelines(device, &globals_layout);
+        let fixed_instances = fixed_instances(device, scene);
         Self {
             mesh_pipeline,
             line_pipeline,
@@ -425,7 +628,7 @@ impl Renderer {
             ground: upload_mesh(device, "uavsim ground", &scene.ground),
             obstacles: upload_mesh(device, "uavsim obstacles", &scene.obstacles),
             quad: upload_mesh(device, "uavsim quad", &scene.quad),
-            cell: upload_mesh(device, "uavsim cell", &cell),
+            cell: upload_mesh(device, "uavsim cell", &unit_cell()),
             cube: upload_mesh(device, "uavsim cube", &unit_cube()),
             fixed_instances,
             uav_instances: Dynamic::new(device, "uavsim uavs", wgpu::BufferUsages::VERTEX),
@@ -450,93 +653,26 @@ impl Renderer {
         let mut uavs = Vec::with_capacity(frame.bodies.len());
         let mut lines = self.static_lines.clone();
         for (slot, b) in frame.bodies.iter().enumerate() {
-            let p = DVec3::from_array(b.position_m);
-            let [x, y, z, w] = b.world_from_body_xyzw;
-            let q = DQuat::from_xyzw(x, y, z, w).normalize();
-            let s = scene.uav_scale(slot);
             let alive = b.status() == AgentStatus::Alive;
-            let (q, color) = if alive {
-                (q, uav_color(slot))
-            } else {
-                (q, DEAD_COLOR)
-            };
-            uavs.push(Instance::new(
-                DMat4::from_scale_rotation_translation(DVec3::splat(s), q, p),
-                color,
-            ));
+            let color = if alive { uav_color(slot) } else { DEAD_COLOR };
+            uavs.push(uav_instance(scene, slot, b, color));
+            let position_m = DVec3::from_array(b.position_m);
             let selected = frame.selected == Some(b.agent_id);
             if alive {
-                // A drop line to the ground helps judge height in 3D.
-                let ground = scene.ground_height(p.x, p.y);
-                let c = if selected {
-                    SELECTED_LINE
-                } else {
-                    [0.3, 0.3, 0.3, 1.0]
-                };
-                push_line(
-                    &mut lines,
-                    p.as_vec3(),
-                    DVec3::new(p.x, p.y, ground).as_vec3(),
-                    c,
-                );
+                push_drop_line(&mut lines, scene, position_m, selected);
             }
             if selected {
-                // A ring around the selected UAV.
-                let r = (s * 2.2) as f32;
-                let n = 24;
-                for k in 0..n {
-                    let a0 = k as f32 / n as f32 * core::f32::consts::TAU;
-                    let a1 = (k + 1) as f32 / n as f32 * core::f32::consts::TAU;
-                    let c = p.as_vec3();
-                    push_line(
-                        &mut lines,
-                        c + Vec3::new(a0.cos(), a0.sin(), 0.0) * r,
-                        c + Vec3::new(a1.cos(), a1.sin(), 0.0) * r,
-                        SELECTED_LINE,
-                    );
-                }
+                let radius_m = (scene.uav_scale(slot) * 2.2) as f32;
+                push_ring(&mut lines, position_m.as_vec3(), radius_m);
             }
             if let Some(trail) = frame.trails.get(slot) {
-                let mut c = if alive { uav_color(slot) } else { DEAD_COLOR };
-                c = [c[0] * 0.8, c[1] * 0.8, c[2] * 0.8, 1.0];
-                for pair in trail.windows(2) {
-                    push_line(
-                        &mut lines,
-                        Vec3::from_array(pair[0]),
-                        Vec3::from_array(pair[1]),
-                        c,
-                    );
-                }
+                push_trail(&mut lines, trail, color);
             }
         }
         self.uav_count = uavs.len() as u32;
         self.uav_instances
             .write(device, queue, bytemuck::cast_slice(&uavs));
-
-        let mut cells = Vec::new();
-        for (a, grid) in scene.areas.iter().enumerate() {
-            let area_cells = frame.coverage.and_then(|c| c.areas.get(a));
-            let heading = -grid.area.heading_deg.to_radians();
-            for c in 0..grid.len() {
-                let (u, v) = grid.cell_centre(c);
-                let (x, y) = grid.to_world(u, v);
-                let z = f64::from(scene.cell_heights[a][c]) + 0.05;
-                let color = match area_cells {
-                    Some(ac) if bit(&ac.held, c) => CELL_HELD,
-                    Some(ac) if bit(&ac.lost, c) => CELL_LOST,
-                    _ => CELL_OPEN,
-                };
-                let side = grid.cell_m * 0.94;
-                cells.push(Instance::new(
-                    DMat4::from_scale_rotation_translation(
-                        DVec3::new(side, side, 1.0),
-                        DQuat::from_rotation_z(heading),
-                        DVec3::new(x, y, z),
-                    ),
-                    color,
-                ));
-            }
-        }
+        let cells = cell_instances(scene, frame.coverage);
         self.cell_count = cells.len() as u32;
         self.cell_instances
             .write(device, queue, bytemuck::cast_slice(&cells));
@@ -559,6 +695,16 @@ impl Renderer {
             clip_from_world,
             clear,
         } = *camera;
+        self.add_views_up_to(device, view);
+        let (buffer, group) = &self.views[view];
+        queue.write_buffer(buffer, 0, bytemuck::bytes_of(&globals(clip_from_world)));
+        let mut pass = begin_view_pass(encoder, target, clear);
+        self.draw_meshes(&mut pass, group);
+        self.draw_lines(&mut pass, group);
+    }
+
+    /// Makes sure view number `view` has its camera buffer and bind group.
+    fn add_views_up_to(&mut self, device: &wgpu::Device, view: usize) {
         while self.views.len() <= view {
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("uavsim camera"),
@@ -576,42 +722,11 @@ impl Renderer {
             });
             self.views.push((buffer, group));
         }
-        let light = Vec3::new(0.3, 0.4, 1.0).normalize();
-        let globals = Globals {
-            clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
-            light: light.extend(0.0).to_array(),
-        };
-        let (buffer, group) = &self.views[view];
-        queue.write_buffer(buffer, 0, bytemuck::bytes_of(&globals));
+    }
 
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("uavsim view"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &target.color_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: clear[0],
-                        g: clear[1],
-                        b: clear[2],
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &target.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+    /// The ground, the obstacles, the base station, the coverage cells and the UAVs, in that
+    /// order, with the view's camera `group`.
+    fn draw_meshes(&self, pass: &mut wgpu::RenderPass<'_>, group: &wgpu::BindGroup) {
         pass.set_pipeline(&self.mesh_pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.set_vertex_buffer(0, self.ground.vertices.slice(..));
@@ -635,6 +750,10 @@ impl Renderer {
             pass.set_vertex_buffer(1, self.uav_instances.buffer.slice(..));
             pass.draw(0..self.quad.count, 0..self.uav_count);
         }
+    }
+
+    /// Every line (outlines, grid, drop lines, the ring, trails), after the meshes.
+    fn draw_lines(&self, pass: &mut wgpu::RenderPass<'_>, group: &wgpu::BindGroup) {
         if self.line_count > 0 {
             pass.set_pipeline(&self.line_pipeline);
             pass.set_bind_group(0, group, &[]);
@@ -644,6 +763,30 @@ impl Renderer {
     }
 }
 
+/// A pass into `target` that clears its colour to `clear` and its depth to the far plane.
+fn begin_view_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    target: &Target,
+    clear: [f64; 3],
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("uavsim view"),
+        color_attachments: &[Some(cleared_color(&target.color_view, clear))],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &target.depth_view,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// Appends the line from `a` to `b` in `color`.
 fn push_line(lines: &mut Vec<LineVertex>, a: Vec3, b: Vec3, color: [f32; 4]) {
     lines.push(LineVertex {
         position: a.to_array(),

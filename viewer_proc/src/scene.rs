@@ -142,82 +142,133 @@ fn uav_model(
     }
 }
 
+/// The smallest box that holds every point grown into it, m.
+struct Bounds {
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Bounds {
+    /// A box that holds nothing yet.
+    fn empty() -> Self {
+        Self {
+            lo: DVec3::splat(f64::INFINITY),
+            hi: DVec3::splat(f64::NEG_INFINITY),
+        }
+    }
+
+    /// Grows the box to hold `p`.
+    fn grow(&mut self, p: DVec3) {
+        self.lo = self.lo.min(p);
+        self.hi = self.hi.max(p);
+    }
+
+    /// Smallest and largest corner; 20 m around the origin when nothing was grown into it.
+    fn corners(&self) -> (DVec3, DVec3) {
+        if self.lo.is_finite() {
+            (self.lo, self.hi)
+        } else {
+            (DVec3::splat(-10.0), DVec3::splat(10.0))
+        }
+    }
+}
+
+/// Where the agents start, the areas' corners and the base station, m.
+fn placed_bounds(mission: &Mission, areas: &[AreaGrid], base_station: Option<DVec3>) -> Bounds {
+    let mut bounds = Bounds::empty();
+    for a in &mission.agents {
+        bounds.grow(DVec3::from_array(a.initial_pos_m));
+    }
+    for g in areas {
+        let (w, l) = (g.area.size_m[0] / 2.0, g.area.size_m[1] / 2.0);
+        for (u, v) in [(-w, -l), (w, -l), (w, l), (-w, l)] {
+            let (x, y) = g.to_world(u, v);
+            bounds.grow(DVec3::new(x, y, 0.0));
+        }
+    }
+    if let Some(b) = base_station {
+        bounds.grow(b);
+    }
+    bounds
+}
+
+/// The OBJ model at `path` (relative to `working_dir`), or `None` with a warning that says
+/// why it cannot be loaded.
+fn load_model(
+    path: &str,
+    working_dir: Option<&Path>,
+    warnings: &mut Vec<String>,
+) -> Option<mission::obj::Mesh> {
+    let path = model_path(path, working_dir);
+    mission::obj::load(&path)
+        .map_err(|e| warnings.push(format!("{}: {e}", path.display())))
+        .ok()
+}
+
+/// Every obstacle of `mission` placed in the world; one that cannot be loaded is left out
+/// with a warning.
+fn placed_obstacles(
+    mission: &Mission,
+    working_dir: Option<&Path>,
+    warnings: &mut Vec<String>,
+) -> MeshData {
+    let mut obstacles = MeshData::default();
+    for o in &mission.world.obstacles {
+        if let Some(mesh) = load_model(&o.model, working_dir, warnings) {
+            let placed = DMat4::from_scale_rotation_translation(
+                DVec3::splat(o.scale),
+                // A heading turns the model clockwise seen from above.
+                DQuat::from_rotation_z(-o.heading_deg.to_radians()),
+                DVec3::from_array(o.position_m),
+            );
+            obstacles.extend(&MeshData::from_obj(&mesh, placed));
+        }
+    }
+    obstacles
+}
+
+/// The terrain's mesh (and true), or a flat plane under `lo`..`hi` with room around it on
+/// every side as wide as the larger of its sides, 20 m at least (and false).
+fn ground_mesh(terrain: Option<&mission::obj::Mesh>, lo: DVec3, hi: DVec3) -> (MeshData, bool) {
+    match terrain {
+        Some(mesh) => (MeshData::from_obj(mesh, DMat4::IDENTITY), true),
+        None => {
+            let margin_m = (hi - lo).truncate().max_element().max(20.0);
+            (
+                MeshData::rectangle(
+                    (lo.x - margin_m) as f32,
+                    (lo.y - margin_m) as f32,
+                    (hi.x + margin_m) as f32,
+                    (hi.y + margin_m) as f32,
+                    0.0,
+                ),
+                false,
+            )
+        }
+    }
+}
+
 impl Scene {
     /// The scene of `mission`; relative model paths start at `working_dir`.
     pub fn new(mission: &Mission, working_dir: Option<&Path>) -> Self {
         let mut warnings = Vec::new();
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        let mut grow = |p: DVec3| {
-            lo = lo.min(p);
-            hi = hi.max(p);
-        };
-        for a in &mission.agents {
-            grow(DVec3::from_array(a.initial_pos_m));
-        }
         let areas = AreaGrid::all(&mission.areas, mission.camera.cell_size_m);
-        for g in &areas {
-            let (w, l) = (g.area.size_m[0] / 2.0, g.area.size_m[1] / 2.0);
-            for (u, v) in [(-w, -l), (w, -l), (w, l), (-w, l)] {
-                let (x, y) = g.to_world(u, v);
-                grow(DVec3::new(x, y, 0.0));
-            }
-        }
         let base_station = mission
             .base_station
             .as_ref()
             .map(|b| DVec3::from_array(b.position_m));
-        if let Some(b) = base_station {
-            grow(b);
+        let mut bounds = placed_bounds(mission, &areas, base_station);
+        let obstacles = placed_obstacles(mission, working_dir, &mut warnings);
+        for v in &obstacles.vertices {
+            bounds.grow(Vec3::from_array(v.position).as_dvec3());
         }
-        let mut obstacles = MeshData::default();
-        for o in &mission.world.obstacles {
-            let path = model_path(&o.model, working_dir);
-            match mission::obj::load(&path) {
-                Ok(mesh) => {
-                    let placed = DMat4::from_scale_rotation_translation(
-                        DVec3::splat(o.scale),
-                        // A heading turns the model clockwise seen from above.
-                        DQuat::from_rotation_z(-o.heading_deg.to_radians()),
-                        DVec3::from_array(o.position_m),
-                    );
-                    let m = MeshData::from_obj(&mesh, placed);
-                    for v in &m.vertices {
-                        grow(Vec3::from_array(v.position).as_dvec3());
-                    }
-                    obstacles.extend(&m);
-                }
-                Err(e) => warnings.push(format!("{}: {e}", path.display())),
-            }
-        }
-        let terrain = mission.world.terrain.as_ref().and_then(|t| {
-            let path = model_path(t, working_dir);
-            mission::obj::load(&path)
-                .map_err(|e| warnings.push(format!("{}: {e}", path.display())))
-                .ok()
-        });
-        if !lo.is_finite() {
-            lo = DVec3::splat(-10.0);
-            hi = DVec3::splat(10.0);
-        }
-        // Some room around what is placed, and the ground plane under it all.
-        let span = (hi - lo).truncate().max_element().max(20.0);
-        let (ground, has_terrain) = match &terrain {
-            Some(mesh) => (MeshData::from_obj(mesh, DMat4::IDENTITY), true),
-            None => {
-                let margin = span;
-                (
-                    MeshData::rectangle(
-                        (lo.x - margin) as f32,
-                        (lo.y - margin) as f32,
-                        (hi.x + margin) as f32,
-                        (hi.y + margin) as f32,
-                        0.0,
-                    ),
-                    false,
-                )
-            }
-        };
+        let terrain = mission
+            .world
+            .terrain
+            .as_ref()
+            .and_then(|t| load_model(t, working_dir, &mut warnings));
+        let (lo, hi) = bounds.corners();
+        let (ground, has_terrain) = ground_mesh(terrain.as_ref(), lo, hi);
         let quad = uav_model(
             mission.world.uav_model.as_deref(),
             working_dir,
@@ -236,20 +287,24 @@ impl Scene {
             warnings,
             terrain,
         };
-        scene.cell_heights = scene
-            .areas
+        scene.cell_heights = scene.cell_heights_m();
+        scene
+    }
+
+    /// Per area, per cell: the ground height under the cell's centre, m.
+    fn cell_heights_m(&self) -> Vec<Vec<f32>> {
+        self.areas
             .iter()
             .map(|g| {
                 (0..g.len())
                     .map(|c| {
                         let (u, v) = g.cell_centre(c);
                         let (x, y) = g.to_world(u, v);
-                        scene.ground_height(x, y) as f32
+                        self.ground_height(x, y) as f32
                     })
                     .collect()
             })
-            .collect();
-        scene
+            .collect()
     }
 
     /// Height of the ground under (x, y), m: the terrain's, or 0.

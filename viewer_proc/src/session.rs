@@ -180,6 +180,7 @@ impl Session {
         }
     }
 
+    /// Sends `request` on the control channel; a reply that is not ok is an error.
     fn request(&self, request: &ControlRequest) -> Result<ControlReply, ControlError> {
         let reply = self.control.request(request, REPLY_TIMEOUT)?;
         if reply.ok {
@@ -189,6 +190,7 @@ impl Session {
         }
     }
 
+    /// Sends `request` and returns the run status its reply carries.
     fn status_of(&self, request: &ControlRequest) -> Result<RunStatus, ControlError> {
         self.request(request)?
             .status

@@ -37,16 +37,19 @@ const MAX_SIDE_PX: u32 = 16_384;
 /// The longest wait for a simulation to appear, s.
 const MAX_WAIT_S: f64 = 3600.0;
 
+/// Views the run the command line names.
 fn main() -> ExitCode {
     let args = ViewArgs::parse();
     view(&args)
 }
 
+/// Says why the viewer stopped, with every cause; exit code 1.
 fn fail(e: &anyhow::Error) -> ExitCode {
     eprintln!("uavsim: error: {e:#}");
     ExitCode::FAILURE
 }
 
+/// Refuses a bad command line with `message`; exit code 2.
 fn bad_input(message: &str) -> ExitCode {
     eprintln!("uavsim: error: {message}");
     ExitCode::from(EXIT_BAD_INPUT)
