@@ -118,7 +118,7 @@ fn malformed<T>(
 ) -> DecodeError {
     if !*seen_malformed {
         *seen_malformed = true;
-        *malformed += 1;
+        *malformed = malformed.saturating_add(1);
     }
     DecodeError {
         from: frame.from,
@@ -233,14 +233,14 @@ impl Radio {
         }
         let limit = self.params.max_frame_bytes as usize;
         if bytes.len() > limit {
-            self.refused_over_size += 1;
+            self.refused_over_size = self.refused_over_size.saturating_add(1);
             return Err(SendError::OverSize {
                 size: bytes.len(),
                 limit,
             });
         }
         if self.outbox.len() >= self.params.max_frames_per_tick as usize {
-            self.refused_over_rate += 1;
+            self.refused_over_rate = self.refused_over_rate.saturating_add(1);
             return Err(SendError::OverRate {
                 limit: self.params.max_frames_per_tick,
             });
@@ -290,7 +290,7 @@ impl Radio {
 
     /// Counts a delivered frame the runtime could not read at all.
     pub fn count_malformed(&mut self) {
-        self.malformed += 1;
+        self.malformed = self.malformed.saturating_add(1);
     }
 
     /// Ends a tick: the uplink to send for tick `tick` from `slot`, when there are frames or

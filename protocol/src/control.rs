@@ -209,17 +209,59 @@ impl ControlReply {
     }
 }
 
+/// The slowest pace above 0: a tick then takes 2.5 ms / 1e-6 = 42 minutes of wall time.
+/// Slower factors are refused: the wait they ask for (1e297 s a tick at 1e-300) is beyond
+/// what a clock can time.
+pub const MIN_PACE: f64 = 1e-6;
+
+/// Why a control request is refused; its text is the reply's `error`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RequestRefused {
+    /// Not JSON, or not one of the requests (an unknown command, a field missing, unknown
+    /// or of the wrong type); the text is the JSON reader's.
+    #[error("malformed request: {0}")]
+    Malformed(String),
+    /// `pace` with a factor that is negative or not a finite number.
+    #[error("pace: expected a factor of at least 0, found {0}")]
+    Pace(f64),
+    /// `pace` with a factor above 0 but below [`MIN_PACE`].
+    #[error("pace: expected a factor of 0 or of at least {MIN_PACE}, found {0}")]
+    PaceTooSlow(f64),
+    /// `step` of 0 ticks.
+    #[error("step: expected at least 1 tick")]
+    NoTicks,
+    /// `manual` with an axis that is not a finite number.
+    #[error("manual: expected finite axes")]
+    ManualAxes,
+}
+
+impl From<RequestRefused> for String {
+    fn from(refused: RequestRefused) -> Self {
+        refused.to_string()
+    }
+}
+
+/// Checks a pacing factor: 0 (as fast as possible) or a finite factor of at least
+/// [`MIN_PACE`].
+pub fn check_pace(factor: f64) -> Result<f64, RequestRefused> {
+    if !(factor.is_finite() && factor >= 0.0) {
+        Err(RequestRefused::Pace(factor))
+    } else if factor > 0.0 && factor < MIN_PACE {
+        Err(RequestRefused::PaceTooSlow(factor))
+    } else {
+        Ok(factor)
+    }
+}
+
 /// Reads a request; the error says what is wrong with it, for the reply.
-pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
+pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, RequestRefused> {
     let request: ControlRequest =
-        serde_json::from_slice(bytes).map_err(|e| format!("malformed request: {e}"))?;
+        serde_json::from_slice(bytes).map_err(|e| RequestRefused::Malformed(e.to_string()))?;
     match &request {
-        ControlRequest::Pace { factor } if !(factor.is_finite() && *factor >= 0.0) => Err(format!(
-            "pace: expected a factor of at least 0, found {factor}"
-        )),
-        ControlRequest::Step { ticks: 0 } => Err("step: expected at least 1 tick".to_string()),
+        ControlRequest::Pace { factor } => check_pace(*factor).map(|_| request),
+        ControlRequest::Step { ticks: 0 } => Err(RequestRefused::NoTicks),
         ControlRequest::Manual { axes, .. } if axes.iter().any(|a| !a.is_finite()) => {
-            Err("manual: expected finite axes".to_string())
+            Err(RequestRefused::ManualAxes)
         }
         _ => Ok(request),
     }
@@ -449,11 +491,13 @@ mod tests {
         assert!(
             parse_request(br#"{"command":"step","ticks":0}"#)
                 .unwrap_err()
+                .to_string()
                 .contains("at least 1 tick")
         );
         assert!(
             parse_request(br#"{"command":"pace","factor":-1}"#)
                 .unwrap_err()
+                .to_string()
                 .contains("at least 0")
         );
         for garbage in [
@@ -466,6 +510,7 @@ mod tests {
             assert!(
                 parse_request(garbage)
                     .unwrap_err()
+                    .to_string()
                     .starts_with("malformed request"),
                 "{garbage:?}"
             );

@@ -107,10 +107,12 @@ impl RadioParams {
         crate::ticks_in(latency_s).max(1)
     }
 
-    /// Largest uplink payload one agent can send in one tick, bytes.
+    /// Largest uplink payload one agent can send in one tick, bytes (`usize::MAX` when
+    /// that does not fit: both limits at their largest, 4294967295, overflow it).
     pub fn max_uplink_bytes(&self) -> usize {
-        self.max_frames_per_tick as usize
-            * (crate::radio::UPLINK_FRAME_HEAD + self.max_frame_bytes as usize)
+        (self.max_frames_per_tick as usize).saturating_mul(
+            crate::radio::UPLINK_FRAME_HEAD.saturating_add(self.max_frame_bytes as usize),
+        )
     }
 }
 

@@ -132,10 +132,13 @@ pub fn uplinks_in(batch: &[u8]) -> impl Iterator<Item = Result<(UplinkHeader, &[
             };
             let len = field(5)? as usize;
             let start = at + UPLINK_RECORD_HEAD;
-            let payload = batch
-                .get(start..start + len)
+            let end = start
+                .checked_add(len)
                 .ok_or(WireError::Truncated("uplink payload"))?;
-            Ok((header, payload, start + len))
+            let payload = batch
+                .get(start..end)
+                .ok_or(WireError::Truncated("uplink payload"))?;
+            Ok((header, payload, end))
         })();
         Some(match record {
             Ok((header, payload, next)) => {
@@ -237,19 +240,59 @@ pub enum WireError {
     /// A field holds a value outside its range.
     #[error("invalid {0}")]
     Invalid(&'static str),
+    /// An uplink announces more frames than its payload can hold (every frame takes at least
+    /// its [`UPLINK_FRAME_HEAD`]-byte head): refused before the count sizes anything.
+    #[error("{count} frames announced in an uplink of {bytes} bytes, which holds at most {room}")]
+    FrameCountOverPayload {
+        /// The frame count announced.
+        count: u32,
+        /// The payload's length, bytes.
+        bytes: usize,
+        /// The most frames that many bytes can hold.
+        room: usize,
+    },
+    /// An uplink announces more frames than the reader's limit (`maxFramesPerTick`: a sender
+    /// never sends more in one tick).
+    #[error("{count} frames announced in an uplink, over the limit of {limit}")]
+    FrameCountOverLimit {
+        /// The frame count announced.
+        count: u32,
+        /// The most frames one uplink may carry.
+        limit: u32,
+    },
 }
 
 fn u32_at(bytes: &[u8], at: usize, what: &'static str) -> Result<u32, WireError> {
-    bytes
-        .get(at..at + 4)
+    at.checked_add(4)
+        .and_then(|end| bytes.get(at..end))
         .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
         .ok_or(WireError::Truncated(what))
 }
 
 fn u64_at(bytes: &[u8], at: usize, what: &'static str) -> Result<u64, WireError> {
     let lo = u32_at(bytes, at, what)?;
-    let hi = u32_at(bytes, at + 4, what)?;
+    let hi = u32_at(bytes, at.saturating_add(4), what)?;
     Ok(u64::from(lo) | (u64::from(hi) << 32))
+}
+
+/// Checks an uplink's announced frame `count` against its payload of `payload_len` bytes and
+/// against `limit` (`maxFramesPerTick`), before anything is sized by it; returns the count.
+/// A count that passes bounds the frames the payload can really hold, so what it sizes is
+/// proportional to bytes that exist.
+pub fn check_frame_count(count: u32, payload_len: usize, limit: u32) -> Result<usize, WireError> {
+    if count > limit {
+        return Err(WireError::FrameCountOverLimit { count, limit });
+    }
+    let room = payload_len / UPLINK_FRAME_HEAD;
+    let wanted = count as usize;
+    if wanted > room {
+        return Err(WireError::FrameCountOverPayload {
+            count,
+            bytes: payload_len,
+            room,
+        });
+    }
+    Ok(wanted)
 }
 
 /// Size of one frame's head in an uplink: kind u8, 3 reserved, id u32, seq u32, len u32.
@@ -307,10 +350,11 @@ pub struct UplinkSpan {
     pub bytes: core::ops::Range<usize>,
 }
 
-/// Reads `count` frames from an uplink payload; refuses trailing or missing bytes.
+/// Reads `count` frames from an uplink payload; refuses trailing or missing bytes, and a
+/// count the payload cannot hold ([`check_frame_count`], without a limit of its own).
 pub fn decode_uplink(bytes: &[u8], count: u32) -> Result<Vec<UplinkFrame<'_>>, WireError> {
-    let mut spans = Vec::with_capacity(count as usize);
-    decode_uplink_into(bytes, count, &mut spans)?;
+    let mut spans = Vec::with_capacity(check_frame_count(count, bytes.len(), u32::MAX)?);
+    decode_uplink_into(bytes, count, u32::MAX, &mut spans)?;
     Ok(spans
         .into_iter()
         .map(|s| UplinkFrame {
@@ -322,14 +366,17 @@ pub fn decode_uplink(bytes: &[u8], count: u32) -> Result<Vec<UplinkFrame<'_>>, W
 }
 
 /// [`decode_uplink`] into `spans` (emptied first; empty again on an error), whose memory a
-/// radio keeps from uplink to uplink.
+/// radio keeps from uplink to uplink; `count` is first checked against the payload and
+/// against `limit` (the mission's `maxFramesPerTick`), see [`check_frame_count`].
 pub fn decode_uplink_into(
     bytes: &[u8],
     count: u32,
+    limit: u32,
     spans: &mut Vec<UplinkSpan>,
 ) -> Result<(), WireError> {
     spans.clear();
     let result = (|| {
+        check_frame_count(count, bytes.len(), limit)?;
         let mut at = 0;
         for _ in 0..count {
             let kind = *bytes.get(at).ok_or(WireError::Truncated("frame head"))?;
@@ -588,7 +635,9 @@ impl<'a> InboxRow<'a> {
         if words_for(header.frame_count as usize) > row_words {
             return Err(WireError::Invalid("inbox row words"));
         }
-        let row_bytes = 8 * row_words;
+        let row_bytes = row_words
+            .checked_mul(8)
+            .ok_or(WireError::Invalid("inbox size"))?;
         let records_at = row_bytes
             .checked_mul(header.receiver_count as usize)
             .ok_or(WireError::Invalid("inbox size"))?;
@@ -695,8 +744,17 @@ fn fill_frames(
     frames: &mut Vec<InFrame>,
     used: &mut usize,
 ) -> Result<(), WireError> {
-    for frame in InboxRow::new(header, payload, receiver)?.frames() {
+    let row = InboxRow::new(header, payload, receiver)?;
+    // The frames of one receiver lie apart in the message bytes (the builder appends each
+    // once): more bytes than there are would be records pointing into each other, and
+    // copying them out would cost a multiple of the payload.
+    let mut copied = 0usize;
+    for frame in row.frames() {
         let frame = frame?;
+        copied = copied.saturating_add(frame.bytes.len());
+        if copied > row.message_bytes.len() {
+            return Err(WireError::Invalid("overlapping frame bytes"));
+        }
         if *used == frames.len() {
             frames.push(InFrame {
                 from: frame.from,
@@ -794,10 +852,10 @@ mod tests {
         );
         assert!(decode_uplink(&bytes, 2).is_err(), "trailing frame");
         let mut spans = Vec::new();
-        decode_uplink_into(&bytes, 3, &mut spans).unwrap();
+        decode_uplink_into(&bytes, 3, 3, &mut spans).unwrap();
         assert_eq!(spans[2].bytes.len(), 300);
         assert_eq!(&bytes[spans[0].bytes.clone()], &[1, 2, 3]);
-        assert!(decode_uplink_into(&bytes, 4, &mut spans).is_err());
+        assert!(decode_uplink_into(&bytes, 4, u32::MAX, &mut spans).is_err());
         assert!(spans.is_empty(), "nothing half-read is left");
         assert!(decode_uplink(&bytes[..bytes.len() - 1], 3).is_err());
         let mut bad = bytes.clone();

@@ -110,7 +110,8 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
         }
         if let Some(sample) = link.take_route()? {
             let header = *sample.user_header();
-            let now = header.tick + 1;
+            // Saturating: a state of tick u64::MAX (never reached) is no overflow.
+            let now = header.tick.saturating_add(1);
             if last_tick.is_none_or(|t| now > t) {
                 view.positions_m.clear();
                 view.alive.clear();

@@ -12,7 +12,7 @@
 use protocol::mission::RadioParams;
 use protocol::radio::{
     Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkFrame, UplinkHeader,
-    UplinkSpan, decode_uplink_into,
+    UplinkSpan, check_frame_count, decode_uplink_into,
 };
 use protocol::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
@@ -182,10 +182,20 @@ impl Router {
         uplinks.sort_by_key(|u| (u.header.tick, u.header.slot));
         // Anything due earlier was handed out at its tick; a bucket is only ever due now.
         let filed = self.due.remove(&now);
-        let sent: usize = uplinks.iter().map(|u| u.header.frame_count as usize).sum();
+        // The inbox is sized by the frames the uplinks can really hold: a count over the
+        // limit or over what its payload holds is refused when the uplink is routed, and
+        // sizes nothing (a count of 4294967295 would ask for gigabytes of rows).
+        let limit = self.params.max_frames_per_tick;
+        let sent = uplinks.iter().fold(0usize, |sum, u| {
+            let count = check_frame_count(u.header.frame_count, u.payload.len(), limit);
+            sum.saturating_add(count.unwrap_or(0))
+        });
         self.inbox.begin(
             self.counters.len() as u32,
-            filed.as_ref().map_or(0, |b| b.frames.len()) + sent,
+            filed
+                .as_ref()
+                .map_or(0, |b| b.frames.len())
+                .saturating_add(sent),
         );
         self.note_deaths(now, world);
         if let Some(mut bucket) = filed {
@@ -240,10 +250,16 @@ impl Router {
         counters.received_malformed = counters
             .received_malformed
             .max(u64::from(uplink.header.malformed));
-        let decoded =
-            decode_uplink_into(&uplink.payload, uplink.header.frame_count, &mut self.spans);
+        let decoded = decode_uplink_into(
+            &uplink.payload,
+            uplink.header.frame_count,
+            self.params.max_frames_per_tick,
+            &mut self.spans,
+        );
         if decoded.is_err() || uplink.header.tick >= now {
-            counters.rejected_malformed_uplink += u64::from(uplink.header.frame_count.max(1));
+            counters.rejected_malformed_uplink = counters
+                .rejected_malformed_uplink
+                .saturating_add(u64::from(uplink.header.frame_count.max(1)));
             return;
         }
         let from_base = slot == self.base_slot() && self.base.is_some();
@@ -294,8 +310,12 @@ impl Router {
             match frame.destination {
                 Destination::Uav(id) => match self.slot_of_id.get(&id).copied() {
                     Some(to) if world.alive.get(to).copied().unwrap_or(false) => {
-                        let in_range =
-                            from_base || distance2_m2(from_pos, world.positions_m[to]) <= range2;
+                        // A view without the receiver's position has it out of range.
+                        let in_range = from_base
+                            || world
+                                .positions_m
+                                .get(to)
+                                .is_some_and(|at| distance2_m2(from_pos, *at) <= range2);
                         if !in_range {
                             self.counters[slot].lost_out_of_range += 1;
                         } else if lost(&mut self.rng, loss) {
@@ -308,10 +328,13 @@ impl Router {
                 },
                 Destination::Broadcast => {
                     for to in 0..self.uav_ids.len() {
-                        if to == slot || !world.alive[to] {
+                        // A UAV the view does not have is neither alive nor in range.
+                        let (Some(true), Some(at)) =
+                            (world.alive.get(to).copied(), world.positions_m.get(to))
+                        else {
                             continue;
-                        }
-                        if distance2_m2(from_pos, world.positions_m[to]) > range2 {
+                        };
+                        if to == slot || distance2_m2(from_pos, *at) > range2 {
                             continue;
                         }
                         if lost(&mut self.rng, loss) {
@@ -361,7 +384,8 @@ impl Router {
                 receivers: 0..0,
             };
             // Due now (a one-tick latency): straight into the inbox, after the filed ones.
-            let due = sent_tick + latency;
+            // Saturating: a latency beyond the clock (`1e300` s) is never due.
+            let due = sent_tick.saturating_add(latency);
             if due <= now {
                 // Routed with the view it is due in: every receiver is alive.
                 self.hand_out(&stored, frame.bytes, &receivers, 0);

@@ -198,15 +198,20 @@ impl World<'_> {
             return Ok(Step::Complete);
         }
         let (start, start_tick) = *self.clock.anchor.get_or_insert((Instant::now(), tick));
-        let due =
-            start + Duration::from_secs_f64((tick - start_tick) as f64 * TICK_S / self.clock.pace);
+        // A pace so slow that the wait does not fit the clock (`--pace 1e-300`: 1e297 s a
+        // tick) has no deadline: the world waits until a request changes the pace.
+        let wait_s = tick.saturating_sub(start_tick) as f64 * TICK_S / self.clock.pace;
+        let due = Duration::try_from_secs_f64(wait_s)
+            .ok()
+            .and_then(|wait| start.checked_add(wait));
         loop {
             let now = Instant::now();
-            if now >= due || signals::termination_signal().is_some() {
+            if due.is_some_and(|due| now >= due) || signals::termination_signal().is_some() {
                 return Ok(Step::Complete);
             }
+            let slice = due.map_or(PACE_SLICE, |due| PACE_SLICE.min(due - now));
             let woken = match &self.control {
-                Some(control) => control.wait(PACE_SLICE.min(due - now))?,
+                Some(control) => control.wait(slice)?,
                 None => false,
             };
             if woken {

@@ -1,0 +1,380 @@
+//! No panic from any input: agents' commands with any fields (frame counts up to
+//! 4294967295, slots of no agent, ticks of any time), their payloads random or valid, go the
+//! way the radio takes them (`AgentCommand::uplink_header`, the world's `put_uplink`, the
+//! radio's `uplinks_in`, then `Router::step`), with world views that do not match the run.
+//! The router never panics, never sizes anything by a count it was not given the bytes for,
+//! and every inbox it publishes reads back.
+//!
+//! `PROPTEST_CASES` overrides the number of cases.
+
+use proptest::prelude::*;
+use protocol::mission::RadioParams;
+use protocol::radio::{
+    Destination, OutFrame, encode_uplink, inbox_frames_for, put_uplink, uplinks_in,
+};
+use protocol::wire::AgentCommand;
+use radio_proc::router::{Router, Uplink, WorldView};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Every allocation of the test binary, with the largest single request of each thread
+/// noted; a request over [`REFUSED_BYTES`] fails at once (the test aborts with "memory
+/// allocation of N bytes failed") instead of taking the machine's memory.
+struct Tracking;
+
+/// No input of these properties needs a single allocation anywhere near this.
+const REFUSED_BYTES: usize = 256 << 20;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note(size: usize) -> bool {
+    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+    size <= REFUSED_BYTES
+}
+
+// SAFETY: every call is forwarded to the system allocator, or refused with a null pointer
+// (which the global allocator's contract allows).
+unsafe impl GlobalAlloc for Tracking {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if !note(layout.size()) {
+            return std::ptr::null_mut();
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        if !note(layout.size()) {
+            return std::ptr::null_mut();
+        }
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if !note(new_size) {
+            return std::ptr::null_mut();
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Tracking = Tracking;
+
+/// `f`'s result and the largest single allocation it asked for, bytes.
+fn largest_allocation<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    LARGEST.with(|l| l.set(0));
+    let r = f();
+    (r, LARGEST.with(Cell::get))
+}
+
+fn config(cases: u32) -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(cases);
+    ProptestConfig {
+        cases,
+        max_shrink_iters: 2048,
+        ..ProptestConfig::default()
+    }
+}
+
+fn count() -> impl Strategy<Value = u32> {
+    prop_oneof![
+        6 => 0u32..6,
+        1 => Just(u32::MAX),
+        1 => Just(1u32 << 31),
+        1 => any::<u32>(),
+    ]
+}
+
+fn f32_any() -> impl Strategy<Value = f32> {
+    prop_oneof![any::<f32>(), Just(f32::NAN), -1.0f32..1.0]
+}
+
+fn f64_any() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -40.0f64..40.0,
+        1 => any::<f64>(),
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(1e300),
+    ]
+}
+
+fn destination(agents: u32) -> impl Strategy<Value = Destination> {
+    prop_oneof![
+        3 => (0..agents + 3).prop_map(Destination::Uav),
+        1 => any::<u32>().prop_map(Destination::Uav),
+        2 => Just(Destination::Broadcast),
+        2 => Just(Destination::BaseStation),
+        2 => Just(Destination::AllUavs),
+    ]
+}
+
+/// An uplink payload: valid frames (sometimes more than the limit, sometimes larger than
+/// the frame size), with a byte changed now and then, or random bytes.
+fn payload(agents: u32) -> impl Strategy<Value = (Vec<u8>, u32)> {
+    let frames = prop::collection::vec(
+        (
+            destination(agents),
+            any::<u32>(),
+            prop::collection::vec(any::<u8>(), 0..24),
+        ),
+        0..7,
+    );
+    prop_oneof![
+        4 => (frames, prop::option::of((any::<prop::sample::Index>(), any::<u8>()))).prop_map(
+            |(frames, edit)| {
+                let out: Vec<OutFrame> = frames
+                    .into_iter()
+                    .map(|(destination, seq, bytes)| OutFrame { destination, seq, bytes })
+                    .collect();
+                let mut bytes = encode_uplink(&out);
+                if let (Some((at, b)), false) = (edit, bytes.is_empty()) {
+                    let i = at.index(bytes.len());
+                    bytes[i] = b;
+                }
+                (bytes, out.len() as u32)
+            }
+        ),
+        1 => prop::collection::vec(any::<u8>(), 0..120).prop_map(|b| (b, 0)),
+    ]
+}
+
+/// One agent's command for a tick, as the world receives it.
+fn command(agents: u32, now: u64) -> impl Strategy<Value = (AgentCommand, Vec<u8>)> {
+    (
+        prop_oneof![4 => Just(now - 1), 1 => Just(now), 1 => any::<u64>(), 1 => 0..now + 3],
+        prop_oneof![6 => 0..agents + 1, 1 => any::<u32>()],
+        prop_oneof![6 => Just(1u32), 1 => Just(0u32), 1 => any::<u32>()],
+        [f32_any(), f32_any(), f32_any(), f32_any()],
+        payload(agents),
+        prop_oneof![4 => Just(None), 1 => count().prop_map(Some)],
+        (count(), count(), count()),
+    )
+        .prop_map(
+            move |(tick, slot, uplink, setpoint, (bytes, real), lie, counters)| {
+                let command = AgentCommand {
+                    tick,
+                    slot,
+                    kind: 2,
+                    motors: setpoint,
+                    mode: 1,
+                    uplink,
+                    setpoint,
+                    frame_count: lie.unwrap_or(real),
+                    refused_oversize: counters.0,
+                    refused_rate: counters.1,
+                    malformed: counters.2,
+                };
+                (command, bytes)
+            },
+        )
+}
+
+fn params() -> impl Strategy<Value = RadioParams> {
+    (
+        prop_oneof![3 => 1.0f64..60.0, 1 => f64_any()],
+        prop_oneof![3 => Just(0.0025f64), 3 => 0.0f64..0.015, 1 => f64_any(), 1 => Just(1e300)],
+        prop_oneof![4 => Just(0.0f64), 2 => 0.0f64..1.0, 1 => Just(1.0f64), 1 => f64_any()],
+        prop_oneof![3 => Just(0.0025f64), 3 => 0.0f64..0.015, 1 => f64_any()],
+        prop_oneof![4 => Just(0.0f64), 2 => 0.0f64..1.0, 1 => f64_any()],
+        prop_oneof![3 => 1u32..40, 1 => count()],
+        prop_oneof![3 => 1u32..6, 1 => count()],
+    )
+        .prop_map(
+            |(range, short_latency, short_loss, long_latency, long_loss, size, rate)| RadioParams {
+                enabled: true,
+                short_range_m: range,
+                short_latency_s: short_latency,
+                short_loss,
+                long_latency_s: long_latency,
+                long_loss,
+                max_frame_bytes: size,
+                max_frames_per_tick: rate,
+            },
+        )
+}
+
+/// One tick: the world's view, and each agent's command with its payload.
+type Tick = (WorldView, Vec<(AgentCommand, Vec<u8>)>);
+
+/// A run: its radio, its UAVs, and ticks of commands with the world's view of each.
+#[derive(Debug, Clone)]
+struct Run {
+    params: RadioParams,
+    uav_ids: Vec<u32>,
+    base: Option<(u32, [f64; 3])>,
+    ticks: Vec<Tick>,
+}
+
+fn world(uavs: usize) -> impl Strategy<Value = WorldView> {
+    // Mostly the run's UAVs; sometimes a view with more or fewer of them.
+    let len = prop_oneof![6 => Just(uavs), 1 => 0..uavs + 3];
+    (len.clone(), len, any::<bool>()).prop_flat_map(|(positions, alive, base_alive)| {
+        (
+            prop::collection::vec([f64_any(), f64_any(), f64_any()], positions),
+            prop::collection::vec(prop::bool::weighted(0.85), alive),
+            Just(base_alive),
+        )
+            .prop_map(|(positions_m, alive, base_alive)| WorldView {
+                positions_m,
+                alive,
+                base_alive,
+            })
+    })
+}
+
+fn run() -> impl Strategy<Value = Run> {
+    (
+        params(),
+        prop::collection::vec(prop_oneof![4 => 0u32..8, 1 => any::<u32>()], 0..6),
+        prop::option::of((0u32..10, [f64_any(), f64_any(), f64_any()])),
+    )
+        .prop_flat_map(|(params, uav_ids, base)| {
+            let agents = uav_ids.len() as u32 + u32::from(base.is_some());
+            let ticks = (1..13u64)
+                .map(|now| {
+                    (
+                        world(uav_ids.len()),
+                        prop::collection::vec(command(agents, now), 0..5),
+                    )
+                })
+                .collect::<Vec<_>>();
+            (Just(params), Just(uav_ids), Just(base), ticks)
+        })
+        .prop_map(|(params, uav_ids, base, ticks)| Run {
+            params,
+            uav_ids,
+            base,
+            ticks,
+        })
+}
+
+proptest! {
+    #![proptest_config(config(3_000))]
+
+    #[test]
+    fn the_router_takes_any_command_and_view(run in run()) {
+        let mut router = Router::new(run.params, 7, run.uav_ids.clone(), run.base);
+        let receivers = run.uav_ids.len() + usize::from(run.base.is_some());
+        for (now, (view, commands)) in (1u64..).zip(&run.ticks) {
+            // The world's side: a command's uplink into the batch of the tick.
+            let mut batch = Vec::new();
+            for (command, payload) in commands {
+                if let Some(header) = command.uplink_header() {
+                    put_uplink(&mut batch, &header, payload);
+                }
+            }
+            // The radio's side: the batch into uplinks, routed.
+            let mut uplinks: Vec<Uplink> = uplinks_in(&batch)
+                .map(|u| {
+                    let (header, payload) = u.unwrap();
+                    Uplink { header, payload: payload.to_vec() }
+                })
+                .collect();
+            let (inbox, largest) = largest_allocation(|| {
+                router
+                    .step(now, view, &mut uplinks)
+                    .map(|(header, payload)| (header, payload.to_vec()))
+            });
+            // Rows of the inbox are sized by the frames the payloads hold, never by a count.
+            let frames_held = batch.len() / 16 + 64;
+            let bound = (1 << 16) + 64 * batch.len() + 8 * (receivers + 1) * frames_held;
+            prop_assert!(largest <= bound, "{largest} bytes at tick {now} for a batch of {}", batch.len());
+            if let Some((header, payload)) = inbox {
+                prop_assert_eq!(header.receiver_count as usize, receivers);
+                for r in 0..header.receiver_count {
+                    prop_assert!(inbox_frames_for(&header, &payload, r).is_ok());
+                }
+            }
+            let counters = router.counters();
+            prop_assert_eq!(counters.len(), receivers);
+            prop_assert!(router.next_due_tick() > now);
+        }
+    }
+}
+
+/// The inbox of the tick is sized by frames that exist: a frame count of 4294967295 in an
+/// uplink of a few bytes used to ask for rows of 67 million words per receiver.
+#[test]
+fn a_lying_frame_count_sizes_nothing_and_is_counted_malformed() {
+    let mut router = Router::new(RadioParams::default(), 1, vec![1, 2], None);
+    let view = WorldView {
+        positions_m: vec![[0.0; 3], [1.0, 0.0, 0.0]],
+        alive: vec![true, true],
+        base_alive: false,
+    };
+    let payload = encode_uplink(&[OutFrame {
+        destination: Destination::Broadcast,
+        seq: 1,
+        bytes: b"hi".to_vec(),
+    }]);
+    for lie in [u32::MAX, 5, 2] {
+        let mut uplinks = vec![Uplink {
+            header: protocol::radio::UplinkHeader {
+                tick: 1,
+                slot: 0,
+                frame_count: lie,
+                ..Default::default()
+            },
+            payload: payload.clone(),
+        }];
+        let (_, largest) = largest_allocation(|| router.step(2, &view, &mut uplinks).is_some());
+        assert!(largest < 4096, "{largest} bytes for a count of {lie}");
+    }
+    let c = router.counters()[0];
+    assert_eq!(c.rejected_malformed_uplink, u64::from(u32::MAX) + 5 + 2);
+    assert_eq!(c.sent, 0);
+}
+
+/// A view that lacks some of the run's UAVs (a world that disagrees with the radio's launch)
+/// used to index past its end on a broadcast; a latency beyond the clock (`1e300` s) used to
+/// overflow the due tick. Neither receives nor panics now.
+#[test]
+fn a_short_view_and_an_endless_latency_deliver_nothing() {
+    let broadcast = || Uplink {
+        header: protocol::radio::UplinkHeader {
+            tick: 1,
+            slot: 0,
+            frame_count: 1,
+            ..Default::default()
+        },
+        payload: encode_uplink(&[OutFrame {
+            destination: Destination::Broadcast,
+            seq: 1,
+            bytes: b"hi".to_vec(),
+        }]),
+    };
+    let mut router = Router::new(RadioParams::default(), 1, vec![1, 2, 3], None);
+    let short = WorldView {
+        positions_m: vec![[0.0; 3]],
+        alive: vec![true],
+        base_alive: false,
+    };
+    assert!(router.step(2, &short, &mut [broadcast()]).is_none());
+    assert_eq!(router.counters()[0].sent, 1);
+    let endless = RadioParams {
+        short_latency_s: 1e300,
+        ..Default::default()
+    };
+    let mut router = Router::new(endless, 1, vec![1, 2], None);
+    let view = WorldView {
+        positions_m: vec![[0.0; 3]; 2],
+        alive: vec![true; 2],
+        base_alive: false,
+    };
+    for now in 2..10 {
+        let mut uplinks = if now == 2 {
+            vec![broadcast()]
+        } else {
+            Vec::new()
+        };
+        assert!(router.step(now, &view, &mut uplinks).is_none());
+    }
+    assert_eq!(router.next_due_tick(), u64::MAX);
+}
