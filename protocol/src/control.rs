@@ -216,29 +216,57 @@ pub const MIN_PACE: f64 = 1e-3;
 /// The fastest pacing asked for: beyond it, pace 0 (as fast as possible) is what is meant.
 pub const MAX_PACE: f64 = 1e6;
 
+/// A pacing factor outside its range: neither 0 nor [`MIN_PACE`] to [`MAX_PACE`].
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error(
+    "expected 0 (as fast as possible) or a factor from {MIN_PACE} to {MAX_PACE}, found {0}"
+)]
+pub struct PaceOutOfRange(pub f64);
+
+/// Why a control request is refused; its text is the reply's `error`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RequestRefused {
+    /// Not JSON, or not one of the requests (an unknown command, a field missing, unknown
+    /// or of the wrong type); the text is the JSON reader's.
+    #[error("malformed request: {0}")]
+    Malformed(String),
+    /// `pace` with a factor outside its range (a pace of 1e-300 asked for waits beyond
+    /// what a clock can time).
+    #[error("pace: {0}")]
+    Pace(#[from] PaceOutOfRange),
+    /// `step` of 0 ticks.
+    #[error("step: expected at least 1 tick")]
+    NoTicks,
+    /// `manual` with an axis that is not a finite number.
+    #[error("manual: expected finite axes")]
+    ManualAxes,
+}
+
+impl From<RequestRefused> for String {
+    fn from(refused: RequestRefused) -> Self {
+        refused.to_string()
+    }
+}
+
 /// Checks a pacing factor: 0 (as fast as possible), or [`MIN_PACE`] to [`MAX_PACE`]
-/// simulated seconds per wall second; the error names the range.
-pub fn check_pace(factor: f64) -> Result<f64, String> {
+/// simulated seconds per wall second (NaN and infinities are outside).
+pub fn check_pace(factor: f64) -> Result<f64, PaceOutOfRange> {
     if factor == 0.0 || (MIN_PACE..=MAX_PACE).contains(&factor) {
         Ok(factor)
     } else {
-        Err(format!(
-            "expected 0 (as fast as possible) or a factor from {MIN_PACE} to {MAX_PACE}, found {factor}"
-        ))
+        Err(PaceOutOfRange(factor))
     }
 }
 
 /// Reads a request; the error says what is wrong with it, for the reply.
-pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
+pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, RequestRefused> {
     let request: ControlRequest =
-        serde_json::from_slice(bytes).map_err(|e| format!("malformed request: {e}"))?;
-    if let ControlRequest::Pace { factor } = &request {
-        check_pace(*factor).map_err(|e| format!("pace: {e}"))?;
-    }
+        serde_json::from_slice(bytes).map_err(|e| RequestRefused::Malformed(e.to_string()))?;
     match &request {
-        ControlRequest::Step { ticks: 0 } => Err("step: expected at least 1 tick".to_string()),
+        ControlRequest::Pace { factor } => Ok(check_pace(*factor).map(|_| request)?),
+        ControlRequest::Step { ticks: 0 } => Err(RequestRefused::NoTicks),
         ControlRequest::Manual { axes, .. } if axes.iter().any(|a| !a.is_finite()) => {
-            Err("manual: expected finite axes".to_string())
+            Err(RequestRefused::ManualAxes)
         }
         _ => Ok(request),
     }
@@ -458,11 +486,12 @@ mod tests {
         assert!(
             parse_request(br#"{"command":"step","ticks":0}"#)
                 .unwrap_err()
+                .to_string()
                 .contains("at least 1 tick")
         );
         for bad in ["-1", "1e-300", "0.000999", "1000001", "1e300"] {
             let request = format!(r#"{{"command":"pace","factor":{bad}}}"#);
-            let e = parse_request(request.as_bytes()).unwrap_err();
+            let e = parse_request(request.as_bytes()).unwrap_err().to_string();
             assert!(
                 e.contains("pace") && e.contains("from 0.001 to 1000000"),
                 "{e}"
@@ -485,6 +514,7 @@ mod tests {
             assert!(
                 parse_request(garbage)
                     .unwrap_err()
+                    .to_string()
                     .starts_with("malformed request"),
                 "{garbage:?}"
             );

@@ -235,8 +235,9 @@ impl World<'_> {
             if now >= due || signals::termination_signal().is_some() {
                 return Ok(Next::GoOn);
             }
+            let slice = due.map_or(PACE_SLICE, |due| PACE_SLICE.min(due - now));
             let woken = match &self.control {
-                Some(control) => control.wait(PACE_SLICE.min(due - now))?,
+                Some(control) => control.wait(slice)?,
                 None => false,
             };
             if woken {
