@@ -10,6 +10,7 @@
 use crate::services::{RunNamespace, ServiceSizes};
 use crate::wire::{AgentCommand, BodyState, StateHeader};
 use core::time::Duration;
+use iceoryx2::identifiers::UniquePublisherId;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -242,6 +243,15 @@ pub(crate) fn newest_state(
     Ok(subscriber.receive()?)
 }
 
+/// The publisher a command came from: the world binds each slot to the publisher of its
+/// `ready` command and drops what any other sends in that slot's name.
+///
+/// It is the id of the connection the subscriber received the sample through, which
+/// iceoryx2 keeps on the receiving side, not the sample header's `publisher_id`, which the
+/// sender writes along with the rest of the sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CommandOrigin(UniquePublisherId);
+
 /// The world's end: publishes state, wakes agents, collects commands.
 pub struct WorldLink {
     state: Publisher<ipc::Service, [BodyState], StateHeader>,
@@ -392,11 +402,19 @@ impl WorldLink {
         wait_on(&self.done, timeout, Notifiers::Many)
     }
 
-    /// Hands every command received so far to `f`, with the frames it carries (step 3).
-    pub fn drain(&self, mut f: impl FnMut(&AgentCommand, &[u8])) -> Result<(), TransferError> {
+    /// Hands every command received so far to `f`, with the publisher that sent it and the
+    /// frames it carries (step 3).
+    pub fn drain(
+        &self,
+        mut f: impl FnMut(CommandOrigin, &AgentCommand, &[u8]),
+    ) -> Result<(), TransferError> {
         for group in &self.commands {
             while let Some(sample) = group.receive()? {
-                f(sample.user_header(), sample.payload());
+                f(
+                    CommandOrigin(sample.origin()),
+                    sample.user_header(),
+                    sample.payload(),
+                );
             }
         }
         Ok(())

@@ -43,7 +43,7 @@ pub struct AgentRecord {
     /// Final status.
     pub status: AgentStatus,
     /// Why it left the run: `collision`, `terrain`, `propeller`, `battery`, `software`,
-    /// `crashed`, `hung` or `manual`; `None` while alive.
+    /// `crashed`, `hung`, `manual` or `protocol`; `None` while alive.
     pub cause: Option<DeathCause>,
     /// The same in words.
     pub cause_detail: Option<String>,
@@ -65,6 +65,10 @@ pub struct AgentRecord {
     pub energy_used_wh: f64,
     /// Its radio counters; `None` when the mission runs without a radio.
     pub radio: Option<RadioCounters>,
+    /// Commands in its name from another process's publisher, dropped; written only when
+    /// some came.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub foreign_commands: u64,
 }
 
 /// Why an agent left the run.
@@ -87,6 +91,9 @@ pub enum DeathCause {
     Hung,
     /// A kill request on the control channel.
     Manual,
+    /// It sent a command whose frames break the mission's limits or disagree with the
+    /// command's header; the world killed it.
+    Protocol,
 }
 
 /// The name of a cause in results and replies.
@@ -100,6 +107,7 @@ pub fn cause_name(cause: DeathCause) -> &'static str {
         DeathCause::Crashed => "crashed",
         DeathCause::Hung => "hung",
         DeathCause::Manual => "manual",
+        DeathCause::Protocol => "protocol",
     }
 }
 
@@ -160,6 +168,16 @@ pub struct Summary {
     /// The coverage indexes, scored from what the base station received; `None` for a
     /// mission without areas, base station or radio.
     pub coverage: Option<CoverageSummary>,
+    /// Commands dropped for not coming from the publisher of the slot they name, or for
+    /// naming a slot the run does not have (the agents' counts, plus those); written only
+    /// when some came.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub foreign_commands: u64,
+}
+
+/// For counts that `summary.json` leaves out while zero.
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// The closest two live UAVs in the air came during the run (centre to centre).

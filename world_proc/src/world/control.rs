@@ -235,7 +235,7 @@ impl World<'_> {
             if now >= due || signals::termination_signal().is_some() {
                 return Ok(Next::GoOn);
             }
-            let slice = due.map_or(PACE_SLICE, |due| PACE_SLICE.min(due - now));
+            let slice = PACE_SLICE.min(due - now);
             let woken = match &self.control {
                 Some(control) => control.wait(slice)?,
                 None => false,

@@ -9,6 +9,7 @@
 //! world. The radio has no stand-in: if it dies or hangs, the run stops with results up to
 //! that tick.
 
+mod admission;
 mod control;
 mod deaths;
 mod report;
@@ -25,7 +26,7 @@ use core::time::Duration;
 use protocol::control::{ControlServer, ManualMode};
 use protocol::frames::yaw_from_heading_deg;
 use protocol::ipc::{self, CleanupReport};
-use protocol::lockstep::WorldLink;
+use protocol::lockstep::{CommandOrigin, WorldLink};
 use protocol::mission::{
     AgentLaunch, AgentRole, AgentSpec, FaultKind, Mission, RadioLaunch, ScheduledFault,
 };
@@ -155,6 +156,10 @@ struct Slot {
     last_command: Option<LastCommand>,
     /// Set while it is flown by hand.
     manual: Option<ManualInput>,
+    /// The publisher of its `ready` command: the only one heard in its name.
+    publisher: Option<CommandOrigin>,
+    /// Commands in its name from any other publisher, dropped.
+    foreign_commands: u64,
 }
 
 /// Ticks the radio was woken for, and ticks it was left asleep.
@@ -218,8 +223,10 @@ struct Clock {
     anchor: Option<PaceAnchor>,
 }
 
-/// One command of a drain, with where the frames it carries sit in `World::inbox_bytes`.
+/// One command of a drain, with who sent it and where the frames it carries sit in
+/// `World::inbox_bytes`.
 struct ReceivedCommand {
+    origin: CommandOrigin,
     command: AgentCommand,
     frames: core::ops::Range<usize>,
 }
@@ -258,6 +265,8 @@ struct World<'a> {
     /// The commands of one drain.
     inbox: Vec<ReceivedCommand>,
     inbox_bytes: Vec<u8>,
+    /// Which commands of a drain are heard ([`admission`]).
+    admission: admission::Admission,
     recorder: Recorder,
     last_recorded: Option<u64>,
     /// The last tick [`World::observe`] took in.
@@ -486,6 +495,8 @@ impl Slot {
             scheduled: Vec::new(),
             last_command: None,
             manual: None,
+            publisher: None,
+            foreign_commands: 0,
         }
     }
 }
@@ -528,6 +539,7 @@ impl<'a> World<'a> {
             uav_count,
             bodies: vec![BodyState::default(); uav_count],
             inbox_bytes: Vec::new(),
+            admission: admission::Admission::default(),
             recorder: Recorder::new(uav_count, interval_ticks),
             last_recorded: None,
             observed: None,
@@ -960,16 +972,11 @@ impl World<'_> {
         }
     }
 
-    /// Marks in `ready`, by slot, the agents whose `ready` command has come.
+    /// Marks in `ready`, by slot, the agents whose `ready` command has come; each slot is
+    /// bound to the publisher of its first.
     fn note_ready_agents(&mut self, ready: &mut [bool]) -> Result<(), WorldError> {
-        self.inbox.clear();
-        let inbox = &mut self.inbox;
-        self.link.drain(|c, _| {
-            inbox.push(ReceivedCommand {
-                command: *c,
-                frames: 0..0,
-            })
-        })?;
+        self.drain_commands()?;
+        self.admit_commands(0, admission::Binding::Open);
         for c in self.inbox.iter().map(|r| &r.command) {
             if c.kind == CommandKind::Ready as u32
                 && let Some(r) = ready.get_mut(c.slot as usize)
@@ -1108,6 +1115,7 @@ impl World<'_> {
         let deadline = deadline_in(self.mission.watchdog_s);
         loop {
             self.drain_commands()?;
+            self.admit_commands(tick, admission::Binding::Closed);
             self.take_commands(tick);
             if self.slots.iter().all(|s| s.answered) {
                 return Ok(Next::GoOn);
@@ -1133,10 +1141,11 @@ impl World<'_> {
         self.inbox.clear();
         self.inbox_bytes.clear();
         let (inbox, bytes) = (&mut self.inbox, &mut self.inbox_bytes);
-        self.link.drain(|c, frames| {
+        self.link.drain(|origin, c, frames| {
             let at = bytes.len();
             bytes.extend_from_slice(frames);
             inbox.push(ReceivedCommand {
+                origin,
                 command: *c,
                 frames: at..bytes.len(),
             });
@@ -1144,10 +1153,13 @@ impl World<'_> {
         Ok(())
     }
 
-    /// Takes the first command of `tick` of each agent from the drained ones: its uplink
-    /// goes into the radio's batch, a UAV's motors to physics.
+    /// Takes the first command of `tick` of each agent from the drained ones that were
+    /// admitted: its uplink goes into the radio's batch, a UAV's motors to physics.
     fn take_commands(&mut self, tick: u64) {
-        for ReceivedCommand { command: c, frames } in &self.inbox {
+        for ReceivedCommand {
+            command: c, frames, ..
+        } in &self.inbox
+        {
             let slot = c.slot as usize;
             let Some(s) = self.slots.get_mut(slot) else {
                 continue;

@@ -73,6 +73,8 @@ impl World<'_> {
                 agents: c.agents,
             }),
             coverage: self.scoring.as_ref().map(|s| s.coverage.summary()),
+            foreign_commands: self.admission.unclaimed
+                + self.slots.iter().map(|s| s.foreign_commands).sum::<u64>(),
         }
     }
 
@@ -115,6 +117,7 @@ impl World<'_> {
                 _ => 0.0,
             },
             radio: counters.and_then(|c| c.get(slot).copied()),
+            foreign_commands: s.foreign_commands,
         }
     }
 
