@@ -218,9 +218,7 @@ pub const MAX_PACE: f64 = 1e6;
 
 /// A pacing factor outside its range: neither 0 nor [`MIN_PACE`] to [`MAX_PACE`].
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error(
-    "expected 0 (as fast as possible) or a factor from {MIN_PACE} to {MAX_PACE}, found {0}"
-)]
+#[error("expected 0 (as fast as possible) or a factor from {MIN_PACE} to {MAX_PACE}, found {0}")]
 pub struct PaceOutOfRange(pub f64);
 
 /// Why a control request is refused; its text is the reply's `error`.

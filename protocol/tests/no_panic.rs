@@ -276,7 +276,16 @@ proptest! {
 
 #[test]
 fn pace_factors_out_of_their_range_are_refused() {
-    for factor in ["1e-300", "5e-324", "1e-7", "0.000999", "-1", "-0.0000001", "1000001", "1e300"] {
+    for factor in [
+        "1e-300",
+        "5e-324",
+        "1e-7",
+        "0.000999",
+        "-1",
+        "-0.0000001",
+        "1000001",
+        "1e300",
+    ] {
         let request = format!(r#"{{"command":"pace","factor":{factor}}}"#);
         assert!(parse_request(request.as_bytes()).is_err(), "{factor}");
     }
