@@ -1,12 +1,18 @@
 //! The control channel, with real processes: pause, step, resume, kill, pace, status,
-//! describe, `uavsim list`, a paused start, and requests the world must refuse.
+//! describe, `uavsim list`, a paused start, requests the world must refuse, and clients that
+//! hold the channel, die on it or vanish before their reply.
 
 mod common;
 
 use common::*;
-use protocol::control::{ControlClient, ControlRequest};
+use iceoryx2::prelude::{AllocationStrategy, Node, ipc};
+use protocol::control::{
+    ControlClient, ControlReply, ControlRequest, MAX_CLIENTS, MAX_REQUEST_BYTES, RequestError,
+};
 use protocol::services::RunNamespace;
 use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn ctl(sb: &Sandbox, run: &str, args: &[&str]) -> (Option<i32>, Value, String) {
@@ -272,6 +278,296 @@ fn a_pace_out_of_its_range_is_refused_and_the_run_goes_on() {
     assert_eq!(status["paused"], false);
     let out = wait_output(run, 60);
     assert_success(&out);
+    assert_eq!(sb.summary("r")["end"], "completed");
+    sb.assert_nothing_left();
+}
+
+// ---- Clients that stay, die, or send what the world must refuse ----
+
+/// Set in a child process of this test binary (see [`control_client_process`]): the run
+/// whose control channel it opens.
+const CLIENT_RUN_ENV: &str = "UAVSIM_TEST_CONTROL_CLIENT_RUN";
+/// What that child does: `idle` holds the channel open; `send-and-die` sends a request (the
+/// bytes in [`CLIENT_REQUEST_ENV`]) and SIGKILLs itself before the reply.
+const CLIENT_MODE_ENV: &str = "UAVSIM_TEST_CONTROL_CLIENT_MODE";
+const CLIENT_REQUEST_ENV: &str = "UAVSIM_TEST_CONTROL_CLIENT_REQUEST";
+
+/// A foreign tool's client, raw iceoryx2: any request size, and no waiting for the reply.
+struct RawClient {
+    client: iceoryx2::port::client::Client<ipc::Service, [u8], (), [u8], ()>,
+    wake: iceoryx2::port::notifier::Notifier<ipc::Service>,
+}
+
+impl RawClient {
+    fn open(node: &Node<ipc::Service>, run: &str, max_len: usize) -> Self {
+        let ns = RunNamespace::new(run).unwrap();
+        let service = node
+            .service_builder(&ns.control().unwrap())
+            .request_response::<[u8], [u8]>()
+            .open()
+            .unwrap();
+        let wake = node
+            .service_builder(&ns.control_wake().unwrap())
+            .event()
+            .open()
+            .unwrap();
+        Self {
+            client: service
+                .client_builder()
+                .initial_max_slice_len(max_len)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .unwrap(),
+            wake: wake.notifier_builder().create().unwrap(),
+        }
+    }
+
+    fn send(
+        &self,
+        bytes: &[u8],
+    ) -> iceoryx2::pending_response::PendingResponse<ipc::Service, [u8], (), [u8], ()> {
+        self.client
+            .loan_slice_uninit(bytes.len())
+            .unwrap()
+            .write_from_slice(bytes)
+            .send()
+            .unwrap()
+    }
+
+    /// Sends `bytes`, wakes the world and waits for the reply.
+    fn request(&self, bytes: &[u8]) -> ControlReply {
+        let pending = self.send(bytes);
+        self.wake.notify().unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            if let Some(response) = pending.receive().unwrap() {
+                return serde_json::from_slice(response.payload()).unwrap();
+            }
+            assert!(Instant::now() < deadline, "no reply");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+}
+
+/// Not a test of its own: in a child process started by [`ClientProcess::start`] it is that
+/// client; run by the harness it does nothing.
+#[test]
+fn control_client_process() {
+    let Ok(run) = std::env::var(CLIENT_RUN_ENV) else {
+        return;
+    };
+    // SAFETY: prctl with constant arguments. The client goes with the test thread that
+    // started it, even when that test fails.
+    unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) };
+    let prefix = std::env::var(protocol::ipc::PREFIX_ENV).unwrap();
+    let config = protocol::ipc::config(&prefix).unwrap();
+    // Not a `uavsim-` name: the world's own end-of-run cleanup does not look at it.
+    let node = protocol::ipc::create_node(&config, "test-control-client").unwrap();
+    match std::env::var(CLIENT_MODE_ENV).unwrap().as_str() {
+        "idle" => match ControlClient::open(&node, &RunNamespace::new(&run).unwrap()) {
+            Ok(_client) => {
+                println!("client: ready");
+                loop {
+                    std::thread::sleep(Duration::from_secs(1));
+                }
+            }
+            Err(e) => println!("client: refused: {e}"),
+        },
+        "send-and-die" => {
+            let raw = RawClient::open(&node, &run, MAX_REQUEST_BYTES);
+            let request = std::env::var(CLIENT_REQUEST_ENV).unwrap();
+            let _pending = raw.send(request.as_bytes());
+            // Dead before the world can reply: a paused world looks within 100 ms unwoken.
+            // SAFETY: kill(2) on this process.
+            unsafe { libc::kill(libc::getpid(), libc::SIGKILL) };
+        }
+        other => panic!("unknown mode {other}"),
+    }
+}
+
+/// A client in a process of its own (this test binary again), SIGKILLed when dropped.
+struct ClientProcess(Child);
+
+impl ClientProcess {
+    /// Starts one in `mode`; returns it and its first line (`client: ready` or
+    /// `client: refused: ...`), or `None` for a process that said nothing.
+    fn start(sb: &Sandbox, run: &str, mode: &str, request: &str) -> (Self, Option<String>) {
+        let mut child = Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "control_client_process", "--nocapture"])
+            .args(["--test-threads=1", "--quiet"])
+            .env(protocol::ipc::PREFIX_ENV, &sb.prefix)
+            .env(CLIENT_RUN_ENV, run)
+            .env(CLIENT_MODE_ENV, mode)
+            .env(CLIENT_REQUEST_ENV, request)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let stdout = BufReader::new(child.stdout.take().unwrap());
+        let line = stdout
+            .lines()
+            .map_while(Result::ok)
+            .find(|l| l.starts_with("client: "));
+        (Self(child), line)
+    }
+
+    /// An idle client that got its place.
+    fn idle(sb: &Sandbox, run: &str) -> Self {
+        let (client, line) = Self::start(sb, run, "idle", "");
+        assert_eq!(line.as_deref(), Some("client: ready"));
+        client
+    }
+
+    fn kill(mut self) {
+        self.0.kill().unwrap();
+        self.0.wait().unwrap();
+    }
+}
+
+impl Drop for ClientProcess {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn ctl_answers_while_other_clients_hold_the_channel_and_after_they_were_killed() {
+    let sb = Sandbox::new("clients");
+    let mission = sb.mission("c.ini", &hover_mission(1, 1.0, 3.0, "autoStart=false"));
+    let run = sb.spawn_run(&mission, "r", "clients", &[]);
+    wait_for_control(&sb, "clients");
+    // All places but one held by idle tools: `uavsim ctl` and `uavsim list` still get in.
+    let mut idle: Vec<ClientProcess> = (1..MAX_CLIENTS)
+        .map(|_| ClientProcess::idle(&sb, "clients"))
+        .collect();
+    let (code, status, err) = ctl(&sb, "clients", &["status"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(status["paused"], true);
+    let list = sb.uavsim().arg("list").output().unwrap();
+    assert!(String::from_utf8_lossy(&list.stdout).contains("paused"));
+    // The last place: the channel is full, and a client waits for a place, then gives up.
+    idle.push(ClientProcess::idle(&sb, "clients"));
+    let (_, line) = ClientProcess::start(&sb, "clients", "idle", "");
+    assert!(
+        line.as_deref().unwrap().contains("ExceedsMaxSupported"),
+        "{line:?}"
+    );
+    // Killed while connected: the world frees their places, and a waiting client gets one.
+    for client in idle {
+        client.kill();
+    }
+    let (code, status, err) = ctl(&sb, "clients", &["status"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(tick_of(&status), 0);
+    // Every place, not just one.
+    let again: Vec<ClientProcess> = (1..MAX_CLIENTS)
+        .map(|_| ClientProcess::idle(&sb, "clients"))
+        .collect();
+    assert_eq!(ctl(&sb, "clients", &["status"]).0, Some(0));
+    // Killed just before the end: the world removes them as it goes.
+    for client in again {
+        client.kill();
+    }
+    assert_eq!(ctl(&sb, "clients", &["resume"]).0, Some(0));
+    let out = wait_output(run, 60);
+    assert_success(&out);
+    assert_eq!(sb.summary("r")["end"], "completed");
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn an_oversize_request_is_refused_unread_and_the_run_goes_on() {
+    let sb = Sandbox::new("oversize");
+    let mission = sb.mission("o.ini", &hover_mission(1, 1.0, 3.0, "autoStart=false"));
+    let run = sb.spawn_run(&mission, "r", "oversize", &[]);
+    wait_for_control(&sb, "oversize");
+    let config = protocol::ipc::config(&sb.prefix).unwrap();
+    let node = protocol::ipc::create_node(&config, "uavsim-test-client").unwrap();
+    let raw = RawClient::open(&node, "oversize", 4096);
+    // At the limit a request is read (JSON allows the padding) ...
+    let mut request = br#"{"command":"step","ticks":3}"#.to_vec();
+    request.resize(MAX_REQUEST_BYTES, b' ');
+    let reply = raw.request(&request);
+    assert!(reply.ok, "{:?}", reply.error);
+    // ... one byte over, or a megabyte over, it is refused, naming the limit, and not carried
+    // out (the step would have moved the tick).
+    for len in [MAX_REQUEST_BYTES + 1, 1 << 20] {
+        request.resize(len, b' ');
+        let reply = raw.request(&request);
+        assert!(!reply.ok);
+        assert_eq!(
+            reply.error.as_deref(),
+            Some(format!("request of {len} bytes refused: the limit is 4096 bytes").as_str())
+        );
+    }
+    // uavsim's own client does not send it at all.
+    let client = ControlClient::open(&node, &RunNamespace::new("oversize").unwrap()).unwrap();
+    let e = client
+        .request_bytes(&request, Duration::from_secs(5))
+        .unwrap_err();
+    assert!(
+        matches!(e, RequestError::TooLarge(n) if n == 1 << 20),
+        "{e}"
+    );
+    let reply = client
+        .request(&ControlRequest::Status, Duration::from_secs(5))
+        .unwrap();
+    let status = reply.status.unwrap();
+    assert!(status.paused && status.tick == 3, "{status:?}");
+    drop((client, raw, node));
+    assert_eq!(ctl(&sb, "oversize", &["resume"]).0, Some(0));
+    let out = wait_output(run, 60);
+    assert_success(&out);
+    assert_eq!(sb.summary("r")["end"], "completed");
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn a_client_gone_before_its_reply_costs_nothing_but_the_reply() {
+    let sb = Sandbox::new("gone");
+    let mission = sb.mission("g.ini", &hover_mission(1, 1.0, 3.0, "autoStart=false"));
+    let run = sb.spawn_run(&mission, "r", "gone", &[]);
+    wait_for_control(&sb, "gone");
+    let wait_for_tick = |tick: u64| {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let (_, s, _) = ctl(&sb, "gone", &["status"]);
+            if s["paused"] == true && tick_of(&s) == tick {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "never paused at tick {tick}: {s}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    // A client that lets go of its request at once: carried out, not answered.
+    let config = protocol::ipc::config(&sb.prefix).unwrap();
+    let node = protocol::ipc::create_node(&config, "uavsim-test-client").unwrap();
+    let raw = RawClient::open(&node, "gone", MAX_REQUEST_BYTES);
+    drop(raw.send(br#"{"command":"step","ticks":5}"#));
+    raw.wake.notify().unwrap();
+    wait_for_tick(5);
+    // A client process killed right after sending: carried out, the reply goes nowhere.
+    let (dead, _) = ClientProcess::start(
+        &sb,
+        "gone",
+        "send-and-die",
+        r#"{"command":"step","ticks":7}"#,
+    );
+    drop(dead);
+    wait_for_tick(12);
+    drop((raw, node));
+    assert_eq!(ctl(&sb, "gone", &["resume"]).0, Some(0));
+    let out = wait_output(run, 60);
+    assert_success(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !stderr.contains("warning") && !stderr.contains("error"),
+        "{stderr}"
+    );
     assert_eq!(sb.summary("r")["end"], "completed");
     sb.assert_nothing_left();
 }

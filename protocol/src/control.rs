@@ -6,6 +6,12 @@
 //! `{"command":"step","ticks":40}`; the reply is `{"ok":true,...}` or
 //! `{"ok":false,"error":"..."}`. After sending, a client notifies the `control/wake` event
 //! so that a paused world, which blocks, sees the request at once.
+//!
+//! The channel takes [`MAX_CLIENTS`] clients at once. The world refuses requests over
+//! [`MAX_REQUEST_BYTES`] unread. A tool killed while connected keeps its place until its dead
+//! node is removed: the world does that when the channel is full (looking every
+//! [`DEAD_CLIENT_SWEEP`]) and when it ends, and a client that finds the channel full waits up
+//! to [`OPEN_WAIT`] for a place.
 
 use crate::lockstep::{
     CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
@@ -13,16 +19,39 @@ use crate::lockstep::{
 use crate::mission::Mission;
 use crate::services::RunNamespace;
 use core::time::Duration;
+use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::notifier::{Notifier, NotifierCreateError};
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventOpenError;
+use iceoryx2::service::builder::request_response::RequestResponseOpenError;
+use iceoryx2::service::header::payload_header::PayloadHeader;
+use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::{event, request_response};
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
-/// Largest request, bytes.
+/// Largest request, bytes: the world refuses a longer one without reading it (the longest
+/// real request, `manual`, is about 120 bytes).
 pub const MAX_REQUEST_BYTES: usize = 4096;
+
+/// Clients the control channel takes at once (`uavsim ctl`, `uavsim list`, viewers,
+/// scripts): iceoryx2's max clients of `control` and max notifiers of `control/wake`.
+pub const MAX_CLIENTS: usize = 8;
+
+/// Nodes on each control service: the world's and one per client, with as many again for
+/// tools that opened the service and got no place.
+const MAX_NODES: usize = 2 * MAX_CLIENTS;
+
+/// How often, at most, the world looks at a full channel for dead clients: what a dead client
+/// left counts against [`MAX_CLIENTS`] until it is removed.
+pub const DEAD_CLIENT_SWEEP: Duration = Duration::from_millis(250);
+
+/// How long [`ControlClient::open`] waits for a place on a full channel: long enough for the
+/// world to sweep dead clients out ([`DEAD_CLIENT_SWEEP`]).
+pub const OPEN_WAIT: Duration = Duration::from_secs(1);
 
 type ControlService = request_response::PortFactory<ipc::Service, [u8], (), [u8], ()>;
 type EventService = event::PortFactory<ipc::Service>;
@@ -244,11 +273,24 @@ pub fn parse_request(bytes: &[u8]) -> Result<ControlRequest, String> {
     }
 }
 
+/// What one [`ControlServer::serve`] did.
+#[derive(Debug, Default)]
+pub struct Served {
+    /// Requests carried out or refused.
+    pub requests: usize,
+    /// Transfer errors on the way: a reply lost (at most one per request), or requests that
+    /// could not be received this time (they wait for the next call). The others were served.
+    pub errors: Vec<TransferError>,
+}
+
 /// The world's end of the control channel.
 pub struct ControlServer {
     server: Server<ipc::Service, [u8], (), [u8], ()>,
     wake: Listener<ipc::Service>,
-    _services: (ControlService, EventService),
+    service: ControlService,
+    wake_service: EventService,
+    /// When [`Self::sweep_dead_clients`] looks next.
+    next_sweep: Instant,
 }
 
 impl ControlServer {
@@ -259,9 +301,9 @@ impl ControlServer {
             .service_builder(&name)
             .request_response::<[u8], [u8]>()
             .max_servers(1)
-            .max_clients(8)
+            .max_clients(MAX_CLIENTS)
             .max_active_requests_per_client(2)
-            .max_nodes(16)
+            .max_nodes(MAX_NODES)
             .enable_safe_overflow_for_requests(true)
             .enable_safe_overflow_for_responses(true)
             .create()
@@ -271,9 +313,9 @@ impl ControlServer {
             .service_builder(&wake_name)
             .event()
             .event_id_max_value(0)
-            .max_notifiers(8)
+            .max_notifiers(MAX_CLIENTS)
             .max_listeners(1)
-            .max_nodes(16)
+            .max_nodes(MAX_NODES)
             .create()
             .map_err(|e| service_create_error(&wake_name, ns, e))?;
         let port = |e: String| CreateError::Port {
@@ -291,30 +333,101 @@ impl ControlServer {
                 .listener_builder()
                 .create()
                 .map_err(|e| port(describe(e)))?,
-            _services: (service, wake_service),
+            service,
+            wake_service,
+            next_sweep: Instant::now(),
         })
     }
 
-    /// Answers every pending request with `handle` (bytes in, reply out). Never blocks.
-    pub fn serve(
-        &self,
-        mut handle: impl FnMut(&[u8]) -> ControlReply,
-    ) -> Result<usize, TransferError> {
-        let mut served = 0;
-        while let Some(request) = self.server.receive()? {
-            let reply = handle(request.payload());
-            let bytes = serde_json::to_vec(&reply).unwrap_or_else(|_| b"{\"ok\":false}".to_vec());
-            let response = request.loan_slice_uninit(bytes.len())?;
-            response.write_from_slice(&bytes).send()?;
-            served += 1;
+    /// Answers every pending request with `handle` (bytes in, reply out); a request over
+    /// [`MAX_REQUEST_BYTES`] gets an error reply and never reaches `handle`. Never blocks,
+    /// and never fails: what went wrong with one request is in [`Served::errors`].
+    pub fn serve(&mut self, mut handle: impl FnMut(&[u8]) -> ControlReply) -> Served {
+        self.sweep_dead_clients();
+        let mut served = Served::default();
+        let mut receive_failed = false;
+        loop {
+            let request = match self.server.receive() {
+                Ok(Some(request)) => request,
+                Ok(None) => break,
+                // A client could not be connected: iceoryx2 connects the others and reports
+                // it once per change of clients, so one more try receives theirs.
+                Err(e) => {
+                    served.errors.push(e.into());
+                    if receive_failed {
+                        break;
+                    }
+                    receive_failed = true;
+                    continue;
+                }
+            };
+            // The length the client wrote in the header, read before a slice of it exists.
+            let len = request.header().number_of_elements();
+            let reply = if len > MAX_REQUEST_BYTES as u64 {
+                ControlReply::error(format!(
+                    "request of {len} bytes refused: the limit is {MAX_REQUEST_BYTES} bytes"
+                ))
+            } else {
+                handle(request.payload())
+            };
+            served.requests += 1;
+            // A client that let go of its request (fire and forget, timed out) reads no reply.
+            if request.is_connected()
+                && let Err(e) = send_reply(&request, &reply)
+            {
+                served.errors.push(e);
+            }
         }
-        Ok(served)
+        served
+    }
+
+    /// When the channel is full, so that a new client cannot get a place, removes what dead
+    /// clients left on both control services; it looks at most every [`DEAD_CLIENT_SWEEP`],
+    /// as a sweep costs about 0.15 ms per node of the services.
+    fn sweep_dead_clients(&mut self) {
+        let now = Instant::now();
+        if now < self.next_sweep {
+            return;
+        }
+        self.next_sweep = now + DEAD_CLIENT_SWEEP;
+        let full = self.service.dynamic_config().number_of_clients() >= MAX_CLIENTS
+            || self.wake_service.dynamic_config().number_of_notifiers() >= MAX_CLIENTS;
+        if full {
+            self.remove_dead_clients();
+        }
+    }
+
+    /// Removes the ports and nodes of dead clients from both control services. Best effort: a
+    /// node that another process is cleaning is its job, one that cannot be cleaned is tried
+    /// again next time.
+    fn remove_dead_clients(&self) {
+        self.service.try_cleanup_dead_nodes();
+        self.wake_service.try_cleanup_dead_nodes();
     }
 
     /// Blocks until a client announces a request, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
         wait_on(&self.wake, timeout, Notifiers::Many)
     }
+}
+
+impl Drop for ControlServer {
+    /// A dead client would keep the services, and their files in `/dev/shm`, after the
+    /// world's ports are gone.
+    fn drop(&mut self) {
+        self.remove_dead_clients();
+    }
+}
+
+/// Sends `reply` as the response to `request`.
+fn send_reply(
+    request: &ActiveRequest<ipc::Service, [u8], (), [u8], ()>,
+    reply: &ControlReply,
+) -> Result<(), TransferError> {
+    let bytes = serde_json::to_vec(reply).unwrap_or_else(|_| b"{\"ok\":false}".to_vec());
+    let response = request.loan_slice_uninit(bytes.len())?;
+    response.write_from_slice(&bytes).send()?;
+    Ok(())
 }
 
 /// Names of the simulations running under `config`'s prefix (their world nodes are alive).
@@ -347,6 +460,9 @@ pub enum RequestError {
     /// The reply is not a reply.
     #[error("the reply is not valid: {0}")]
     BadReply(String),
+    /// The request has this many bytes, over [`MAX_REQUEST_BYTES`].
+    #[error("a request of {0} bytes is over the limit of {MAX_REQUEST_BYTES} bytes")]
+    TooLarge(usize),
 }
 
 /// A tool's end of the control channel.
@@ -356,38 +472,90 @@ pub struct ControlClient {
     _services: (ControlService, EventService),
 }
 
+/// Why one try of [`ControlClient::open`] failed.
+enum OpenAttempt {
+    /// Every place is taken: worth another try once the world swept dead clients out.
+    Full(OpenError),
+    /// Anything else (no such run, for one).
+    Failed(OpenError),
+}
+
+impl OpenAttempt {
+    fn new(full: bool, e: OpenError) -> Self {
+        if full { Self::Full(e) } else { Self::Failed(e) }
+    }
+}
+
 impl ControlClient {
-    /// Opens the control channel of the running run `ns`.
+    /// Opens the control channel of the running run `ns`; on a full channel it tries again
+    /// for up to [`OPEN_WAIT`], as the world frees the places of dead clients.
     pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
-        let name = ns.control()?;
-        let err = |e: String| OpenError::Service {
-            service: name.to_string(),
-            detail: e,
+        let deadline = Instant::now() + OPEN_WAIT;
+        loop {
+            match Self::try_open(node, ns) {
+                Ok(client) => return Ok(client),
+                Err(OpenAttempt::Full(_)) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                Err(OpenAttempt::Full(e) | OpenAttempt::Failed(e)) => return Err(e),
+            }
+        }
+    }
+
+    fn try_open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenAttempt> {
+        let name = ns.control().map_err(|e| OpenAttempt::Failed(e.into()))?;
+        let wake_name = ns
+            .control_wake()
+            .map_err(|e| OpenAttempt::Failed(e.into()))?;
+        let service_error = |name: &ServiceName, full: bool, e: String| {
+            OpenAttempt::new(
+                full,
+                OpenError::Service {
+                    service: name.to_string(),
+                    detail: e,
+                },
+            )
+        };
+        let port_error = |name: &ServiceName, full: bool, e: String| {
+            OpenAttempt::new(
+                full,
+                OpenError::Port {
+                    service: name.to_string(),
+                    detail: e,
+                },
+            )
         };
         let service = node
             .service_builder(&name)
             .request_response::<[u8], [u8]>()
             .open()
-            .map_err(|e| err(describe(e)))?;
+            .map_err(|e| {
+                let full = e == RequestResponseOpenError::ExceedsMaxNumberOfNodes;
+                service_error(&name, full, describe(e))
+            })?;
         let wake_service = node
-            .service_builder(&ns.control_wake()?)
+            .service_builder(&wake_name)
             .event()
             .open()
-            .map_err(|e| err(describe(e)))?;
-        let port = |e: String| OpenError::Port {
-            service: name.to_string(),
-            detail: e,
-        };
+            .map_err(|e| {
+                let full = e == EventOpenError::ExceedsMaxNumberOfNodes;
+                service_error(&wake_name, full, describe(e))
+            })?;
+        let client = service
+            .client_builder()
+            .initial_max_slice_len(MAX_REQUEST_BYTES)
+            .create()
+            .map_err(|e| {
+                let full = e == ClientCreateError::ExceedsMaxSupportedClients;
+                port_error(&name, full, describe(e))
+            })?;
+        let wake = wake_service.notifier_builder().create().map_err(|e| {
+            let full = e == NotifierCreateError::ExceedsMaxSupportedNotifiers;
+            port_error(&wake_name, full, describe(e))
+        })?;
         Ok(Self {
-            client: service
-                .client_builder()
-                .initial_max_slice_len(MAX_REQUEST_BYTES)
-                .create()
-                .map_err(|e| port(describe(e)))?,
-            wake: wake_service
-                .notifier_builder()
-                .create()
-                .map_err(|e| port(describe(e)))?,
+            client,
+            wake,
             _services: (service, wake_service),
         })
     }
@@ -398,6 +566,9 @@ impl ControlClient {
         bytes: &[u8],
         timeout: Duration,
     ) -> Result<ControlReply, RequestError> {
+        if bytes.len() > MAX_REQUEST_BYTES {
+            return Err(RequestError::TooLarge(bytes.len()));
+        }
         let request = self
             .client
             .loan_slice_uninit(bytes.len())

@@ -19,16 +19,18 @@ pub(super) const MANUAL_HOLD: Duration = Duration::from_secs(1);
 const PACE_SLICE: Duration = Duration::from_millis(20);
 
 impl World<'_> {
-    /// Answers every pending request; never blocks.
-    pub(super) fn serve_control(&mut self, tick: u64) -> Result<(), WorldError> {
+    /// Answers every pending request; never blocks. A request whose reply is lost, or that
+    /// cannot be received, costs a warning, not the run: the channel is for tools.
+    pub(super) fn serve_control(&mut self, tick: u64) {
         // The server is taken out while requests change the world it belongs to.
-        let Some(control) = self.control.take() else {
-            return Ok(());
+        let Some(mut control) = self.control.take() else {
+            return;
         };
         let served = control.serve(|bytes| self.handle_request(bytes, tick));
         self.control = Some(control);
-        served?;
-        Ok(())
+        for e in served.errors {
+            eprintln!("uavsim: warning: control channel at tick {tick}: {e}; the run goes on");
+        }
     }
 
     fn status(&self, tick: u64) -> RunStatus {
@@ -201,7 +203,7 @@ impl World<'_> {
         if !woken && let Some(why) = self.reap(tick, "") {
             return Ok(Next::Stop(StopReason::Failed(why)));
         }
-        self.serve_control(tick)?;
+        self.serve_control(tick);
         // A viewer that attached meanwhile gets the paused state.
         self.link.update_connections()?;
         Ok(Next::GoOn)
@@ -240,7 +242,7 @@ impl World<'_> {
                 None => false,
             };
             if woken {
-                self.serve_control(tick)?;
+                self.serve_control(tick);
                 if self.clock.paused || self.clock.anchor.is_none() {
                     return Ok(Next::GoOn);
                 }

@@ -670,7 +670,7 @@ impl World<'_> {
     fn between_ticks(&mut self, tick: u64, total_ticks: u64) -> Result<Next, WorldError> {
         let mut paused_state_published = false;
         loop {
-            self.serve_control(tick)?;
+            self.serve_control(tick);
             if !self.clock.paused || tick >= total_ticks {
                 break;
             }
