@@ -6,12 +6,14 @@
 //! photographed (no live UAV has them) and the base station does not hold are *lost*; those
 //! the base station receives later, from a UAV sent back for them, are *recovered*.
 
+use crate::results::{CsvStream, ResultsError, Spool};
 use protocol::coverage::{AreaGrid, CameraSpec, FlockMessage};
 use protocol::mission::Mission;
 use protocol::radio::InFrame;
 use protocol::wire::{AgentStatus, BodyState};
 use serde::Serialize;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// One area in `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -62,6 +64,39 @@ pub struct Sample {
     pub recovered_area_m2: f64,
 }
 
+impl Sample {
+    /// Numbers in the spooled record of a sample with `areas` areas.
+    fn width(areas: usize) -> usize {
+        areas + 4
+    }
+
+    /// Time, area fractions, total, lost, recovered.
+    fn to_record(&self) -> Vec<f64> {
+        let mut r = Vec::with_capacity(Self::width(self.area_fractions.len()));
+        r.push(self.time_s);
+        r.extend_from_slice(&self.area_fractions);
+        r.extend([
+            self.total_fraction,
+            self.lost_area_m2,
+            self.recovered_area_m2,
+        ]);
+        r
+    }
+
+    /// The sample of a record of [`Sample::to_record`] (at least 4 numbers).
+    fn from_record(r: &[f64]) -> Self {
+        let n = r.len().saturating_sub(4);
+        let at = |i: usize| r.get(i).copied().unwrap_or(0.0);
+        Self {
+            time_s: at(0),
+            area_fractions: r.get(1..1 + n).unwrap_or_default().to_vec(),
+            total_fraction: at(1 + n),
+            lost_area_m2: at(2 + n),
+            recovered_area_m2: at(3 + n),
+        }
+    }
+}
+
 /// Scores coverage as the run goes.
 pub struct Coverage {
     grids: Vec<AreaGrid>,
@@ -78,8 +113,12 @@ pub struct Coverage {
     lost_cells: usize,
     recovered_cells: usize,
     reached: [Option<u64>; 3],
-    samples: Vec<Sample>,
-    csv: String,
+    /// The header of `coverage.csv`.
+    header: String,
+    /// `coverage.csv`, once opened; `None` again once finished.
+    csv: Option<CsvStream>,
+    /// Every sample, exact, for the plot (one key, the numbers of a sample a record).
+    samples: Option<Spool>,
     frames: Vec<InFrame>,
 }
 
@@ -96,11 +135,11 @@ impl Coverage {
                 .map(|g| vec![false; g.len()])
                 .collect::<Vec<_>>()
         };
-        let mut csv = "time_s".to_string();
+        let mut header = "time_s".to_string();
         for a in &mission.areas {
-            let _ = write!(csv, ",area_{}_fraction", a.id);
+            let _ = write!(header, ",area_{}_fraction", a.id);
         }
-        csv.push_str(",total_fraction,lost_area_m2,recovered_area_m2\n");
+        header.push_str(",total_fraction,lost_area_m2,recovered_area_m2\n");
         Some(Self {
             camera: mission.camera,
             base_slot: mission.agents.len() as u32,
@@ -113,11 +152,25 @@ impl Coverage {
             lost_cells: 0,
             recovered_cells: 0,
             reached: [None; 3],
-            samples: Vec::new(),
-            csv,
+            header,
+            csv: None,
+            samples: None,
             frames: Vec::new(),
             grids,
         })
+    }
+
+    /// Starts `coverage.csv` in `dir` (which exists); until then samples are scored and
+    /// not written.
+    pub fn open(&mut self, dir: &Path) -> Result<(), ResultsError> {
+        self.csv = Some(CsvStream::create(dir, "coverage.csv", &self.header)?);
+        self.samples = Some(Spool::create(
+            dir,
+            "coverage",
+            1,
+            Sample::width(self.grids.len()),
+        )?);
+        Ok(())
     }
 
     /// The slot whose inbox the world reads.
@@ -224,26 +277,47 @@ impl Coverage {
             lost_area_m2: self.lost_cells as f64 * cell,
             recovered_area_m2: self.recovered_cells as f64 * cell,
         };
-        let _ = write!(self.csv, "{:.4}", sample.time_s);
-        for f in &sample.area_fractions {
-            let _ = write!(self.csv, ",{f:.6}");
+        if let Some(csv) = self.csv.as_mut() {
+            csv.row(|line| {
+                let _ = write!(line, "{:.4}", sample.time_s);
+                for f in &sample.area_fractions {
+                    let _ = write!(line, ",{f:.6}");
+                }
+                let _ = writeln!(
+                    line,
+                    ",{total:.6},{:.1},{:.1}",
+                    sample.lost_area_m2, sample.recovered_area_m2
+                );
+            });
+            csv.tick_done(tick);
         }
-        let _ = writeln!(
-            self.csv,
-            ",{total:.6},{:.1},{:.1}",
-            sample.lost_area_m2, sample.recovered_area_m2
-        );
-        self.samples.push(sample);
+        if let Some(samples) = self.samples.as_mut() {
+            samples.push(0, &sample.to_record());
+        }
     }
 
-    /// Every sample so far, in time order.
-    pub fn samples(&self) -> &[Sample] {
-        &self.samples
+    /// Every sample written, in time order, read back exact for the plot.
+    pub fn samples(&self) -> Result<Vec<Sample>, ResultsError> {
+        let Some(samples) = &self.samples else {
+            return Ok(Vec::new());
+        };
+        let width = Sample::width(self.grids.len());
+        Ok(samples
+            .read(0)?
+            .chunks_exact(width)
+            .map(Sample::from_record)
+            .collect())
     }
 
-    /// `coverage.csv`.
-    pub fn csv(&self) -> &str {
-        &self.csv
+    /// Flushes and closes `coverage.csv`; the first error of the run, if any.
+    pub(crate) fn finish_files(&mut self) -> Result<(), ResultsError> {
+        if let Some(csv) = self.csv.take() {
+            csv.finish()?;
+        }
+        match self.samples.as_mut() {
+            Some(samples) => samples.check(),
+            None => Ok(()),
+        }
     }
 
     /// The indexes.

@@ -1,7 +1,13 @@
-//! Results of a run: what is recorded while it flies and the files written at the end.
+//! Results of a run: the CSV files written while it flies (flushed at least every
+//! [`FLUSH_INTERVAL_S`] simulated), and the JSON files and plots written at the end.
 //!
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
+
+mod stream;
+
+pub use stream::FLUSH_INTERVAL_S;
+pub(crate) use stream::{CsvStream, Spool};
 
 use crate::coverage::{Coverage, CoverageSummary};
 use crate::physics::UavState;
@@ -14,13 +20,23 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Errors of [`write_all`].
+/// Errors of [`Recorder::open`], [`Coverage::open`] and [`write_all`].
 #[derive(Debug, thiserror::Error)]
 pub enum ResultsError {
-    /// A file or folder could not be written.
+    /// A file or folder could not be written (a CSV file's first failed write while the run
+    /// flew is reported at its end).
     #[error("cannot write {path}: {source}")]
     Write {
         /// The path.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// What the plots draw could not be read back from its spool (an unlinked file beside
+    /// the results).
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The spool's path when it had a name.
         path: PathBuf,
         /// The reason.
         source: std::io::Error,
@@ -248,29 +264,57 @@ fn fixed(x: f64, decimals: usize) -> String {
     format!("{:.*}", decimals, (x * scale).round() / scale + 0.0)
 }
 
-/// Records the trajectory rows and per-agent distances while the run flies.
+/// Records the trajectory rows, the radio's totals and per-agent distances while the run
+/// flies; the rows go to their files as they come (once [`Recorder::open`]ed).
 pub struct Recorder {
     interval_ticks: u64,
-    csv: String,
     last_position: Vec<Option<DVec3>>,
     distance_m: Vec<f64>,
-    /// Positions per agent for the plot: (x, y).
-    tracks: Vec<Vec<(f64, f64)>>,
+    /// `trajectories.csv`; `None` for a run that writes no results, and once finished.
+    csv: Option<CsvStream>,
+    /// The exact (x, y) of every row, per slot, for the plot.
+    tracks: Option<Spool>,
+    /// `radio_traffic.csv`, with a radio.
+    traffic: Option<TrafficRecorder>,
 }
 
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "time_s,agent_id,status,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,roll_deg,pitch_deg,heading_deg,battery\n";
 
 impl Recorder {
-    /// A recorder for `agents` UAVs writing a row every `interval_ticks`.
+    /// A recorder for `agents` UAVs writing a row every `interval_ticks`; it writes no file
+    /// until opened.
     pub fn new(agents: usize, interval_ticks: u64) -> Self {
         Self {
             interval_ticks: interval_ticks.max(1),
-            csv: TRAJECTORY_HEADER.to_string(),
             last_position: vec![None; agents],
             distance_m: vec![0.0; agents],
-            tracks: vec![Vec::new(); agents],
+            csv: None,
+            tracks: None,
+            traffic: None,
         }
+    }
+
+    /// Creates `dir` and starts `trajectories.csv` and, when `radio`, `radio_traffic.csv`
+    /// in it.
+    pub fn open(&mut self, dir: &Path, radio: bool) -> Result<(), ResultsError> {
+        std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        self.csv = Some(CsvStream::create(
+            dir,
+            "trajectories.csv",
+            TRAJECTORY_HEADER,
+        )?);
+        self.tracks = Some(Spool::create(dir, "tracks", self.distance_m.len(), 2)?);
+        if radio {
+            self.traffic = Some(TrafficRecorder {
+                csv: CsvStream::create(dir, "radio_traffic.csv", TRAFFIC_HEADER)?,
+                last: None,
+            });
+        }
+        Ok(())
     }
 
     /// Accumulates the distance flown by the live UAV in `slot`.
@@ -288,27 +332,49 @@ impl Recorder {
 
     /// Writes the row of the live UAV in `slot` at `tick`.
     pub fn row(&mut self, tick: u64, slot: usize, id: u32, status: AgentStatus, s: &UavState) {
+        let Some(csv) = self.csv.as_mut() else {
+            return;
+        };
         let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
         let p = s.position_m;
         let v = s.vel_in_world_m_s;
-        // Writing to a String cannot fail.
-        let _ = writeln!(
-            self.csv,
-            "{},{id},{},{},{},{},{},{},{},{},{},{},{}",
-            fixed(protocol::sim_time_s(tick), 4),
-            status.as_str(),
-            fixed(p.x, 4),
-            fixed(p.y, 4),
-            fixed(p.z, 4),
-            fixed(v.x, 4),
-            fixed(v.y, 4),
-            fixed(v.z, 4),
-            fixed(roll.to_degrees(), 2),
-            fixed(pitch.to_degrees(), 2),
-            fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
-            fixed(s.battery_fraction, 4),
-        );
-        self.tracks[slot].push((p.x, p.y));
+        csv.row(|line| {
+            // Writing to a String cannot fail.
+            let _ = writeln!(
+                line,
+                "{},{id},{},{},{},{},{},{},{},{},{},{},{}",
+                fixed(protocol::sim_time_s(tick), 4),
+                status.as_str(),
+                fixed(p.x, 4),
+                fixed(p.y, 4),
+                fixed(p.z, 4),
+                fixed(v.x, 4),
+                fixed(v.y, 4),
+                fixed(v.z, 4),
+                fixed(roll.to_degrees(), 2),
+                fixed(pitch.to_degrees(), 2),
+                fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
+                fixed(s.battery_fraction, 4),
+            );
+        });
+        if let Some(tracks) = self.tracks.as_mut() {
+            tracks.push(slot, &[p.x, p.y]);
+        }
+    }
+
+    /// Every row of `tick` is written: the file is flushed when a flush is due.
+    pub fn rows_done(&mut self, tick: u64) {
+        if let Some(csv) = self.csv.as_mut() {
+            csv.tick_done(tick);
+        }
+    }
+
+    /// Writes the row of `radio_traffic.csv` of `tick` from every agent's `counters`, once
+    /// per tick.
+    pub fn traffic_row(&mut self, tick: u64, counters: &[RadioCounters]) {
+        if let Some(traffic) = self.traffic.as_mut() {
+            traffic.row_once(tick, counters);
+        }
     }
 
     /// Path length flown by `slot` so far, m.
@@ -316,9 +382,27 @@ impl Recorder {
         micro(self.distance_m[slot])
     }
 
-    /// The recorded (x, y) track of every slot.
-    pub fn tracks(&self) -> &[Vec<(f64, f64)>] {
-        &self.tracks
+    /// The recorded (x, y) track of `slot`, exact, for the plot.
+    pub fn track_of(&self, slot: usize) -> Result<Vec<(f64, f64)>, ResultsError> {
+        let Some(tracks) = &self.tracks else {
+            return Ok(Vec::new());
+        };
+        let xy = tracks.read(slot)?;
+        Ok(xy.chunks_exact(2).map(|p| (p[0], p[1])).collect())
+    }
+
+    /// Flushes and closes the CSV files; the first error of the run, if any.
+    fn finish_files(&mut self) -> Result<(), ResultsError> {
+        if let Some(csv) = self.csv.take() {
+            csv.finish()?;
+        }
+        if let Some(traffic) = self.traffic.take() {
+            traffic.csv.finish()?;
+        }
+        match self.tracks.as_mut() {
+            Some(tracks) => tracks.check(),
+            None => Ok(()),
+        }
     }
 }
 
@@ -326,45 +410,38 @@ impl Recorder {
 pub const TRAFFIC_HEADER: &str = "time_s,sent,delivered,lost_out_of_range,lost_loss_draw,lost_receiver_dead,\
 refused_over_size,refused_over_rate,rejected_malformed_uplink,received,received_malformed\n";
 
-/// Records the radio's totals over time.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrafficRecorder {
-    csv: String,
+/// Writes the radio's totals over time.
+struct TrafficRecorder {
+    csv: CsvStream,
     last: Option<u64>,
-}
-
-impl Default for TrafficRecorder {
-    fn default() -> Self {
-        Self {
-            csv: TRAFFIC_HEADER.to_string(),
-            last: None,
-        }
-    }
 }
 
 impl TrafficRecorder {
     /// Writes the row of `tick` from every agent's `counters`, once per tick.
-    pub fn row_once(&mut self, tick: u64, counters: &[RadioCounters]) {
+    fn row_once(&mut self, tick: u64, counters: &[RadioCounters]) {
         if self.last == Some(tick) {
             return;
         }
         self.last = Some(tick);
         let t = totals(counters);
-        let _ = writeln!(
-            self.csv,
-            "{},{},{},{},{},{},{},{},{},{},{}",
-            fixed(protocol::sim_time_s(tick), 4),
-            t.sent,
-            t.delivered,
-            t.lost_out_of_range,
-            t.lost_loss_draw,
-            t.lost_receiver_dead,
-            t.refused_over_size,
-            t.refused_over_rate,
-            t.rejected_malformed_uplink,
-            t.received,
-            t.received_malformed,
-        );
+        self.csv.row(|line| {
+            let _ = writeln!(
+                line,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                fixed(protocol::sim_time_s(tick), 4),
+                t.sent,
+                t.delivered,
+                t.lost_out_of_range,
+                t.lost_loss_draw,
+                t.lost_receiver_dead,
+                t.refused_over_size,
+                t.refused_over_rate,
+                t.rejected_malformed_uplink,
+                t.received,
+                t.received_malformed,
+            );
+        });
+        self.csv.tick_done(tick);
     }
 }
 
@@ -398,53 +475,50 @@ fn json(value: &impl Serialize) -> Vec<u8> {
 
 /// What was recorded while the run flew, handed over for writing.
 pub struct Records {
-    /// Trajectories and distances.
+    /// Trajectories, radio totals and distances.
     pub recorder: Recorder,
-    /// Radio totals over time, with a radio.
-    pub traffic: Option<TrafficRecorder>,
     /// Coverage, for a mission with areas and a base station.
     pub coverage: Option<Coverage>,
 }
 
-/// Writes `mission.json`, `summary.json`, `trajectories.csv`, `trajectories.png`,
-/// `radio_traffic.csv` (with a radio), `coverage.csv`, `coverage.png` and `coverage_map.png`
-/// (with coverage) and `timing.json` into `dir`, creating it.
+/// Finishes the CSV files the run streamed into `dir` (`trajectories.csv`,
+/// `radio_traffic.csv` with a radio, `coverage.csv` with coverage) and writes
+/// `mission.json`, `summary.json`, `timing.json`, `trajectories.png` and, with coverage,
+/// `coverage.png` and `coverage_map.png`.
 pub fn write_all(
     dir: &Path,
     mission: &Mission,
     summary: &Summary,
-    records: &Records,
+    records: Records,
     timing: &Timing,
 ) -> Result<(), ResultsError> {
     let Records {
-        recorder,
-        traffic,
-        coverage,
+        mut recorder,
+        mut coverage,
     } = records;
     std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
         path: dir.to_path_buf(),
         source,
     })?;
+    recorder.finish_files()?;
+    if let Some(coverage) = coverage.as_mut() {
+        coverage.finish_files()?;
+    }
     write(&dir.join("mission.json"), &json(mission))?;
     write(&dir.join("summary.json"), &json(summary))?;
-    write(&dir.join("trajectories.csv"), recorder.csv.as_bytes())?;
-    if let Some(traffic) = traffic {
-        write(&dir.join("radio_traffic.csv"), traffic.csv.as_bytes())?;
-    }
-    if let Some(coverage) = coverage {
-        write(&dir.join("coverage.csv"), coverage.csv().as_bytes())?;
-    }
     write(&dir.join("timing.json"), &json(timing))?;
     let plotted = |name: &str, draw: &dyn Fn(&Path) -> Result<(), String>| {
         let png = dir.join(name);
         draw(&png).map_err(|detail| ResultsError::Plot { path: png, detail })
     };
+    let track = |slot: usize| recorder.track_of(slot).map_err(|e| e.to_string());
     plotted("trajectories.png", &|png| {
-        crate::plot::trajectories(png, mission, summary, recorder.tracks())
+        crate::plot::trajectories(png, mission, summary, &track)
     })?;
-    if let Some(coverage) = coverage {
+    if let Some(coverage) = &coverage {
+        let samples = coverage.samples()?;
         plotted("coverage.png", &|png| {
-            crate::plot::coverage_over_time(png, mission, summary, coverage)
+            crate::plot::coverage_over_time(png, mission, summary, &samples)
         })?;
         plotted("coverage_map.png", &|png| {
             crate::plot::coverage_map(png, mission, summary, coverage)

@@ -2,7 +2,7 @@
 //! `coverage_map.png` (every cell by who covered it and when; lost and recovered cells).
 
 use super::{area_corners, draw_legend, draw_png, register_font, short_name};
-use crate::coverage::Coverage;
+use crate::coverage::{Coverage, Sample};
 use crate::results::{Summary, cause_name};
 use plotters::prelude::*;
 use protocol::mission::Mission;
@@ -39,16 +39,15 @@ fn time_colour(t: f64) -> RGBColor {
 const LOST: RGBColor = RGBColor(215, 40, 40);
 const UNCOVERED: RGBColor = RGBColor(225, 225, 225);
 
-/// Coverage of every area and in total over time, the lost and recovered area, and a line at
-/// every UAV's death.
+/// Coverage of every area and in total over time (`samples`, in time order), the lost and
+/// recovered area, and a line at every UAV's death.
 pub fn coverage_over_time(
     path: &Path,
     mission: &Mission,
     summary: &Summary,
-    coverage: &Coverage,
+    samples: &[Sample],
 ) -> Result<(), String> {
     register_font();
-    let samples = coverage.samples();
     let end_s = summary.sim_time_s.max(1e-3);
     let cells_m2: f64 = summary.coverage.as_ref().map_or(0.0, |c| {
         c.areas.iter().map(|a| a.cells as f64).sum::<f64>() * c.cell_size_m.powi(2)

@@ -5,7 +5,7 @@ mod coverage;
 mod trajectories;
 
 pub use coverage::{coverage_map, coverage_over_time};
-pub use trajectories::trajectories;
+pub use trajectories::{TrackSource, trajectories};
 
 use plotters::prelude::*;
 use protocol::mission::{Area, Mission};

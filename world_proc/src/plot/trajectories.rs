@@ -28,24 +28,28 @@ struct Frame {
     span_m: f64,
 }
 
-/// Draws every track from above, with start and end marks; dead UAVs end in a cross with
-/// their cause beside it.
+/// The (x, y) track of a slot, m; read once per slot for the frame and once to draw it, so
+/// that only one track is in memory at a time.
+pub type TrackSource<'a> = dyn Fn(usize) -> Result<Vec<(f64, f64)>, String> + 'a;
+
+/// Draws every track (of every slot of `mission`'s agents, from `track`) from above, with
+/// start and end marks; dead UAVs end in a cross with their cause beside it.
 pub fn trajectories(
     path: &Path,
     mission: &Mission,
     summary: &Summary,
-    tracks: &[Vec<(f64, f64)>],
+    track: &TrackSource,
 ) -> Result<(), String> {
     register_font();
     let obstacles = obstacle_outlines(mission);
-    let frame = frame(mission, tracks, &obstacles);
+    let frame = frame(mission, track, &obstacles)?;
     draw_png(path, (900, 900), |root| {
         root.fill(&WHITE).map_err(|x| err(&x))?;
         let mut chart = axes(root, mission, summary, &frame)?;
         draw_areas(&mut chart, mission)?;
         draw_obstacles(&mut chart, &obstacles)?;
         let legend = mission.agents.len() <= MAX_LEGEND_AGENTS;
-        draw_tracks(&mut chart, mission, summary, tracks, frame.span_m, legend)?;
+        draw_tracks(&mut chart, mission, summary, track, frame.span_m, legend)?;
         if legend {
             draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 15)?;
         }
@@ -53,39 +57,48 @@ pub fn trajectories(
     })
 }
 
+/// The smallest and largest x and y seen, m.
+struct Bounds {
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Bounds {
+    fn add(&mut self, (x, y): (f64, f64)) {
+        self.x = (self.x.0.min(x), self.x.1.max(x));
+        self.y = (self.y.0.min(y), self.y.1.max(y));
+    }
+}
+
 /// The square around every track, start, area corner and obstacle outline, equal scales on
 /// both axes, with a margin.
-fn frame(mission: &Mission, tracks: &[Vec<(f64, f64)>], obstacles: &[Vec<(f64, f64)>]) -> Frame {
-    let mut xs: Vec<f64> = Vec::new();
-    let mut ys: Vec<f64> = Vec::new();
-    for (x, y) in tracks.iter().flatten() {
-        xs.push(*x);
-        ys.push(*y);
+fn frame(
+    mission: &Mission,
+    track: &TrackSource,
+    obstacles: &[Vec<(f64, f64)>],
+) -> Result<Frame, String> {
+    let mut b = Bounds {
+        x: (f64::INFINITY, f64::NEG_INFINITY),
+        y: (f64::INFINITY, f64::NEG_INFINITY),
+    };
+    for slot in 0..mission.agents.len() {
+        track(slot)?.into_iter().for_each(|p| b.add(p));
     }
     for agent in &mission.agents {
-        xs.push(agent.initial_pos_m[0]);
-        ys.push(agent.initial_pos_m[1]);
+        b.add((agent.initial_pos_m[0], agent.initial_pos_m[1]));
     }
     for area in &mission.areas {
-        for (x, y) in area_corners(area) {
-            xs.push(x);
-            ys.push(y);
-        }
+        area_corners(area).into_iter().for_each(|p| b.add(p));
     }
-    for (x, y) in obstacles.iter().flatten() {
-        xs.push(*x);
-        ys.push(*y);
-    }
-    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (x0, x1, y0, y1) = (min(&xs), max(&xs), min(&ys), max(&ys));
+    obstacles.iter().flatten().for_each(|p| b.add(*p));
+    let ((x0, x1), (y0, y1)) = (b.x, b.y);
     let span_m = ((x1 - x0).max(y1 - y0) * 1.15).max(2.0);
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    Frame {
+    Ok(Frame {
         x_m: cx - span_m / 2.0..cx + span_m / 2.0,
         y_m: cy - span_m / 2.0..cy + span_m / 2.0,
         span_m,
-    }
+    })
 }
 
 /// The titled chart over `frame`, with its axes and grid.
@@ -167,7 +180,7 @@ fn draw_tracks(
     chart: &mut TopView,
     mission: &Mission,
     summary: &Summary,
-    tracks: &[Vec<(f64, f64)>],
+    track: &TrackSource,
     span_m: f64,
     legend: bool,
 ) -> Result<(), String> {
@@ -175,10 +188,7 @@ fn draw_tracks(
     for (slot, agent) in mission.agents.iter().enumerate() {
         let color = Palette99::pick(slot).to_rgba();
         let series = chart
-            .draw_series(LineSeries::new(
-                tracks[slot].iter().copied(),
-                color.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(track(slot)?, color.stroke_width(2)))
             .map_err(|x| err(&x))?;
         if legend {
             series

@@ -18,7 +18,6 @@ use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{
     DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
-    TrafficRecorder,
 };
 use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
@@ -176,7 +175,6 @@ struct RadioProc {
     next_due_tick: u64,
     wakes: RadioWakes,
     counters: Vec<RadioCounters>,
-    traffic: TrafficRecorder,
 }
 
 /// What the run does after a step or a wait.
@@ -350,6 +348,8 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     };
     let scoring = open_scoring(mission, &node, &ns)?;
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
+    // Before any process starts: the CSV files are written as the run flies.
+    world.open_results()?;
     world.refresh_bodies();
     world.spawn(radio_link)?;
     let outcome = world.fly(started);
@@ -365,7 +365,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
             dir,
             mission,
             &results.summary,
-            &results.records,
+            results.records,
             &results.timing,
         )?;
     }
@@ -594,7 +594,6 @@ impl World<'_> {
                 next_due_tick: u64::MAX,
                 wakes: RadioWakes::default(),
                 counters: vec![RadioCounters::default(); self.slots.len()],
-                traffic: TrafficRecorder::default(),
             });
         }
         Ok(())
@@ -718,8 +717,8 @@ impl World<'_> {
         timer.charge(&mut self.cost.state_us);
         self.observe(tick);
         self.record(tick);
-        if let Some(radio) = self.radio.as_mut() {
-            radio.traffic.row_once(tick, &radio.counters);
+        if let Some(radio) = &self.radio {
+            self.recorder.traffic_row(tick, &radio.counters);
         }
         self.link.wake_agents()?;
         if let Some(radio) = &self.radio {
@@ -864,6 +863,7 @@ impl World<'_> {
                 self.recorder.row(tick, slot, s.id, s.status, &state);
             }
         }
+        self.recorder.rows_done(tick);
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.sample(tick);
         }
@@ -988,7 +988,7 @@ impl World<'_> {
         if radio.routing_for != Some(tick) {
             radio.wakes.ticks_asleep += 1;
             if self.recorder.due(tick) {
-                radio.traffic.row_once(tick, &radio.counters);
+                self.recorder.traffic_row(tick, &radio.counters);
             }
             return Ok(Next::GoOn);
         }
@@ -1048,7 +1048,7 @@ impl World<'_> {
         radio.counters.extend_from_slice(stats.payload());
         drop(stats);
         if self.recorder.due(tick) {
-            radio.traffic.row_once(tick, &radio.counters);
+            self.recorder.traffic_row(tick, &radio.counters);
         }
         Ok(true)
     }

@@ -1,7 +1,7 @@
-//! The summary and timing of a finished run.
+//! The results of a run: the files it writes as it flies, then its summary and timing.
 
 use super::{Flight, World};
-use crate::results::{self, AgentRecord, ClosestApproach, Records, Summary, Timing};
+use crate::results::{self, AgentRecord, ClosestApproach, Records, ResultsError, Summary, Timing};
 use protocol::mission::AgentRole;
 use protocol::radio::RadioCounters;
 use protocol::sim_time_s;
@@ -27,13 +27,24 @@ pub(super) struct RunResults {
 }
 
 impl World<'_> {
+    /// Starts the files written as the run flies in the results folder, when there is one.
+    pub(super) fn open_results(&mut self) -> Result<(), ResultsError> {
+        let Some(dir) = &self.opts.out_dir else {
+            return Ok(());
+        };
+        self.recorder.open(dir, self.mission.radio.enabled)?;
+        if let Some(scoring) = &mut self.scoring {
+            scoring.coverage.open(dir)?;
+        }
+        Ok(())
+    }
+
     /// Builds the results of the run; the recorders are handed over for writing.
     pub(super) fn report(&mut self, flight: Flight) -> RunResults {
         let summary = self.summary(&flight);
         let timing = self.timing(&flight);
         let records = Records {
             recorder: std::mem::replace(&mut self.recorder, results::Recorder::new(0, 1)),
-            traffic: self.radio.as_mut().map(|r| std::mem::take(&mut r.traffic)),
             coverage: self.scoring.take().map(|s| s.coverage),
         };
         RunResults {
