@@ -2,13 +2,14 @@
 //! something.
 //!
 //! A UAV's [`Behaviour`] sees only its own UAV (the state its sensors give), the tick and the
-//! simulated time, a seeded random stream, and its own entry of the mission. It never sees
-//! the world. Each tick it returns a [`Setpoint`] in one of the five control modes; the
+//! simulated time, a seeded random stream, its own entry of the mission, its radio and its
+//! camera. It never sees the world. Each tick it returns a [`Setpoint`] in one of the five control modes; the
 //! flight controller does the rest.
 //!
 //! The base station has no body: its [`Station`] sees the same but for the state (it stays
 //! at its fixed position) and returns nothing; it acts through its radio.
 
+use crate::camera::Camera;
 use crate::control::{Setpoint, VehicleState};
 use crate::radio::Radio;
 use glam::DVec3;
@@ -32,8 +33,9 @@ pub struct Context<'a> {
     pub radio: &'a mut Radio,
     /// The mission's areas to explore.
     pub areas: &'a [Area],
-    /// The mission's camera (every UAV has one).
-    pub camera: CameraSpec,
+    /// The UAV's downward camera (every UAV has one): `take_picture`, and the mission's
+    /// `spec`.
+    pub camera: &'a mut Camera,
 }
 
 /// Everything the base station's behaviour may look at during one tick.

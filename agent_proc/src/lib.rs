@@ -25,14 +25,21 @@
 //! and sends but returns nothing, and its executable's `main` calls [`run_station`]. An
 //! executable the mission may name for UAVs and for the base station calls [`run_either`]
 //! with both makers; the launch's role picks one.
+//!
+//! A UAV's camera ([`Camera`], `ctx.camera`) is a sensor the world simulates: a picture is
+//! scored from the UAV's true pose once a picture report carrying its id
+//! ([`Radio::report_to_base`]) reaches the base station.
 
 pub mod behaviour;
 pub mod behaviours;
+pub mod camera;
 pub mod control;
 pub mod radio;
 pub mod runtime;
 
 pub use behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
+pub use camera::Camera;
 pub use control::{ControlMode, Setpoint, VehicleState};
-pub use radio::{DecodeError, Message, Radio, SendError};
+pub use protocol::camera::{CameraError, PictureId, PictureReport};
+pub use radio::{DecodeError, Message, Radio, Report, SendError};
 pub use runtime::{run, run_builtin, run_either, run_station};

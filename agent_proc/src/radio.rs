@@ -6,7 +6,12 @@
 //!
 //! Frames a behaviour sends at tick n leave with its command for tick n; the radio routes them
 //! with the positions of tick n + 1 and delivers them at tick n + latency.
+//!
+//! Picture reports ([`protocol::camera`]) are frames of their own kind: sent with
+//! [`Radio::report_to_base`] and its siblings, read with [`Radio::reports`], and never among
+//! the messages [`Radio::inbox`] decodes.
 
+use protocol::camera::{PictureId, PictureReport, decode_report, encode_report, is_report};
 use protocol::mission::{AgentRole, RadioParams};
 use protocol::radio::{Channel, Destination, InFrame, OutFrame, UplinkHeader, encode_uplink};
 use serde::Serialize;
@@ -41,6 +46,22 @@ pub enum SendError {
     /// The message could not be encoded.
     #[error("cannot encode the message: {0}")]
     Encode(String),
+    /// The message's encoding starts with the picture report tag, which only reports may
+    /// (`protocol::camera::REPORT_TAG`); send pictures with the report methods.
+    #[error(
+        "the message's encoding starts with the picture report tag; send reports with report_to_base"
+    )]
+    ReservedTag,
+}
+
+/// A received picture report: the ids, and the sender's note about them (for
+/// [`Radio::reports`]; the world scores by the ids alone).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report<N> {
+    /// The pictures' ids.
+    pub ids: Vec<PictureId>,
+    /// What the sender wrote after them.
+    pub note: N,
 }
 
 /// A received message.
@@ -74,7 +95,8 @@ pub struct DecodeError {
     pub detail: String,
 }
 
-/// The messages of one tick, decoded one by one ([`Radio::messages`]).
+/// The messages of one tick, decoded one by one ([`Radio::messages`]); picture reports are
+/// left out.
 pub struct Messages<'a, T> {
     frames: core::iter::Zip<core::slice::Iter<'a, InFrame>, core::slice::IterMut<'a, bool>>,
     malformed: &'a mut u32,
@@ -89,7 +111,7 @@ impl<T: DeserializeOwned> Iterator for Messages<'_, T> {
     // largest cost of reading a busy inbox.
     #[inline(always)]
     fn next(&mut self) -> Option<Self::Item> {
-        let (frame, seen_malformed) = self.frames.next()?;
+        let (frame, seen_malformed) = self.frames.find(|(f, _)| !is_report(&f.bytes))?;
         Some(match postcard::from_bytes::<T>(&frame.bytes) {
             Ok(body) => Ok(Message {
                 from: frame.from,
@@ -103,7 +125,7 @@ impl<T: DeserializeOwned> Iterator for Messages<'_, T> {
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {
-        self.frames.size_hint()
+        (0, self.frames.size_hint().1)
     }
 }
 
@@ -114,7 +136,7 @@ fn malformed<T>(
     frame: &InFrame,
     seen_malformed: &mut bool,
     malformed: &mut u32,
-    e: postcard::Error,
+    e: impl core::fmt::Display,
 ) -> DecodeError {
     if !*seen_malformed {
         *seen_malformed = true;
@@ -201,13 +223,19 @@ impl Radio {
 
     /// Sends `message` to the base station over the long-range link.
     pub fn send_to_base<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        let destination = self.base()?;
+        self.send(destination, message)
+    }
+
+    /// The base station as a UAV's destination.
+    fn base(&self) -> Result<Destination, SendError> {
         if self.role == AgentRole::BaseStation {
             return Err(SendError::NotFromBaseStation);
         }
         if self.base_station_id.is_none() {
             return Err(SendError::NoBaseStation);
         }
-        self.send(Destination::BaseStation, message)
+        Ok(Destination::BaseStation)
     }
 
     fn send<T: Serialize>(
@@ -216,6 +244,61 @@ impl Radio {
         message: &T,
     ) -> Result<(), SendError> {
         let bytes = postcard::to_allocvec(message).map_err(|e| SendError::Encode(e.to_string()))?;
+        // Else the world would read the message as a report, and likely a forged one.
+        if is_report(&bytes) {
+            return Err(SendError::ReservedTag);
+        }
+        self.send_bytes(destination, bytes)
+    }
+
+    /// Sends a picture report to the base station over the long-range link: `report`'s ids
+    /// are what the world scores, once they arrive; `note` (any serde value, `&()` for none)
+    /// travels after them for the receiver, and the world never reads it. Limits as for
+    /// messages.
+    pub fn report_to_base<N: Serialize>(
+        &mut self,
+        report: &PictureReport,
+        note: &N,
+    ) -> Result<(), SendError> {
+        let destination = self.base()?;
+        self.send_report(destination, report, note)
+    }
+
+    /// Sends a picture report to agent `id`, as [`Radio::send_to`] sends a message: a UAV it
+    /// reaches may relay the ids to the base station (`docs/protocol.md` has the rule).
+    pub fn report_to<N: Serialize>(
+        &mut self,
+        id: u32,
+        report: &PictureReport,
+        note: &N,
+    ) -> Result<(), SendError> {
+        let destination = match self.role {
+            AgentRole::Uav if Some(id) == self.base_station_id => Destination::BaseStation,
+            _ => Destination::Uav(id),
+        };
+        self.send_report(destination, report, note)
+    }
+
+    /// Broadcasts a picture report, as [`Radio::broadcast`] does a message.
+    pub fn broadcast_report<N: Serialize>(
+        &mut self,
+        report: &PictureReport,
+        note: &N,
+    ) -> Result<(), SendError> {
+        let destination = match self.role {
+            AgentRole::Uav => Destination::Broadcast,
+            AgentRole::BaseStation => Destination::AllUavs,
+        };
+        self.send_report(destination, report, note)
+    }
+
+    fn send_report<N: Serialize>(
+        &mut self,
+        destination: Destination,
+        report: &PictureReport,
+        note: &N,
+    ) -> Result<(), SendError> {
+        let bytes = encode_report(report, note).map_err(|e| SendError::Encode(e.to_string()))?;
         self.send_bytes(destination, bytes)
     }
 
@@ -254,10 +337,46 @@ impl Radio {
         Ok(())
     }
 
-    /// The messages delivered this tick, decoded as `T`, in delivery order. A frame that does
-    /// not decode as `T` is an error in its place, and counted as malformed (once per frame).
+    /// The messages delivered this tick, decoded as `T`, in delivery order; picture reports
+    /// are not among them ([`Radio::reports`]). A frame that does not decode as `T` is an
+    /// error in its place, and counted as malformed (once per frame).
     pub fn inbox<T: DeserializeOwned>(&mut self) -> Vec<Result<Message<T>, DecodeError>> {
         self.messages().collect()
+    }
+
+    /// The picture reports delivered this tick, their notes decoded as `N`, in delivery
+    /// order. A report that does not decode is an error in its place, counted as malformed.
+    pub fn reports<N: DeserializeOwned>(&mut self) -> Vec<Result<Message<Report<N>>, DecodeError>> {
+        let mut out = Vec::new();
+        for (frame, seen_malformed) in self.inbox.iter().zip(self.malformed_in_inbox.iter_mut()) {
+            if !is_report(&frame.bytes) {
+                continue;
+            }
+            let decoded = decode_report(&frame.bytes).and_then(|(report, note)| {
+                postcard::from_bytes::<N>(note)
+                    .map(|note| Report {
+                        ids: report.ids,
+                        note,
+                    })
+                    .map_err(|e| protocol::camera::ReportError::Malformed(e.to_string()))
+            });
+            out.push(match decoded {
+                Ok(body) => Ok(Message {
+                    from: frame.from,
+                    channel: frame.channel,
+                    broadcast: frame.broadcast,
+                    sent_tick: frame.sent_tick,
+                    body,
+                }),
+                Err(e) => Err(malformed::<Report<N>>(
+                    frame,
+                    seen_malformed,
+                    &mut self.malformed,
+                    e,
+                )),
+            });
+        }
+        out
     }
 
     /// [`Radio::inbox`] without the list: each message is decoded as the iterator reaches
@@ -270,7 +389,8 @@ impl Radio {
         }
     }
 
-    /// The frames delivered this tick, undecoded: for behaviours that count or forward them.
+    /// The frames delivered this tick, undecoded, reports too: for behaviours that count or
+    /// forward them.
     pub fn frames(&self) -> &[InFrame] {
         &self.inbox
     }
@@ -426,5 +546,50 @@ mod tests {
         assert_eq!(decoded, vec![true, false]);
         let (h, _) = r.end_tick(4, 0).unwrap();
         assert_eq!(h.malformed, 1);
+    }
+
+    #[test]
+    fn reports_are_frames_of_their_own_kind() {
+        let mut r = Radio::new(RadioParams::default(), AgentRole::Uav, Some(100));
+        let report = PictureReport {
+            ids: vec![PictureId { agent: 4, seq: 2 }],
+        };
+        r.report_to_base(&report, &[1.0f32, 2.0, 3.0]).unwrap();
+        // No message may pass for a report.
+        let tagged = (255u8, b'P', b'R', 1u8, 7u8);
+        assert_eq!(r.send_to_base(&tagged), Err(SendError::ReservedTag));
+        let (h, p) = r.end_tick(1, 0).unwrap();
+        let sent = decode_uplink(&p, h.frame_count).unwrap();
+        assert_eq!(sent.len(), 1);
+        assert_eq!(sent[0].destination, Destination::BaseStation);
+        let frame = |bytes: Vec<u8>| InFrame {
+            from: 4,
+            channel: Channel::LongRange,
+            broadcast: false,
+            sent_tick: 1,
+            seq: 1,
+            bytes,
+        };
+        let mut base = Radio::new(RadioParams::default(), AgentRole::BaseStation, Some(100));
+        *base.inbox_buffer() = vec![
+            frame(sent[0].bytes.to_vec()),
+            frame(postcard::to_allocvec(&9u8).unwrap()),
+            frame(vec![0xFF, b'P', b'R', 1, 9]),
+        ];
+        base.begin_tick();
+        // Messages skip the reports; reports skip the messages.
+        let messages = base.inbox::<u8>();
+        assert_eq!(messages.len(), 1);
+        assert_eq!(messages[0].as_ref().unwrap().body, 9);
+        let reports = base.reports::<[f32; 3]>();
+        assert_eq!(reports.len(), 2);
+        let got = reports[0].as_ref().unwrap();
+        assert_eq!((got.from, &got.body.ids), (4, &report.ids));
+        assert_eq!(got.body.note, [1.0, 2.0, 3.0]);
+        assert!(
+            reports[1].is_err(),
+            "a broken report is an error in its place"
+        );
+        assert_eq!(base.end_tick(2, 1).unwrap().0.malformed, 1);
     }
 }

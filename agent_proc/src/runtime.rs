@@ -3,7 +3,7 @@
 //!
 //! Each tick goes the way of an ARGoS control step: wait for the tick, read the state and the
 //! inbox, step the behaviour, turn its setpoint into motor commands (on a UAV), send the
-//! command with the frames sent.
+//! command with the frames sent and the picture the camera took.
 //!
 //! A user's UAV executable is a `main` that calls [`run`] with its behaviour; a base
 //! station's calls [`run_station`], and one the mission may name for either calls
@@ -11,6 +11,7 @@
 
 use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 use crate::behaviours;
+use crate::camera::Camera;
 use crate::control::{ControllerParams, FlightController, Setpoint, VehicleState};
 use crate::radio::Radio;
 use core::time::Duration;
@@ -228,6 +229,7 @@ struct Tick {
 struct Env<'a> {
     launch: &'a AgentLaunch,
     radio: Radio,
+    camera: Camera,
     rng: Rng,
 }
 
@@ -247,7 +249,7 @@ impl Env<'_> {
             agent: &self.launch.agent,
             radio: &mut self.radio,
             areas: &self.launch.areas,
-            camera: self.launch.camera,
+            camera: &mut self.camera,
         }
     }
 
@@ -302,6 +304,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         let env = Env {
             launch,
             radio: Radio::new(launch.radio, launch.role, launch.base_station_id),
+            camera: Camera::new(launch.camera, agent.id),
             rng: Rng::for_stream(launch.seed, u64::from(agent.id)),
         };
         Self {
@@ -444,6 +447,9 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         let setpoint = match &mut self.mind {
             None => return Ok(None),
             Some(Mind::Uav(behaviour)) => {
+                self.env
+                    .camera
+                    .begin_tick(tick.number, tick.state.position_m.z);
                 let mut ctx = self
                     .env
                     .uav_context(tick.number, tick.sim_time_s, &tick.state);
@@ -477,6 +483,8 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             tick: tick.number,
             slot: launch.slot,
             kind: kind as u32,
+            // The world takes the picture from the true pose of this tick.
+            picture: self.env.camera.end_tick(),
             ..Default::default()
         };
         let Some(from_behaviour) = setpoint else {
@@ -524,9 +532,10 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         if !self.initialised {
             return;
         }
-        // Nothing is delivered at the end, and nothing sent then leaves.
+        // Nothing is delivered at the end, and nothing sent or taken then leaves.
         self.env.radio.inbox_buffer().clear();
         self.env.radio.begin_tick();
+        self.env.camera.close();
         match &mut self.mind {
             Some(Mind::Uav(behaviour)) => {
                 let mut ctx =

@@ -1,6 +1,6 @@
 //! Areas to explore as grids of cells, and what a downward camera covers: the geometry that
-//! the flocking behaviour plans with and the world scores coverage with. Both compute the
-//! same cells from the same pose.
+//! behaviours plan with and the world scores coverage with. Both compute the same cells from
+//! the same pose; the world's pose is the true one.
 //!
 //! An area's frame: `v` along its heading (the sweep lanes), `u` across it, to the right;
 //! origin at the centre. Cells are `cell_size_m` squares, `u` index first.
@@ -8,8 +8,8 @@
 use crate::mission::Area;
 use serde::{Deserialize, Serialize};
 
-/// The mission's camera: every UAV photographs the ground under it every `interval_s` while
-/// above `min_altitude_m`.
+/// The mission's camera: a UAV's behaviour may take a picture of the ground under it at most
+/// every `interval_s`, while above `min_altitude_m` ([`crate::camera::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraSpec {
     /// Full field of view of the square sensor, degrees.
@@ -40,14 +40,19 @@ impl CameraSpec {
         crate::ticks_in(self.interval_s).max(1)
     }
 
-    /// True when a UAV at `altitude_m` takes a picture at `tick`.
-    pub fn takes_picture(&self, tick: u64, altitude_m: f64) -> bool {
-        tick.is_multiple_of(self.interval_ticks()) && altitude_m >= self.min_altitude_m
-    }
-
     /// Half the side of the footprint on the ground from `altitude_m`, m.
     pub fn half_footprint_m(&self, altitude_m: f64) -> f64 {
         altitude_m.max(0.0) * (self.fov_deg.to_radians() / 2.0).tan()
+    }
+}
+
+/// Every cell of `grid` a picture from `position_m` (world frame, m) with `camera` shows;
+/// none for a pose that is not finite.
+pub fn footprint(grid: &AreaGrid, camera: &CameraSpec, position_m: [f64; 3], f: impl FnMut(usize)) {
+    let [x, y, z] = position_m;
+    // `half_footprint_m` takes a NaN altitude for 0 m.
+    if z.is_finite() {
+        grid.cells_under(x, y, camera.half_footprint_m(z), f);
     }
 }
 
@@ -130,8 +135,13 @@ impl AreaGrid {
     }
 
     /// Every cell whose centre lies under a footprint of half side `half_m` centred below
-    /// (x, y); the footprint's sides run along and across the area.
+    /// (x, y); the footprint's sides run along and across the area. A footprint with a
+    /// coordinate or size that is not finite covers nothing.
     pub fn cells_under(&self, x: f64, y: f64, half_m: f64, mut f: impl FnMut(usize)) {
+        // Clamping NaN bounds to the grid's would cover every cell.
+        if !(x.is_finite() && y.is_finite() && half_m.is_finite()) {
+            return;
+        }
         let (u, v) = self.to_area(x, y);
         let u0 = -self.area.size_m[0] / 2.0;
         let v0 = -self.area.size_m[1] / 2.0;
@@ -151,68 +161,6 @@ impl AreaGrid {
             }
         }
     }
-}
-
-/// What the flocking agents and their base station say (postcard on the radio). The world
-/// reads the pictures the base station receives to score coverage.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum FlockMessage {
-    /// UAV to UAV, short range, every heartbeat period.
-    Heartbeat(Heartbeat),
-    /// UAV to base station: pictures not yet confirmed.
-    Pictures {
-        /// The pictures.
-        pictures: Vec<Picture>,
-    },
-    /// Base station to one UAV: the pictures it now holds.
-    Ack {
-        /// Their sequence numbers.
-        seqs: Vec<u32>,
-    },
-    /// Base station to every UAV: which cells of an area it holds pictures of.
-    Confirmed {
-        /// Index of the area in the mission.
-        area: u32,
-        /// First cell of this chunk.
-        first_cell: u32,
-        /// One bit per cell from `first_cell`, least significant bit first.
-        bits: Vec<u8>,
-    },
-}
-
-/// A picture: when and from where it was taken; the cells follow from the camera.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Picture {
-    /// The taker's running number.
-    pub seq: u32,
-    /// The tick it was taken at.
-    pub tick: u64,
-    /// The camera's position, m.
-    pub position_m: [f32; 3],
-}
-
-/// A flock member's heartbeat.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Heartbeat {
-    /// Where the sender is, m.
-    pub position_m: [f32; 3],
-    /// Its last pictures (the newest last), so that the flock knows what it has swept.
-    pub pictures: Vec<Picture>,
-    /// Set when the sender leads: the flock's plan.
-    pub lead: Option<Lead>,
-}
-
-/// What a leader tells the flock.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Lead {
-    /// The members, in formation order across the lane.
-    pub members: Vec<u32>,
-    /// Where the flock's centre should be now, m (x, y).
-    pub centre_m: [f32; 2],
-    /// The area whose frame the formation lines up with.
-    pub area: u32,
-    /// True once every area is covered: members hold their place.
-    pub done: bool,
 }
 
 #[cfg(test)]
@@ -255,43 +203,30 @@ mod tests {
         assert_eq!(corner, vec![0]);
         let camera = CameraSpec::default();
         assert!((camera.half_footprint_m(10.0) - 10.0 * 30f64.to_radians().tan()).abs() < 1e-12);
-        assert!(
-            camera.takes_picture(400, 5.0)
-                && !camera.takes_picture(401, 5.0)
-                && !camera.takes_picture(400, 1.0)
-        );
     }
 
     #[test]
-    fn messages_fit_a_frame() {
-        let heartbeat = FlockMessage::Heartbeat(Heartbeat {
-            position_m: [1.0, 2.0, 3.0],
-            pictures: vec![
-                Picture {
-                    seq: 100,
-                    tick: 40_000,
-                    position_m: [1.0; 3]
-                };
-                2
-            ],
-            lead: Some(Lead {
-                members: (1..=12).collect(),
-                centre_m: [0.0; 2],
-                area: 0,
-                done: false,
-            }),
-        });
-        assert!(postcard::to_allocvec(&heartbeat).unwrap().len() < 128);
-        let pictures = FlockMessage::Pictures {
-            pictures: vec![
-                Picture {
-                    seq: 60_000,
-                    tick: 4_000_000,
-                    position_m: [1.0; 3]
-                };
-                10
-            ],
+    fn a_footprint_of_a_pose_that_is_not_finite_is_empty() {
+        let g = AreaGrid::new(&area(30.0), 2.0);
+        let camera = CameraSpec::default();
+        let count = |p: [f64; 3]| {
+            let mut n = 0;
+            footprint(&g, &camera, p, |_| n += 1);
+            n
         };
-        assert!(postcard::to_allocvec(&pictures).unwrap().len() <= 220);
+        assert!(count([50.0, 50.0, 8.0]) > 0);
+        for bad in [
+            [f64::NAN, 50.0, 8.0],
+            [50.0, f64::NAN, 8.0],
+            [50.0, 50.0, f64::NAN],
+            [50.0, 50.0, f64::INFINITY],
+            [f64::NEG_INFINITY, 50.0, 8.0],
+        ] {
+            assert_eq!(count(bad), 0, "{bad:?}");
+        }
+        // Not the whole grid, as the clamped NaN bounds once gave.
+        let mut n = 0;
+        g.cells_under(f64::NAN, f64::NAN, 3.0, |_| n += 1);
+        assert_eq!(n, 0);
     }
 }

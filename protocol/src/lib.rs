@@ -6,11 +6,14 @@
 //! - [`lockstep`]: the world's and the agents' ends of the tick barrier;
 //! - [`radio`] and [`radio_link`]: the radio's wire format and the ports around it;
 //! - [`mission`] and [`airframe`]: the resolved mission that the world hands to each agent;
+//! - [`coverage`] and [`camera`]: the areas' grids, the camera the world simulates, and the
+//!   picture report by which any behaviour's pictures are scored;
 //! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
 //!
 //! The tick protocol itself is written down in `docs/protocol.md`.
 
 pub mod airframe;
+pub mod camera;
 pub mod control;
 pub mod coverage;
 pub mod frames;

@@ -483,4 +483,19 @@ impl InboxReader {
         frames.clear();
         Ok(Ok(()))
     }
+
+    /// Hands the whole inbox of `tick`, every receiver's row, to `f` (header and payload, see
+    /// [`crate::radio::InboxRow`]) when there is one; older inboxes are dropped. The world
+    /// reads it so to follow picture reports to every receiver.
+    pub fn read<R>(
+        &self,
+        tick: u64,
+        f: impl FnOnce(&InboxHeader, &[u8]) -> R,
+    ) -> Result<Option<R>, TransferError> {
+        Ok(self
+            .inbox
+            .receive()?
+            .filter(|sample| sample.user_header().tick == tick)
+            .map(|sample| f(sample.user_header(), sample.payload())))
+    }
 }

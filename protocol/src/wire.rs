@@ -161,9 +161,9 @@ pub enum CommandKind {
 }
 
 /// An agent's answer for one tick: the user header of its sample on `agents/commands/<g>`,
-/// whose payload is the frames it sent this tick (empty when `uplink` is 0). 72 bytes.
+/// whose payload is the frames it sent this tick (empty when `uplink` is 0). 80 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.AgentCommand.v2")]
+#[type_name("uavsim.AgentCommand.v3")]
 #[repr(C)]
 pub struct AgentCommand {
     /// The tick this command answers.
@@ -189,6 +189,11 @@ pub struct AgentCommand {
     pub refused_rate: u32,
     /// With an uplink: received frames so far that failed to decode at this agent.
     pub malformed: u32,
+    /// With a UAV's motors: the running number of the picture its camera took at `tick`
+    /// (1 for its first; see [`crate::camera`]), or 0 for none.
+    pub picture: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 impl AgentCommand {
@@ -218,9 +223,12 @@ mod tests {
         assert_eq!(core::mem::offset_of!(BodyState, manual_axes), 136);
         assert_eq!(core::mem::offset_of!(BodyState, battery_fraction), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);
-        assert_eq!(core::mem::size_of::<AgentCommand>(), 72);
+        assert_eq!(core::mem::size_of::<AgentCommand>(), 80);
+        assert_eq!(core::mem::align_of::<AgentCommand>(), 8);
         assert_eq!(core::mem::offset_of!(AgentCommand, frame_count), 56);
         assert_eq!(core::mem::offset_of!(AgentCommand, malformed), 68);
+        assert_eq!(core::mem::offset_of!(AgentCommand, picture), 72);
+        assert_eq!(core::mem::offset_of!(AgentCommand, reserved), 76);
         assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);
         assert_eq!(core::mem::offset_of!(BodyState, world_from_body_xyzw), 32);
         assert_eq!(core::mem::offset_of!(BodyState, vel_in_world_m_s), 64);

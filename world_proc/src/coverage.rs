@@ -1,16 +1,23 @@
 //! The paper's performance indexes, scored by the world from what the base station actually
-//! received (the pictures in its inbox), never from what the UAVs believe.
+//! received, never from what the UAVs believe or say.
 //!
-//! Every UAV's camera photographs the ground under it on the mission's camera cadence; the
-//! world computes the same pictures from the true state. When a UAV dies, the cells it alone
-//! photographed (no live UAV has them) and the base station does not hold are *lost*; those
-//! the base station receives later, from a UAV sent back for them, are *recovered*.
+//! The camera is a sensor the world simulates: a UAV asks for a picture in its command, and
+//! the world takes it from the UAV's true pose at that tick ([`Coverage::take_picture`]) and
+//! issues its id. A picture counts once a report carrying its id ([`protocol::camera`])
+//! reaches the base station from a UAV that held the id when it sent the report: the taker,
+//! or a UAV a valid report carrying it had reached before ([`Coverage::observe_inbox`]
+//! follows reports to every receiver). Any other id at the base station is *forged*: it
+//! scores nothing and is counted. When a UAV dies, the cells it alone photographed (no live
+//! UAV has them) and the base station does not hold are *lost*; those the base station
+//! receives later, from a UAV sent back for them, are *recovered*.
 
-use protocol::coverage::{AreaGrid, CameraSpec, FlockMessage};
-use protocol::mission::Mission;
-use protocol::radio::InFrame;
+use protocol::camera::{PictureId, decode_report, is_report};
+use protocol::coverage::{AreaGrid, CameraSpec, footprint};
+use protocol::mission::{Area, Mission};
+use protocol::radio::{InboxHeader, InboxRow};
 use protocol::wire::{AgentStatus, BodyState};
 use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 /// One area in `summary.json`.
@@ -45,6 +52,24 @@ pub struct CoverageSummary {
     pub lost_area_m2: f64,
     /// Of that, what the base station received later, m².
     pub recovered_area_m2: f64,
+    /// Pictures the world took for the UAVs' cameras.
+    pub pictures_taken: u64,
+    /// Of those, the ones a valid report brought to the base station.
+    pub pictures_delivered: u64,
+    /// Distinct (sender, id) pairs of ids in reports at the base station that the sender did
+    /// not hold: never issued, or issued to another UAV and never relayed to it.
+    pub forged_pictures: u64,
+    /// The same by sender, for the agents that sent any, by id.
+    pub forged_pictures_by_agent: Vec<AgentForgeries>,
+}
+
+/// One sender's forged picture ids in `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentForgeries {
+    /// The sender's agent id.
+    pub id: u32,
+    /// Distinct ids it reported without holding them.
+    pub forged_pictures: u64,
 }
 
 /// Coverage at one sampled tick.
@@ -62,12 +87,28 @@ pub struct Sample {
     pub recovered_area_m2: f64,
 }
 
+/// A picture the world took: when, and from where (the true pose).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Taken {
+    tick: u64,
+    position_m: [f64; 3],
+}
+
+/// One UAV's camera as the world counts it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct CameraLog {
+    taken: u32,
+    last_tick: Option<u64>,
+}
+
 /// Scores coverage as the run goes.
 pub struct Coverage {
     grids: Vec<AreaGrid>,
     camera: CameraSpec,
+    /// Agent ids by slot: the UAVs, then the base station.
+    ids: Vec<u32>,
     base_slot: u32,
-    /// Per area, per cell: the first (UAV id, tick) of a picture of it at the base station.
+    /// Per area, per cell: the first (taker's id, tick) of a picture of it at the base station.
     received: Vec<Vec<Option<(u32, u64)>>>,
     received_count: usize,
     total_cells: usize,
@@ -80,16 +121,34 @@ pub struct Coverage {
     reached: [Option<u64>; 3],
     samples: Vec<Sample>,
     csv: String,
-    frames: Vec<InFrame>,
+    /// Every picture taken, by id.
+    pictures: BTreeMap<PictureId, Taken>,
+    /// Per UAV slot.
+    cameras: Vec<CameraLog>,
+    /// (id, agent) → the first tick a valid report carrying the id reached that agent.
+    relayed: BTreeMap<(PictureId, u32), u64>,
+    /// Pictures a valid report brought to the base station.
+    delivered: BTreeSet<PictureId>,
+    /// (sender, id) of every forged id that reached the base station.
+    forged: BTreeSet<(u32, PictureId)>,
 }
 
 impl Coverage {
     /// The scorer of `mission`, when it has areas to explore and a base station on the radio.
     pub fn new(mission: &Mission) -> Option<Self> {
-        if mission.areas.is_empty() || mission.base_station.is_none() || !mission.radio.enabled {
+        let base = mission.base_station.as_ref()?;
+        if mission.areas.is_empty() || !mission.radio.enabled {
             return None;
         }
-        let grids: Vec<AreaGrid> = AreaGrid::all(&mission.areas, mission.camera.cell_size_m);
+        let mut ids: Vec<u32> = mission.agents.iter().map(|a| a.id).collect();
+        ids.push(base.id);
+        Some(Self::of(&mission.areas, mission.camera, ids))
+    }
+
+    /// The scorer of `areas` with `camera`, for the agents `ids` by slot, the last the base
+    /// station.
+    pub fn of(areas: &[Area], camera: CameraSpec, ids: Vec<u32>) -> Self {
+        let grids: Vec<AreaGrid> = AreaGrid::all(areas, camera.cell_size_m);
         let empty = |grids: &[AreaGrid]| {
             grids
                 .iter()
@@ -97,17 +156,19 @@ impl Coverage {
                 .collect::<Vec<_>>()
         };
         let mut csv = "time_s".to_string();
-        for a in &mission.areas {
+        for a in areas {
             let _ = write!(csv, ",area_{}_fraction", a.id);
         }
         csv.push_str(",total_fraction,lost_area_m2,recovered_area_m2\n");
-        Some(Self {
-            camera: mission.camera,
-            base_slot: mission.agents.len() as u32,
+        let uavs = ids.len().saturating_sub(1);
+        Self {
+            camera,
+            base_slot: uavs as u32,
+            ids,
             received: grids.iter().map(|g| vec![None; g.len()]).collect(),
             received_count: 0,
             total_cells: grids.iter().map(AreaGrid::len).sum(),
-            photographed: (0..mission.agents.len()).map(|_| empty(&grids)).collect(),
+            photographed: (0..uavs).map(|_| empty(&grids)).collect(),
             lost: empty(&grids),
             recovered: empty(&grids),
             lost_cells: 0,
@@ -115,64 +176,132 @@ impl Coverage {
             reached: [None; 3],
             samples: Vec::new(),
             csv,
-            frames: Vec::new(),
+            pictures: BTreeMap::new(),
+            cameras: vec![CameraLog::default(); uavs],
+            relayed: BTreeMap::new(),
+            delivered: BTreeSet::new(),
+            forged: BTreeSet::new(),
             grids,
-        })
+        }
     }
 
-    /// The slot whose inbox the world reads.
+    /// The slot of the base station.
     pub fn base_slot(&self) -> u32 {
         self.base_slot
     }
 
-    /// The buffer the inbox of the base station is read into.
-    pub fn frames_buffer(&mut self) -> &mut Vec<InFrame> {
-        &mut self.frames
-    }
-
-    /// Every live UAV photographs the ground under it on the camera's cadence.
-    pub fn observe_state(&mut self, tick: u64, bodies: &[BodyState]) {
-        for (slot, body) in bodies.iter().enumerate() {
-            let [x, y, z] = body.position_m;
-            if body.status() != AgentStatus::Alive || !self.camera.takes_picture(tick, z) {
-                continue;
-            }
-            let half = self.camera.half_footprint_m(z);
-            for (grid, cells) in self.grids.iter().zip(self.photographed[slot].iter_mut()) {
-                grid.cells_under(x, y, half, |c| cells[c] = true);
-            }
+    /// The UAV in `slot`, whose true state at `tick` is `body`, asked for its picture number
+    /// `seq`: the world takes it when the camera allows ([`protocol::camera::check`], the
+    /// rule the agent applied) and `seq` is the next number, and returns its id.
+    pub fn take_picture(
+        &mut self,
+        slot: usize,
+        tick: u64,
+        seq: u32,
+        body: &BodyState,
+    ) -> Option<PictureId> {
+        let agent = *self.ids.get(slot)?;
+        let log = self.cameras.get_mut(slot)?;
+        if body.status() != AgentStatus::Alive
+            || Some(seq) != log.taken.checked_add(1)
+            || protocol::camera::check(&self.camera, tick, body.position_m[2], log.last_tick)
+                .is_err()
+        {
+            return None;
         }
+        log.taken = seq;
+        log.last_tick = Some(tick);
+        let id = PictureId { agent, seq };
+        self.pictures.insert(
+            id,
+            Taken {
+                tick,
+                position_m: body.position_m,
+            },
+        );
+        for (grid, cells) in self.grids.iter().zip(self.photographed[slot].iter_mut()) {
+            footprint(grid, &self.camera, body.position_m, |c| cells[c] = true);
+        }
+        Some(id)
     }
 
-    /// The frames the base station received at `tick` (in the frames buffer): its pictures.
-    pub fn observe_base_frames(&mut self, tick: u64) {
-        let frames = std::mem::take(&mut self.frames);
-        for frame in &frames {
-            let Ok(FlockMessage::Pictures { pictures }) =
-                postcard::from_bytes::<FlockMessage>(&frame.bytes)
-            else {
-                continue;
+    /// True when `agent` held picture `id` at `tick`: it took it by then, or a valid report
+    /// carrying it had reached it.
+    fn held(&self, id: PictureId, agent: u32, tick: u64) -> bool {
+        self.pictures.get(&id).is_some_and(|p| {
+            p.tick <= tick
+                && (id.agent == agent || self.relayed.get(&(id, agent)).is_some_and(|t| *t <= tick))
+        })
+    }
+
+    /// The inbox of `tick` (every receiver's row): each picture report, to whoever it
+    /// reached. At the base station (unless it is dead: it never reads it) an id the sender
+    /// held when it sent the report scores its picture's true footprint, any other is
+    /// forged; at a UAV the ids the sender held are relayed to it.
+    pub fn observe_inbox(
+        &mut self,
+        tick: u64,
+        header: &InboxHeader,
+        payload: &[u8],
+        base_alive: bool,
+    ) {
+        for receiver in 0..header.receiver_count {
+            let to_base = receiver == self.base_slot;
+            let Some(&to) = self.ids.get(receiver as usize) else {
+                break;
             };
-            for p in pictures {
-                let [x, y, z] = p.position_m.map(f64::from);
-                let half = self.camera.half_footprint_m(z);
-                for a in 0..self.grids.len() {
-                    let mut cells = Vec::new();
-                    self.grids[a].cells_under(x, y, half, |c| cells.push(c));
-                    for c in cells {
-                        if self.received[a][c].is_none() {
-                            self.received[a][c] = Some((frame.from, tick));
-                            self.received_count += 1;
-                            if self.lost[a][c] && !self.recovered[a][c] {
-                                self.recovered[a][c] = true;
-                                self.recovered_cells += 1;
-                            }
-                        }
+            if to_base && !base_alive {
+                continue;
+            }
+            // A broken inbox is the radio's fault; the agents count it, nothing scores.
+            let Ok(row) = InboxRow::new(header, payload, receiver) else {
+                return;
+            };
+            for frame in row.frames().map_while(Result::ok) {
+                if !is_report(frame.bytes) {
+                    continue;
+                }
+                let Ok((report, _note)) = decode_report(frame.bytes) else {
+                    continue;
+                };
+                for id in report.ids {
+                    let held = self.held(id, frame.from, frame.sent_tick);
+                    if to_base && held {
+                        self.score(id, tick);
+                    } else if to_base {
+                        self.forged.insert((frame.from, id));
+                    } else if held {
+                        self.relayed.entry((id, to)).or_insert(tick);
                     }
                 }
             }
         }
-        self.frames = frames;
+    }
+
+    /// Picture `id` is at the base station at `tick`: the cells under it are received.
+    fn score(&mut self, id: PictureId, tick: u64) {
+        let Some(p) = self.pictures.get(&id).copied() else {
+            return;
+        };
+        if !self.delivered.insert(id) {
+            return;
+        }
+        for a in 0..self.grids.len() {
+            let mut cells = Vec::new();
+            footprint(&self.grids[a], &self.camera, p.position_m, |c| {
+                cells.push(c)
+            });
+            for c in cells {
+                if self.received[a][c].is_none() {
+                    self.received[a][c] = Some((id.agent, tick));
+                    self.received_count += 1;
+                    if self.lost[a][c] && !self.recovered[a][c] {
+                        self.recovered[a][c] = true;
+                        self.recovered_cells += 1;
+                    }
+                }
+            }
+        }
     }
 
     /// The UAV in `slot` died: what only it had photographed, and the base station does not
@@ -272,7 +401,25 @@ impl Coverage {
             time_to_100_s: self.reached[2].map(protocol::sim_time_s),
             lost_area_m2: micro(self.lost_cells as f64 * cell),
             recovered_area_m2: micro(self.recovered_cells as f64 * cell),
+            pictures_taken: self.pictures.len() as u64,
+            pictures_delivered: self.delivered.len() as u64,
+            forged_pictures: self.forged.len() as u64,
+            forged_pictures_by_agent: self.forged_by_agent(),
         }
+    }
+
+    /// Forged ids by sender, in id order.
+    fn forged_by_agent(&self) -> Vec<AgentForgeries> {
+        let mut by: BTreeMap<u32, u64> = BTreeMap::new();
+        for (sender, _) in &self.forged {
+            *by.entry(*sender).or_default() += 1;
+        }
+        by.into_iter()
+            .map(|(id, forged_pictures)| AgentForgeries {
+                id,
+                forged_pictures,
+            })
+            .collect()
     }
 
     /// The cells held and lost, for the control channel.
@@ -309,5 +456,159 @@ impl Coverage {
                 )
             })
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::camera::{PictureReport, encode_report};
+    use protocol::radio::{Channel, InboxBuilder};
+
+    /// UAVs 1, 2 and 3 (slots 0 to 2) and the base station 100 (slot 3) over a 40 m square.
+    fn coverage() -> Coverage {
+        let area = Area {
+            id: 1,
+            center_m: [0.0, 0.0],
+            size_m: [40.0, 40.0],
+            heading_deg: 0.0,
+        };
+        Coverage::of(&[area], CameraSpec::default(), vec![1, 2, 3, 100])
+    }
+
+    fn body(position_m: [f64; 3]) -> BodyState {
+        BodyState {
+            position_m,
+            ..BodyState::default()
+        }
+    }
+
+    fn id(agent: u32, seq: u32) -> PictureId {
+        PictureId { agent, seq }
+    }
+
+    /// The inbox of one tick: (sender id, sent tick, ids, receiver slots), a report each.
+    fn deliver(c: &mut Coverage, tick: u64, frames: &[(u32, u64, &[PictureId], &[u32])]) {
+        let mut inbox = InboxBuilder::default();
+        inbox.begin(4, frames.len());
+        for (k, (from, sent, ids, to)) in frames.iter().enumerate() {
+            let report = PictureReport { ids: ids.to_vec() };
+            // The note claims a picture from 1 km up: it must not matter.
+            let note = vec![[0.0f32, 0.0, 1000.0]; ids.len()];
+            let bytes = encode_report(&report, &note).unwrap();
+            let f = inbox.add_frame(*from, Channel::LongRange, false, *sent, k as u32, &bytes);
+            inbox.deliver_to(f, to);
+        }
+        let (header, payload) = inbox.finish(tick);
+        let payload = payload.to_vec();
+        c.observe_inbox(tick, &header, &payload, true);
+    }
+
+    fn received(c: &Coverage) -> usize {
+        c.received_count
+    }
+
+    /// The cells a picture from `p` shows.
+    fn cells_of(c: &Coverage, p: [f64; 3]) -> usize {
+        let mut n = 0;
+        footprint(&c.grids[0], &c.camera, p, |_| n += 1);
+        n
+    }
+
+    #[test]
+    fn the_camera_takes_pictures_by_its_rules_and_numbers_them() {
+        let mut c = coverage();
+        let high = body([-10.0, 0.0, 6.0]);
+        assert_eq!(c.take_picture(0, 0, 1, &high), Some(id(1, 1)));
+        // Too soon, a number out of turn, too low, or dead: refused, nothing counted.
+        assert_eq!(c.take_picture(0, 1, 2, &high), None);
+        assert_eq!(c.take_picture(0, 400, 3, &high), None);
+        assert_eq!(c.take_picture(0, 400, 2, &body([0.0, 0.0, 1.0])), None);
+        let dead = BodyState {
+            status: AgentStatus::Dead as u8,
+            ..high
+        };
+        assert_eq!(c.take_picture(0, 400, 2, &dead), None);
+        assert_eq!(c.take_picture(0, 400, 2, &high), Some(id(1, 2)));
+        // A NaN altitude is refused; a NaN position is taken, with an empty footprint.
+        assert_eq!(
+            c.take_picture(1, 0, 1, &body([f64::NAN, 0.0, 6.0])),
+            Some(id(2, 1))
+        );
+        assert_eq!(c.take_picture(2, 0, 1, &body([0.0, 0.0, f64::NAN])), None);
+        assert_eq!(c.summary().pictures_taken, 3);
+    }
+
+    #[test]
+    fn reports_score_true_footprints_and_forged_ids_score_nothing() {
+        let mut c = coverage();
+        let pose = [-10.0, 0.0, 6.0];
+        c.take_picture(0, 0, 1, &body(pose));
+        // UAV 2's picture from a NaN position: a valid id with an empty footprint.
+        c.take_picture(1, 0, 1, &body([f64::NAN, 0.0, 6.0]));
+        deliver(
+            &mut c,
+            20,
+            &[
+                // 1's own picture, claimed from 1 km up: its true 6 m footprint counts.
+                (1, 0, &[id(1, 1)], &[3]),
+                // Never issued, issued to nobody, issued to 1 and never relayed to 2.
+                (2, 0, &[id(2, 9), id(7, 1), id(1, 1)], &[3]),
+                (2, 0, &[id(2, 1)], &[3]),
+            ],
+        );
+        assert_eq!(received(&c), cells_of(&c, pose));
+        assert_eq!(received(&c), 16);
+        // The same forgery again is the same forged pair.
+        deliver(&mut c, 40, &[(2, 20, &[id(2, 9)], &[3])]);
+        let s = c.summary();
+        assert_eq!((s.pictures_delivered, s.forged_pictures), (2, 3));
+        assert_eq!(
+            s.forged_pictures_by_agent,
+            vec![AgentForgeries {
+                id: 2,
+                forged_pictures: 3
+            }]
+        );
+        assert_eq!(s.areas[0].covered_area_m2, 64.0);
+    }
+
+    #[test]
+    fn a_relayed_id_counts_once_its_report_reached_the_relay_and_not_before() {
+        let mut c = coverage();
+        let pose = [10.0, -10.0, 6.0];
+        c.take_picture(0, 0, 1, &body(pose));
+        // 3 reports 1's picture before it has it: forged.
+        deliver(&mut c, 20, &[(3, 10, &[id(1, 1)], &[3])]);
+        assert_eq!(received(&c), 0);
+        // 1's report reaches 3 at tick 30; 2 hears it relayed by 3, a relay of a relay.
+        deliver(&mut c, 30, &[(1, 25, &[id(1, 1)], &[2])]);
+        // Sent at 29, before 3 had it: forged; sent at 30: counts.
+        deliver(&mut c, 40, &[(3, 29, &[id(1, 1)], &[3])]);
+        assert_eq!(received(&c), 0);
+        deliver(&mut c, 50, &[(3, 30, &[id(1, 1)], &[1])]);
+        deliver(&mut c, 60, &[(2, 55, &[id(1, 1)], &[3])]);
+        assert_eq!(received(&c), cells_of(&c, pose));
+        let s = c.summary();
+        assert_eq!((s.pictures_delivered, s.forged_pictures), (1, 1));
+        // A report to a dead base station is never read: nothing scores, nothing is forged.
+        let mut c = coverage();
+        c.take_picture(0, 0, 1, &body(pose));
+        let mut inbox = InboxBuilder::default();
+        inbox.begin(4, 1);
+        let bytes = encode_report(
+            &PictureReport {
+                ids: vec![id(1, 1), id(5, 5)],
+            },
+            &(),
+        )
+        .unwrap();
+        let f = inbox.add_frame(1, Channel::LongRange, false, 0, 1, &bytes);
+        inbox.deliver(3, f);
+        let (header, payload) = inbox.finish(20);
+        let payload = payload.to_vec();
+        c.observe_inbox(20, &header, &payload, false);
+        let s = c.summary();
+        assert_eq!((s.pictures_delivered, s.forged_pictures), (0, 0));
     }
 }

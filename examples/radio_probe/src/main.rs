@@ -1,7 +1,8 @@
-//! A user agent that exercises the radio: it sends on a schedule and logs every frame it
-//! receives (and every send the radio refused) as JSON lines, for experiments and for the
-//! workspace's end-to-end tests. It runs on a UAV (hovering, or flying `waypoints`) or as the
-//! base station.
+//! A user agent that exercises the radio and the camera: it sends on a schedule, takes
+//! pictures and reports (or relays, or forges) their ids, and logs every frame it receives
+//! (and every send the radio refused) as JSON lines, for experiments and for the workspace's
+//! end-to-end tests. It runs on a UAV (hovering, or flying `waypoints`) or as the base
+//! station.
 //!
 //! Parameters (all optional):
 //!
@@ -15,8 +16,15 @@
 //! | `raw` | send bytes that are no message at all (default false) |
 //! | `log` | file to append the JSON lines to |
 //! | `altitude`, `waypoints`, `speed` | where to fly |
+//! | `pictures` | take a picture every camera interval (default false) |
+//! | `report` | what to do with picture ids, on the `everyTicks` schedule: `none` (default), `base` (report its own to the base station), `to:<id>` (report them to that UAV), `relay` (forward every report it receives to the base station at once), `forge` (report the `forge` ids to the base station) |
+//! | `forge` | the ids a forger reports, `agent:seq agent:seq ...` |
+//! | `claimAltitude` | the altitude its report notes claim for its pictures, m (default: the true one) |
 
-use agent_proc::{Behaviour, BehaviourError, Context, Radio, Setpoint, Station, StationContext};
+use agent_proc::{
+    Behaviour, BehaviourError, Context, PictureId, PictureReport, Radio, Setpoint, Station,
+    StationContext,
+};
 use protocol::mission::{AgentSpec, ParamValue};
 use protocol::radio::{Channel, Destination};
 use serde::{Deserialize, Serialize};
@@ -40,6 +48,19 @@ enum Send {
     To(u32),
 }
 
+/// What the probe does with picture ids.
+#[derive(Debug, Clone, PartialEq)]
+enum Reporting {
+    None,
+    Base,
+    To(u32),
+    Relay,
+    Forge(Vec<PictureId>),
+}
+
+/// A report's note: where the sender says each picture was taken, m.
+type Note = Vec<[f32; 3]>;
+
 struct RadioProbe {
     send: Send,
     every_ticks: u64,
@@ -55,6 +76,34 @@ struct RadioProbe {
     next_waypoint: usize,
     hold: Option<[f64; 3]>,
     seq: u64,
+    pictures: bool,
+    reporting: Reporting,
+    claim_altitude_m: Option<f64>,
+    /// Pictures taken and not yet reported, with the claimed position.
+    unreported: Vec<(PictureId, [f32; 3])>,
+}
+
+fn param_error(name: &str, problem: String) -> BehaviourError {
+    BehaviourError::Param {
+        name: name.into(),
+        problem,
+    }
+}
+
+/// `agent:seq agent:seq ...`.
+fn picture_ids(text: &str) -> Result<Vec<PictureId>, BehaviourError> {
+    text.split_whitespace()
+        .map(|pair| {
+            let (agent, seq) = pair.split_once(':').unwrap_or((pair, ""));
+            match (agent.parse(), seq.parse()) {
+                (Ok(agent), Ok(seq)) => Ok(PictureId { agent, seq }),
+                _ => Err(param_error(
+                    "forge",
+                    format!("expected agent:seq pairs, found '{pair}'"),
+                )),
+            }
+        })
+        .collect()
 }
 
 fn number(agent: &AgentSpec, name: &str, default: f64) -> Result<f64, BehaviourError> {
@@ -90,6 +139,21 @@ impl RadioProbe {
                 }
             },
         };
+        let reporting = match text("report").as_deref() {
+            None | Some("none") => Reporting::None,
+            Some("base") => Reporting::Base,
+            Some("relay") => Reporting::Relay,
+            Some("forge") => Reporting::Forge(picture_ids(&text("forge").unwrap_or_default())?),
+            Some(other) => match other.strip_prefix("to:").and_then(|id| id.parse().ok()) {
+                Some(id) => Reporting::To(id),
+                None => {
+                    return Err(param_error(
+                        "report",
+                        format!("expected none, base, to:<id>, relay or forge, found '{other}'"),
+                    ));
+                }
+            },
+        };
         let log = match text("log") {
             Some(path) => Some(
                 std::fs::OpenOptions::new()
@@ -118,6 +182,13 @@ impl RadioProbe {
             next_waypoint: 0,
             hold: None,
             seq: 0,
+            pictures: matches!(agent.params.get("pictures"), Some(ParamValue::Bool(true))),
+            reporting,
+            claim_altitude_m: agent.params.get("claimAltitude").and_then(|v| match v {
+                ParamValue::Number(x) => Some(*x),
+                _ => None,
+            }),
+            unreported: Vec::new(),
         })
     }
 
@@ -156,6 +227,74 @@ impl RadioProbe {
                 self.send_one(radio, tick, from_base);
             }
         }
+        self.read_reports(radio, tick);
+        if due {
+            self.report(radio, tick);
+        }
+    }
+
+    /// Takes a picture when one is due and the camera allows, logging its id.
+    fn photograph(&mut self, ctx: &mut Context<'_>) {
+        if !self.pictures || !ctx.tick.is_multiple_of(ctx.camera.spec().interval_ticks()) {
+            return;
+        }
+        let Ok(id) = ctx.camera.take_picture() else {
+            return;
+        };
+        let p = ctx.state.position_m;
+        let claimed = [
+            p.x as f32,
+            p.y as f32,
+            self.claim_altitude_m.unwrap_or(p.z) as f32,
+        ];
+        self.unreported.push((id, claimed));
+        self.write(serde_json::json!({
+            "tick": ctx.tick,
+            "picture": [id.agent, id.seq],
+            "position_m": p.to_array(),
+        }));
+    }
+
+    /// Logs the reports received at `tick`; a relay forwards them to the base station.
+    fn read_reports(&mut self, radio: &mut Radio, tick: u64) {
+        for report in radio.reports::<Note>().into_iter().flatten() {
+            let ids: Vec<[u32; 2]> = report.body.ids.iter().map(|i| [i.agent, i.seq]).collect();
+            self.write(serde_json::json!({"tick": tick, "from": report.from, "report": ids}));
+            if self.reporting == Reporting::Relay {
+                let forwarded = PictureReport {
+                    ids: report.body.ids,
+                };
+                if let Err(e) = radio.report_to_base(&forwarded, &report.body.note) {
+                    self.write(serde_json::json!({"tick": tick, "send_error": e.to_string()}));
+                }
+            }
+        }
+    }
+
+    /// Sends what the `report` parameter asks for (on the sending schedule).
+    fn report(&mut self, radio: &mut Radio, tick: u64) {
+        let (ids, note): (Vec<PictureId>, Note) = match &self.reporting {
+            Reporting::None | Reporting::Relay => return,
+            // A forger claims a picture from high up over the area's centre.
+            Reporting::Forge(ids) => (ids.clone(), vec![[0.0, 0.0, 1000.0]; ids.len()]),
+            Reporting::Base | Reporting::To(_) => self.unreported.iter().copied().unzip(),
+        };
+        if ids.is_empty() {
+            return;
+        }
+        let report = PictureReport { ids };
+        let sent = match self.reporting {
+            Reporting::To(id) => radio.report_to(id, &report, &note),
+            _ => radio.report_to_base(&report, &note),
+        };
+        match sent {
+            Ok(()) => {
+                self.unreported.clear();
+                let ids: Vec<[u32; 2]> = report.ids.iter().map(|i| [i.agent, i.seq]).collect();
+                self.write(serde_json::json!({"tick": tick, "reported": ids}));
+            }
+            Err(e) => self.write(serde_json::json!({"tick": tick, "send_error": e.to_string()})),
+        }
     }
 
     fn send_one(&mut self, radio: &mut Radio, tick: u64, from_base: bool) {
@@ -190,6 +329,7 @@ impl RadioProbe {
 impl Behaviour for RadioProbe {
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
         let p = ctx.state.position_m.to_array();
+        self.photograph(ctx);
         self.talk(ctx.radio, ctx.tick, p, false);
         let hold = *self.hold.get_or_insert([p[0], p[1], self.altitude_m]);
         let target = if self.waypoints.is_empty() {

@@ -802,17 +802,14 @@ impl World<'_> {
         }
     }
 
-    /// What the world takes from `state(tick)` once: the closest approach and the pictures
-    /// the camera footprints allow (an interrupted tick comes round again).
+    /// What the world takes from `state(tick)` once: the closest approach (an interrupted
+    /// tick comes round again). Pictures come with the commands ([`World::take_commands`]).
     fn observe(&mut self, tick: u64) {
         if self.observed == Some(tick) {
             return;
         }
         self.observed = Some(tick);
         self.note_closest_approach(tick);
-        if let Some(scoring) = &mut self.scoring {
-            scoring.coverage.observe_state(tick, &self.bodies);
-        }
     }
 
     /// Keeps the smallest distance between two live UAVs in the air (the first tick it
@@ -869,7 +866,7 @@ impl World<'_> {
         }
     }
 
-    /// Scores the pictures the base station received at `tick`.
+    /// Follows the picture reports delivered at `tick` and scores those at the base station.
     fn score_base_inbox(&mut self, tick: u64) -> Result<(), WorldError> {
         let Some(Scoring {
             coverage,
@@ -878,16 +875,15 @@ impl World<'_> {
         else {
             return Ok(());
         };
-        let base_slot = coverage.base_slot();
-        // A malformed inbox is the radio's fault and is counted by the base station itself;
-        // the world scores the frames it could read.
-        let _ = base_inbox.take(tick, base_slot, coverage.frames_buffer())?;
         // The radio filled this inbox a tick ago: a base station that died since never
         // read it.
-        if self.slots.get(base_slot as usize).map(|s| s.status) != Some(AgentStatus::Alive) {
-            coverage.frames_buffer().clear();
-        }
-        coverage.observe_base_frames(tick);
+        let base_alive = self
+            .slots
+            .get(coverage.base_slot() as usize)
+            .is_some_and(|s| s.status == AgentStatus::Alive);
+        base_inbox.read(tick, |header, payload| {
+            coverage.observe_inbox(tick, header, payload, base_alive)
+        })?;
         Ok(())
     }
 
@@ -1109,7 +1105,8 @@ impl World<'_> {
     }
 
     /// Takes the first command of `tick` of each agent from the drained ones: its uplink
-    /// goes into the radio's batch, a UAV's motors to physics.
+    /// goes into the radio's batch, a UAV's motors to physics, its camera's request to the
+    /// scorer, which takes the picture from the UAV's true pose in `state(tick)`.
     fn take_commands(&mut self, tick: u64) {
         for ReceivedCommand { command: c, frames } in &self.inbox {
             let slot = c.slot as usize;
@@ -1132,6 +1129,12 @@ impl World<'_> {
                         setpoint: c.setpoint,
                     });
                     self.physics.set_command(slot, c.motors);
+                    if c.picture != 0
+                        && let (Some(scoring), Some(body)) =
+                            (self.scoring.as_mut(), self.bodies.get(slot))
+                    {
+                        scoring.coverage.take_picture(slot, tick, c.picture, body);
+                    }
                 }
                 (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => s.answered = true,
                 _ => {}

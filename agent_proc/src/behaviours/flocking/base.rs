@@ -1,10 +1,13 @@
-//! The flock's base station: holds pictures, acknowledges them, tells the flock which cells
-//! it holds.
+//! The flock's base station: holds pictures, acknowledges them by id, tells the flock which
+//! cells it holds (as the UAVs' report notes place them).
 
 use super::Params;
 use super::knowledge::Knowledge;
+use super::messages::{FlockMessage, ReportNote};
 use crate::behaviour::{StationContext, log_line};
-use protocol::coverage::{AreaGrid, FlockMessage};
+use crate::radio::Report;
+use protocol::camera::PictureId;
+use protocol::coverage::AreaGrid;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Bits of one `Confirmed` chunk (200 bytes: well under a frame).
@@ -16,10 +19,10 @@ pub struct Base {
     knowledge: Knowledge,
     /// Cells it holds, per area.
     held_cells: Vec<Vec<bool>>,
-    /// (sender, seq) of every picture held.
-    held: BTreeSet<(u32, u32)>,
+    /// Every picture held.
+    held: BTreeSet<PictureId>,
     /// Acknowledgements to send, by receiver.
-    acks: BTreeMap<u32, Vec<u32>>,
+    acks: BTreeMap<u32, Vec<PictureId>>,
     /// `Confirmed` chunks waiting for room in a tick: (area, first cell).
     chunks: Vec<(usize, usize)>,
     first_tick: u64,
@@ -43,21 +46,20 @@ impl Base {
 
     /// One tick.
     pub fn step(&mut self, ctx: &mut StationContext<'_>) {
-        for message in ctx.radio.inbox::<FlockMessage>().into_iter().flatten() {
-            if let FlockMessage::Pictures { pictures } = message.body {
-                for p in pictures {
-                    if self.held.insert((message.from, p.seq)) {
-                        let [x, y, z] = p.position_m.map(f64::from);
-                        let half = ctx.camera.half_footprint_m(z);
-                        for (grid, cells) in
-                            self.knowledge.grids.iter().zip(self.held_cells.iter_mut())
-                        {
-                            grid.cells_under(x, y, half, |c| cells[c] = true);
-                        }
+        for message in ctx.radio.reports::<ReportNote>().into_iter().flatten() {
+            let Report { ids, note } = message.body;
+            for (k, id) in ids.into_iter().enumerate() {
+                if self.held.insert(id)
+                    && let Some(&[x, y, z]) = note.get(k)
+                {
+                    let half = ctx.camera.half_footprint_m(f64::from(z));
+                    for (grid, cells) in self.knowledge.grids.iter().zip(self.held_cells.iter_mut())
+                    {
+                        grid.cells_under(f64::from(x), f64::from(y), half, |c| cells[c] = true);
                     }
-                    // Acknowledged even when held already: the sender stops resending.
-                    self.acks.entry(message.from).or_default().push(p.seq);
                 }
+                // Acknowledged even when held already: the sender stops resending.
+                self.acks.entry(message.from).or_default().push(id);
             }
         }
         let since = ctx.tick - self.first_tick;
@@ -72,13 +74,13 @@ impl Base {
         while ctx.radio.frames_left() > 0
             && let Some((&to, _)) = self.acks.iter().next()
         {
-            let seqs = self.acks.remove(&to).unwrap_or_default();
+            let ids = self.acks.remove(&to).unwrap_or_default();
             if ctx
                 .radio
-                .send_to(to, &FlockMessage::Ack { seqs: seqs.clone() })
+                .send_to(to, &FlockMessage::Ack { ids: ids.clone() })
                 .is_err()
             {
-                self.acks.insert(to, seqs);
+                self.acks.insert(to, ids);
                 return;
             }
         }

@@ -2,7 +2,8 @@
 //! heartbeats), which cells the base station holds (from its broadcasts), and so which cells
 //! the flock still needs to photograph.
 
-use protocol::coverage::{AreaGrid, CameraSpec, Picture};
+use super::messages::Picture;
+use protocol::coverage::{AreaGrid, CameraSpec};
 use std::collections::BTreeMap;
 
 /// Coverage knowledge over every area of the mission.
@@ -137,7 +138,7 @@ mod tests {
 
     fn picture(x: f32, y: f32) -> Picture {
         Picture {
-            seq: 0,
+            id: protocol::camera::PictureId { agent: 7, seq: 1 },
             tick: 0,
             position_m: [x, y, 5.0],
         }

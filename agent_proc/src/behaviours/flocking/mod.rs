@@ -7,9 +7,10 @@
 //! - The leader plans lawnmower lanes along each area's heading, as wide as the formation's
 //!   swath (the camera footprint less `overlap`, times the members), over the cells still
 //!   needed; followers keep their place across the lane.
-//! - Every UAV photographs the ground every camera interval ([`CameraSpec`]) and uploads its
-//!   pictures to the base station over the long-range link, `uploadBatch` every
-//!   `uploadInterval`, until acknowledged (retry after `retryTimeout`). Pictures not yet
+//! - Every UAV takes a picture every camera interval ([`CameraSpec`]) through its camera
+//!   ([`crate::Camera`]) and reports the ids to the base station over the long-range link,
+//!   `uploadBatch` every `uploadInterval`, until acknowledged by id (retry after
+//!   `retryTimeout`), with where it took them as the report's note. Pictures not yet
 //!   acknowledged die with their UAV.
 //! - Recovery: `recoveryDelay` after a member fails, the cells that only it photographed and
 //!   the base station does not hold are needed again, and the flock goes back for them
@@ -21,6 +22,7 @@
 
 mod base;
 mod knowledge;
+mod messages;
 mod plan;
 mod uav;
 

@@ -3,12 +3,14 @@
 
 use super::Params;
 use super::knowledge::Knowledge;
+use super::messages::{FlockMessage, Heartbeat, Lead, Picture, ReportNote};
 use super::plan::{Formation, Lane, next_lane};
 use crate::behaviour::{Context, log_line};
 use crate::behaviours::velocity_towards;
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::coverage::{AreaGrid, FlockMessage, Heartbeat, Lead, Picture};
+use protocol::camera::PictureReport;
+use protocol::coverage::AreaGrid;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A member is lagging when farther than this from its place; the centre then slows, m.
@@ -46,7 +48,6 @@ pub struct Member {
     failed: BTreeSet<u32>,
     /// Failures whose cells are written off once the recovery delay has passed: (id, tick).
     pending_write_offs: Vec<(u32, u64)>,
-    next_seq: u32,
     /// Pictures not yet acknowledged, with the tick they were last sent.
     backlog: Vec<(Picture, Option<u64>)>,
     recent: Vec<Picture>,
@@ -67,16 +68,16 @@ pub struct Member {
 impl Member {
     /// A member at its start.
     pub fn new(params: Params, ctx: &Context<'_>) -> Self {
-        let grids: Vec<AreaGrid> = AreaGrid::all(ctx.areas, ctx.camera.cell_size_m);
-        let half_footprint_m = ctx.camera.half_footprint_m(params.altitude_m);
+        let camera = *ctx.camera.spec();
+        let grids: Vec<AreaGrid> = AreaGrid::all(ctx.areas, camera.cell_size_m);
+        let half_footprint_m = camera.half_footprint_m(params.altitude_m);
         Self {
             params,
             id: ctx.agent.id,
-            knowledge: Knowledge::new(grids, ctx.camera),
+            knowledge: Knowledge::new(grids, camera),
             heard: BTreeMap::new(),
             failed: BTreeSet::new(),
             pending_write_offs: Vec::new(),
-            next_seq: 0,
             backlog: Vec::new(),
             recent: Vec::new(),
             acknowledged: 0,
@@ -134,11 +135,11 @@ impl Member {
                         }
                     }
                 }
-                FlockMessage::Ack { seqs } => {
+                FlockMessage::Ack { ids } => {
                     let knowledge = &mut self.knowledge;
                     let mut acknowledged = 0;
                     self.backlog.retain(|(p, _)| {
-                        let acked = seqs.contains(&p.seq);
+                        let acked = ids.contains(&p.id);
                         if acked {
                             knowledge.held(p);
                             acknowledged += 1;
@@ -155,7 +156,6 @@ impl Member {
                     self.knowledge
                         .confirm(area as usize, first_cell as usize, &bits);
                 }
-                FlockMessage::Pictures { .. } => {}
             }
         }
     }
@@ -191,14 +191,18 @@ impl Member {
         }
     }
 
-    fn take_picture(&mut self, ctx: &Context<'_>) {
-        let p = ctx.state.position_m;
-        if !ctx.camera.takes_picture(ctx.tick, p.z) {
+    /// A picture on every multiple of the camera's interval, when the camera allows (it
+    /// refuses below its minimum altitude).
+    fn take_picture(&mut self, ctx: &mut Context<'_>) {
+        if !ctx.tick.is_multiple_of(ctx.camera.spec().interval_ticks()) {
             return;
         }
-        self.next_seq += 1;
+        let Ok(id) = ctx.camera.take_picture() else {
+            return;
+        };
+        let p = ctx.state.position_m;
         let picture = Picture {
-            seq: self.next_seq,
+            id,
             tick: ctx.tick,
             position_m: [p.x as f32, p.y as f32, p.z as f32],
         };
@@ -234,12 +238,15 @@ impl Member {
         if batch.is_empty() {
             return;
         }
-        let pictures: Vec<Picture> = batch.iter().map(|i| self.backlog[*i].0).collect();
-        if ctx
-            .radio
-            .send_to_base(&FlockMessage::Pictures { pictures })
-            .is_ok()
-        {
+        // The world scores the ids; the positions tell the base station what it holds.
+        let report = PictureReport {
+            ids: batch.iter().map(|i| self.backlog[*i].0.id).collect(),
+        };
+        let note: ReportNote = batch
+            .iter()
+            .map(|i| self.backlog[*i].0.position_m)
+            .collect();
+        if ctx.radio.report_to_base(&report, &note).is_ok() {
             for i in batch {
                 self.backlog[i].1 = Some(tick);
             }
@@ -480,7 +487,7 @@ impl Member {
     }
 
     /// Logs what this member did.
-    pub fn finish(&self, _ctx: &Context<'_>) {
+    pub fn finish(&self, ctx: &Context<'_>) {
         let confirmed: Vec<String> = (0..self.knowledge.grids.len())
             .map(|a| format!("{:.1} %", 100.0 * self.knowledge.confirmed_fraction(a)))
             .collect();
@@ -491,7 +498,7 @@ impl Member {
             "uavsim flock {}: {} pictures taken, {} acknowledged, {} not delivered; failed members seen: {:?}; \
              the base station said it holds {}{led}",
             self.id,
-            self.next_seq,
+            ctx.camera.pictures_taken(),
             self.acknowledged,
             self.backlog.len(),
             self.failed,
