@@ -455,6 +455,7 @@ fn command() -> impl Strategy<Value = AgentCommand> {
                 refused_oversize: counts.1,
                 refused_rate: counts.2,
                 malformed: counts.3,
+                ..Default::default()
             },
         )
 }

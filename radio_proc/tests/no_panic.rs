@@ -170,6 +170,7 @@ fn command(agents: u32, now: u64) -> impl Strategy<Value = (AgentCommand, Vec<u8
                     refused_oversize: counters.0,
                     refused_rate: counters.1,
                     malformed: counters.2,
+                    ..Default::default()
                 };
                 (command, bytes)
             },
