@@ -13,78 +13,19 @@ use protocol::radio::{
     Channel, Destination, InFrame, InboxBuilder, InboxHeader, decode_uplink_into, inbox_frames_into,
 };
 use serde::{Deserialize, Serialize};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::collections::BTreeMap;
 
-/// Every allocation of the test binary, with the largest single request of each thread
-/// noted; a request over [`REFUSED_BYTES`] fails at once (the test aborts with "memory
-/// allocation of N bytes failed") instead of taking the machine's memory.
-struct Tracking;
+#[path = "../../protocol/tests/support/tracking_alloc.rs"]
+mod tracking_alloc;
 
-/// No input of these properties needs a single allocation anywhere near this.
-const REFUSED_BYTES: usize = 256 << 20;
-
-thread_local! {
-    static LARGEST: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note(size: usize) -> bool {
-    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
-    size <= REFUSED_BYTES
-}
-
-// SAFETY: every call is forwarded to the system allocator, or refused with a null pointer
-// (which the global allocator's contract allows).
-unsafe impl GlobalAlloc for Tracking {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if !note(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if !note(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if !note(new_size) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Tracking = Tracking;
-
-/// `f`'s result and the largest single allocation it asked for, bytes.
-fn largest_allocation<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    LARGEST.with(|l| l.set(0));
-    let r = f();
-    (r, LARGEST.with(Cell::get))
-}
+#[path = "../../protocol/tests/support/proptest_config.rs"]
+mod proptest_config;
+use proptest_config::config;
+use tracking_alloc::largest_allocation;
 
 /// serde preallocates at most 1 MiB for a sequence whose length it is told; anything
 /// larger for a frame of a few bytes would be sized by the length the frame claims.
 const SERDE_PREALLOCATION: usize = 1 << 20;
-
-fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        max_shrink_iters: 2048,
-        ..ProptestConfig::default()
-    }
-}
 
 fn count() -> impl Strategy<Value = u32> {
     prop_oneof![

@@ -15,17 +15,9 @@ use protocol::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, RunsOn}
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        max_shrink_iters: 2048,
-        ..ProptestConfig::default()
-    }
-}
+#[path = "../../protocol/tests/support/proptest_config.rs"]
+mod proptest_config;
+use proptest_config::config;
 
 /// Built-in behaviours of every kind the reader distinguishes: on both kinds of agent, on
 /// UAVs or the base station only, needing a base station, with required, optional and

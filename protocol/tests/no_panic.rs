@@ -15,79 +15,19 @@ use protocol::radio::{
 };
 use protocol::wire::{AgentCommand, AgentStatus, BodyState, RunPhase};
 use serde_json::{Value, json};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-/// Every allocation of the test binary, with the largest single request of each thread
-/// noted; a request over [`REFUSED_BYTES`] fails at once (the test aborts with "memory
-/// allocation of N bytes failed") instead of taking the machine's memory.
-struct Tracking;
+#[path = "support/tracking_alloc.rs"]
+mod tracking_alloc;
 
-/// No input of these properties needs a single allocation anywhere near this.
-const REFUSED_BYTES: usize = 256 << 20;
-
-thread_local! {
-    static LARGEST: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note(size: usize) -> bool {
-    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
-    size <= REFUSED_BYTES
-}
-
-// SAFETY: every call is forwarded to the system allocator, or refused with a null pointer
-// (which the global allocator's contract allows).
-unsafe impl GlobalAlloc for Tracking {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if !note(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if !note(layout.size()) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if !note(new_size) {
-            return std::ptr::null_mut();
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Tracking = Tracking;
-
-/// `f`'s result and the largest single allocation it asked for, bytes.
-fn largest_allocation<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    LARGEST.with(|l| l.set(0));
-    let r = f();
-    (r, LARGEST.with(Cell::get))
-}
+#[path = "support/proptest_config.rs"]
+mod proptest_config;
+use proptest_config::config;
+use tracking_alloc::largest_allocation;
 
 /// The most one decode may allocate at once for `bytes` of input: a small multiple of the
 /// input, never anything proportional to a count it announces.
 fn allowed(bytes: usize) -> usize {
     4096 + 64 * bytes
-}
-
-fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(cases);
-    ProptestConfig {
-        cases,
-        // Shrinking a failure of these fast properties takes seconds; keep it short anyway.
-        max_shrink_iters: 2048,
-        ..ProptestConfig::default()
-    }
 }
 
 /// A count as an attacker would pick it: small, at the edges, or anything.
