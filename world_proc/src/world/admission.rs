@@ -86,15 +86,12 @@ impl World<'_> {
         ) else {
             return true;
         };
-        // Killed first: the cleanup that marking it does needs its node dead.
-        self.supervisor.kill(slot);
-        self.mark_dead(
+        self.kill_and_mark(
             slot,
             AgentStatus::Crashed,
             DeathCause::Protocol,
             detail,
             tick,
-            None,
         );
         false
     }

@@ -229,9 +229,10 @@ impl World<'_> {
         });
         // The pace is checked (protocol::control::check_pace), so this is at most years away;
         // a wait that cannot be told is as good as a far one.
-        let due = wall_duration((tick - anchor.tick) as f64 * TICK_S / self.clock.pace)
-            .and_then(|wait| anchor.since.checked_add(wait))
-            .unwrap_or_else(|| Instant::now() + FAR_WAIT);
+        let due = super::deadline_after(
+            anchor.since,
+            (tick - anchor.tick) as f64 * TICK_S / self.clock.pace,
+        );
         loop {
             let now = Instant::now();
             if now >= due || signals::termination_signal().is_some() {
@@ -254,11 +255,6 @@ impl World<'_> {
     }
 }
 
-/// The wait of a pace that cannot be told apart from forever: a day.
-const FAR_WAIT: Duration = Duration::from_secs(86_400);
-
-/// `seconds` of wall time, or `None` when it is negative, not finite or beyond what a
-/// `Duration` holds (from_secs_f64 panics there).
-pub(super) fn wall_duration(seconds: f64) -> Option<Duration> {
-    Duration::try_from_secs_f64(seconds).ok()
-}
+/// A wait that cannot be told apart from forever (a pace or a deadline beyond what a
+/// `Duration` holds): a day.
+pub(super) const FAR_WAIT: Duration = Duration::from_secs(86_400);

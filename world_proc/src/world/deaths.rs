@@ -9,6 +9,20 @@ use protocol::wire::AgentStatus;
 use protocol::{TICK_S, ipc, sim_time_s, ticks_in};
 
 impl World<'_> {
+    /// Kills the process of `slot` and marks it gone at `tick` with `status` and `cause`.
+    /// Killed first: the cleanup that marking it does needs its node dead.
+    pub(super) fn kill_and_mark(
+        &mut self,
+        slot: usize,
+        status: AgentStatus,
+        cause: DeathCause,
+        detail: String,
+        tick: u64,
+    ) {
+        self.supervisor.kill(slot);
+        self.mark_dead(slot, status, cause, detail, tick, None);
+    }
+
     /// Marks `slot` as gone at `tick`: status, cause, where. A UAV's body leaves the world;
     /// an agent still running sees its status and exits.
     pub(super) fn mark_dead(

@@ -1004,15 +1004,7 @@ impl World<'_> {
         }
         let cause = format!("did not connect within the start-up timeout of {timeout} s");
         for &slot in waiting {
-            self.supervisor.kill(slot);
-            self.mark_dead(
-                slot,
-                AgentStatus::Hung,
-                DeathCause::Hung,
-                cause.clone(),
-                0,
-                None,
-            );
+            self.kill_and_mark(slot, AgentStatus::Hung, DeathCause::Hung, cause.clone(), 0);
         }
         Next::GoOn
     }
@@ -1200,14 +1192,12 @@ impl World<'_> {
         );
         for slot in 0..self.slots.len() {
             if !self.slots[slot].answered {
-                self.supervisor.kill(slot);
-                self.mark_dead(
+                self.kill_and_mark(
                     slot,
                     AgentStatus::Hung,
                     DeathCause::Hung,
                     cause.clone(),
                     tick,
-                    None,
                 );
             }
         }
@@ -1295,10 +1285,17 @@ impl RadioProc {
 /// the start-up timeout; a value beyond what a `Duration` holds waits a day instead of
 /// panicking.
 fn deadline_in(seconds: f64) -> Instant {
-    let now = Instant::now();
-    control::wall_duration(seconds)
-        .and_then(|wait| now.checked_add(wait))
-        .unwrap_or(now + Duration::from_secs(86_400))
+    deadline_after(Instant::now(), seconds)
+}
+
+/// The wall-clock instant `seconds` after `since`; [`control::FAR_WAIT`] after it when
+/// `seconds` is negative, not finite or beyond what a `Duration` holds (where
+/// `Duration::from_secs_f64` panics).
+fn deadline_after(since: Instant, seconds: f64) -> Instant {
+    Duration::try_from_secs_f64(seconds)
+        .ok()
+        .and_then(|wait| since.checked_add(wait))
+        .unwrap_or(since + control::FAR_WAIT)
 }
 
 /// The text a panic was raised with.
