@@ -36,7 +36,18 @@ enum Command {
     Check {
         /// The mission file (INI).
         file: PathBuf,
+        /// Sets a mission value as if the file said so (repeatable): Global.longLoss=0.2.
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<mission::Override>,
     },
+    /// Run a mission over many seeds and values, gathered into one table with plots.
+    ///
+    /// Every combination of the --set values runs with every seed, as an ordinary
+    /// `uavsim run` with its results in OUT/runs/<values>/seed-<N>/; OUT/sweep.csv has a row
+    /// per run, OUT/summary.csv and OUT/summary.json the statistics per combination,
+    /// OUT/plots/ the plots. Started again with the same arguments, a sweep runs only what
+    /// is missing.
+    Sweep(SweepArgs),
     /// Measure the cost of a tick against the bare lockstep floor.
     Bench(bench::BenchArgs),
     /// Remove what dead uavsim processes left in shared memory.
@@ -125,6 +136,9 @@ struct RunArgs {
     /// Seed, instead of the mission's.
     #[arg(long)]
     seed: Option<u64>,
+    /// Sets a mission value as if the file said so (repeatable): Global.longLoss=0.2.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<mission::Override>,
     /// Name of the run, unique among running simulations [default: file stem and a suffix].
     #[arg(long)]
     name: Option<String>,
@@ -145,12 +159,37 @@ struct RunArgs {
     bare: bool,
 }
 
+#[derive(Args)]
+struct SweepArgs {
+    /// The mission file (INI).
+    file: PathBuf,
+    /// Seeds: A..B (both included) or a list 1,5,9 [default: the mission's seed].
+    #[arg(long)]
+    seeds: Option<String>,
+    /// A swept key and its values (repeatable): Global.longLoss=0,0.2,0.4; `\,` is a comma
+    /// inside a value.
+    #[arg(long = "set", value_name = "SECTION.KEY=V1,V2,...")]
+    set: Vec<String>,
+    /// The sweep's folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Runs at a time (one run already keeps two cores busy).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Simulated duration of every run in seconds, instead of the mission's.
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Start every run at once, even when the mission says autoStart=false.
+    #[arg(long)]
+    start: bool,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Agent { .. } => agent_proc::run_builtin(),
         Command::Radio { .. } => radio_proc::run(),
-        Command::Check { file } => match load_mission(&file) {
+        Command::Check { file, set } => match load_mission(&file, &set) {
             Ok(mission) => match serde_json::to_string_pretty(&mission) {
                 Ok(json) => {
                     println!("{json}");
@@ -162,6 +201,7 @@ fn main() -> ExitCode {
         },
         Command::Run(args) => run(args),
         Command::World(args) => world(args),
+        Command::Sweep(args) => sweep(args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(&e),
@@ -183,14 +223,25 @@ fn bad_input(message: &str) -> ExitCode {
     ExitCode::from(EXIT_BAD_INPUT)
 }
 
-/// Reads and resolves a mission file; a refusal is printed and becomes exit code 2.
-fn load_mission(file: &Path) -> Result<protocol::mission::Mission, ExitCode> {
-    mission::load(file, &agent_proc::behaviours::Catalog).map_err(|e| bad_input(&e.to_string()))
+/// Reads and resolves a mission file with the command line's `--set` values; a refusal is
+/// printed and becomes exit code 2.
+fn load_mission(
+    file: &Path,
+    set: &[mission::Override],
+) -> Result<protocol::mission::Mission, ExitCode> {
+    mission::load_with(file, &agent_proc::behaviours::Catalog, set).map_err(|e| {
+        if set.is_empty() {
+            bad_input(&e.to_string())
+        } else {
+            let given: Vec<String> = set.iter().map(|o| format!("--set {o}")).collect();
+            bad_input(&format!("{e} (with {})", given.join(" ")))
+        }
+    })
 }
 
 /// The mission with the command line's overrides, or the reason they are refused.
 fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
-    let mut mission = load_mission(&args.file)?;
+    let mut mission = load_mission(&args.file, &args.set)?;
     if let Some(duration) = args.duration {
         let range = mission::bounds::DURATION_S;
         if !range.contains(duration) {
@@ -291,6 +342,9 @@ fn world_args(args: &RunArgs) -> Vec<String> {
     flag("out", args.out.as_ref().map(|p| p.display().to_string()));
     flag("duration", args.duration.map(|d| d.to_string()));
     flag("seed", args.seed.map(|s| s.to_string()));
+    for o in &args.set {
+        flag("set", Some(o.to_string()));
+    }
     flag("pace", args.pace.map(|p| p.to_string()));
     flag("name", args.name.clone());
     if args.quiet {
@@ -379,6 +433,53 @@ fn world(args: RunArgs) -> ExitCode {
         Err(e @ world_proc::WorldError::Link(protocol::lockstep::CreateError::RunNameTaken(_))) => {
             bad_input(&e.to_string())
         }
+        Err(e) => fail(&e.into()),
+    }
+}
+
+/// `uavsim sweep`: runs what the sweep folder lacks, then writes its tables and plots.
+fn sweep(args: SweepArgs) -> ExitCode {
+    let uavsim_exe = match std::env::current_exe() {
+        Ok(exe) => exe,
+        Err(e) => return fail(&anyhow::Error::new(e).context("cannot find the uavsim executable")),
+    };
+    let options = sweep::SweepOptions {
+        mission: args.file,
+        seeds: args.seeds,
+        sets: args.set,
+        out: args.out,
+        jobs: args.jobs,
+        duration_s: args.duration,
+        start: args.start,
+        uavsim_exe,
+        catalog: &agent_proc::behaviours::Catalog,
+    };
+    match sweep::run(&options) {
+        Ok(report) => {
+            let table = options.out.join("sweep.csv");
+            eprintln!(
+                "uavsim sweep: {} of {} run(s) in {}: {} completed, {} failed; statistics in {}, plots in {}",
+                report.rows,
+                report.planned,
+                table.display(),
+                report.rows - report.failed,
+                report.failed,
+                options.out.join("summary.csv").display(),
+                options.out.join("plots").display()
+            );
+            if report.interrupted {
+                eprintln!(
+                    "uavsim sweep: interrupted; the same command runs the {} run(s) still missing",
+                    report.missing
+                );
+                ExitCode::from(EXIT_INTERRUPTED)
+            } else if report.failed > 0 {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) if e.is_bad_input() => bad_input(&e.to_string()),
         Err(e) => fail(&e.into()),
     }
 }

@@ -242,6 +242,63 @@ fn overrides_change_duration_and_seed() {
 }
 
 #[test]
+fn set_gives_mission_values_as_if_the_file_said_so() {
+    let sb = Sandbox::new("set");
+    let mission = sb.mission("h.ini", &hover_mission(1, 1.0, 30.0, ""));
+    let out = sb
+        .uavsim()
+        .arg("run")
+        .arg(&mission)
+        .args([
+            "--set",
+            "Global.duration=0.25",
+            "--set",
+            "behaviour.ALTITUDE=3",
+        ])
+        .args(["--set", "Global.shortLoss=0.5", "--quiet", "--name", "setv"])
+        .arg("--out")
+        .arg(sb.out("r"))
+        .output()
+        .unwrap();
+    assert_success(&out);
+    assert_eq!(sb.summary("r")["ticks"], 100);
+    let resolved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sb.out("r").join("mission.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        resolved["agents"][0]["params"]["altitude"], 3.0,
+        "{resolved}"
+    );
+    // Refused values name the file, the key's line and the --set that gave them.
+    for (set, expected) in [
+        (
+            "Behaviour.altitude=-1",
+            ":7: [Behaviour] altitude: expected",
+        ),
+        ("Global.nope=1", "[Global] unknown key 'nope'"),
+        ("Global.duration", "expected SECTION.KEY=VALUE (no '=')"),
+    ] {
+        for command in ["run", "check"] {
+            let out = sb
+                .uavsim()
+                .arg(command)
+                .arg(&mission)
+                .args(["--set", set])
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(
+                out.status.code(),
+                Some(2),
+                "{command} --set {set}: {stderr}"
+            );
+            assert!(stderr.contains(expected), "{command} --set {set}: {stderr}");
+        }
+    }
+    sb.assert_nothing_left();
+}
+
+#[test]
 fn bench_prints_a_row_per_swarm_size() {
     let sb = Sandbox::new("bench");
     let out = sb

@@ -1,5 +1,6 @@
 //! Start-up and interrupts with real processes: a user's agent that never reads its standard
-//! input cannot block the world, and a second Ctrl-C ends the run at once.
+//! input cannot block the world, Ctrl-C during start-up ends the run at once, and a second
+//! Ctrl-C ends a run at once whatever its children do.
 
 mod common;
 
@@ -57,15 +58,45 @@ fn an_agent_that_never_reads_its_launch_cannot_block_the_world() {
 }
 
 #[test]
+fn an_interrupt_during_start_up_ends_the_run_at_once_with_its_results() {
+    let sb = Sandbox::new("startup-int");
+    let deaf_exe = deaf_agent(&sb);
+    // The world waits for the deaf agent to connect (up to 30 s) when Ctrl-C comes: it
+    // kills what never connected at once instead of giving it the 2 s exit grace.
+    let mission = sb.mission("t.ini", &mission_with(&deaf_exe, 0, "startupTimeout=30"));
+    let run = sb.spawn_run(&mission, "r", "startint", &[]);
+    let deaf = wait_for_process(&["deaf.sh", "--run startint "], Duration::from_secs(10));
+    std::thread::sleep(Duration::from_millis(300));
+    let first = Instant::now();
+    signal(run.id(), libc::SIGINT);
+    let out = wait_output(run, 30);
+    let stopped_after = first.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(exit_code(out.status), Some(130), "{stderr}");
+    assert!(
+        stopped_after < Duration::from_millis(1000),
+        "{stopped_after:?}"
+    );
+    assert_eq!(sb.summary("r")["end"], "interrupted");
+    assert!(
+        !Path::new(&format!("/proc/{deaf}")).exists()
+            || std::fs::read_to_string(format!("/proc/{deaf}/stat"))
+                .is_ok_and(|s| s.contains(") Z")),
+        "the agent was killed"
+    );
+    sb.assert_nothing_left();
+}
+
+#[test]
 fn a_second_interrupt_ends_the_run_at_once() {
     let sb = Sandbox::new("twice");
-    let deaf_exe = deaf_agent(&sb);
-    // The world waits for the deaf agent to connect (up to 30 s) when the first Ctrl-C comes,
-    // then gives its children 2 s to leave: the second Ctrl-C cuts that short.
-    let mission = sb.mission("t.ini", &mission_with(&deaf_exe, 0, "startupTimeout=30"));
-    let run = sb.spawn_run(&mission, "r", "twice", &[]);
-    let deaf = wait_for_process(&["deaf.sh", "--run twice "], Duration::from_secs(10));
+    // UAV 2 is stopped (SIGSTOP) mid-run when the first Ctrl-C comes: the world gives its
+    // children 2 s to leave, and the second Ctrl-C cuts that short.
+    let mission = sb.mission("t.ini", &hover_mission(2, 1.0, 600.0, ""));
+    let run = sb.spawn_run(&mission, "r", "twice", &["--pace", "1"]);
+    let stopped = agent_pid("twice", 2);
     std::thread::sleep(Duration::from_millis(300));
+    signal(stopped, libc::SIGSTOP);
     let first = Instant::now();
     signal(run.id(), libc::SIGINT);
     std::thread::sleep(Duration::from_millis(200));
@@ -84,8 +115,8 @@ fn a_second_interrupt_ends_the_run_at_once() {
         "{stopped_after:?}"
     );
     assert!(
-        !Path::new(&format!("/proc/{deaf}")).exists()
-            || std::fs::read_to_string(format!("/proc/{deaf}/stat"))
+        !Path::new(&format!("/proc/{stopped}")).exists()
+            || std::fs::read_to_string(format!("/proc/{stopped}/stat"))
                 .is_ok_and(|s| s.contains(") Z")),
         "the agent was killed"
     );

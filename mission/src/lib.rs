@@ -25,24 +25,41 @@
 mod document;
 mod error;
 pub mod obj;
+mod overrides;
 mod resolve;
 /// The range of every number a mission file holds, for the command line's overrides too.
 pub use resolve::bounds;
 mod values;
 
 pub use error::MissionError;
+pub use overrides::{Override, OverrideError};
 use protocol::mission::{BehaviourCatalog, Mission};
 use std::path::Path;
 
 /// Reads and resolves the mission file at `path`.
 pub fn load(path: &Path, catalog: &dyn BehaviourCatalog) -> Result<Mission, MissionError> {
+    load_with(path, catalog, &[])
+}
+
+/// Reads the mission file at `path` with `overrides` applied in order, as if the file held
+/// those values (`uavsim run --set`, `uavsim sweep`); a refusal names the file and the line
+/// of the key in it (a key the file lacks: its section's header).
+pub fn load_with(
+    path: &Path,
+    catalog: &dyn BehaviourCatalog,
+    overrides: &[Override],
+) -> Result<Mission, MissionError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| MissionError::Read {
         file: file.clone(),
         source,
     })?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    parse(&text, &file, base_dir, catalog)
+    let mut document = document::Document::parse(&text, &file)?;
+    for o in overrides {
+        document.apply(o);
+    }
+    resolve::resolve(&document, base_dir, catalog)
 }
 
 /// Resolves mission text; `file` names it in errors and `base_dir` anchors relative paths.

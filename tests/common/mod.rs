@@ -61,7 +61,7 @@ impl Sandbox {
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        Running(Some(child))
+        Running::new(child)
     }
 
     pub fn out(&self, out: &str) -> PathBuf {
@@ -105,6 +105,13 @@ impl Drop for Sandbox {
 /// A running `uavsim run`; killed when dropped, so that a failing test leaves no run behind
 /// (its agents follow the world).
 pub struct Running(Option<Child>);
+
+impl Running {
+    /// Takes care of `child`, a `uavsim` process this test started.
+    pub fn new(child: Child) -> Self {
+        Self(Some(child))
+    }
+}
 
 impl std::ops::Deref for Running {
     type Target = Child;

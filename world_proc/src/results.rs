@@ -112,6 +112,21 @@ pub enum DeathCause {
     Protocol,
 }
 
+impl DeathCause {
+    /// Every cause, in the order tables list them.
+    pub const ALL: [DeathCause; 9] = [
+        DeathCause::Collision,
+        DeathCause::Terrain,
+        DeathCause::Propeller,
+        DeathCause::Battery,
+        DeathCause::Software,
+        DeathCause::Crashed,
+        DeathCause::Hung,
+        DeathCause::Manual,
+        DeathCause::Protocol,
+    ];
+}
+
 /// The name of a cause in results and replies.
 pub fn cause_name(cause: DeathCause) -> &'static str {
     match cause {

@@ -16,7 +16,8 @@ use std::sync::Once;
 /// fonts.
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
-pub(crate) fn register_font() {
+/// Registers the shipped font as `sans-serif` for plotters, once per process.
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The shipped font is known to load; a failure would only leave text out.
@@ -29,7 +30,7 @@ pub(crate) fn register_font() {
 /// Plotters draws into memory here: its own file writer would bring in the whole `image`
 /// crate (a fifth of the headless build). The encoder's settings are those `image` used
 /// (fast compression, adaptive filtering from `Sub`), so the files keep their bytes.
-pub(crate) fn draw_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), String>
+pub fn draw_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), String>
 where
     F: FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
 {
@@ -57,7 +58,7 @@ fn write_rgb_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> std::i
 }
 
 /// Draws the legend of `chart`'s labelled series at `position`, in the plots' one style.
-pub(crate) fn draw_legend<'a, DB, CT>(
+pub fn draw_legend<'a, DB, CT>(
     chart: &mut ChartContext<'a, DB, CT>,
     position: SeriesLabelPosition,
     font_px: u32,

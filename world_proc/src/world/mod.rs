@@ -936,18 +936,40 @@ impl World<'_> {
     }
 
     /// Waits for the radio and every agent to connect; agents that die or time out are
-    /// marked, a radio that does neither fails the run.
+    /// marked, a radio that does neither fails the run. When start-up stops the run, the
+    /// processes that never connected are killed at once: they may not have subscribed to
+    /// the state yet, so they would not see the last one and would wait out the exit grace.
     fn wait_until_ready(&mut self) -> Result<Next, WorldError> {
-        let deadline = deadline_in(self.mission.startup_timeout_s);
         let mut ready = vec![false; self.slots.len()];
         let mut radio_ready = self.radio.is_none();
+        let next = self.wait_for_connections(&mut ready, &mut radio_ready)?;
+        if let Next::Stop(_) = next {
+            for (slot, _) in ready.iter().enumerate().filter(|(_, r)| !**r) {
+                self.supervisor.kill(slot);
+            }
+            if let (Some(radio), false) = (&self.radio, radio_ready) {
+                let proc = radio.proc;
+                self.supervisor.kill(proc);
+            }
+        }
+        Ok(next)
+    }
+
+    /// The loop of [`Self::wait_until_ready`]: marks in `ready` (by slot) and `radio_ready`
+    /// who has connected.
+    fn wait_for_connections(
+        &mut self,
+        ready: &mut [bool],
+        radio_ready: &mut bool,
+    ) -> Result<Next, WorldError> {
+        let deadline = deadline_in(self.mission.startup_timeout_s);
         loop {
-            self.note_ready_agents(&mut ready)?;
-            radio_ready |= self.radio_connected()?;
+            self.note_ready_agents(ready)?;
+            *radio_ready |= self.radio_connected()?;
             let waiting: Vec<usize> = (0..self.slots.len())
                 .filter(|&s| self.slots[s].status == AgentStatus::Alive && !ready[s])
                 .collect();
-            if waiting.is_empty() && radio_ready {
+            if waiting.is_empty() && *radio_ready {
                 return Ok(Next::GoOn);
             }
             if signals::termination_signal().is_some() {
@@ -955,11 +977,11 @@ impl World<'_> {
             }
             let now = Instant::now();
             if now >= deadline {
-                return Ok(self.startup_timed_out(&waiting, radio_ready));
+                return Ok(self.startup_timed_out(&waiting, *radio_ready));
             }
             let slice = REAP_SLICE.min(deadline - now);
             let woken = match &self.radio {
-                Some(radio) if !radio_ready => radio.link.wait(slice)?,
+                Some(radio) if !*radio_ready => radio.link.wait(slice)?,
                 _ => self.link.wait(slice)?,
             };
             if !woken && let Some(why) = self.reap(0, "during start-up: ") {
