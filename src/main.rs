@@ -189,7 +189,10 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Agent { .. } => agent_proc::run_builtin(),
         Command::Radio { .. } => radio_proc::run(),
-        Command::Check { file, set } => match load_mission(&file, &set) {
+        Command::Check { file, set } => match load_mission(&file, &set).and_then(|m| {
+            check_python(&m)?;
+            Ok(m)
+        }) {
             Ok(mission) => match serde_json::to_string_pretty(&mission) {
                 Ok(json) => {
                     println!("{json}");
@@ -290,10 +293,21 @@ fn default_run_name(file: &Path) -> String {
     format!("{stem}-{suffix:06x}")
 }
 
+/// Loads the mission's Python behaviours as their agents will; a refusal is printed and
+/// becomes exit code 2.
+fn check_python(mission: &protocol::mission::Mission) -> Result<(), ExitCode> {
+    world_proc::python::check_behaviours(mission).map_err(|e| bad_input(&e.to_string()))
+}
+
 /// `uavsim run`: checks everything, then becomes the world process.
 fn run(mut args: RunArgs) -> ExitCode {
-    if let Err(code) = resolved(&args) {
-        return code;
+    match resolved(&args) {
+        Ok(mission) => {
+            if let Err(code) = check_python(&mission) {
+                return code;
+            }
+        }
+        Err(code) => return code,
     }
     let name = args
         .name

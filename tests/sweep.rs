@@ -335,3 +335,37 @@ fn a_run_that_fails_is_a_row_with_its_failure_and_the_sweep_goes_on() {
     assert_eq!(summary["combinations"][1]["completed"], 1);
     sb.assert_nothing_left();
 }
+
+#[test]
+fn an_interrupted_sweep_stops_its_run_and_writes_the_table_of_what_is_done() {
+    let sb = Sandbox::new("sweep-int");
+    let mission = sb.mission("hover.ini", &hover_mission(2, 1.0, 40.0, ""));
+    let run = sweep(&sb, &mission, "s", &["--seeds", "1..4"]);
+    let dir = sb.out("s");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while finished_runs(&dir).is_empty() {
+        assert!(Instant::now() < deadline, "no run finished");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let sweep_pid = run.id();
+    signal(sweep_pid, libc::SIGINT);
+    let started = Instant::now();
+    let out = wait_output(run, 10);
+    assert!(
+        started.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        started.elapsed()
+    );
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("interrupted; the same command runs the"),
+        "{}",
+        stderr(&out)
+    );
+    let done = finished_runs(&dir).len();
+    assert!(done < 4);
+    // The table holds the finished runs only; the interrupted one left nothing.
+    assert_eq!(csv(&dir.join("sweep.csv")).len(), 1 + done);
+    assert!(processes_with(&[&format!("sweep-{sweep_pid}-")]).is_empty());
+    sb.assert_nothing_left();
+}

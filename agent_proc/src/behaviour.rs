@@ -86,6 +86,13 @@ pub trait Behaviour {
     /// The setpoint for this tick.
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint;
 
+    /// What the runtime calls each step: [`Behaviour::step`], for a behaviour whose step
+    /// cannot fail. One that can (a Python behaviour raises) overrides this; an error ends
+    /// the agent, `crashed` with cause `software` and the error as its detail.
+    fn try_step(&mut self, ctx: &mut Context<'_>) -> Result<Setpoint, BehaviourError> {
+        Ok(self.step(ctx))
+    }
+
     /// Called once when the run reaches its end (not when it is interrupted), with the last
     /// state; a place to log what the behaviour gathered.
     fn finish(&mut self, _ctx: &mut Context<'_>) {}
@@ -98,6 +105,10 @@ impl<B: Behaviour + ?Sized> Behaviour for Box<B> {
 
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
         (**self).step(ctx)
+    }
+
+    fn try_step(&mut self, ctx: &mut Context<'_>) -> Result<Setpoint, BehaviourError> {
+        (**self).try_step(ctx)
     }
 
     fn finish(&mut self, ctx: &mut Context<'_>) {
@@ -116,6 +127,13 @@ pub trait Station {
     /// One tick: read the inbox, send.
     fn step(&mut self, ctx: &mut StationContext<'_>);
 
+    /// What the runtime calls each step: [`Station::step`], for a behaviour whose step
+    /// cannot fail; one that can overrides this (see [`Behaviour::try_step`]).
+    fn try_step(&mut self, ctx: &mut StationContext<'_>) -> Result<(), BehaviourError> {
+        self.step(ctx);
+        Ok(())
+    }
+
     /// Called once when the run reaches its end (not when it is interrupted); a place to log
     /// what the base station gathered.
     fn finish(&mut self, _ctx: &mut StationContext<'_>) {}
@@ -128,6 +146,10 @@ impl<S: Station + ?Sized> Station for Box<S> {
 
     fn step(&mut self, ctx: &mut StationContext<'_>) {
         (**self).step(ctx)
+    }
+
+    fn try_step(&mut self, ctx: &mut StationContext<'_>) -> Result<(), BehaviourError> {
+        (**self).try_step(ctx)
     }
 
     fn finish(&mut self, ctx: &mut StationContext<'_>) {

@@ -7,6 +7,10 @@
 //! Frames a behaviour sends at tick n leave with its command for tick n; the radio routes them
 //! with the positions of tick n + 1 and delivers them at tick n + latency.
 //!
+//! A second encoding, JSON ([`Radio::broadcast_json`], [`Radio::inbox_json`]), is the one
+//! Python behaviours speak: a frame is the message's JSON text, UTF-8, so that Rust and
+//! Python agents of one mission understand each other (`docs/protocol.md`).
+//!
 //! Picture reports ([`protocol::camera`]) are frames of their own kind: sent with
 //! [`Radio::report_to_base`] and its siblings, read with [`Radio::reports`], and never among
 //! the messages [`Radio::inbox`] decodes.
@@ -151,6 +155,12 @@ fn malformed<T>(
     }
 }
 
+/// A message's JSON text as a frame.
+fn json_frame<T: Serialize>(message: &T) -> Result<Vec<u8>, SendError> {
+    // JSON text never starts with the report tag's first byte (0xFF is not UTF-8).
+    serde_json::to_vec(message).map_err(|e| SendError::Encode(e.to_string()))
+}
+
 /// One agent's radio.
 #[derive(Debug, Clone)]
 pub struct Radio {
@@ -201,34 +211,28 @@ impl Radio {
         self.base_station_id.is_some()
     }
 
-    /// Sends `message` to agent `id`: a UAV over short range (lost if out of range), the
-    /// base station over long range; from the base station, a UAV over long range.
-    pub fn send_to<T: Serialize>(&mut self, id: u32, message: &T) -> Result<(), SendError> {
-        let destination = match self.role {
+    /// Where a frame to agent `id` goes from this agent: a UAV over short range (lost if out
+    /// of range), the base station over long range; from the base station, a UAV over long
+    /// range.
+    pub fn destination_of(&self, id: u32) -> Destination {
+        match self.role {
             AgentRole::Uav if Some(id) == self.base_station_id => Destination::BaseStation,
             _ => Destination::Uav(id),
-        };
-        self.send(destination, message)
+        }
     }
 
-    /// Sends `message` to every live UAV within range (short range); from the base station,
-    /// to every live UAV (long range).
-    pub fn broadcast<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
-        let destination = match self.role {
+    /// Where a broadcast goes from this agent: every live UAV within range (short range);
+    /// from the base station, every live UAV (long range).
+    pub fn broadcast_destination(&self) -> Destination {
+        match self.role {
             AgentRole::Uav => Destination::Broadcast,
             AgentRole::BaseStation => Destination::AllUavs,
-        };
-        self.send(destination, message)
+        }
     }
 
-    /// Sends `message` to the base station over the long-range link.
-    pub fn send_to_base<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
-        let destination = self.base()?;
-        self.send(destination, message)
-    }
-
-    /// The base station as a UAV's destination.
-    fn base(&self) -> Result<Destination, SendError> {
+    /// The base station as a UAV's destination; refused from the base station itself and
+    /// without one.
+    pub fn base_destination(&self) -> Result<Destination, SendError> {
         if self.role == AgentRole::BaseStation {
             return Err(SendError::NotFromBaseStation);
         }
@@ -236,6 +240,23 @@ impl Radio {
             return Err(SendError::NoBaseStation);
         }
         Ok(Destination::BaseStation)
+    }
+
+    /// Sends `message` to agent `id` ([`Radio::destination_of`]).
+    pub fn send_to<T: Serialize>(&mut self, id: u32, message: &T) -> Result<(), SendError> {
+        self.send(self.destination_of(id), message)
+    }
+
+    /// Sends `message` to every live UAV within range (short range); from the base station,
+    /// to every live UAV (long range).
+    pub fn broadcast<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        self.send(self.broadcast_destination(), message)
+    }
+
+    /// Sends `message` to the base station over the long-range link.
+    pub fn send_to_base<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        let destination = self.base_destination()?;
+        self.send(destination, message)
     }
 
     fn send<T: Serialize>(
@@ -251,6 +272,50 @@ impl Radio {
         self.send_bytes(destination, bytes)
     }
 
+    /// [`Radio::send_to`] in JSON: `message`'s JSON text is the frame.
+    pub fn send_to_json<T: Serialize>(&mut self, id: u32, message: &T) -> Result<(), SendError> {
+        self.send_bytes(self.destination_of(id), json_frame(message)?)
+    }
+
+    /// [`Radio::broadcast`] in JSON.
+    pub fn broadcast_json<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        self.send_bytes(self.broadcast_destination(), json_frame(message)?)
+    }
+
+    /// [`Radio::send_to_base`] in JSON.
+    pub fn send_to_base_json<T: Serialize>(&mut self, message: &T) -> Result<(), SendError> {
+        let destination = self.base_destination()?;
+        self.send_bytes(destination, json_frame(message)?)
+    }
+
+    /// The messages delivered this tick, decoded from JSON as `T`, in delivery order;
+    /// picture reports are not among them. A frame that is not JSON of `T` is an error in
+    /// its place, counted as malformed (once per frame).
+    pub fn inbox_json<T: DeserializeOwned>(&mut self) -> Vec<Result<Message<T>, DecodeError>> {
+        let mut out = Vec::new();
+        for (frame, seen_malformed) in self.inbox.iter().zip(self.malformed_in_inbox.iter_mut()) {
+            if is_report(&frame.bytes) {
+                continue;
+            }
+            out.push(match serde_json::from_slice::<T>(&frame.bytes) {
+                Ok(body) => Ok(Message {
+                    from: frame.from,
+                    channel: frame.channel,
+                    broadcast: frame.broadcast,
+                    sent_tick: frame.sent_tick,
+                    body,
+                }),
+                Err(e) => Err(malformed::<T>(
+                    frame,
+                    seen_malformed,
+                    &mut self.malformed,
+                    e,
+                )),
+            });
+        }
+        out
+    }
+
     /// Sends a picture report to the base station over the long-range link: `report`'s ids
     /// are what the world scores, once they arrive; `note` (any serde value, `&()` for none)
     /// travels after them for the receiver, and the world never reads it. Limits as for
@@ -260,7 +325,7 @@ impl Radio {
         report: &PictureReport,
         note: &N,
     ) -> Result<(), SendError> {
-        let destination = self.base()?;
+        let destination = self.base_destination()?;
         self.send_report(destination, report, note)
     }
 
@@ -272,11 +337,7 @@ impl Radio {
         report: &PictureReport,
         note: &N,
     ) -> Result<(), SendError> {
-        let destination = match self.role {
-            AgentRole::Uav if Some(id) == self.base_station_id => Destination::BaseStation,
-            _ => Destination::Uav(id),
-        };
-        self.send_report(destination, report, note)
+        self.send_report(self.destination_of(id), report, note)
     }
 
     /// Broadcasts a picture report, as [`Radio::broadcast`] does a message.
@@ -285,11 +346,7 @@ impl Radio {
         report: &PictureReport,
         note: &N,
     ) -> Result<(), SendError> {
-        let destination = match self.role {
-            AgentRole::Uav => Destination::Broadcast,
-            AgentRole::BaseStation => Destination::AllUavs,
-        };
-        self.send_report(destination, report, note)
+        self.send_report(self.broadcast_destination(), report, note)
     }
 
     fn send_report<N: Serialize>(
@@ -591,5 +648,47 @@ mod tests {
             "a broken report is an error in its place"
         );
         assert_eq!(base.end_tick(2, 1).unwrap().0.malformed, 1);
+    }
+
+    #[test]
+    fn json_messages_are_their_text_and_read_back_as_any_type() {
+        #[derive(Debug, PartialEq, Serialize, serde::Deserialize)]
+        struct Hello {
+            n: u32,
+        }
+        let mut uav = Radio::new(RadioParams::default(), AgentRole::Uav, Some(100));
+        uav.broadcast_json(&Hello { n: 7 }).unwrap();
+        uav.send_to_base_json(&serde_json::json!({"id": [1, 2]}))
+            .unwrap();
+        let (h, p) = uav.end_tick(3, 0).unwrap();
+        let sent = decode_uplink(&p, h.frame_count).unwrap();
+        assert_eq!(sent[0].bytes, br#"{"n":7}"#);
+        assert_eq!(sent[0].destination, Destination::Broadcast);
+        assert_eq!(sent[1].bytes, br#"{"id":[1,2]}"#);
+        assert_eq!(sent[1].destination, Destination::BaseStation);
+        let frame = |bytes: &[u8]| InFrame {
+            from: 4,
+            channel: Channel::ShortRange,
+            broadcast: true,
+            sent_tick: 2,
+            seq: 1,
+            bytes: bytes.to_vec(),
+        };
+        // A Python agent's frame, a frame that is not JSON, and a report (skipped).
+        *uav.inbox_buffer() = vec![
+            frame(br#"{"n": 9}"#),
+            frame(b"\x01\x02"),
+            frame(&[0xFF, b'P', b'R', 1, 0]),
+        ];
+        uav.begin_tick();
+        let got = uav.inbox_json::<Hello>();
+        assert_eq!(got.len(), 2);
+        let first = got[0].as_ref().unwrap();
+        assert_eq!(
+            (first.from, first.sent_tick, &first.body),
+            (4, 2, &Hello { n: 9 })
+        );
+        assert!(got[1].is_err(), "not JSON: an error in its place");
+        assert_eq!(uav.end_tick(3, 0).unwrap().0.malformed, 1);
     }
 }

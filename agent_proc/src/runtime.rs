@@ -101,18 +101,31 @@ where
     FU: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
     FS: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
 {
+    ExitCode::from(run_agent(make_uav, make_station))
+}
+
+/// [`run_either`] for a host that exits on its own (the Python package): the exit code as a
+/// number, 0 when the world ended the run, 1 when the agent failed, 2 without a launch
+/// description on standard input.
+pub fn run_agent<B, S, FU, FS>(make_uav: FU, make_station: FS) -> u8
+where
+    B: Behaviour,
+    S: Station,
+    FU: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
+    FS: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
+{
     let launch: AgentLaunch = match protocol::mission::read_launch() {
         Ok(launch) => launch,
         Err(e) => {
             eprintln!("uavsim agent: error: {e}");
-            return ExitCode::from(2);
+            return 2;
         }
     };
     match run_launch(&launch, make_uav, make_station) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => 0,
         Err(e) => {
             eprintln!("uavsim agent {}: error: {e}", launch.agent.id);
-            ExitCode::FAILURE
+            1
         }
     }
 }
@@ -223,6 +236,9 @@ struct Tick {
     state: VehicleState,
     /// The viewer's input, when a person flies this UAV.
     manual: ManualInput,
+    /// The behaviour steps at this tick (`behaviourRate`); between, the controller flies the
+    /// last setpoint.
+    due: bool,
 }
 
 /// What a behaviour's context is made of, besides the tick and the state.
@@ -289,6 +305,13 @@ struct AgentLoop<'a, B, S> {
     /// The state of the last tick computed, which `finish` sees.
     last_state: VehicleState,
     last_tick: Option<u64>,
+    /// Ticks between two steps of the behaviour (`behaviourRate`), and the first tick.
+    period_ticks: u64,
+    first_tick: Option<u64>,
+    /// The behaviour's last setpoint, flown at the ticks it does not step.
+    setpoint: Option<Setpoint>,
+    /// Frames delivered at ticks the behaviour did not step: its next step reads them.
+    carried: Vec<protocol::radio::InFrame>,
 }
 
 impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
@@ -321,6 +344,10 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             env,
             initialised: false,
             last_tick: None,
+            period_ticks: u64::from(agent.behaviour_period_ticks.max(1)),
+            first_tick: None,
+            setpoint: None,
+            carried: Vec::new(),
         }
     }
 
@@ -390,14 +417,17 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             return Ok(Next::Exit);
         };
         drop(sample);
+        let first = *self.first_tick.get_or_insert(header.tick);
+        let due = (header.tick - first).is_multiple_of(self.period_ticks);
         if self.mind.is_some() {
-            self.receive(&header)?;
+            self.receive(&header, due)?;
         }
         Ok(Next::Tick(Tick {
             number: header.tick,
             sim_time_s: header.sim_time_s,
             state,
             manual,
+            due,
         }))
     }
 
@@ -420,8 +450,10 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         }
     }
 
-    /// Puts the frames delivered at `header`'s tick in the radio and starts its tick.
-    fn receive(&mut self, header: &StateHeader) -> Result<(), AgentError> {
+    /// Puts the frames delivered at `header`'s tick in the radio and starts its tick; at a
+    /// tick the behaviour does not step (not `due`), they wait for its next step, after
+    /// those that already wait.
+    fn receive(&mut self, header: &StateHeader, due: bool) -> Result<(), AgentError> {
         let radio = &mut self.env.radio;
         match &self.inbox {
             Some(reader) if header.flags & state_flags::INBOX != 0 => {
@@ -436,16 +468,41 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             // No inbox this tick (or no radio): nothing to receive.
             _ => radio.inbox_buffer().clear(),
         }
+        if !due {
+            self.carried.append(radio.inbox_buffer());
+        } else if !self.carried.is_empty() {
+            let frames = radio.inbox_buffer();
+            self.carried.append(frames);
+            std::mem::swap(frames, &mut self.carried);
+        }
         radio.begin_tick();
         Ok(())
     }
 
-    /// Steps the behaviour (after `init`, the first time): the setpoint a UAV's asks for;
-    /// none from the base station's, nor in a bare run.
+    /// Steps the behaviour (after `init`, the first time) at a tick it is due: the setpoint
+    /// a UAV's asks for, then held until its next step; none from the base station's, nor in
+    /// a bare run. A behaviour's error is reported to the world before the agent exits.
     fn behave(&mut self, tick: &Tick) -> Result<Option<Setpoint>, AgentError> {
+        if self.mind.is_some() && !tick.due {
+            return Ok(self.setpoint);
+        }
+        match self.step_behaviour(tick) {
+            Ok(setpoint) => {
+                self.initialised = true;
+                self.setpoint = setpoint;
+                Ok(setpoint)
+            }
+            Err(e) => {
+                self.report_failure(tick.number, &e)?;
+                Err(e.into())
+            }
+        }
+    }
+
+    fn step_behaviour(&mut self, tick: &Tick) -> Result<Option<Setpoint>, BehaviourError> {
         let first = !self.initialised;
-        let setpoint = match &mut self.mind {
-            None => return Ok(None),
+        Ok(match &mut self.mind {
+            None => None,
             Some(Mind::Uav(behaviour)) => {
                 self.env
                     .camera
@@ -456,19 +513,35 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
                 if first {
                     behaviour.init(&mut ctx)?;
                 }
-                Some(behaviour.step(&mut ctx))
+                Some(behaviour.try_step(&mut ctx)?)
             }
             Some(Mind::Station(station)) => {
                 let mut ctx = self.env.station_context(tick.number, tick.sim_time_s);
                 if first {
                     station.init(&mut ctx)?;
                 }
-                station.step(&mut ctx);
+                station.try_step(&mut ctx)?;
                 None
             }
+        })
+    }
+
+    /// Tells the world the behaviour failed at `tick` (the world marks the agent `crashed`,
+    /// cause `software`, with `error` as the detail), instead of a command for the tick.
+    fn report_failure(&self, tick: u64, error: &BehaviourError) -> Result<(), AgentError> {
+        let text = error.to_string();
+        let mut end = text.len().min(protocol::wire::MAX_FAILURE_BYTES);
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        let failed = AgentCommand {
+            tick,
+            slot: self.env.launch.slot,
+            kind: CommandKind::Failed as u32,
+            ..Default::default()
         };
-        self.initialised = true;
-        Ok(setpoint)
+        self.link.send(failed, &text.as_bytes()[..end])?;
+        Ok(())
     }
 
     /// The command that answers `tick`: on a UAV with a setpoint, the flight controller's

@@ -283,6 +283,23 @@ pub enum MissionError {
         /// What is wrong with it.
         problem: String,
     },
+    /// The behaviour names a Python behaviour file (`.py`) that is not there or cannot be
+    /// read.
+    #[error("{file}:{line}: [{section}] {key}: Python behaviour '{path}' {problem}")]
+    BadPythonBehaviour {
+        /// The file.
+        file: String,
+        /// The line.
+        line: usize,
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// The resolved path.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
 }
 
 /// Indices as a refusal lists them: `3, 4, 5`, then `and 7 more` when some are left out.

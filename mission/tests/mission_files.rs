@@ -160,7 +160,7 @@ fn behaviour_parameters_are_typed_and_checked() {
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
         "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
          1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\faultPropeller, \
-         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\altitude"
+         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\behaviourRate, 1\\altitude"
     );
     assert_eq!(
         refusal(&format!(
@@ -633,4 +633,50 @@ fn fault_rates_and_schedules() {
         refusal(&with_global("batteryDrainFactor=0.5"))
             .contains("a factor, found '0.5' (range: from 1 to 1000000)")
     );
+}
+
+#[test]
+fn behaviour_rates_divide_400_by_a_whole_number() {
+    let m = parse(&with_global("behaviourRate=50")).unwrap();
+    assert_eq!(m.agents[0].behaviour_period_ticks, 8);
+    let m = parse(&format!(
+        "{}1\\behaviourRate=0.1\n",
+        with_global("behaviourRate=100")
+    ))
+    .unwrap();
+    assert_eq!(m.agents[0].behaviour_period_ticks, 4000);
+    let m = parse(&with_global("")).unwrap();
+    assert_eq!(m.agents[0].behaviour_period_ticks, 1);
+    // The default leaves the resolved mission as it was: no key in mission.json.
+    let json = serde_json::to_string(&m).unwrap();
+    assert!(!json.contains("behaviour_period_ticks") && !json.contains("\"python\""));
+    for bad in ["300", "0", "400.5", "0.05", "x", "-50", "nan"] {
+        let err = refusal(&with_global(&format!("behaviourRate={bad}")));
+        assert!(
+            err.starts_with("m.ini:3: [Global] behaviourRate: expected a rate in Hz that divides 400 by a whole number")
+                && err.ends_with("(range: from 0.1 to 400)"),
+            "{bad}: {err}"
+        );
+    }
+}
+
+#[test]
+fn python_behaviours_are_files_and_the_interpreter_a_key() {
+    let dir = std::env::temp_dir().join(format!("uavsim-mission-py-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("b.py"), "import uavsim\n").unwrap();
+    let text = "[Global]\nbehaviour=b.py\npython=/opt/py/bin/python3\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\gain=2\n";
+    let m = mission::parse(text, "m.ini", &dir, &Catalog).unwrap();
+    assert!(m.agents[0].is_python());
+    assert_eq!(m.python.as_deref(), Some("/opt/py/bin/python3"));
+    assert_eq!(m.agents[0].params["gain"], ParamValue::Number(2.0));
+    let err = mission::parse(&text.replace("b.py", "nope.py"), "m.ini", &dir, &Catalog)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("m.ini:2: [Global] behaviour: Python behaviour '")
+            && err.contains("nope.py' cannot be read"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

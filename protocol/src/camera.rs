@@ -114,6 +114,19 @@ pub fn encode_report<N: Serialize + ?Sized>(
     postcard::to_extend(note, bytes).map_err(encode)
 }
 
+/// A report frame whose note is already encoded: the tag, `report` (postcard), then
+/// `note` as it is (a JSON note, as Python agents write them).
+pub fn encode_report_with_note_bytes(
+    report: &PictureReport,
+    note: &[u8],
+) -> Result<Vec<u8>, ReportError> {
+    let bytes = REPORT_TAG.to_vec();
+    let mut bytes = postcard::to_extend(report, bytes)
+        .map_err(|e: postcard::Error| ReportError::Encode(e.to_string()))?;
+    bytes.extend_from_slice(note);
+    Ok(bytes)
+}
+
 /// The report in a report frame, and the note's bytes after it.
 pub fn decode_report(bytes: &[u8]) -> Result<(PictureReport, &[u8]), ReportError> {
     let body = bytes

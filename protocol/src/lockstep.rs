@@ -457,7 +457,8 @@ pub struct AgentLink {
 
 impl AgentLink {
     /// Opens the services of a running world for the agent in `slot`, whose frames of one
-    /// tick take at most `max_uplink_bytes`.
+    /// tick take at most `max_uplink_bytes` (its failure report, at most
+    /// [`crate::wire::MAX_FAILURE_BYTES`], fits too).
     pub fn open(
         node: &Node<ipc::Service>,
         ns: &RunNamespace,
@@ -489,7 +490,7 @@ impl AgentLink {
             .map_err(|e| port(ns.root() + "/world/tick", describe(e)))?;
         let commands = command_service
             .publisher_builder()
-            .initial_max_slice_len(max_uplink_bytes.max(1))
+            .initial_max_slice_len(max_uplink_bytes.max(crate::wire::MAX_FAILURE_BYTES))
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port(commands_name.to_string(), describe(e)))?;

@@ -61,6 +61,21 @@ pub struct Mission {
     pub base_station: Option<BaseStationSpec>,
     /// `[AreasToExplore]`.
     pub areas: Vec<Area>,
+    /// `[Global] python`: the interpreter of the mission's Python behaviours, as written
+    /// (`None`: `UAVSIM_PYTHON`, else `python3` on `PATH`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub python: Option<String>,
+}
+
+/// The ticks between two steps of a behaviour stepped every tick (`behaviourRate` 400 Hz).
+pub const EVERY_TICK: u32 = 1;
+
+fn is_every_tick(period: &u32) -> bool {
+    *period == EVERY_TICK
+}
+
+fn every_tick() -> u32 {
+    EVERY_TICK
 }
 
 /// The radio: a short-range channel between UAVs and a long-range one to the base station.
@@ -129,6 +144,9 @@ pub struct BaseStationSpec {
     pub executable: Option<String>,
     /// Behaviour parameters.
     pub params: BTreeMap<String, ParamValue>,
+    /// Ticks between two steps of its behaviour (`behaviourRate`); absent when every tick.
+    #[serde(default = "every_tick", skip_serializing_if = "is_every_tick")]
+    pub behaviour_period_ticks: u32,
 }
 
 impl BaseStationSpec {
@@ -146,6 +164,7 @@ impl BaseStationSpec {
             params: self.params.clone(),
             fault_rates: FaultRates::default(),
             scheduled_faults: Vec::new(),
+            behaviour_period_ticks: self.behaviour_period_ticks,
         }
     }
 }
@@ -178,6 +197,10 @@ pub struct AgentSpec {
     pub fault_rates: FaultRates,
     /// Faults at fixed times.
     pub scheduled_faults: Vec<ScheduledFault>,
+    /// Ticks between two steps of its behaviour (`behaviourRate`: 400 Hz divided by this);
+    /// the flight controller runs every tick with the last setpoint. Absent when every tick.
+    #[serde(default = "every_tick", skip_serializing_if = "is_every_tick")]
+    pub behaviour_period_ticks: u32,
 }
 
 /// The world's static geometry and the crash rules.
@@ -386,6 +409,12 @@ pub trait BehaviourCatalog {
 }
 
 impl AgentSpec {
+    /// True when the agent's executable is a Python behaviour file (`.py`), which the
+    /// mission's interpreter runs with the `uavsim` package.
+    pub fn is_python(&self) -> bool {
+        self.executable.as_deref().is_some_and(is_python_path)
+    }
+
     /// A number parameter.
     pub fn number(&self, name: &str) -> Option<f64> {
         match self.params.get(name) {
@@ -409,6 +438,11 @@ impl AgentSpec {
             _ => None,
         }
     }
+}
+
+/// True for the path of a Python behaviour file (it ends in `.py`).
+pub fn is_python_path(path: &str) -> bool {
+    path.ends_with(".py")
 }
 
 /// What an agent process is.

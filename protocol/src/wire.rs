@@ -158,7 +158,14 @@ pub enum CommandKind {
     Motors = 2,
     /// The tick is done, without motors (the base station).
     Done = 3,
+    /// The agent's behaviour failed (a Python exception, a behaviour's error) and the agent
+    /// exits: the payload is what failed, UTF-8, at most [`MAX_FAILURE_BYTES`]. The world
+    /// marks it `crashed` with cause `software` and the text as its detail.
+    Failed = 4,
 }
+
+/// The longest failure text an agent sends with [`CommandKind::Failed`], bytes.
+pub const MAX_FAILURE_BYTES: usize = 2048;
 
 /// An agent's answer for one tick: the user header of its sample on `agents/commands/<g>`,
 /// whose payload is the frames it sent this tick (empty when `uplink` is 0). 80 bytes.

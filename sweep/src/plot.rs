@@ -299,8 +299,11 @@ fn boxplot(
             .y_label_formatter(&|y| {
                 let i = y.round();
                 if (y - i).abs() < 1e-4 && i >= 0.0 {
+                    // The first combination on top, as in the tables.
                     boxes
-                        .get(i as usize)
+                        .len()
+                        .checked_sub(i as usize + 1)
+                        .and_then(|row| boxes.get(row))
                         .map(|(l, _)| l.clone())
                         .unwrap_or_default()
                 } else {
@@ -317,7 +320,7 @@ fn boxplot(
                     .enumerate()
                     .filter(|(_, (_, v))| !v.is_empty())
                     .map(|(i, (_, values))| {
-                        Boxplot::new_horizontal(i as f32, &Quartiles::new(values))
+                        Boxplot::new_horizontal((n - 1 - i) as f32, &Quartiles::new(values))
                             .width(20)
                             .style(Palette99::pick(i).stroke_width(2))
                     }),

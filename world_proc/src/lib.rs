@@ -12,6 +12,7 @@ pub mod coverage;
 pub mod physics;
 pub mod plot;
 pub mod progress;
+pub mod python;
 pub mod quadrotor;
 pub mod results;
 pub mod supervisor;

@@ -260,10 +260,12 @@ fn launch_file(launch: &impl serde::Serialize) -> std::io::Result<std::fs::File>
     Ok(file)
 }
 
-/// Where the agent of a mission entry comes from: the user's executable, or `uavsim agent`.
+/// Where the agent of a mission entry comes from: the user's executable, a Python behaviour
+/// file run by `python` with the `uavsim` package, or `uavsim agent`.
 pub fn agent_command(
     uavsim_exe: &Path,
     executable: Option<&str>,
+    python: &Path,
     run_name: &str,
     id: u32,
 ) -> (PathBuf, Vec<String>) {
@@ -275,6 +277,14 @@ pub fn agent_command(
         id.to_string(),
     ];
     match executable {
+        Some(path) if protocol::mission::is_python_path(path) => (
+            python.to_path_buf(),
+            ["-m", "uavsim._agent", path]
+                .into_iter()
+                .map(String::from)
+                .chain(tag)
+                .collect(),
+        ),
         Some(path) => (PathBuf::from(path), tag),
         None => (
             uavsim_exe.to_path_buf(),

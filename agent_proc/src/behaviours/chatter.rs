@@ -52,6 +52,14 @@ pub(super) const BUILTIN: Builtin = Builtin {
             default: Some("2"),
             doc: "the base station answers every this many reports of a UAV",
         },
+        ParamSpec {
+            name: "json",
+            kind: ParamKind::Bool,
+            // Optional without a default, so that missions that do not set it keep their
+            // resolved parameters (and results) as they were.
+            default: Some(""),
+            doc: "true: speak JSON, as Python agents do, instead of postcard (optional, false): {\"Position\": {\"position_m\": [x, y, z]}}, {\"Ack\": {\"reports\": n}}",
+        },
     ],
     create: Create::Both {
         uav: |agent| Ok(Box::new(Chatter::new(agent)?)),
@@ -135,6 +143,33 @@ pub struct Chatter {
     heard: Tally,
     acks: u64,
     refused: u64,
+    /// Messages in JSON rather than postcard.
+    json: bool,
+}
+
+/// Sends `message` to `destination` in the encoding the agent speaks.
+fn send(
+    radio: &mut crate::Radio,
+    json: bool,
+    to: Option<u32>,
+    message: &ChatterMessage,
+) -> Result<(), crate::SendError> {
+    match (json, to) {
+        (false, None) => radio.broadcast(message),
+        (true, None) => radio.broadcast_json(message),
+        (false, Some(id)) => radio.send_to(id, message),
+        (true, Some(id)) => radio.send_to_json(id, message),
+    }
+}
+
+/// This tick's messages in the encoding the agent speaks; frames that are not chatter are
+/// skipped (and counted as malformed).
+fn received(radio: &mut crate::Radio, json: bool) -> Vec<crate::Message<ChatterMessage>> {
+    if json {
+        radio.inbox_json().into_iter().flatten().collect()
+    } else {
+        radio.inbox().into_iter().flatten().collect()
+    }
 }
 
 impl Chatter {
@@ -155,16 +190,31 @@ impl Chatter {
             heard: Tally::default(),
             acks: 0,
             refused: 0,
+            json: agent.flag("json").unwrap_or(false),
         })
+    }
+}
+
+impl Chatter {
+    /// Counts a message heard.
+    fn hear(&mut self, message: &crate::Message<ChatterMessage>) {
+        match message.body {
+            ChatterMessage::Position { .. } => *self.heard.count(message.from) += 1,
+            ChatterMessage::Ack { .. } => self.acks += 1,
+        }
     }
 }
 
 impl Behaviour for Chatter {
     fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
-        for message in ctx.radio.messages::<ChatterMessage>().flatten() {
-            match message.body {
-                ChatterMessage::Position { .. } => *self.heard.count(message.from) += 1,
-                ChatterMessage::Ack { .. } => self.acks += 1,
+        if self.json {
+            for message in received(ctx.radio, true) {
+                self.hear(&message);
+            }
+        } else {
+            // Decoded as the iterator reaches them: no list a tick on the busy postcard path.
+            for message in ctx.radio.messages::<ChatterMessage>().flatten() {
+                self.hear(&message);
             }
         }
         if ctx.tick.is_multiple_of(self.period_ticks) {
@@ -172,12 +222,17 @@ impl Behaviour for Chatter {
                 position_m: ctx.state.position_m.to_array(),
             };
             self.broadcasts += 1;
-            if ctx.radio.broadcast(&position).is_err() {
+            if send(ctx.radio, self.json, None, &position).is_err() {
                 self.refused += 1;
             }
             if ctx.radio.has_base_station()
                 && self.broadcasts.is_multiple_of(self.report_every)
-                && ctx.radio.send_to_base(&position).is_err()
+                && if self.json {
+                    ctx.radio.send_to_base_json(&position)
+                } else {
+                    ctx.radio.send_to_base(&position)
+                }
+                .is_err()
             {
                 self.refused += 1;
             }
@@ -232,6 +287,8 @@ pub struct ChatterStation {
     /// Reports received, by sender.
     reports: Tally,
     refused: u64,
+    /// Messages in JSON rather than postcard.
+    json: bool,
 }
 
 impl ChatterStation {
@@ -241,19 +298,20 @@ impl ChatterStation {
             answer_every: every(agent, "answerEvery")?,
             reports: Tally::default(),
             refused: 0,
+            json: agent.flag("json").unwrap_or(false),
         })
     }
 }
 
 impl Station for ChatterStation {
     fn step(&mut self, ctx: &mut StationContext<'_>) {
-        for message in ctx.radio.inbox::<ChatterMessage>().into_iter().flatten() {
+        for message in received(ctx.radio, self.json) {
             if let ChatterMessage::Position { .. } = message.body {
                 let reports = self.reports.count(message.from);
                 *reports += 1;
                 if reports.is_multiple_of(self.answer_every) {
                     let ack = ChatterMessage::Ack { reports: *reports };
-                    if ctx.radio.send_to(message.from, &ack).is_err() {
+                    if send(ctx.radio, self.json, Some(message.from), &ack).is_err() {
                         self.refused += 1;
                     }
                 }

@@ -198,6 +198,7 @@ mod tests {
             behaviour: "logger".into(),
             executable: None,
             params: Default::default(),
+            behaviour_period_ticks: protocol::mission::EVERY_TICK,
         }
         .as_agent();
         assert!(create_station("logger", &agent).is_ok());

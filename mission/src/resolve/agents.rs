@@ -11,7 +11,7 @@ use protocol::airframe::Airframe;
 use protocol::mission::{AgentSpec, FaultRates, RunsOn};
 
 /// Every key of a UAV that is not a behaviour parameter.
-const KEYS: [&str; 10] = [
+const KEYS: [&str; 11] = [
     "agentId",
     "initialPos",
     "initialHeading",
@@ -22,6 +22,7 @@ const KEYS: [&str; 10] = [
     "faultBattery",
     "faultSoftware",
     "faults",
+    "behaviourRate",
 ];
 
 /// What a UAV gets when its entry does not say: `[Global]`'s choices.
@@ -32,6 +33,8 @@ pub struct UavDefaults<'a> {
     pub model: Option<(String, Airframe)>,
     /// `[Global]`'s fault rates.
     pub fault_rates: FaultRates,
+    /// `[Global] behaviourRate`, as ticks between steps.
+    pub behaviour_period_ticks: u32,
 }
 
 /// The UAVs in index order (a UAV's slot is its place here); `behaviours` records what
@@ -90,6 +93,10 @@ fn uav(
     )?;
     let fault_rates = faults::rates(ctx, item, defaults.fault_rates)?;
     let scheduled_faults = item.read("faults", Vec::new(), |at, v| faults::schedule(ctx, at, v))?;
+    let behaviour_period_ticks =
+        item.read("behaviourRate", defaults.behaviour_period_ticks, |at, v| {
+            ctx.behaviour_period(at, v)
+        })?;
     Ok(AgentSpec {
         id,
         initial_pos_m: [x, y, altitude],
@@ -101,6 +108,7 @@ fn uav(
         params,
         fault_rates,
         scheduled_faults,
+        behaviour_period_ticks,
     })
 }
 

@@ -10,7 +10,13 @@ use crate::values;
 use protocol::mission::{AgentSpec, BaseStationSpec, RunsOn};
 
 /// Every key of the base station that is not a behaviour parameter.
-const KEYS: [&str; 4] = ["agentId", "position", "height", "behaviour"];
+const KEYS: [&str; 5] = [
+    "agentId",
+    "position",
+    "height",
+    "behaviour",
+    "behaviourRate",
+];
 
 /// The base station's behaviour when `[BaseStation]` names none and the UAVs' behaviour does
 /// not need one of its own kind.
@@ -23,6 +29,8 @@ pub struct Uavs<'a> {
     pub agents: &'a [AgentSpec],
     /// `[UavAgents]`, for the line of an id the base station takes again.
     pub section: &'a Section,
+    /// `[Global] behaviourRate`, as ticks between steps: the base station's unless it says.
+    pub behaviour_period_ticks: u32,
 }
 
 /// The base station of `section`, or the default one when there is no section (`None` when
@@ -35,7 +43,7 @@ pub fn base_station(
 ) -> Result<Option<BaseStationSpec>, MissionError> {
     match section {
         Some(section) => written(ctx, &Keys::whole(section), uavs, behaviours).map(Some),
-        None => Ok(default_base_station(ctx, uavs.agents, behaviours)),
+        None => Ok(default_base_station(ctx, uavs, behaviours)),
     }
 }
 
@@ -83,12 +91,17 @@ fn written(
             role: RunsOn::BaseStation,
         },
     )?;
+    let behaviour_period_ticks =
+        keys.read("behaviourRate", uavs.behaviour_period_ticks, |at, v| {
+            ctx.behaviour_period(at, v)
+        })?;
     Ok(BaseStationSpec {
         id,
         position_m: [x, y, height],
         behaviour: name,
         executable,
         params,
+        behaviour_period_ticks,
     })
 }
 
@@ -119,9 +132,10 @@ fn refuse_uav_id(ctx: &Ctx, keys: &Keys, uavs: &Uavs, id: u32) -> Result<(), Mis
 /// `[Behaviour]` defaults (the paper's Listing 1 has no base station section).
 fn default_base_station(
     ctx: &Ctx,
-    agents: &[AgentSpec],
+    uavs: &Uavs,
     behaviours: &Behaviours,
 ) -> Option<BaseStationSpec> {
+    let agents = uavs.agents;
     let name = uav_behaviour_needing_base(ctx, agents)?;
     let params = default_params(ctx, &name, behaviours)?;
     let id = if agents.iter().any(|a| a.id == 0) {
@@ -140,6 +154,7 @@ fn default_base_station(
         behaviour: name,
         executable: None,
         params,
+        behaviour_period_ticks: uavs.behaviour_period_ticks,
     })
 }
 

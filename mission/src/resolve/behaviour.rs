@@ -24,10 +24,10 @@ pub enum Behaviour {
     Executable(PathBuf),
 }
 
-/// The behaviour `name`, written at `at`: a path when it contains `/` (it must be an
-/// executable file), else a built-in name.
+/// The behaviour `name`, written at `at`: a path when it contains `/` or ends in `.py` (an
+/// executable file, or a Python behaviour file), else a built-in name.
 pub fn named_behaviour(ctx: &Ctx, at: At, name: &str) -> Result<Behaviour, MissionError> {
-    if name.contains('/') {
+    if name.contains('/') || protocol::mission::is_python_path(name) {
         return executable(ctx, at, name).map(Behaviour::Executable);
     }
     ctx.catalog
@@ -43,21 +43,49 @@ pub fn named_behaviour(ctx: &Ctx, at: At, name: &str) -> Result<Behaviour, Missi
         })
 }
 
-/// The agent executable at `name`, refused unless it is a file someone may run.
+/// The agent executable at `name`, refused unless it is a file someone may run (a Python
+/// file need only be readable: the interpreter runs it).
 fn executable(ctx: &Ctx, at: At, name: &str) -> Result<PathBuf, MissionError> {
     use std::os::unix::fs::PermissionsExt;
     let path = ctx.path(name);
-    let bad = |problem: &str| MissionError::BadExecutable {
-        file: ctx.file.to_string(),
-        line: at.line,
-        section: at.section.to_string(),
-        key: at.key.to_string(),
-        path: path.display().to_string(),
-        problem: problem.to_string(),
+    let python = protocol::mission::is_python_path(name);
+    let bad = |problem: &str| {
+        let (file, line, section, key, path, problem) = (
+            ctx.file.to_string(),
+            at.line,
+            at.section.to_string(),
+            at.key.to_string(),
+            path.display().to_string(),
+            problem.to_string(),
+        );
+        if python {
+            MissionError::BadPythonBehaviour {
+                file,
+                line,
+                section,
+                key,
+                path,
+                problem,
+            }
+        } else {
+            MissionError::BadExecutable {
+                file,
+                line,
+                section,
+                key,
+                path,
+                problem,
+            }
+        }
     };
     let meta = std::fs::metadata(&path).map_err(|e| bad(&format!("cannot be read: {e}")))?;
     if !meta.is_file() {
         return Err(bad("is not a file"));
+    }
+    if python {
+        return std::fs::File::open(&path)
+            .map(|_| path.clone())
+            .map_err(|e| bad(&format!("cannot be read: {e}")));
     }
     if meta.permissions().mode() & 0o111 == 0 {
         return Err(bad("is not executable"));

@@ -93,6 +93,9 @@ pub const FAULT_AT_S: Range = Range::closed(0.0, 1e6);
 pub const WALL_CLOCK_S: Range = Range::above(0.0, 3600.0);
 /// Radio latencies: an hour (1.44e6 ticks), so that `sent_tick + latency` cannot overflow.
 pub const LATENCY_S: Range = Range::closed(0.0, 3600.0);
+/// `behaviourRate`, Hz: 400 (every tick) down to once every 4000 ticks (0.1 Hz); it must
+/// divide 400 by a whole number.
+pub const BEHAVIOUR_RATE_HZ: Range = Range::closed(0.1, 400.0);
 /// Loss probabilities.
 pub const PROBABILITY: Range = Range::closed(0.0, 1.0);
 /// Gravity, m/s²: 0 (none) to ten times Jupiter's.

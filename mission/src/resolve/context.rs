@@ -140,6 +140,28 @@ impl Ctx<'_> {
             .ok_or_else(|| self.out_of_range(at, what, value, &bounds::whole(&range)))
     }
 
+    /// `behaviourRate`: Hz, 400 divided by a whole number; the ticks between two steps.
+    pub fn behaviour_period(&self, at: At, value: &str) -> Result<u32, MissionError> {
+        let range = bounds::BEHAVIOUR_RATE_HZ;
+        let refuse = || {
+            self.out_of_range(
+                at,
+                "a rate in Hz that divides 400 by a whole number (400, 200, 100, 80, 50, ...)",
+                value,
+                &range.to_string(),
+            )
+        };
+        let hz = self
+            .in_range(at, value, range, "a rate in Hz")
+            .map_err(|_| refuse())?;
+        let period = protocol::TICKS_PER_S / hz;
+        let whole = period.round();
+        if (period - whole).abs() > 1e-9 * whole {
+            return Err(refuse());
+        }
+        Ok(whole as u32)
+    }
+
     /// A height above the ground, m: a UAV's start or the base station's.
     pub fn height(&self, at: At, value: &str) -> Result<f64, MissionError> {
         self.in_range(

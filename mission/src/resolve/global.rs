@@ -8,10 +8,10 @@ use super::keys::Keys;
 use crate::MissionError;
 use protocol::airframe::Airframe;
 use protocol::coverage::CameraSpec;
-use protocol::mission::{FaultParams, STANDARD_GRAVITY_M_S2};
+use protocol::mission::{EVERY_TICK, FaultParams, STANDARD_GRAVITY_M_S2};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 26] = [
+pub const KEYS: [&str; 28] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -21,6 +21,8 @@ pub const KEYS: [&str; 26] = [
     "faultSoftware",
     "batteryDrainFactor",
     "missionType",
+    "behaviourRate",
+    "python",
     "autoStart",
     "seed",
     "duration",
@@ -58,6 +60,10 @@ pub struct RunParams {
     pub sample_interval_s: f64,
     /// m/s².
     pub gravity_m_s2: f64,
+    /// `behaviourRate` as ticks between steps: what agents that set none get.
+    pub behaviour_period_ticks: u32,
+    /// `python`: the interpreter of the Python behaviours, as written.
+    pub python: Option<String>,
 }
 
 /// The run's parameters, with their defaults (docs/mission-files.md).
@@ -79,6 +85,10 @@ pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
         gravity_m_s2: global.read("gravity", STANDARD_GRAVITY_M_S2, |at, v| {
             ctx.in_range(at, v, bounds::GRAVITY_M_S2, "an acceleration in m/s²")
         })?,
+        behaviour_period_ticks: global.read("behaviourRate", EVERY_TICK, |at, v| {
+            ctx.behaviour_period(at, v)
+        })?,
+        python: global.read("python", None, |_, v| Ok(Some(v.to_string())))?,
     })
 }
 

@@ -66,12 +66,14 @@ pub fn resolve(
         behaviour: global::default_behaviour(&global),
         model,
         fault_rates: faults::rates(&ctx, &global, FaultRates::default())?,
+        behaviour_period_ticks: run.behaviour_period_ticks,
     };
     let mut behaviours = Behaviours::new(doc.section("Behaviour"));
     let agents = agents::uavs(&ctx, uav_section, &defaults, &mut behaviours)?;
     let uavs = base_station::Uavs {
         agents: &agents,
         section: uav_section,
+        behaviour_period_ticks: run.behaviour_period_ticks,
     };
     let base_station =
         base_station::base_station(&ctx, doc.section("BaseStation"), &uavs, &mut behaviours)?;
@@ -99,6 +101,7 @@ pub fn resolve(
         agents,
         base_station,
         areas,
+        python: run.python,
     })
 }
 

@@ -77,6 +77,18 @@ impl World<'_> {
             return false;
         }
         let frames = &self.inbox_bytes[r.frames.clone()];
+        // The behaviour failed (a Python exception, say) and the agent is on its way out.
+        if c.kind == CommandKind::Failed as u32 {
+            let detail = failure_text(frames);
+            self.kill_and_mark(
+                slot,
+                AgentStatus::Crashed,
+                DeathCause::Software,
+                detail,
+                tick,
+            );
+            return false;
+        }
         let Some(detail) = violation(
             c,
             frames,
@@ -94,6 +106,22 @@ impl World<'_> {
             tick,
         );
         false
+    }
+}
+
+/// The text of a failure report, for `cause_detail`: UTF-8 (anything else replaced), at
+/// most `MAX_FAILURE_BYTES`, control characters but line breaks replaced.
+fn failure_text(payload: &[u8]) -> String {
+    let payload = &payload[..payload.len().min(protocol::wire::MAX_FAILURE_BYTES)];
+    let text: String = String::from_utf8_lossy(payload)
+        .chars()
+        .map(|c| if c.is_control() && c != '\n' { '?' } else { c })
+        .collect();
+    let text = text.trim();
+    if text.is_empty() {
+        "the behaviour failed and said nothing".to_string()
+    } else {
+        format!("the behaviour failed: {text}")
     }
 }
 

@@ -566,10 +566,12 @@ impl World<'_> {
         if let Some(base) = &mission.base_station {
             entries.push((AgentRole::BaseStation, base.as_agent()));
         }
+        let python = crate::python::interpreter(mission);
         for (slot, (role, agent)) in entries.into_iter().enumerate() {
             let (exe, args) = agent_command(
                 &self.opts.uavsim_exe,
                 agent.executable.as_deref(),
+                &python,
                 &self.opts.run_name,
                 agent.id,
             );

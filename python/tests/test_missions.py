@@ -1,0 +1,175 @@
+"""End to end with real processes: Python UAVs in the lockstep, an exception that ends one
+UAV only, a mixed Rust/Python radio, the behaviour rate, repeatable results, the check that
+refuses bad behaviour files, and the live state of a run."""
+
+import filecmp
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+import uavsim
+from conftest import copy_example, uavs
+
+HOVER = """
+import uavsim
+class Hover(uavsim.Behaviour):
+    def init(self, ctx):
+        self.altitude_m = ctx.params["altitude"]
+    def step(self, ctx):
+        return uavsim.GroundSpeedAndAltitude(altitude_m=self.altitude_m)
+"""
+
+BOOM = """
+import uavsim
+class Boom(uavsim.Behaviour):
+    def step(self, ctx):
+        if ctx.time_s >= 1.0:
+            raise ZeroDivisionError("the behaviour divided by zero at %.1f s" % ctx.time_s)
+        return uavsim.GroundSpeedAndAltitude(altitude_m=1.0)
+"""
+
+
+def hover_mission(n, duration_s, extra_global="", extra=None):
+    return (
+        f"[Global]\nbehaviour=hover.py\nduration={duration_s}\n{extra_global}\n"
+        "[Behaviour]\naltitude=1.5\n\n" + uavs(n, extra=extra)
+    )
+
+
+def test_three_python_uavs_hover_within_5_cm(exe, prefix, mission):
+    path = mission(hover_mission(3, 10), **{"hover.py": HOVER})
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    assert run.summary["end"] == "completed"
+    assert [a["status"] for a in run.summary["agents"]] == ["alive"] * 3
+    late = [r for r in run.trajectories if r["time_s"] >= 5.0]
+    assert {r["agent_id"] for r in late} == {1, 2, 3}
+    assert max(abs(r["z_m"] - 1.5) for r in late) < 0.05
+
+
+def test_an_exception_ends_that_uav_alone(exe, prefix, mission):
+    path = mission(
+        hover_mission(3, 4, extra={2: ["2\\behaviour=boom.py"]}),
+        **{"hover.py": HOVER, "boom.py": BOOM},
+    )
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    agents = {a["id"]: a for a in run.summary["agents"]}
+    assert run.summary["end"] == "completed"
+    assert (agents[1]["status"], agents[3]["status"]) == ("alive", "alive")
+    boom = agents[2]
+    assert (boom["status"], boom["cause"]) == ("crashed", "software")
+    assert "ZeroDivisionError: the behaviour divided by zero at 1.0 s" in boom["cause_detail"]
+    assert boom["death_time_s"] == pytest.approx(1.0)
+
+
+def test_python_and_rust_agents_talk_both_ways(exe, prefix, tmp_path):
+    path = copy_example("chatter.ini", tmp_path)
+    run = uavsim.run_mission(path, out=tmp_path / "r", duration=5)
+    base = run.summary["base_station"]["radio"]
+    assert base["received"] > 0 and base["received_malformed"] == 0
+    assert base["sent"] > 0
+    for uav in run.summary["agents"]:
+        assert uav["status"] == "alive"
+        # Positions from the other two, and the Rust base station's answers.
+        assert uav["radio"]["received"] > uav["radio"]["sent"]
+        assert uav["radio"]["received_malformed"] == 0
+
+
+def test_the_behaviour_steps_at_its_rate(exe, prefix, mission):
+    checker = HOVER.replace(
+        "    def step(self, ctx):\n",
+        "    def step(self, ctx):\n"
+        "        if hasattr(self, 'last') and ctx.tick - self.last != 8:\n"
+        "            raise AssertionError(f'stepped at tick {ctx.tick} after {self.last}')\n"
+        "        self.last = ctx.tick\n",
+    )
+    path = mission(hover_mission(2, 3, "behaviourRate=50"), **{"hover.py": checker})
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    assert [a["status"] for a in run.summary["agents"]] == ["alive", "alive"]
+    assert abs(run.trajectories[-1]["z_m"] - 1.5) < 0.05
+
+
+def test_two_runs_give_the_same_bytes(exe, prefix, tmp_path):
+    path = copy_example("chatter.ini", tmp_path)
+    a = uavsim.run_mission(path, out=tmp_path / "a", duration=3)
+    b = uavsim.run_mission(path, out=tmp_path / "b", duration=3)
+    files = sorted(f for f in os.listdir(a.out) if f != "timing.json")
+    assert "trajectories.csv" in files
+    match, mismatch, errors = filecmp.cmpfiles(a.out, b.out, files, shallow=False)
+    assert (mismatch, errors) == ([], [])
+
+
+def check(exe, path, **env):
+    return subprocess.run(
+        [exe, "check", str(path)], capture_output=True, text=True, env={**os.environ, **env}
+    )
+
+
+def test_uavsim_check_refuses_behaviour_files_that_cannot_run(exe, prefix, mission, tmp_path):
+    cases = {
+        "syntax.py": ("def step(:\n", "line 1: SyntaxError"),
+        "empty.py": ("import uavsim\n", "defines no behaviour class"),
+    }
+    for name, (source, expected) in cases.items():
+        path = mission(hover_mission(1, 1).replace("hover.py", name), **{name: source})
+        done = check(exe, path)
+        assert done.returncode == 2, done.stderr
+        assert name in done.stderr and expected in done.stderr, done.stderr
+    path = mission(hover_mission(1, 1).replace("hover.py", "missing.py"))
+    done = check(exe, path)
+    assert done.returncode == 2
+    assert "Python behaviour" in done.stderr and "missing.py' cannot be read" in done.stderr
+    # An interpreter that cannot import uavsim (no site-packages).
+    bare = tmp_path / "bare-python"
+    bare.write_text(f"#!/bin/sh\nexec {sys.executable} -S \"$@\"\n")
+    bare.chmod(0o755)
+    path = mission(hover_mission(1, 1), **{"hover.py": HOVER})
+    done = check(exe, path, UAVSIM_PYTHON=str(bare))
+    assert done.returncode == 2
+    assert "has no uavsim package" in done.stderr and "pip install ./python" in done.stderr
+    # And a refused run starts nothing.
+    done = subprocess.run(
+        [exe, "run", str(path), "--out", str(tmp_path / "never")],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "UAVSIM_PYTHON": str(bare)},
+    )
+    assert done.returncode == 2 and not (tmp_path / "never").exists()
+
+
+def test_run_mission_raises_uavsims_refusal(exe, prefix, mission):
+    path = mission(hover_mission(1, 1), **{"hover.py": HOVER})
+    with pytest.raises(uavsim.RunError, match=r"longLoss: expected a probability"):
+        uavsim.run_mission(path, set={"Global.longLoss": 2})
+
+
+def test_observe_follows_a_running_simulation(exe, prefix, mission):
+    path = mission(hover_mission(2, 2), **{"hover.py": HOVER})
+    run = subprocess.Popen(
+        [exe, "run", str(path), "--quiet", "--pace", "2", "--name", "obs", "--out", str(path.parent / "r")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 20
+        while True:
+            try:
+                states = uavsim.observe("obs", every_s=0.1)
+                break
+            except ValueError:
+                assert time.monotonic() < deadline, "the run never came up"
+                time.sleep(0.05)
+        seen = list(states)
+    finally:
+        run.wait(timeout=30)
+    ticks = [s["tick"] for s in seen]
+    assert ticks == sorted(ticks) and len(ticks) > 5
+    assert seen[-1]["phase"] == "finished"
+    assert [a["id"] for a in seen[-1]["agents"]] == [1, 2]
+    assert seen[-1]["agents"][0]["position_m"][2] > 1.0
+    with pytest.raises(ValueError, match="no simulation named 'nope'"):
+        uavsim.observe("nope")
