@@ -139,6 +139,31 @@ fn a_failed_members_lost_ground_is_recovered_and_without_recovery_stays_lost() {
     sb.assert_nothing_left();
 }
 
+/// The README's case study: with recovery the flock gets back all the ground that died with
+/// UAV 9; without, the part no later lane happened to fly over stays missing. (With the
+/// fault on a member in the middle of the formation both runs flew the same lanes.)
+#[test]
+fn the_case_study_recovers_what_recovery_false_leaves_lost() {
+    let sb = Sandbox::new("case-study");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/flocking.ini");
+    let text = std::fs::read_to_string(path).unwrap();
+    let (on, _) = fly(&sb, "on", &text);
+    let without = text.replace("[Behaviour]\n", "[Behaviour]\nrecovery=false\n");
+    assert_ne!(without, text);
+    let (off, _) = fly(&sb, "off", &without);
+    let lost = area_m2(&on, "lost_area_m2");
+    assert!(lost > 0.0, "{}", coverage(&on));
+    assert_eq!(area_m2(&on, "recovered_area_m2"), lost, "{}", coverage(&on));
+    assert_eq!(fraction(&on), 1.0, "{}", coverage(&on));
+    assert!(
+        area_m2(&off, "recovered_area_m2") < area_m2(&off, "lost_area_m2"),
+        "{}",
+        coverage(&off)
+    );
+    assert!(fraction(&off) < 0.99, "{}", coverage(&off));
+    sb.assert_nothing_left();
+}
+
 #[test]
 fn when_the_leader_fails_the_next_takes_over_and_the_sweep_goes_on() {
     let sb = Sandbox::new("leader");
