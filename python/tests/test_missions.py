@@ -173,3 +173,60 @@ def test_observe_follows_a_running_simulation(exe, prefix, mission):
     assert seen[-1]["agents"][0]["position_m"][2] > 1.0
     with pytest.raises(ValueError, match="no simulation named 'nope'"):
         uavsim.observe("nope")
+
+
+TALK = """
+import uavsim
+EXPECTED_JSON = {"a": [1, 2.5], "b": None, "c": "é"}
+class Talk(uavsim.Behaviour):
+    def init(self, ctx):
+        self.got = 0
+        self.p = ctx.params
+        assert self.p["gain"] == 2.5 and self.p["loud"] is True, self.p
+        assert self.p["route"] == [(0.0, 0.0, 1.0), (2.0, 0.0, 1.0)], self.p["route"]
+        assert self.p["label"] == "north side", self.p
+    def step(self, ctx):
+        if ctx.agent_id == 1:
+            ctx.radio.broadcast(b"\\x00\\xffraw")
+            ctx.radio.send_to(2, EXPECTED_JSON)
+        else:
+            for m in ctx.radio.inbox:
+                assert m.sender == 1 and m.channel == "short" and m.sent_tick < ctx.tick
+                if m.broadcast:
+                    assert m.data == b"\\x00\\xffraw", m.data
+                else:
+                    assert m.json() == EXPECTED_JSON, m.json()
+                self.got += 1
+            # A finish() that raises only prints: the count is checked while stepping.
+            if ctx.tick == 300:
+                assert self.got > 500, self.got
+        return uavsim.GroundSpeedAndAltitude(altitude_m=1.0)
+"""
+
+
+def test_parameters_and_messages_reach_python_as_written(exe, prefix, mission):
+    text = (
+        "[Global]\nbehaviour=talk.py\nduration=1\n[Behaviour]\ngain=2.5\nloud=true\n"
+        "route=0 0 1, 2 0 1\nlabel=north side\n\n" + uavs(2)
+    )
+    path = mission(text, **{"talk.py": TALK})
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    agents = run.summary["agents"]
+    assert [a["status"] for a in agents] == ["alive", "alive"], agents
+    assert agents[1]["radio"]["received"] > 100
+
+
+def test_a_behaviour_that_blocks_is_hung_after_the_watchdog(exe, prefix, mission):
+    stuck = HOVER.replace(
+        "    def step(self, ctx):\n",
+        "    def step(self, ctx):\n        if ctx.time_s >= 0.5:\n            import time\n            time.sleep(3600)\n",
+    )
+    path = mission(
+        hover_mission(2, 2, "watchdog=0.5", extra={2: ["2\\behaviour=stuck.py"]}),
+        **{"hover.py": HOVER, "stuck.py": stuck},
+    )
+    run = uavsim.run_mission(path, out=path.parent / "r", timeout_s=60)
+    a = {x["id"]: x for x in run.summary["agents"]}
+    assert run.summary["end"] == "completed"
+    assert (a[1]["status"], a[2]["status"], a[2]["cause"]) == ("alive", "hung", "hung")
+    assert a[2]["death_time_s"] == pytest.approx(0.5)
