@@ -17,6 +17,16 @@ fn deaf_agent(sb: &Sandbox) -> PathBuf {
     path
 }
 
+/// The process `pid` is gone (or a zombie its parent has not reaped yet).
+fn assert_gone(pid: u32) {
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists()
+            || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                .is_ok_and(|s| s.contains(") Z")),
+        "process {pid} was not killed"
+    );
+}
+
 /// UAV 1 hovers; UAV 2 runs `agent` with `params` keys of its own (they reach it in its
 /// launch description).
 fn mission_with(agent: &Path, params: usize, global: &str) -> String {
@@ -78,12 +88,7 @@ fn an_interrupt_during_start_up_ends_the_run_at_once_with_its_results() {
         "{stopped_after:?}"
     );
     assert_eq!(sb.summary("r")["end"], "interrupted");
-    assert!(
-        !Path::new(&format!("/proc/{deaf}")).exists()
-            || std::fs::read_to_string(format!("/proc/{deaf}/stat"))
-                .is_ok_and(|s| s.contains(") Z")),
-        "the agent was killed"
-    );
+    assert_gone(deaf);
     sb.assert_nothing_left();
 }
 
@@ -114,11 +119,6 @@ fn a_second_interrupt_ends_the_run_at_once() {
         stopped_after < Duration::from_millis(1800),
         "{stopped_after:?}"
     );
-    assert!(
-        !Path::new(&format!("/proc/{stopped}")).exists()
-            || std::fs::read_to_string(format!("/proc/{stopped}/stat"))
-                .is_ok_and(|s| s.contains(") Z")),
-        "the agent was killed"
-    );
+    assert_gone(stopped);
     sb.assert_nothing_left();
 }
