@@ -1,8 +1,11 @@
-//! `uavsim bench`: hover missions of N UAVs beside the bare lockstep floor with the same
-//! process count, each a real run of this binary, and a table of what they cost.
+//! `uavsim bench`: hover missions of N UAVs beside three floors with the same process count,
+//! each a real run of this binary, and a table of what they cost.
 //!
-//! The floor is the same barrier with no physics and no control: the world publishes a tick,
-//! every agent answers at once. The simulator's own cost is what it adds to that.
+//! The floors, from the kernel up: the bare futex barrier with no data (`crate::floor`), the
+//! same barrier with the state and commands of every tick over iceoryx2 (the data floor),
+//! and uavsim's own bare lockstep (`uavsim run --bare`: the run with no physics and no
+//! control, every agent answering at once). The simulator's own cost is what it adds to the
+//! last, and the lockstep's what it adds to the data floor.
 
 use anyhow::{Context as _, bail};
 use clap::Args;
@@ -65,6 +68,7 @@ struct Cost {
     radio_rss: f64,
     physics_us: f64,
     deliveries: f64,
+    swarm_pss: f64,
 }
 
 /// A mission for `n` Crazyflies on a 2 m grid running `behaviour`.
@@ -109,6 +113,7 @@ fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
         world_rss: number("world_peak_rss_bytes")?,
         agent_rss: number("agent_peak_rss_bytes")?,
         radio_rss: number("radio_peak_rss_bytes")?,
+        swarm_pss: json["swarm_pss_bytes"].as_f64().unwrap_or(0.0),
         physics_us: json["per_tick_breakdown_us"]["physics_us"]
             .as_f64()
             .unwrap_or(0.0),
@@ -182,6 +187,12 @@ fn measure_pair(
     Ok((median(runs.0), median(runs.1)))
 }
 
+/// The median of `values` (not empty).
+fn median_of(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
 /// Runs the benchmark and prints its table.
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
@@ -211,40 +222,71 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         args.seconds
     );
     println!(
-        "{:>5} {:>12} {:>12} {:>9} {:>9} {:>11} {:>11} {:>10} {:>10}",
+        "futex: the bare futex barrier; data: it with the state and commands over iceoryx2;\n\
+         floor: uavsim's bare lockstep (no physics, no control); sim: the hover mission\n"
+    );
+    println!(
+        "{:>5} {:>9} {:>9} {:>10} {:>10} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10}",
         "N",
+        "futex µs",
+        "data µs",
         "floor µs/t",
         "sim µs/t",
         "sim RTF",
-        "floor RTF",
+        "floor/data",
         "floor/sim",
         "physics µs",
         "world MB",
-        "agent MB"
+        "agent MB",
+        "swarm MB"
     );
     let mut outcome = Ok(());
     let seconds = args.seconds;
     for &n in &args.agents {
         let hover = mission(n, seconds, "hover", true);
-        let result = measure_pair(
-            &exe,
-            &dir,
-            n,
-            repeat,
-            ("floor", &hover, true),
-            ("sim", &hover, false),
-        );
+        let ticks = protocol::ticks_in(seconds);
+        let floors = (|| {
+            let mut futex = Vec::with_capacity(repeat);
+            let mut data = Vec::with_capacity(repeat);
+            for _ in 0..repeat {
+                futex.push(crate::floor::measure(
+                    &exe,
+                    crate::floor::FloorKind::Futex,
+                    n,
+                    ticks,
+                )?);
+                data.push(crate::floor::measure(
+                    &exe,
+                    crate::floor::FloorKind::Data,
+                    n,
+                    ticks,
+                )?);
+            }
+            Ok::<_, anyhow::Error>((median_of(futex), median_of(data)))
+        })();
+        let result = floors.and_then(|floors| {
+            measure_pair(
+                &exe,
+                &dir,
+                n,
+                repeat,
+                ("floor", &hover, true),
+                ("sim", &hover, false),
+            )
+            .map(|pair| (floors, pair))
+        });
         match result {
-            Ok((floor, sim)) => println!(
-                "{n:>5} {:>12.1} {:>12.1} {:>9.2} {:>9.2} {:>11.2} {:>11.1} {:>10.1} {:>10.1}",
+            Ok(((futex, data), (floor, sim))) => println!(
+                "{n:>5} {futex:>9.1} {data:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>10.2} {:>10.2} {:>10.1} {:>9.1} {:>9.1} {:>10.1}",
                 floor.per_tick_us,
                 sim.per_tick_us,
                 sim.rtf,
-                floor.rtf,
+                floor.per_tick_us / data,
                 floor.per_tick_us / sim.per_tick_us,
                 sim.physics_us,
                 sim.world_rss / 1e6,
                 sim.agent_rss / 1e6,
+                sim.swarm_pss / 1e6,
             ),
             Err(e) => {
                 outcome = Err(e);

@@ -2,6 +2,7 @@
 //! `uavsim run` becomes the world (`uavsim world`), which starts one `uavsim agent` per UAV.
 
 mod bench;
+mod floor;
 
 use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
@@ -82,6 +83,22 @@ enum Command {
         /// The run (shown by `ps`; the launch description is authoritative).
         #[arg(long)]
         run: Option<String>,
+    },
+    /// An agent of the bench's reference floors (started by `uavsim bench`).
+    #[command(hide = true)]
+    FloorAgent {
+        /// What the floor exchanges.
+        #[arg(long, value_enum)]
+        kind: floor::FloorKind,
+        /// The iceoryx2 prefix.
+        #[arg(long)]
+        prefix: String,
+        /// The floor's run name.
+        #[arg(long)]
+        run: String,
+        /// This agent's slot.
+        #[arg(long)]
+        slot: u32,
     },
     /// One agent process, started by the world with its launch description on stdin.
     #[command(hide = true)]
@@ -188,6 +205,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Agent { .. } => agent_proc::run_builtin(),
+        Command::FloorAgent {
+            kind,
+            prefix,
+            run,
+            slot,
+        } => match floor::agent(kind, &prefix, &run, slot) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e),
+        },
         Command::Radio { .. } => radio_proc::run(),
         Command::Check { file, set } => match load_mission(&file, &set).and_then(|m| {
             check_python(&m)?;
@@ -505,7 +531,15 @@ fn clean() -> ExitCode {
         Ok(c) => c,
         Err(e) => return bad_input(&e.to_string()),
     };
-    let report = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
+    let mut report = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
+    // Tick barriers whose world is gone (a world SIGKILLed before its agents noticed).
+    let (removed, failed) = protocol::barrier::remove_stale(&config, &prefix);
+    report.removed.extend(
+        removed
+            .iter()
+            .map(|run| format!("the tick barrier of {run}")),
+    );
+    report.failed.extend(failed);
     println!(
         "uavsim: removed what {} dead process(es) left{}",
         report.removed.len(),

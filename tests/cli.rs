@@ -324,12 +324,16 @@ fn bench_prints_a_row_per_swarm_size() {
         .expect(&stdout);
     for column in [
         "N",
+        "futex µs",
+        "data µs",
         "floor µs/t",
         "sim µs/t",
         "sim RTF",
+        "floor/data",
         "physics µs",
         "world MB",
         "agent MB",
+        "swarm MB",
     ] {
         assert!(header.contains(column), "{header}");
     }
@@ -340,7 +344,7 @@ fn bench_prints_a_row_per_swarm_size() {
                 .map(|w| w.parse::<f64>().ok())
                 .collect::<Option<Vec<_>>>()
         })
-        .filter(|r| r.len() == 9)
+        .filter(|r| r.len() == 12)
         .collect();
     assert_eq!(
         rows.iter().map(|r| r[0]).collect::<Vec<_>>(),

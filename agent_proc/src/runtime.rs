@@ -162,6 +162,7 @@ where
         &ns,
         launch.slot as usize,
         launch.radio.max_uplink_bytes(),
+        &launch.ipc_prefix,
     )?;
     let inbox = if launch.radio.enabled {
         Some(InboxReader::open(&node, &ns)?)
@@ -173,7 +174,7 @@ where
     // cleanup removes those.
     if let End::CleanUpAfterWorld = AgentLoop::new(launch, parent, link, inbox, mind).run()? {
         // Every orphaned agent tries; iceoryx2 lets one of them do it.
-        ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
+        ipc::cleanup_after_world(&config, &launch.ipc_prefix, &launch.run_name);
     }
     Ok(())
 }

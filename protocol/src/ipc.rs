@@ -141,6 +141,13 @@ pub fn join_run(prefix: &str, node_name: &str, run_name: &str) -> Result<Joined,
     Ok(Joined { config, node, ns })
 }
 
+/// Removes what the dead world of run `run_name` left: its iceoryx2 resources and the
+/// run's tick barrier file. Every orphaned child of the world tries; one of them does it.
+pub fn cleanup_after_world(config: &Config, prefix: &str, run_name: &str) {
+    cleanup_dead_nodes(config, &world_node_name(run_name));
+    let _ = std::fs::remove_file(crate::barrier::path(prefix, run_name));
+}
+
 /// What [`cleanup_dead_nodes`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct CleanupReport {

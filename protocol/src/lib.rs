@@ -13,6 +13,7 @@
 //! The tick protocol itself is written down in `docs/protocol.md`.
 
 pub mod airframe;
+pub mod barrier;
 pub mod camera;
 pub mod control;
 pub mod coverage;

@@ -1,12 +1,16 @@
-//! Both ends of the tick barrier: the world's ([`WorldLink`]: publish the state, wake the
+//! Both ends of the lockstep: the world's ([`WorldLink`]: publish the state, wake the
 //! agents, collect their commands) and an agent's ([`AgentLink`]: wait for the tick, read the
 //! state, send the command). The step order they take part in is written down once, in
 //! `docs/protocol.md` (section 4, "The tick protocol").
 //!
-//! Events only wake; the truth is in the samples, which carry their tick. A process re-checks
-//! the samples after every wake, so a merged or missed event costs nothing but a wait slice.
-//! No port here ever blocks on a receiver: both publishers overflow.
+//! The data travels on iceoryx2; the waking is the run's futex barrier
+//! ([`crate::barrier`]): one wake of every agent per tick, and one of the world when the last
+//! awaited answer is in. Wakes carry nothing; the truth is in the samples, which carry their
+//! tick, and a process re-checks them after every wake, so a spurious wake costs nothing but
+//! a look. No port here ever blocks on a receiver: both publishers overflow. Observers may
+//! still listen to the `world/tick` event, which the world notifies every tick.
 
+use crate::barrier::{AgentBarrier, BarrierError, WorldBarrier};
 use crate::services::{RunNamespace, ServiceSizes};
 use crate::wire::{AgentCommand, BodyState, StateHeader};
 use core::time::Duration;
@@ -58,6 +62,9 @@ pub enum CreateError {
         /// What iceoryx2 reported.
         detail: String,
     },
+    /// The run's tick barrier could not be created.
+    #[error(transparent)]
+    Barrier(#[from] BarrierError),
 }
 
 /// Errors of [`AgentLink::open`] and [`StateObserver::open`].
@@ -82,6 +89,9 @@ pub enum OpenError {
         /// What iceoryx2 reported.
         detail: String,
     },
+    /// The run's tick barrier could not be joined.
+    #[error(transparent)]
+    Barrier(#[from] BarrierError),
 }
 
 /// Errors while the barrier runs.
@@ -258,24 +268,20 @@ pub struct WorldLink {
     tick: Notifier<ipc::Service>,
     /// One subscriber per command group.
     commands: Vec<Subscriber<ipc::Service, [u8], AgentCommand>>,
-    done: Listener<ipc::Service>,
+    barrier: WorldBarrier,
     body_count: usize,
     // Ports keep their services alive, but holding the factories makes that explicit.
-    _services: (
-        StateService,
-        Vec<CommandService>,
-        EventService,
-        EventService,
-    ),
+    _services: (StateService, Vec<CommandService>, EventService),
 }
 
 impl WorldLink {
-    /// Creates the run's services; fails with [`CreateError::RunNameTaken`] when another live
-    /// run holds the name.
+    /// Creates the run's services and its tick barrier (under the iceoryx2 `prefix`); fails
+    /// with [`CreateError::RunNameTaken`] when another live run holds the name.
     pub fn create(
         node: &Node<ipc::Service>,
         ns: &RunNamespace,
         sizes: ServiceSizes,
+        prefix: &str,
     ) -> Result<Self, CreateError> {
         let state_name = ns.state()?;
         let state_service = node
@@ -318,16 +324,6 @@ impl WorldLink {
             .max_nodes(sizes.nodes())
             .create()
             .map_err(|e| service_create_error(&tick_name, ns, e))?;
-        let done_name = ns.done_event()?;
-        let done_service = node
-            .service_builder(&done_name)
-            .event()
-            .event_id_max_value(EVENT_ID_MAX)
-            .max_notifiers(sizes.agent_ports())
-            .max_listeners(2)
-            .max_nodes(sizes.nodes())
-            .create()
-            .map_err(|e| service_create_error(&done_name, ns, e))?;
 
         let port = |service: &ServiceName, e: String| CreateError::Port {
             service: service.to_string(),
@@ -352,17 +348,16 @@ impl WorldLink {
                     .map_err(|e| port(service.name(), describe(e)))?,
             );
         }
-        let done = done_service
-            .listener_builder()
-            .create()
-            .map_err(|e| port(&done_name, describe(e)))?;
+        // After the services: holding them, this run owns its name, and a barrier file of
+        // the name is a dead run's.
+        let barrier = WorldBarrier::create(prefix, ns.run_name(), sizes.agents as u32)?;
         Ok(Self {
             state,
             tick,
             commands,
-            done,
+            barrier,
             body_count: sizes.bodies,
-            _services: (state_service, command_services, tick_service, done_service),
+            _services: (state_service, command_services, tick_service),
         })
     }
 
@@ -391,15 +386,23 @@ impl WorldLink {
         Ok(())
     }
 
-    /// Wakes every agent for the state just published (step 3).
-    pub fn wake_agents(&self) -> Result<(), TransferError> {
+    /// Wakes every agent for the state just published (step 3); the world's wait then
+    /// ends when `expected` of them (the live ones) have answered. Observers listening to
+    /// `world/tick` are notified too.
+    pub fn wake_agents(&self, expected: u32) -> Result<(), TransferError> {
+        self.barrier.open_tick(expected);
         self.tick.notify().map_err(TransferError::Notify)?;
         Ok(())
     }
 
-    /// Blocks until an agent signals, or `timeout`; true when woken.
+    /// Sets the answers awaited this tick, when agents died since it was opened.
+    pub fn expect(&self, expected: u32) {
+        self.barrier.expect(expected);
+    }
+
+    /// Blocks until every awaited answer has come, or `timeout`; true when woken.
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.done, timeout, Notifiers::Many)
+        Ok(self.barrier.wait(timeout))
     }
 
     /// Hands every command received so far to `f`, with the publisher that sent it and the
@@ -436,34 +439,25 @@ pub(crate) fn open_state(
         })
 }
 
-fn open_event(node: &Node<ipc::Service>, name: ServiceName) -> Result<EventService, OpenError> {
-    node.service_builder(&name)
-        .event()
-        .open()
-        .map_err(|e| OpenError::Service {
-            service: name.to_string(),
-            detail: describe(e),
-        })
-}
-
 /// An agent's end: waits for ticks, reads state, answers.
 pub struct AgentLink {
     state: Subscriber<ipc::Service, [BodyState], StateHeader>,
-    tick: Listener<ipc::Service>,
     commands: Publisher<ipc::Service, [u8], AgentCommand>,
-    done: Notifier<ipc::Service>,
-    _services: (StateService, CommandService, EventService, EventService),
+    barrier: AgentBarrier,
+    _services: (StateService, CommandService),
 }
 
 impl AgentLink {
     /// Opens the services of a running world for the agent in `slot`, whose frames of one
     /// tick take at most `max_uplink_bytes` (its failure report, at most
-    /// [`crate::wire::MAX_FAILURE_BYTES`], fits too).
+    /// [`crate::wire::MAX_FAILURE_BYTES`], fits too), and joins its tick barrier (under the
+    /// iceoryx2 `prefix`).
     pub fn open(
         node: &Node<ipc::Service>,
         ns: &RunNamespace,
         slot: usize,
         max_uplink_bytes: usize,
+        prefix: &str,
     ) -> Result<Self, OpenError> {
         let state_service = open_state(node, ns)?;
         let commands_name = ns.commands(crate::services::group_of(slot))?;
@@ -476,40 +470,31 @@ impl AgentLink {
                 service: commands_name.to_string(),
                 detail: describe(e),
             })?;
-        let tick_service = open_event(node, ns.tick_event()?)?;
-        let done_service = open_event(node, ns.done_event()?)?;
         let port = |service: String, e: String| OpenError::Port { service, detail: e };
         let state = state_service
             .subscriber_builder()
             .buffer_size(1)
             .create()
             .map_err(|e| port(ns.root() + "/world/state", describe(e)))?;
-        let tick = tick_service
-            .listener_builder()
-            .create()
-            .map_err(|e| port(ns.root() + "/world/tick", describe(e)))?;
         let commands = command_service
             .publisher_builder()
             .initial_max_slice_len(max_uplink_bytes.max(crate::wire::MAX_FAILURE_BYTES))
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port(commands_name.to_string(), describe(e)))?;
-        let done = done_service
-            .notifier_builder()
-            .create()
-            .map_err(|e| port(ns.root() + "/agents/done", describe(e)))?;
+        let barrier = AgentBarrier::open(prefix, ns.run_name())?;
         Ok(Self {
             state,
-            tick,
             commands,
-            done,
-            _services: (state_service, command_service, tick_service, done_service),
+            barrier,
+            _services: (state_service, command_service),
         })
     }
 
-    /// Blocks until the world signals a tick, or `timeout`; true when woken.
+    /// Blocks until the world opens a tick this agent has not seen, or `timeout`; true when
+    /// woken (or a signal came).
     pub fn wait(&self, timeout: Duration) -> Result<bool, TransferError> {
-        wait_on(&self.tick, timeout, Notifiers::One)
+        Ok(self.barrier.wait(timeout))
     }
 
     /// The newest state received, dropping older ones.
@@ -518,12 +503,13 @@ impl AgentLink {
     }
 
     /// Publishes a command with the frames the agent sent this tick (`uplink`, empty for
-    /// none) and wakes the world (step 2). One sample carries both: a sample is what costs.
+    /// none) and counts the answer at the barrier (step 3): the last one awaited wakes the
+    /// world. One sample carries both command and frames: a sample is what costs.
     pub fn send(&self, command: AgentCommand, uplink: &[u8]) -> Result<(), TransferError> {
         let mut sample = self.commands.loan_slice_uninit(uplink.len())?;
         *sample.user_header_mut() = command;
         sample.write_from_slice(uplink).send()?;
-        self.done.notify().map_err(TransferError::Notify)?;
+        self.barrier.arrive();
         Ok(())
     }
 }

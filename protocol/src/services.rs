@@ -61,7 +61,8 @@ impl RunNamespace {
         self.service("world/state")
     }
 
-    /// Event: the world wakes the agents once `state(n)` is published.
+    /// Event: the world notifies it once `state(n)` is published, for observers (the agents
+    /// wait on the run's tick barrier, `crate::barrier`).
     pub fn tick_event(&self) -> Result<ServiceName, NamespaceError> {
         self.service("world/tick")
     }
@@ -70,11 +71,6 @@ impl RunNamespace {
     /// ([`AGENTS_PER_GROUP`]).
     pub fn commands(&self, group: usize) -> Result<ServiceName, NamespaceError> {
         self.service(&format!("agents/commands/{group}"))
-    }
-
-    /// Event: an agent wakes the world once its command is published.
-    pub fn done_event(&self) -> Result<ServiceName, NamespaceError> {
-        self.service("agents/done")
     }
 
     /// Request-response JSON bytes: the control channel (`crate::control`).
@@ -158,11 +154,6 @@ impl ServiceSizes {
     /// Listeners of the tick event: every agent and the observers.
     pub fn tick_listeners(&self) -> usize {
         self.agents + MAX_OBSERVERS
-    }
-
-    /// Notifiers of the done event: every agent.
-    pub fn agent_ports(&self) -> usize {
-        self.agents.max(1)
     }
 
     /// Command groups: at least one.

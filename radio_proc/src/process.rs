@@ -85,7 +85,7 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
         let signalled = signals::termination_signal().is_some();
         if (!woken || signalled) && signals::parent_pid() != parent {
             drop(link);
-            ipc::cleanup_dead_nodes(&config, &ipc::world_node_name(&launch.run_name));
+            ipc::cleanup_after_world(&config, &launch.ipc_prefix, &launch.run_name);
             return Ok(());
         }
         if signalled {

@@ -243,6 +243,10 @@ pub struct Timing {
     pub agent_peak_rss_bytes: u64,
     /// Peak resident memory of the radio process, bytes (0 without a radio).
     pub radio_peak_rss_bytes: u64,
+    /// The memory the run's processes use together at its end: the sum of their
+    /// proportional set sizes (`Pss`, shared pages divided among those that share them),
+    /// world, agents and radio, bytes.
+    pub swarm_pss_bytes: u64,
     /// Ticks at which the radio was woken.
     pub radio_ticks_woken: u64,
     /// Ticks at which the radio had nothing to route or deliver and was left asleep.

@@ -84,9 +84,21 @@ fn vm_hwm_bytes(pid: u32) -> Option<u64> {
     Some(kib * 1024)
 }
 
+/// Proportional set size of `pid` (`Pss` in `/proc/PID/smaps_rollup`), bytes: its private
+/// pages, and each page it shares with others divided among them, so that the figures of
+/// processes that share one binary add up to the memory they use together.
+pub fn pss_bytes(pid: u32) -> Option<u64> {
+    let rollup = std::fs::read_to_string(format!("/proc/{pid}/smaps_rollup")).ok()?;
+    let line = rollup.lines().find(|l| l.starts_with("Pss:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// Every agent process of a run, by slot.
 pub struct Supervisor {
     procs: Vec<AgentProcess>,
+    /// The sum of every live child's PSS when last sampled, bytes.
+    children_pss_bytes: u64,
 }
 
 /// How an agent process ended, in words for the results.
@@ -118,7 +130,10 @@ fn signal_name(signal: i32) -> &'static str {
 impl Supervisor {
     /// An empty supervisor.
     pub fn new() -> Self {
-        Self { procs: Vec::new() }
+        Self {
+            procs: Vec::new(),
+            children_pss_bytes: 0,
+        }
     }
 
     /// Starts one child (`who` names it in errors): `exe` with `args`, `launch` as JSON on its
@@ -196,9 +211,18 @@ impl Supervisor {
     /// Samples the peak resident memory of every live child; the world calls it before it
     /// ends the run, while they are all still there.
     pub fn sample_peak_rss(&mut self) {
+        let mut pss = 0;
         for p in self.procs.iter_mut().filter(|p| p.exit.is_none()) {
             p.sample_rss();
+            pss += pss_bytes(p.child.id()).unwrap_or(0);
         }
+        self.children_pss_bytes = pss;
+    }
+
+    /// The sum of the live children's proportional set sizes at the last
+    /// [`Supervisor::sample_peak_rss`], bytes.
+    pub fn children_pss_bytes(&self) -> u64 {
+        self.children_pss_bytes
     }
 
     /// Peak resident memory of the child `slot`, bytes (0 until it has been reaped): as last

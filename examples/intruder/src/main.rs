@@ -248,7 +248,7 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
         .radio
         .max_uplink_bytes()
         .max(broken.as_ref().map_or(0, |(_, p)| p.len()));
-    let link = AgentLink::open(&node, &ns, slot as usize, room)?;
+    let link = AgentLink::open(&node, &ns, slot as usize, room, &launch.ipc_prefix)?;
     link.send(ready(slot), &[])?;
     if plan.attack == Attack::Foreign {
         link.send(ready(plan.victim), &[])?;
@@ -287,7 +287,13 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
             link.send(motors(plan.victim, tick, [1.0; 4]), &[])?;
             link.send(motors(NO_SLOT, tick, [1.0; 4]), &[])?;
             if tick == plan.from_tick {
-                let outcome = match AgentLink::open(&node, &ns, plan.victim as usize, room) {
+                let outcome = match AgentLink::open(
+                    &node,
+                    &ns,
+                    plan.victim as usize,
+                    room,
+                    &launch.ipc_prefix,
+                ) {
                     Ok(_) => serde_json::json!({"tick": tick, "second_publisher": "opened"}),
                     Err(e) => serde_json::json!({
                         "tick": tick,

@@ -348,13 +348,21 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         &opts.run_name,
     )?;
     // Before the run's services are created: a dead run of the same name left its own.
-    report_stale(&ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX));
+    let mut stale = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
+    let (barriers, failed) = protocol::barrier::remove_stale(&config, &opts.ipc_prefix);
+    stale.removed.extend(
+        barriers
+            .iter()
+            .map(|run| format!("the tick barrier of {run}")),
+    );
+    stale.failed.extend(failed);
+    report_stale(&stale);
     let uav_count = mission.agents.len();
     let sizes = ServiceSizes {
         agents: uav_count + usize::from(mission.base_station.is_some()),
         bodies: uav_count,
     };
-    let link = WorldLink::create(&node, &ns, sizes)?;
+    let link = WorldLink::create(&node, &ns, sizes, &opts.ipc_prefix)?;
     let control = ControlServer::create(&node, &ns)?;
     let radio_link = if mission.radio.enabled {
         Some(WorldRadioLink::create(&node, &ns, sizes)?)
@@ -770,11 +778,19 @@ impl World<'_> {
         if let Some(radio) = &self.radio {
             self.recorder.traffic_row(tick, &radio.counters);
         }
-        self.link.wake_agents()?;
+        self.link.wake_agents(self.live_agents())?;
         if let Some(radio) = &self.radio {
             radio.link.wake_radio()?;
         }
         Ok(())
+    }
+
+    /// Agents (UAVs and the base station) that answer ticks: the barrier's count.
+    fn live_agents(&self) -> u32 {
+        self.slots
+            .iter()
+            .filter(|s| s.status == AgentStatus::Alive)
+            .count() as u32
     }
 
     fn alive_uavs(&self) -> usize {
@@ -1111,7 +1127,7 @@ impl World<'_> {
     /// Step 3: wakes the agents and collects their commands for `tick`; meanwhile takes in
     /// `state(tick)` (unless the radio's wait did) and scores what the base station received.
     fn collect_commands(&mut self, tick: u64) -> Result<Next, WorldError> {
-        self.link.wake_agents()?;
+        self.link.wake_agents(self.live_agents())?;
         self.take_in(tick);
         self.score_base_inbox(tick)?;
         self.barrier(tick)
@@ -1140,6 +1156,8 @@ impl World<'_> {
                 self.kill_unanswered(tick);
                 return Ok(Next::GoOn);
             }
+            // Agents that died since the tick opened will not answer.
+            self.link.expect(self.live_agents());
             if !self.link.wait(REAP_SLICE.min(deadline - now))?
                 && let Some(why) = self.reap(tick, "")
             {

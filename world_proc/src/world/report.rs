@@ -167,6 +167,8 @@ impl World<'_> {
             world_peak_rss_bytes: peak_rss_bytes(),
             agent_peak_rss_bytes: agent_rss,
             radio_peak_rss_bytes: radio_rss,
+            swarm_pss_bytes: self.supervisor.children_pss_bytes()
+                + crate::supervisor::pss_bytes(std::process::id()).unwrap_or(0),
             radio_ticks_woken: wakes.ticks_woken,
             radio_ticks_asleep: wakes.ticks_asleep,
         }
