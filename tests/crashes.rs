@@ -193,3 +193,39 @@ fn fault_rates_give_the_same_deaths_with_a_seed_and_others_with_another() {
     assert!(faults_a == faults_b);
     sb.assert_nothing_left();
 }
+
+#[test]
+fn a_uav_killed_mid_air_falls_to_the_ground_and_kills_the_one_below() {
+    let sb = Sandbox::new("fall");
+    // UAV 2 hovers 3 m over UAV 1 and loses its software at 8 s; UAV 3 dies alone at 5 m.
+    let text = "[Global]\nbehaviour=waypoints\nduration=14\n\n[UavAgents]\nsize=3\n\
+        1\\agentId=1\n1\\initialPos=@Point(0 0)\n1\\waypoints=0 0 1\n\
+        2\\agentId=2\n2\\initialPos=@Point(2 0)\n2\\waypoints=2 0 4, 0 0 4\n2\\speed=1\n2\\acceptRadius=0.01\n2\\faults=software@8\n\
+        3\\agentId=3\n3\\initialPos=@Point(8 0)\n3\\waypoints=8 0 5\n3\\faults=software@6\n";
+    let mission = sb.mission("f.ini", text);
+    assert_success(&sb.run(&mission, "r", "fall", 60));
+    let s = sb.summary("r");
+    // On the ground, flat or on its side: the Crazyflie's frame is 0.11 × 0.11 × 0.03 m.
+    let on_ground = 0.055 + 0.01;
+    for id in [2, 3] {
+        let a = agent(&s, id);
+        assert_eq!(a["cause"], "software", "{a}");
+        let died_z = a["death_position_m"][2].as_f64().unwrap();
+        let rest_z = a["final_position_m"][2].as_f64().unwrap();
+        assert!(died_z > 3.5, "died in the air: {a}");
+        assert!(rest_z < on_ground, "came to rest on the ground: {a}");
+    }
+    let below = agent(&s, 1);
+    assert_eq!(
+        (below["status"].as_str(), below["cause"].as_str()),
+        (Some("dead"), Some("collision")),
+        "{below}"
+    );
+    assert_eq!(below["collided_with"], 2, "{below}");
+    assert!(
+        below["death_tick"].as_u64().unwrap() > agent(&s, 2)["death_tick"].as_u64().unwrap(),
+        "{below}"
+    );
+    assert!(below["final_position_m"][2].as_f64().unwrap() < on_ground);
+    sb.assert_nothing_left();
+}

@@ -275,6 +275,14 @@ fn cases() -> Vec<Case> {
             "from 1 to 1000000",
         ),
         case(
+            g("failsafeDelay"),
+            "Global",
+            "failsafeDelay",
+            &["0", "3600"],
+            &["-0.001", "3600.01"],
+            LATENCY,
+        ),
+        case(
             g("cameraFov"),
             "Global",
             "cameraFov",

@@ -293,12 +293,33 @@ pub struct ScheduledFault {
 pub struct FaultParams {
     /// How many times faster a battery with a drain fault empties.
     pub battery_drain_factor: f64,
+    /// How long the motors of a UAV whose agent died (crashed, hung, killed, a software
+    /// fault) keep its last command before they stop, s (whole ticks; default one tick).
+    /// Left out of `mission.json` at its default, so that the results of missions written
+    /// before it existed keep their bytes.
+    #[serde(
+        default = "default_failsafe_delay_s",
+        skip_serializing_if = "is_default_failsafe_delay_s"
+    )]
+    pub failsafe_delay_s: f64,
+}
+
+/// [`FaultParams::failsafe_delay_s`]'s default: one tick.
+pub const DEFAULT_FAILSAFE_DELAY_S: f64 = crate::TICK_S;
+
+fn default_failsafe_delay_s() -> f64 {
+    DEFAULT_FAILSAFE_DELAY_S
+}
+
+fn is_default_failsafe_delay_s(s: &f64) -> bool {
+    *s == DEFAULT_FAILSAFE_DELAY_S
 }
 
 impl Default for FaultParams {
     fn default() -> Self {
         Self {
             battery_drain_factor: 10.0,
+            failsafe_delay_s: DEFAULT_FAILSAFE_DELAY_S,
         }
     }
 }

@@ -118,6 +118,9 @@ struct Uav {
     drain_factor: f64,
     /// Static colliders it touches now.
     touching_static: u32,
+    /// Set once its agent is dead: steps its motors still hold the last command (`Some(0)`:
+    /// they are off). `None` while it flies.
+    failsafe_steps: Option<u64>,
 }
 
 impl Uav {
@@ -297,6 +300,7 @@ impl Physics {
             battery_wh: airframe.battery_capacity_wh,
             drain_factor: 1.0,
             touching_static: 0,
+            failsafe_steps: None,
         }));
         self.speeds_m_s.push(0.0);
         slot
@@ -340,6 +344,31 @@ impl Physics {
             .is_some_and(|u| u.touching_static > 0)
     }
 
+    /// The agent of `slot` is dead: its motors hold the last command for `hold_steps` more
+    /// steps (0: off from the next step on), then stop, and the body falls under physics
+    /// until the world takes it out ([`Physics::remove_uav`]). Continuous collision
+    /// detection keeps a fast fall from passing through a thin terrain mesh.
+    pub fn kill_motors_after(&mut self, slot: usize, hold_steps: u64) {
+        if let Some(Some(uav)) = self.uavs.get_mut(slot) {
+            uav.failsafe_steps = Some(hold_steps);
+            if let Some(body) = self.world.bodies.get_mut(uav.body) {
+                body.enable_ccd(true);
+            }
+        }
+    }
+
+    /// True when `slot` lies still on the terrain or an obstacle: touching it, its speed
+    /// below `max_speed_m_s` and its rate below `max_rate_rad_s`.
+    pub fn at_rest_on_static(&self, slot: usize, max_speed_m_s: f64, max_rate_rad_s: f64) -> bool {
+        let Some(uav) = self.uavs.get(slot).and_then(Option::as_ref) else {
+            return false;
+        };
+        uav.touching_static > 0
+            && self.world.bodies.get(uav.body).is_some_and(|b| {
+                b.linvel().length() < max_speed_m_s && b.angvel().length() < max_rate_rad_s
+            })
+    }
+
     /// Removes a UAV's body; its slot stays empty.
     pub fn remove_uav(&mut self, slot: usize) {
         if let Some(uav) = self.uavs.get_mut(slot).and_then(Option::take) {
@@ -356,6 +385,12 @@ impl Physics {
             let Some(body) = self.world.bodies.get_mut(uav.body) else {
                 continue;
             };
+            // A dead agent's last command holds for the failsafe delay, then the motors stop.
+            match &mut uav.failsafe_steps {
+                Some(0) => uav.command = [0.0; 4],
+                Some(n) => *n -= 1,
+                None => {}
+            }
             let mut command = uav.command;
             if uav.battery_wh <= 0.0 {
                 command = [0.0; 4];

@@ -113,6 +113,8 @@ pub const CRASH_TILT_DEG: Range = Range::above(0.0, 180.0);
 pub const CRASH_SPEED_M_S: Range = Range::above(0.0, 1000.0);
 /// Random fault rates, per hour of flight (1e6 is more than one a tick).
 pub const FAULT_RATE_PER_H: Range = Range::closed(0.0, 1e6);
+/// `[Global] failsafeDelay`, s: a dead agent's motors hold its last command this long.
+pub const FAILSAFE_DELAY_S: Range = Range::closed(0.0, 3600.0);
 /// How many times faster a battery with a drain fault empties.
 pub const DRAIN_FACTOR: Range = Range::closed(1.0, 1e6);
 /// Side of a coverage cell, m; the grids' cell count is bounded too ([`MAX_AREA_CELLS`]).

@@ -11,7 +11,7 @@ use protocol::coverage::CameraSpec;
 use protocol::mission::{FaultParams, STANDARD_GRAVITY_M_S2};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 26] = [
+pub const KEYS: [&str; 27] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -20,6 +20,7 @@ pub const KEYS: [&str; 26] = [
     "faultBattery",
     "faultSoftware",
     "batteryDrainFactor",
+    "failsafeDelay",
     "missionType",
     "autoStart",
     "seed",
@@ -164,5 +165,13 @@ pub fn fault_params(ctx: &Ctx, global: &Keys) -> Result<FaultParams, MissionErro
             defaults.battery_drain_factor,
             |at, v| ctx.in_range(at, v, bounds::DRAIN_FACTOR, "a factor"),
         )?,
+        failsafe_delay_s: global.read("failsafeDelay", defaults.failsafe_delay_s, |at, v| {
+            ctx.in_range(
+                at,
+                v,
+                bounds::FAILSAFE_DELAY_S,
+                "a number of seconds (whole 2.5 ms ticks)",
+            )
+        })?,
     })
 }

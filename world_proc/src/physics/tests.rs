@@ -254,3 +254,54 @@ fn the_battery_drains_with_the_power_drawn() {
         "{used}"
     );
 }
+
+/// A hovering Crazyflie whose motors spin at hover thrust, with that command held.
+fn hovering(height_m: f64) -> (Physics, usize) {
+    let a = Airframe::crazyflie();
+    let (mut p, slot) = world_with(a, height_m);
+    let hover = a.weight_n(PhysicsParams::default().gravity_m_s2) / 4.0 / a.max_thrust_per_motor_n;
+    p.uavs[slot].as_mut().unwrap().motors.thrust_n = [hover * a.max_thrust_per_motor_n; 4];
+    p.set_command(slot, [hover as f32; 4]);
+    (p, slot)
+}
+
+#[test]
+fn a_dead_uav_holds_its_last_command_for_the_failsafe_delay_then_falls_to_rest() {
+    let (mut p, slot) = hovering(5.0);
+    let z0 = p.uav_state(slot).unwrap().position_m.z;
+    p.kill_motors_after(slot, 200);
+    for _ in 0..200 {
+        p.step();
+    }
+    // Held for 0.5 s: still hovering.
+    let s = p.uav_state(slot).unwrap();
+    assert!((s.position_m.z - z0).abs() < 1e-4, "{}", s.position_m.z);
+    assert!(!p.at_rest_on_static(slot, 0.05, 0.5));
+    // Then the motors stop and it falls; well within 3 s it lies on the ground.
+    let mut rested_after = None;
+    for step in 0..1200 {
+        p.step();
+        if p.at_rest_on_static(slot, 0.05, 0.5) {
+            rested_after = Some(step);
+            break;
+        }
+    }
+    let s = p.uav_state(slot).unwrap();
+    assert!(rested_after.is_some(), "never came to rest: {s:?}");
+    assert!(s.thrust_n.iter().all(|t| *t < 1e-6), "{:?}", s.thrust_n);
+    let hz = Airframe::crazyflie().frame_half_extents_m[2];
+    assert!(s.position_m.z < hz + 0.01, "{}", s.position_m.z);
+}
+
+#[test]
+fn with_no_delay_the_motors_stop_at_the_next_step() {
+    let (mut p, slot) = hovering(5.0);
+    p.kill_motors_after(slot, 0);
+    p.step();
+    let a = Airframe::crazyflie();
+    let hover_n = a.weight_n(9.80665) / 4.0;
+    // The thrust decays with the motors' fall time constant from the first step on.
+    let s = p.uav_state(slot).unwrap();
+    assert!(s.thrust_n.iter().all(|t| *t < hover_n), "{:?}", s.thrust_n);
+    assert!(s.vel_in_world_m_s.z < 0.0);
+}

@@ -1,5 +1,7 @@
 //! How agents leave the run: contacts judged after each step, faults injected before each
-//! tick, and the bookkeeping of a death.
+//! tick, and the bookkeeping of a death. A dead UAV's body falls: its motors hold the last
+//! command for `failsafeDelay` (at once off after a contact death), physics carries it down,
+//! and it leaves the world once it lies still on the ground.
 
 use super::{Death, World};
 use crate::physics::Contact;
@@ -7,6 +9,13 @@ use crate::results::{DeathCause, FaultRecord};
 use protocol::mission::{AgentRole, FaultKind};
 use protocol::wire::AgentStatus;
 use protocol::{TICK_S, ipc, sim_time_s, ticks_in};
+
+/// A fallen body lies still when it moves slower than this, m/s...
+const REST_SPEED_M_S: f64 = 0.05;
+/// ...turns slower than this, rad/s...
+const REST_RATE_RAD_S: f64 = 0.5;
+/// ...and has done so for this many ticks (0.1 s): a bounce's top is not rest.
+const REST_TICKS: u32 = 40;
 
 impl World<'_> {
     /// Kills the process of `slot` and marks it gone at `tick` with `status` and `cause`.
@@ -23,7 +32,7 @@ impl World<'_> {
         self.mark_dead(slot, status, cause, detail, tick, None);
     }
 
-    /// Marks `slot` as gone at `tick`: status, cause, where. A UAV's body leaves the world;
+    /// Marks `slot` as gone at `tick`: status, cause, where. A UAV's body starts its fall;
     /// an agent still running sees its status and exits.
     pub(super) fn mark_dead(
         &mut self,
@@ -62,7 +71,7 @@ impl World<'_> {
             radio.uplink_pending = true;
         }
         if s.role == AgentRole::Uav {
-            self.take_body_out(slot, status);
+            self.start_fall(slot, status, cause);
         }
         // A dead process's ports would otherwise stay registered until the run ends.
         if matches!(status, AgentStatus::Crashed | AgentStatus::Hung) {
@@ -86,18 +95,26 @@ impl World<'_> {
         }
     }
 
-    /// The body of the dead UAV in `slot` leaves physics; its published body keeps its last
-    /// place, at rest, with `status`, and coverage stops counting on its camera.
-    fn take_body_out(&mut self, slot: usize, status: AgentStatus) {
-        if let Some(state) = self.physics.uav_state(slot) {
-            super::write_body(&mut self.bodies[slot], &state);
-        }
-        self.physics.remove_uav(slot);
-        let body = &mut self.bodies[slot];
-        body.status = status as u8;
-        body.vel_in_world_m_s = [0.0; 3];
-        body.rate_in_body_rad_s = [0.0; 3];
-        body.motor_thrust_n = [0.0; 4];
+    /// The dead UAV in `slot` starts to fall: a contact took its motors at once, a dead
+    /// agent's last command holds for the failsafe delay. Its published body has `status`,
+    /// and coverage stops counting on its camera.
+    fn start_fall(&mut self, slot: usize, status: AgentStatus, cause: DeathCause) {
+        let hold_ticks = match cause {
+            // It hit something: the propellers stop at once.
+            DeathCause::Collision
+            | DeathCause::Terrain
+            | DeathCause::Propeller
+            | DeathCause::Battery => 0,
+            // The flight controller died; the motors' own controllers hold what they had.
+            DeathCause::Software
+            | DeathCause::Crashed
+            | DeathCause::Hung
+            | DeathCause::Manual
+            | DeathCause::Protocol => ticks_in(self.mission.faults.failsafe_delay_s),
+        };
+        self.physics.kill_motors_after(slot, hold_ticks);
+        self.slots[slot].rest_ticks = 0;
+        self.bodies[slot].status = status as u8;
         if let Some(scoring) = &mut self.scoring {
             let alive: Vec<bool> = self.slots[..self.uav_count]
                 .iter()
@@ -105,6 +122,42 @@ impl World<'_> {
                 .collect();
             scoring.coverage.on_death(slot, &alive);
         }
+    }
+
+    /// After a step: every fallen body that has lain still on the ground for
+    /// [`REST_TICKS`] leaves the world; its published body keeps where it came to rest.
+    fn settle_fallen(&mut self) {
+        for slot in 0..self.uav_count {
+            if self.slots[slot].status == AgentStatus::Alive
+                || self.physics.uav_state(slot).is_none()
+            {
+                continue;
+            }
+            if !self
+                .physics
+                .at_rest_on_static(slot, REST_SPEED_M_S, REST_RATE_RAD_S)
+            {
+                self.slots[slot].rest_ticks = 0;
+                continue;
+            }
+            self.slots[slot].rest_ticks += 1;
+            if self.slots[slot].rest_ticks >= REST_TICKS {
+                self.take_body_out(slot);
+            }
+        }
+    }
+
+    /// The fallen body in `slot` leaves physics; its published body keeps its last place,
+    /// at rest.
+    fn take_body_out(&mut self, slot: usize) {
+        if let Some(state) = self.physics.uav_state(slot) {
+            super::write_body(&mut self.bodies[slot], &state);
+        }
+        self.physics.remove_uav(slot);
+        let body = &mut self.bodies[slot];
+        body.vel_in_world_m_s = [0.0; 3];
+        body.rate_in_body_rad_s = [0.0; 3];
+        body.motor_thrust_n = [0.0; 4];
     }
 
     /// The cause of a UAV's fall: the fault that grounded it, or the terrain.
@@ -133,17 +186,26 @@ impl World<'_> {
             self.judge_contact(contact, tick);
         }
         self.judge_grounded(tick);
+        self.settle_fallen();
     }
 
-    /// Two UAVs that touched both die; one that hit the terrain or an obstacle faster than
-    /// the crash speed dies.
+    /// Two UAVs that touched both die, and a live one that a dead one fell on (or that flew
+    /// into one) dies; one that hit the terrain or an obstacle faster than the crash speed
+    /// dies.
     fn judge_contact(&mut self, contact: Contact, tick: u64) {
         let crash_speed = self.mission.world.crash_speed_m_s;
         match contact {
             Contact::Uavs { a, b } => {
                 let (ida, idb) = (self.slots[a].id, self.slots[b].id);
-                for (me, other) in [(a, idb), (b, ida)] {
-                    let detail = format!("collided with agent {other}");
+                // Judged before either is marked: both alive means both die of it.
+                let dead = |slot: usize| self.slots[slot].status != AgentStatus::Alive;
+                let (a_dead, b_dead) = (dead(a), dead(b));
+                for (me, other, other_dead) in [(a, idb, b_dead), (b, ida, a_dead)] {
+                    let detail = if other_dead {
+                        format!("collided with agent {other}, which had died")
+                    } else {
+                        format!("collided with agent {other}")
+                    };
                     self.mark_dead(
                         me,
                         AgentStatus::Dead,

@@ -159,6 +159,8 @@ struct Slot {
     publisher: Option<CommandOrigin>,
     /// Commands in its name from any other publisher, dropped.
     foreign_commands: u64,
+    /// Ticks its fallen body has lain still on the ground (a dead UAV's, until it leaves).
+    rest_ticks: u32,
 }
 
 /// Ticks the radio was woken for, and ticks it was left asleep.
@@ -497,6 +499,7 @@ impl Slot {
             manual: None,
             publisher: None,
             foreign_commands: 0,
+            rest_ticks: 0,
         }
     }
 }
@@ -810,8 +813,8 @@ impl World<'_> {
         Ok(())
     }
 
-    /// Copies the physical state of every live UAV into the published bodies, with the
-    /// manual input of those flown by hand.
+    /// Copies the physical state of every live UAV, and of every dead one still falling,
+    /// into the published bodies, with the manual input of those flown by hand.
     fn refresh_bodies(&mut self) {
         let now = Instant::now();
         for (slot, body) in self.bodies.iter_mut().enumerate() {
@@ -828,12 +831,12 @@ impl World<'_> {
             let status = s.status;
             body.agent_id = s.id;
             body.status = status as u8;
-            if status != AgentStatus::Alive {
-                continue;
-            }
             if let Some(s) = self.physics.uav_state(slot) {
                 write_body(body, &s);
-                self.recorder.track(slot, s.position_m);
+                // Distance flown: a fall is not flight.
+                if status == AgentStatus::Alive {
+                    self.recorder.track(slot, s.position_m);
+                }
             }
         }
     }
