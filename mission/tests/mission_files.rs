@@ -180,7 +180,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind]"
     );
 }
 
@@ -633,4 +633,89 @@ fn fault_rates_and_schedules() {
         refusal(&with_global("batteryDrainFactor=0.5"))
             .contains("a factor, found '0.5' (range: from 1 to 1000000)")
     );
+}
+
+#[test]
+fn the_wind_section_and_its_refusals() {
+    use protocol::wind::{Gust, Shear, Turbulence};
+    let wind = |lines: &str| {
+        format!("[Global]\nmissionType=uav/hover\nduration=60\n{AGENTS}\n[Wind]\n{lines}\n")
+    };
+    // No section: calm air, and nothing about wind in the resolved mission.
+    let calm = parse(&with_global("")).unwrap();
+    assert!(calm.wind.is_none());
+    assert!(!serde_json::to_string(&calm).unwrap().contains("wind"));
+    let m = parse(&wind(
+        "speed=5\ndirection=270\nshear=power\nturbulence=moderate\ngusts=10 2 4, 30 4 6 180",
+    ))
+    .unwrap();
+    let w = m.wind.unwrap();
+    assert_eq!(
+        (w.speed_m_s, w.from_deg, w.reference_height_m),
+        (5.0, 270.0, 10.0)
+    );
+    assert_eq!(
+        w.shear,
+        Shear::PowerLaw {
+            exponent: 1.0 / 7.0
+        }
+    );
+    assert_eq!(w.turbulence, Turbulence::Moderate);
+    assert_eq!(
+        w.gusts,
+        vec![
+            Gust {
+                start_s: 10.0,
+                duration_s: 2.0,
+                amplitude_m_s: 4.0,
+                from_deg: 270.0
+            },
+            Gust {
+                start_s: 30.0,
+                duration_s: 4.0,
+                amplitude_m_s: 6.0,
+                from_deg: 180.0
+            },
+        ]
+    );
+    let m = parse(&wind("turbulence=1.5\nshear=linear\nshearGradient=0.2")).unwrap();
+    let w = m.wind.unwrap();
+    assert_eq!(w.turbulence, Turbulence::Sigma { sigma_m_s: 1.5 });
+    assert_eq!(
+        w.shear,
+        Shear::Linear {
+            gradient_per_s: 0.2
+        }
+    );
+    // The line of [Wind]'s first key: Global 3 lines, agents 4, a blank, the header.
+    let line = 10;
+    assert_eq!(
+        refusal(&wind("direction=west")),
+        format!(
+            "m.ini:{line}: [Wind] direction: expected the direction the wind blows from, in degrees clockwise from north, found 'west' (range: from -360 to 360)"
+        )
+    );
+    assert_eq!(
+        refusal(&wind("turbulence=strong")),
+        format!(
+            "m.ini:{line}: [Wind] turbulence: expected none, light, moderate, severe or a standard deviation in m/s, found 'strong' (range: from 0 to 20)"
+        )
+    );
+    let e = refusal(&wind("gusts=58 4 3"));
+    assert!(
+        e.starts_with(&format!("m.ini:{line}: [Wind] gusts: expected gusts as"))
+            && e.contains("from 0 to 60 s"),
+        "{e}"
+    );
+    assert!(refusal(&wind("gusts=10 0 3")).contains("lasting above 0 s"));
+    assert!(refusal(&wind("gusts=10 2")).contains("[Wind] gusts"));
+    assert!(refusal(&wind("speed=-1")).contains("(range: from 0 to 100)"));
+    assert_eq!(
+        refusal(&wind("shearExponent=0.2")),
+        format!(
+            "m.ini:{line}: [Wind] shearExponent: expected no shearExponent unless shear=power, found '0.2'"
+        )
+    );
+    assert!(refusal(&wind("shear=log")).contains("expected none, power or linear"));
+    assert!(refusal(&wind("gust=1 2 3")).contains("[Wind] unknown key 'gust'"));
 }

@@ -124,6 +124,7 @@ fn cases() -> Vec<Case> {
              1\\rectHeading={heading}\n"
         ))
     };
+    let wind = |key: &str| after(&format!("\n[Wind]\n{key}={V}\n"));
     let tuned = |line: &str| format!("[Global]\nbehaviour=tuned\n{AGENTS}{line}\n");
     const SECONDS_LONG: &str = "above 0, up to 1000000";
     const WALL: &str = "above 0, up to 3600";
@@ -273,6 +274,54 @@ fn cases() -> Vec<Case> {
             &["1", "1000000"],
             &["0.99", "1000000.5"],
             "from 1 to 1000000",
+        ),
+        case(
+            wind("speed"),
+            "Wind",
+            "speed",
+            &["0", "100"],
+            &["-0.001", "100.5"],
+            "from 0 to 100",
+        ),
+        case(
+            wind("direction"),
+            "Wind",
+            "direction",
+            &["-360", "360"],
+            &["-360.5", "361", "west"],
+            HEADING,
+        ),
+        case(
+            wind("referenceHeight"),
+            "Wind",
+            "referenceHeight",
+            &["0.001", "1000000"],
+            &["0", "1000000.5"],
+            POSITIVE,
+        ),
+        case(
+            after(&format!("\n[Wind]\nshear=power\nshearExponent={V}\n")),
+            "Wind",
+            "shearExponent",
+            &["0", "1"],
+            &["-0.01", "1.01"],
+            "from 0 to 1",
+        ),
+        case(
+            after(&format!("\n[Wind]\nshear=linear\nshearGradient={V}\n")),
+            "Wind",
+            "shearGradient",
+            &["-10", "10"],
+            &["-10.5", "10.5"],
+            "from -10 to 10",
+        ),
+        case(
+            wind("turbulence"),
+            "Wind",
+            "turbulence",
+            &["0", "20", "light", "moderate", "severe", "none"],
+            &["-1", "20.5", "strong"],
+            "from 0 to 20",
         ),
         case(
             g("failsafeDelay"),

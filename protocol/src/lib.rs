@@ -25,6 +25,7 @@ pub mod radio_link;
 pub mod rng;
 pub mod services;
 pub mod signals;
+pub mod wind;
 pub mod wire;
 
 /// The fixed physics and control period: 2.5 ms, the sampling time of multirotor flight

@@ -61,6 +61,10 @@ pub struct Mission {
     pub base_station: Option<BaseStationSpec>,
     /// `[AreasToExplore]`.
     pub areas: Vec<Area>,
+    /// `[Wind]`; `None` (calm air) when the file has no such section, and then left out
+    /// of `mission.json`, whose bytes stay those of missions written before wind existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<crate::wind::WindSpec>,
 }
 
 /// The radio: a short-range channel between UAVs and a long-range one to the base station.

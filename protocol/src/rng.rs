@@ -25,6 +25,18 @@ pub mod stream {
     pub const RADIO: u64 = 1 << 40;
     /// The world's fault draws.
     pub const WORLD: u64 = (1 << 40) + 1;
+
+    /// The turbulence met by the UAV with id `agent_id`, in the world (2^41 + id: above
+    /// every agent id, which is a `u32`, and apart from [`RADIO`] and [`WORLD`]).
+    pub const fn wind(agent_id: u32) -> u64 {
+        (1 << 41) + agent_id as u64
+    }
+
+    /// The sensor noise of the agent with id `agent_id`, in its process (2^42 + id), apart
+    /// from its behaviour's stream (its id).
+    pub const fn sensors(agent_id: u32) -> u64 {
+        (1 << 42) + agent_id as u64
+    }
 }
 
 impl Rng {

@@ -2,7 +2,7 @@
 //! fixed 2.5 ms tick, runs the lockstep barrier with the agent processes, supervises them,
 //! and writes the results.
 //!
-//! - [`physics`] and [`quadrotor`]: the plant;
+//! - [`physics`], [`quadrotor`] and [`wind`]: the plant and the air it flies in;
 //! - [`supervisor`]: the agent processes;
 //! - [`world`]: the tick loop, in the step order of `docs/protocol.md`;
 //! - [`results`] and [`plot`]: what a run leaves behind;
@@ -15,6 +15,7 @@ pub mod progress;
 pub mod quadrotor;
 pub mod results;
 pub mod supervisor;
+pub mod wind;
 pub mod world;
 
 pub use progress::ProgressMode;

@@ -3,6 +3,7 @@
 //! tick. Contacts are reported per step: UAV with UAV, and UAV with terrain or obstacle.
 
 use crate::quadrotor::{Motors, body_wrench};
+use crate::wind::Wind;
 use glam::{DQuat, DVec3};
 use mission::obj::Mesh;
 use protocol::airframe::Airframe;
@@ -179,6 +180,9 @@ pub struct Physics {
     collector: Collector,
     contacts: Vec<Contact>,
     speeds_m_s: Vec<f64>,
+    /// The air; `None` is calm air, where drag acts on the velocity itself (the same
+    /// numbers as before wind existed).
+    wind: Option<Wind>,
 }
 
 fn to_vertices(p: &PlacedMesh) -> Vec<Vector> {
@@ -239,6 +243,7 @@ impl Physics {
             collector: Collector::default(),
             contacts: Vec::new(),
             speeds_m_s: Vec::new(),
+            wind: None,
         }
     }
 
@@ -304,6 +309,16 @@ impl Physics {
         }));
         self.speeds_m_s.push(0.0);
         slot
+    }
+
+    /// The air every UAV flies in from now on; drag acts on the velocity relative to it.
+    pub fn set_wind(&mut self, wind: Wind) {
+        self.wind = Some(wind);
+    }
+
+    /// The wind, when the mission has one.
+    pub fn wind(&self) -> Option<&Wind> {
+        self.wind.as_ref()
     }
 
     /// Sets the motor commands (0..1) that hold until the next call.
@@ -411,12 +426,21 @@ impl Physics {
             let rate_in_body = world_from_body.inverse() * body.angvel();
             let (force_in_body, torque_in_body) =
                 body_wrench(&uav.airframe, uav.motors.thrust_n, rate_in_body);
-            let drag = -uav.airframe.linear_drag_n_per_m_s * body.linvel();
+            let drag = match &mut self.wind {
+                None => -uav.airframe.linear_drag_n_per_m_s * body.linvel(),
+                Some(wind) => {
+                    let air = wind.air_velocity(slot, body.translation(), body.linvel(), dt);
+                    -uav.airframe.linear_drag_n_per_m_s * (body.linvel() - air)
+                }
+            };
             body.reset_forces(false);
             body.reset_torques(false);
             body.add_force(world_from_body * force_in_body + drag, true);
             body.add_torque(world_from_body * torque_in_body, true);
             self.speeds_m_s[slot] = body.linvel().length();
+        }
+        if let Some(wind) = &mut self.wind {
+            wind.end_step();
         }
         self.world.step_with_events(&(), &self.collector);
         self.contacts.clear();

@@ -113,6 +113,14 @@ pub const CRASH_TILT_DEG: Range = Range::above(0.0, 180.0);
 pub const CRASH_SPEED_M_S: Range = Range::above(0.0, 1000.0);
 /// Random fault rates, per hour of flight (1e6 is more than one a tick).
 pub const FAULT_RATE_PER_H: Range = Range::closed(0.0, 1e6);
+/// `[Wind] speed` and a gust's amplitude, m/s (100: beyond any hurricane).
+pub const WIND_SPEED_M_S: Range = Range::closed(0.0, 100.0);
+/// `[Wind] shearExponent` of the power law (1/7 over open ground, 0.4 over cities).
+pub const SHEAR_EXPONENT: Range = Range::closed(0.0, 1.0);
+/// `[Wind] shearGradient`, (m/s) per m.
+pub const SHEAR_GRADIENT_PER_S: Range = Range::closed(-10.0, 10.0);
+/// `[Wind] turbulence` as a number: σ of each component, m/s.
+pub const TURBULENCE_SIGMA_M_S: Range = Range::closed(0.0, 20.0);
 /// `[Global] failsafeDelay`, s: a dead agent's motors hold its last command this long.
 pub const FAILSAFE_DELAY_S: Range = Range::closed(0.0, 3600.0);
 /// How many times faster a battery with a drain fault empties.

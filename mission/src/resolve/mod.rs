@@ -15,6 +15,7 @@ mod global;
 mod keys;
 mod obstacles;
 mod radio;
+mod wind;
 mod world;
 
 use crate::MissionError;
@@ -27,7 +28,7 @@ use protocol::mission::{BehaviourCatalog, FaultRates, Mission};
 use std::path::Path;
 
 /// Every section a mission may have, in the order a refusal lists them.
-const SECTIONS: [&str; 7] = [
+const SECTIONS: [&str; 8] = [
     "Global",
     "Behaviour",
     "UavAgents",
@@ -35,6 +36,7 @@ const SECTIONS: [&str; 7] = [
     "World",
     "Obstacles",
     "AreasToExplore",
+    "Wind",
 ];
 
 /// Resolves `doc`; relative paths are taken from `base_dir`, behaviours from `catalog`.
@@ -82,6 +84,7 @@ pub fn resolve(
     let camera = global::camera(&ctx, &global)?;
     let faults = global::fault_params(&ctx, &global)?;
     let areas = areas::areas(&ctx, doc.section("AreasToExplore"), camera.cell_size_m)?;
+    let wind = wind::wind(&ctx, doc.section("Wind"), run.duration_s)?;
     Ok(Mission {
         source: doc.file.clone(),
         mission_type: run.mission_type,
@@ -99,6 +102,7 @@ pub fn resolve(
         agents,
         base_station,
         areas,
+        wind,
     })
 }
 

@@ -432,6 +432,10 @@ fn new_physics(mission: &Mission, geometry: &Geometry) -> Physics {
             yaw_from_heading_deg(agent.initial_heading_deg),
         );
     }
+    if let Some(spec) = &mission.wind {
+        let ids: Vec<u32> = mission.agents.iter().map(|a| a.id).collect();
+        physics.set_wind(crate::wind::Wind::new(spec, mission.seed, &ids));
+    }
     physics
 }
 
