@@ -214,3 +214,91 @@ fn a_users_own_agent_executable_flies() {
     assert_eq!(summary["agents"][1]["status"], "alive");
     sb.assert_nothing_left();
 }
+
+/// The largest horizontal distance from `(x0, y0)` and altitude error from `z0` of UAV `id`
+/// over the rows after `from_s`.
+fn hold_errors(
+    rows: &[(f64, u32, String, f64, f64, f64)],
+    id: u32,
+    from_s: f64,
+    target: [f64; 3],
+) -> (f64, f64) {
+    rows.iter()
+        .filter(|r| r.1 == id && r.0 >= from_s)
+        .fold((0.0, 0.0), |(h, v), r| {
+            (
+                f64::max(h, (r.3 - target[0]).hypot(r.4 - target[1])),
+                f64::max(v, (r.5 - target[2]).abs()),
+            )
+        })
+}
+
+#[test]
+fn four_uavs_with_mocap_sensors_hover_within_five_centimetres() {
+    let sb = Sandbox::new("hover-mocap");
+    let text = hover_mission(4, 1.0, 20.0, "") + "\n[Sensors]\npreset=mocap\n";
+    let mission = sb.mission("m.ini", &text);
+    assert_success(&sb.run(&mission, "r", "hover-mocap", 60));
+    let summary = sb.summary("r");
+    assert_eq!(summary["agents_alive"], 4, "{summary}");
+    let rows = trajectory(&sb.out("r"));
+    for id in 1..=4u32 {
+        // The true position, from 5 s (after the climb) to the end.
+        let target = [2.0 * (id - 1) as f64, 0.0, 1.0];
+        let (h, v) = hold_errors(&rows, id, 5.0, target);
+        assert!(
+            h < 0.05 && v < 0.05,
+            "agent {id}: {h} m off horizontally, {v} m vertically"
+        );
+    }
+    sb.assert_nothing_left();
+}
+
+/// With `gps` sensors and moderate turbulence in a 5 m/s wind, UAVs hold their take-off
+/// point within a bound derived from the figures: the estimate's horizontal error is the
+/// receiver's correlated error (σ = 2.12 m an axis, so its length is Rayleigh: beyond
+/// 3.5 σ = 7.4 m with probability e^(−3.5²/2) = 0.2 % at any instant), plus what the wind
+/// and the estimator's lag cost the position loop (under 1 m in the hover of a Crazyflie
+/// in moderate turbulence with exact state, 0.7 m measured): 8.5 m. Vertically the
+/// barometer (σ 0.1 m, drifting 1 cm/√s) holds the estimate within decimetres; with the
+/// turbulence's vertical gusts, 1.5 m. They start 25 m apart so that their errors cannot
+/// bring them together.
+#[test]
+fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
+    let sb = Sandbox::new("hover-gps");
+    let mut text = "[Global]\nmissionType=uav/hover\nseed=5\nduration=40\n\n[Behaviour]\naltitude=5\n\n[UavAgents]\nsize=4\n".to_string();
+    for i in 1..=4 {
+        text += &format!(
+            "{i}\\agentId={i}\n{i}\\initialPos=@Point({} 0)\n",
+            25 * (i - 1)
+        );
+    }
+    text += "\n[Sensors]\npreset=gps\n\n[Wind]\nspeed=5\ndirection=270\nturbulence=moderate\ngusts=20 3 4\n";
+    let mission = sb.mission("g.ini", &text);
+    assert_success(&sb.run(&mission, "r", "hover-gps", 60));
+    let summary = sb.summary("r");
+    assert_eq!(summary["agents_alive"], 4, "{summary}");
+    let rows = trajectory(&sb.out("r"));
+    for id in 1..=4u32 {
+        let target = [25.0 * (id - 1) as f64, 0.0, 5.0];
+        let (h, v) = hold_errors(&rows, id, 10.0, target);
+        assert!(
+            h < 8.5 && v < 1.5,
+            "agent {id}: {h} m off horizontally, {v} m vertically"
+        );
+    }
+    // Two runs give the same bytes.
+    assert_success(&sb.run(&mission, "r2", "hover-gps2", 60));
+    assert_identical_results(
+        &sb.out("r"),
+        &sb.out("r2"),
+        &[
+            "mission.json",
+            "radio_traffic.csv",
+            "summary.json",
+            "trajectories.csv",
+            "trajectories.png",
+        ],
+    );
+    sb.assert_nothing_left();
+}

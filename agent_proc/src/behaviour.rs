@@ -23,8 +23,11 @@ pub struct Context<'a> {
     pub tick: u64,
     /// Simulated time of the tick, s.
     pub sim_time_s: f64,
-    /// The UAV's own state.
+    /// The UAV's own state: the estimator's, fused from its sensors; the exact state when
+    /// the mission gives it `ideal` sensors.
     pub state: &'a VehicleState,
+    /// This tick's raw sensor readings; `None` with `ideal` sensors.
+    pub sensors: Option<&'a crate::sensors::SensorReadings>,
     /// This agent's random stream, seeded from (mission seed, agent id).
     pub rng: &'a mut Rng,
     /// This agent's entry of the mission: id, start pose, parameters.

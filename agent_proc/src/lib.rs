@@ -34,8 +34,10 @@ pub mod behaviour;
 pub mod behaviours;
 pub mod camera;
 pub mod control;
+pub mod estimator;
 pub mod radio;
 pub mod runtime;
+pub mod sensors;
 
 pub use behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 pub use camera::Camera;

@@ -13,7 +13,9 @@ use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationConte
 use crate::behaviours;
 use crate::camera::Camera;
 use crate::control::{ControllerParams, FlightController, Setpoint, VehicleState};
+use crate::estimator::{Estimator, EstimatorParams};
 use crate::radio::Radio;
+use crate::sensors::{SensorReadings, SensorSuite};
 use core::time::Duration;
 use glam::DVec3;
 use protocol::lockstep::{AgentLink, StateSample};
@@ -46,6 +48,18 @@ pub enum AgentError {
     /// The behaviour refused to start.
     #[error("behaviour: {0}")]
     Behaviour(#[from] BehaviourError),
+}
+
+/// Where the UAV of `launch` stands at the start, as it knows from the mission: its
+/// estimator starts there (the frame's bottom on flat ground; a terrain's height the
+/// first fix corrects).
+fn start_state(launch: &AgentLaunch) -> VehicleState {
+    let [x, y, z] = launch.agent.initial_pos_m;
+    let hz = launch.agent.airframe.frame_half_extents_m[2];
+    VehicleState::at_rest(
+        DVec3::new(x, y, z + hz),
+        protocol::frames::yaw_from_heading_deg(launch.agent.initial_heading_deg),
+    )
 }
 
 /// Runs the built-in behaviour named in the launch description (`uavsim agent`).
@@ -191,6 +205,9 @@ impl<B, S> Mind<B, S> {
 }
 
 /// What the loop does after reading the state.
+// A tick with sensor readings is larger than the other variants; it is made once a tick and
+// moved once, where a box would allocate every tick.
+#[allow(clippy::large_enum_variant)]
 enum Next {
     /// Compute this tick.
     Tick(Tick),
@@ -219,8 +236,13 @@ struct Tick {
     number: u64,
     /// Its simulated time, s.
     sim_time_s: f64,
-    /// The agent's state: its UAV's, or the base station's (at rest where it stands).
+    /// The agent's state as its controller and behaviour see it: the estimate, or the exact
+    /// state of its UAV (ideal sensors), or the base station's (at rest where it stands).
     state: VehicleState,
+    /// The true altitude, m: the camera's rule is the world's, on the true pose.
+    true_altitude_m: f64,
+    /// This tick's sensor readings, unless the sensors are ideal.
+    sensors: Option<SensorReadings>,
     /// The viewer's input, when a person flies this UAV.
     manual: ManualInput,
 }
@@ -240,11 +262,13 @@ impl Env<'_> {
         tick: u64,
         sim_time_s: f64,
         state: &'c VehicleState,
+        sensors: Option<&'c SensorReadings>,
     ) -> Context<'c> {
         Context {
             tick,
             sim_time_s,
             state,
+            sensors,
             rng: &mut self.rng,
             agent: &self.launch.agent,
             radio: &mut self.radio,
@@ -289,6 +313,41 @@ struct AgentLoop<'a, B, S> {
     /// The state of the last tick computed, which `finish` sees.
     last_state: VehicleState,
     last_tick: Option<u64>,
+    /// A UAV's sensors and estimator, unless its sensors are ideal.
+    senses: Option<Senses>,
+}
+
+/// What a UAV with real sensors reads and believes.
+struct Senses {
+    suite: SensorSuite,
+    estimator: Estimator,
+}
+
+impl Senses {
+    /// The sensors of `launch`'s UAV, its noise from the agent's sensor stream; `None` for
+    /// ideal sensors, a base station, or a bare run.
+    fn of(launch: &AgentLaunch, start: &VehicleState) -> Option<Self> {
+        let spec = launch.agent.sensors.as_ref()?;
+        if launch.role != AgentRole::Uav || launch.bare {
+            return None;
+        }
+        let rng = Rng::for_stream(launch.seed, protocol::rng::stream::sensors(launch.agent.id));
+        Some(Self {
+            suite: SensorSuite::new(spec, launch.gravity_m_s2, rng),
+            estimator: Estimator::new(spec, EstimatorParams::default(), launch.gravity_m_s2, start),
+        })
+    }
+
+    /// The readings of `tick` from `truth`, and the estimate after `dt_s`.
+    fn sense(
+        &mut self,
+        tick: u64,
+        truth: &VehicleState,
+        dt_s: f64,
+    ) -> (VehicleState, SensorReadings) {
+        let readings = self.suite.update(tick, truth);
+        (self.estimator.update(&readings, dt_s, truth), readings)
+    }
 }
 
 impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
@@ -318,6 +377,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
                 launch.gravity_m_s2,
             ),
             last_state: VehicleState::at_rest(env.position_m(), 0.0),
+            senses: Senses::of(launch, &start_state(launch)),
             env,
             initialised: false,
             last_tick: None,
@@ -386,10 +446,20 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         if self.last_tick.is_some_and(|t| header.tick <= t) {
             return Ok(Next::Skip);
         }
-        let Some((state, manual)) = self.sense(&sample) else {
+        let Some((truth, manual)) = self.sense(&sample) else {
             return Ok(Next::Exit);
         };
         drop(sample);
+        let dt_s = self
+            .last_tick
+            .map_or(TICK_S, |t| (header.tick - t) as f64 * TICK_S);
+        let (state, sensors) = match self.senses.as_mut() {
+            Some(senses) => {
+                let (estimate, readings) = senses.sense(header.tick, &truth, dt_s);
+                (estimate, Some(readings))
+            }
+            None => (truth, None),
+        };
         if self.mind.is_some() {
             self.receive(&header)?;
         }
@@ -397,6 +467,8 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             number: header.tick,
             sim_time_s: header.sim_time_s,
             state,
+            true_altitude_m: truth.position_m.z,
+            sensors,
             manual,
         }))
     }
@@ -449,10 +521,13 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             Some(Mind::Uav(behaviour)) => {
                 self.env
                     .camera
-                    .begin_tick(tick.number, tick.state.position_m.z);
-                let mut ctx = self
-                    .env
-                    .uav_context(tick.number, tick.sim_time_s, &tick.state);
+                    .begin_tick(tick.number, tick.true_altitude_m);
+                let mut ctx = self.env.uav_context(
+                    tick.number,
+                    tick.sim_time_s,
+                    &tick.state,
+                    tick.sensors.as_ref(),
+                );
                 if first {
                     behaviour.init(&mut ctx)?;
                 }
@@ -540,7 +615,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             Some(Mind::Uav(behaviour)) => {
                 let mut ctx =
                     self.env
-                        .uav_context(header.tick, header.sim_time_s, &self.last_state);
+                        .uav_context(header.tick, header.sim_time_s, &self.last_state, None);
                 behaviour.finish(&mut ctx);
             }
             Some(Mind::Station(station)) => {

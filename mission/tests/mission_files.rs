@@ -160,7 +160,7 @@ fn behaviour_parameters_are_typed_and_checked() {
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
         "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
          1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\faultPropeller, \
-         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\altitude"
+         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\sensors, 1\\altitude"
     );
     assert_eq!(
         refusal(&format!(
@@ -180,7 +180,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind], [Sensors]"
     );
 }
 
@@ -718,4 +718,55 @@ fn the_wind_section_and_its_refusals() {
     );
     assert!(refusal(&wind("shear=log")).contains("expected none, power or linear"));
     assert!(refusal(&wind("gust=1 2 3")).contains("[Wind] unknown key 'gust'"));
+}
+
+#[test]
+fn the_sensors_section_presets_figures_and_per_uav_presets() {
+    use protocol::sensors::SensorSpec;
+    let text = |sensors: &str, uav: &str| {
+        format!(
+            "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=2\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n{uav}\
+             2\\agentId=2\n2\\initialPos=@Point(4 0)\n[Sensors]\n{sensors}\n"
+        )
+    };
+    // Ideal: no sensors anywhere, nothing in the resolved mission.
+    let m = parse(&with_global("")).unwrap();
+    assert!(m.agents.iter().all(|a| a.sensors.is_none()));
+    assert!(!serde_json::to_string(&m).unwrap().contains("sensors"));
+    assert!(
+        parse(&text("preset=ideal", "")).unwrap().agents[0]
+            .sensors
+            .is_none()
+    );
+    // A preset with a figure replaced; a UAV with its own preset keeps that preset's figures.
+    let m = parse(&text(
+        "preset=gps\npositionNoise=0.5\nheadingNoise=3",
+        "1\\sensors=mocap\n",
+    ))
+    .unwrap();
+    assert_eq!(m.agents[0].sensors, Some(SensorSpec::mocap()));
+    let gps = m.agents[1].sensors.clone().unwrap();
+    assert_eq!(gps.position.noise_m, 0.5);
+    assert!((gps.heading.noise_rad - 3f64.to_radians()).abs() < 1e-12);
+    assert_eq!(gps.imu, SensorSpec::gps().imu);
+    let m = parse(&text("", "1\\sensors=gps\n")).unwrap();
+    assert_eq!(m.agents[0].sensors, Some(SensorSpec::gps()));
+    assert!(m.agents[1].sensors.is_none());
+    // Refusals: an unknown preset, figures without a preset, a negative noise density.
+    assert_eq!(
+        refusal(&text("preset=lidar", "")),
+        "m.ini:10: [Sensors] preset: expected a sensor preset: one of ideal, mocap, gps, found 'lidar'"
+    );
+    assert!(
+        refusal(&text("", "1\\sensors=sonar\n"))
+            .contains("[UavAgents] 1\\sensors: expected a sensor preset")
+    );
+    assert!(refusal(&text("positionNoise=1", "")).contains("a [Sensors] preset other than ideal"));
+    assert_eq!(
+        refusal(&text("preset=mocap\ngyroNoiseDensity=-0.1", "")),
+        "m.ini:11: [Sensors] gyroNoiseDensity: expected a noise density in rad/s/√Hz, found '-0.1' (range: from 0 to 10)"
+    );
+    assert!(
+        refusal(&text("preset=gps\nlidarRate=3", "")).contains("[Sensors] unknown key 'lidarRate'")
+    );
 }

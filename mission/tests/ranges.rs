@@ -138,7 +138,7 @@ fn cases() -> Vec<Case> {
     const ID: &str = "from 0 to 4294967295";
     const POSITIVE: &str = "above 0, up to 1000000";
     let rate_bounds: (&[&str], &[&str]) = (&["0", "1000000"], &["-0.001", "1000000.5"]);
-    vec![
+    let mut cases = vec![
         case(
             g("seed"),
             "Global",
@@ -592,7 +592,115 @@ fn cases() -> Vec<Case> {
             &["0", "10001", "100000000000", "-1"],
             "from 1 to 10000",
         ),
-    ]
+    ];
+    // `[Sensors]`: each figure over the gps preset.
+    const SENSORS: [(&str, &[&str], &[&str], &str); 19] = [
+        (
+            "gyroNoiseDensity",
+            &["0", "10"],
+            &["-0.001", "10.5"],
+            "from 0 to 10",
+        ),
+        (
+            "gyroBiasRandomWalk",
+            &["0", "10"],
+            &["-1e-6", "11"],
+            "from 0 to 10",
+        ),
+        ("gyroBias", &["0", "10"], &["-0.1", "10.1"], "from 0 to 10"),
+        (
+            "gyroRange",
+            &["0.001", "350"],
+            &["0", "351"],
+            "above 0, up to 350",
+        ),
+        (
+            "accelNoiseDensity",
+            &["0", "10"],
+            &["-0.001"],
+            "from 0 to 10",
+        ),
+        (
+            "accelBiasRandomWalk",
+            &["0", "10"],
+            &["-0.001"],
+            "from 0 to 10",
+        ),
+        (
+            "accelBias",
+            &["0", "100"],
+            &["-0.1", "100.1"],
+            "from 0 to 100",
+        ),
+        (
+            "accelRange",
+            &["0.001", "1000"],
+            &["0", "1001"],
+            "above 0, up to 1000",
+        ),
+        (
+            "positionRate",
+            &["0.001", "400"],
+            &["0", "401"],
+            "above 0, up to 400",
+        ),
+        (
+            "positionLatency",
+            &["0", "1"],
+            &["-0.01", "1.01"],
+            "from 0 to 1",
+        ),
+        (
+            "positionNoise",
+            &["0", "1000"],
+            &["-0.01", "1000.5"],
+            "from 0 to 1000",
+        ),
+        (
+            "positionVerticalNoise",
+            &["0", "1000"],
+            &["-0.01"],
+            "from 0 to 1000",
+        ),
+        (
+            "positionCorrelationTime",
+            &["0", "1000000"],
+            &["-1"],
+            "from 0 to 1000000",
+        ),
+        (
+            "velocityNoise",
+            &["0", "1000"],
+            &["-0.01"],
+            "from 0 to 1000",
+        ),
+        ("baroRate", &["0", "400"], &["-1", "401"], "from 0 to 400"),
+        ("baroNoise", &["0", "1000"], &["-0.01"], "from 0 to 1000"),
+        ("baroDrift", &["0", "10"], &["-0.01"], "from 0 to 10"),
+        (
+            "headingRate",
+            &["0", "400"],
+            &["-1", "401"],
+            "from 0 to 400",
+        ),
+        (
+            "headingNoise",
+            &["0", "180"],
+            &["-1", "181"],
+            "from 0 to 180",
+        ),
+    ];
+    for (key, accepted, refused, range) in SENSORS {
+        cases.push(case(
+            after(&format!("\n[Sensors]\npreset=gps\n{key}={V}\n")),
+            "Sensors",
+            key,
+            accepted,
+            refused,
+            range,
+        ));
+    }
+    cases
 }
 
 /// The 1-based line of `template` that holds the value.

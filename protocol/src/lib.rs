@@ -23,6 +23,7 @@ pub mod mission;
 pub mod radio;
 pub mod radio_link;
 pub mod rng;
+pub mod sensors;
 pub mod services;
 pub mod signals;
 pub mod wind;

@@ -150,6 +150,7 @@ impl BaseStationSpec {
             params: self.params.clone(),
             fault_rates: FaultRates::default(),
             scheduled_faults: Vec::new(),
+            sensors: None,
         }
     }
 }
@@ -182,6 +183,10 @@ pub struct AgentSpec {
     pub fault_rates: FaultRates,
     /// Faults at fixed times.
     pub scheduled_faults: Vec<ScheduledFault>,
+    /// Its sensors; `None` is `ideal` (the exact state), and is left out of `mission.json`,
+    /// whose bytes stay those of missions written before sensors existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<crate::sensors::SensorSpec>,
 }
 
 /// The world's static geometry and the crash rules.

@@ -9,9 +9,10 @@ use crate::MissionError;
 use crate::document::Section;
 use protocol::airframe::Airframe;
 use protocol::mission::{AgentSpec, FaultRates, RunsOn};
+use protocol::sensors::SensorSpec;
 
 /// Every key of a UAV that is not a behaviour parameter.
-const KEYS: [&str; 10] = [
+const KEYS: [&str; 11] = [
     "agentId",
     "initialPos",
     "initialHeading",
@@ -22,6 +23,7 @@ const KEYS: [&str; 10] = [
     "faultBattery",
     "faultSoftware",
     "faults",
+    "sensors",
 ];
 
 /// What a UAV gets when its entry does not say: `[Global]`'s choices.
@@ -32,6 +34,8 @@ pub struct UavDefaults<'a> {
     pub model: Option<(String, Airframe)>,
     /// `[Global]`'s fault rates.
     pub fault_rates: FaultRates,
+    /// `[Sensors]`: `None` is `ideal`.
+    pub sensors: Option<SensorSpec>,
 }
 
 /// The UAVs in index order (a UAV's slot is its place here); `behaviours` records what
@@ -101,6 +105,11 @@ fn uav(
         params,
         fault_rates,
         scheduled_faults,
+        // A preset named here is taken with its own figures: [Sensors]' figures describe
+        // the hardware of the UAVs that use the section's preset.
+        sensors: item.read("sensors", defaults.sensors.clone(), |at, v| {
+            super::sensors::preset(ctx, at, v)
+        })?,
     })
 }
 

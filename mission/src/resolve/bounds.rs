@@ -121,6 +121,29 @@ pub const SHEAR_EXPONENT: Range = Range::closed(0.0, 1.0);
 pub const SHEAR_GRADIENT_PER_S: Range = Range::closed(-10.0, 10.0);
 /// `[Wind] turbulence` as a number: σ of each component, m/s.
 pub const TURBULENCE_SIGMA_M_S: Range = Range::closed(0.0, 20.0);
+/// A noise density or random walk of `[Sensors]` (rad/s/√Hz, m/s²/√Hz, m/√s): from exact
+/// to far beyond any sensor.
+pub const NOISE_DENSITY: Range = Range::closed(0.0, 10.0);
+/// `[Sensors] gyroBias`, σ in rad/s.
+pub const GYRO_RAD_S: Range = Range::closed(0.0, 10.0);
+/// `[Sensors] gyroRange`, rad/s (up to about 20000 °/s).
+pub const GYRO_RANGE_RAD_S: Range = Range::above(0.0, 350.0);
+/// `[Sensors] accelBias`, σ in m/s².
+pub const ACCEL_M_S2: Range = Range::closed(0.0, 100.0);
+/// `[Sensors] accelRange`, m/s² (up to about 100 g).
+pub const ACCEL_RANGE_M_S2: Range = Range::above(0.0, 1000.0);
+/// `[Sensors] positionRate`, Hz: at most one fix a tick.
+pub const SENSOR_RATE_HZ: Range = Range::above(0.0, protocol::TICKS_PER_S);
+/// `[Sensors] baroRate`, `headingRate`, Hz; 0 turns the sensor off.
+pub const SENSOR_RATE_OR_OFF_HZ: Range = Range::closed(0.0, protocol::TICKS_PER_S);
+/// `[Sensors] positionLatency`, s (a ring of that many ticks is kept).
+pub const SENSOR_LATENCY_S: Range = Range::closed(0.0, 1.0);
+/// A σ of `[Sensors]`, m or m/s.
+pub const SENSOR_NOISE_M: Range = Range::closed(0.0, 1000.0);
+/// `[Sensors] positionCorrelationTime`, s (0: white).
+pub const CORRELATION_TIME_S: Range = Range::closed(0.0, 1e6);
+/// `[Sensors] headingNoise`, degrees.
+pub const HEADING_NOISE_DEG: Range = Range::closed(0.0, 180.0);
 /// `[Global] failsafeDelay`, s: a dead agent's motors hold its last command this long.
 pub const FAILSAFE_DELAY_S: Range = Range::closed(0.0, 3600.0);
 /// How many times faster a battery with a drain fault empties.

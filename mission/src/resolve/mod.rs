@@ -15,6 +15,7 @@ mod global;
 mod keys;
 mod obstacles;
 mod radio;
+mod sensors;
 mod wind;
 mod world;
 
@@ -28,7 +29,7 @@ use protocol::mission::{BehaviourCatalog, FaultRates, Mission};
 use std::path::Path;
 
 /// Every section a mission may have, in the order a refusal lists them.
-const SECTIONS: [&str; 8] = [
+const SECTIONS: [&str; 9] = [
     "Global",
     "Behaviour",
     "UavAgents",
@@ -37,6 +38,7 @@ const SECTIONS: [&str; 8] = [
     "Obstacles",
     "AreasToExplore",
     "Wind",
+    "Sensors",
 ];
 
 /// Resolves `doc`; relative paths are taken from `base_dir`, behaviours from `catalog`.
@@ -65,6 +67,7 @@ pub fn resolve(
         "an array of UAVs: size=N, then 1\\agentId=..., 1\\initialPos=@Point(x y), ...",
     )?;
     let defaults = UavDefaults {
+        sensors: sensors::sensors(&ctx, doc.section("Sensors"))?,
         behaviour: global::default_behaviour(&global),
         model,
         fault_rates: faults::rates(&ctx, &global, FaultRates::default())?,

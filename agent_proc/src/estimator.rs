@@ -1,0 +1,465 @@
+//! The state estimator of the agent runtime: what the flight controller and the behaviour
+//! see when the UAV's sensors are not `ideal`. Two small filters:
+//!
+//! - [`AttitudeFilter`]: a Mahony complementary filter (the Crazyflie's default) on the
+//!   quaternion: the gyro integrated, corrected towards the accelerometer's "up" while the
+//!   specific force is close to g, and towards the heading sensor's yaw; the same errors,
+//!   integrated, estimate the gyro bias.
+//! - [`AxisFilter`]: per world axis, a Kalman filter of position, velocity and accelerometer
+//!   bias, predicted with the accelerometer rotated into the world, corrected by position
+//!   fixes (against the estimate of the instant the fix describes: latency), their velocity,
+//!   and on z the barometer.
+//!
+//! Body frame FLU, world ENU.
+
+use crate::control::VehicleState;
+use crate::sensors::SensorReadings;
+use glam::{DMat3, DQuat, DVec3};
+use protocol::frames::wrap_pi;
+use protocol::sensors::SensorSpec;
+use std::collections::VecDeque;
+
+/// The estimator's gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorParams {
+    /// Attitude correction towards the accelerometer's up, 1/s.
+    pub attitude_kp_per_s: f64,
+    /// Gyro bias integration of the accelerometer's error, 1/s².
+    pub gyro_bias_ki_per_s2: f64,
+    /// Attitude correction towards the heading sensor's yaw, 1/s.
+    pub heading_kp_per_s: f64,
+    /// Gyro bias integration of the heading error, 1/s².
+    pub heading_ki_per_s2: f64,
+    /// The accelerometer corrects the attitude only while |specific force| is within this
+    /// fraction of g: otherwise the UAV accelerates and "up" is not where it points.
+    pub accel_gate: f64,
+    /// Kalman process noise of the acceleration, m/s²/√Hz: the IMU's noise and, far larger,
+    /// what an attitude error of a degree or two puts into the rotated specific force.
+    pub accel_process_noise_m_s2_sqrt_hz: f64,
+    /// Kalman process noise of the accelerometer bias, m/s²/√s.
+    pub accel_bias_process_noise_m_s2_sqrt_s: f64,
+    /// σ of the accelerometer bias at the start, m/s².
+    pub initial_accel_bias_m_s2: f64,
+}
+
+impl Default for EstimatorParams {
+    /// Gains for the BMI088 presets: kp = 1/s and ki = 0.2/s² put the error's poles at 0.28
+    /// and 0.72 /s (a slow pole near ki/kp is what a small ki costs: the Crazyflie's Mahony,
+    /// kp 0.4, ki 0.001, leaves its bias to a calibration at rest instead), for the
+    /// accelerometer's tilt and the heading's yaw alike: errors and biases are found within
+    /// about 15 s.
+    fn default() -> Self {
+        Self {
+            attitude_kp_per_s: 1.0,
+            gyro_bias_ki_per_s2: 0.2,
+            heading_kp_per_s: 1.0,
+            heading_ki_per_s2: 0.2,
+            accel_gate: 0.15,
+            accel_process_noise_m_s2_sqrt_hz: 0.3,
+            accel_bias_process_noise_m_s2_sqrt_s: 0.01,
+            initial_accel_bias_m_s2: 0.3,
+        }
+    }
+}
+
+/// Mahony complementary filter of the attitude and the gyro bias.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeFilter {
+    /// The estimate, `world_from_body`.
+    pub world_from_body: DQuat,
+    /// The gyro bias estimate, rad/s.
+    pub gyro_bias_rad_s: DVec3,
+    /// Ticks since the last heading reading (the reading's weight).
+    since_heading_s: f64,
+}
+
+impl AttitudeFilter {
+    /// Starting at `world_from_body`, no bias.
+    pub fn new(world_from_body: DQuat) -> Self {
+        Self {
+            world_from_body,
+            gyro_bias_rad_s: DVec3::ZERO,
+            since_heading_s: 0.0,
+        }
+    }
+
+    /// Back to `world_from_body`, no bias.
+    pub fn reset(&mut self, world_from_body: DQuat) {
+        *self = Self::new(world_from_body);
+    }
+
+    /// One step of `dt_s`: the body rate estimate (gyro less bias).
+    pub fn update(
+        &mut self,
+        p: &EstimatorParams,
+        gyro_rad_s: DVec3,
+        accel_m_s2: DVec3,
+        yaw_rad: Option<f64>,
+        gravity_m_s2: f64,
+        dt_s: f64,
+    ) -> DVec3 {
+        let body_from_world = self.world_from_body.inverse();
+        let up_est = body_from_world * DVec3::Z;
+        // e = measured × estimated: the body rate that turns the estimate towards the
+        // measurement.
+        let mut correction = DVec3::ZERO;
+        let mut bias_rate = DVec3::ZERO;
+        let f = accel_m_s2.length();
+        if gravity_m_s2 > 0.0 && (f / gravity_m_s2 - 1.0).abs() < p.accel_gate {
+            let e = (accel_m_s2 / f).cross(up_est);
+            correction += e * p.attitude_kp_per_s;
+            bias_rate -= e * p.gyro_bias_ki_per_s2;
+        }
+        self.since_heading_s += dt_s;
+        if let Some(yaw) = yaw_rad {
+            let (yaw_est, _, _) = self.world_from_body.to_euler(glam::EulerRot::ZYX);
+            // A reading stands for the time since the one before: its weight.
+            let weight = self.since_heading_s / dt_s;
+            let e = up_est * wrap_pi(yaw - yaw_est) * weight;
+            correction += e * p.heading_kp_per_s;
+            bias_rate -= e * p.heading_ki_per_s2;
+            self.since_heading_s = 0.0;
+        }
+        self.gyro_bias_rad_s += bias_rate * dt_s;
+        let rate = gyro_rad_s - self.gyro_bias_rad_s;
+        let turn = (rate + correction) * dt_s;
+        let angle = turn.length();
+        if angle > 0.0 {
+            self.world_from_body =
+                (self.world_from_body * DQuat::from_axis_angle(turn / angle, angle)).normalize();
+        }
+        rate
+    }
+}
+
+/// A Kalman filter of one world axis: position (m), velocity (m/s) and accelerometer bias
+/// (m/s²), with a short history of estimates for fixes that arrive late.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisFilter {
+    /// State: position, velocity, bias.
+    pub x: DVec3,
+    /// Covariance.
+    pub p: DMat3,
+    /// Past (position, velocity), newest first.
+    history: VecDeque<(f64, f64)>,
+    depth: usize,
+}
+
+impl AxisFilter {
+    /// At `position_m` at rest, with the σ of each state; keeps `depth` ticks of history.
+    pub fn new(position_m: f64, sigma: DVec3, depth: usize) -> Self {
+        Self {
+            x: DVec3::new(position_m, 0.0, 0.0),
+            p: DMat3::from_diagonal(sigma * sigma),
+            history: VecDeque::with_capacity(depth + 1),
+            depth,
+        }
+    }
+
+    /// Back to `position_m` at rest.
+    pub fn reset(&mut self, position_m: f64, sigma: DVec3) {
+        *self = Self::new(position_m, sigma, self.depth);
+    }
+
+    /// Predicts `dt_s` ahead with the measured acceleration `accel_m_s2` (bias included),
+    /// process noise densities `q_accel` (m/s²/√Hz) and `q_bias` (m/s²/√s).
+    pub fn predict(&mut self, accel_m_s2: f64, dt_s: f64, q_accel: f64, q_bias: f64) {
+        self.history.push_front((self.x.x, self.x.y));
+        self.history.truncate(self.depth.max(1));
+        let a = accel_m_s2 - self.x.z;
+        self.x.x += self.x.y * dt_s + 0.5 * a * dt_s * dt_s;
+        self.x.y += a * dt_s;
+        // Columns: d/dp, d/dv, d/db.
+        let f = DMat3::from_cols(
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(dt_s, 1.0, 0.0),
+            DVec3::new(-0.5 * dt_s * dt_s, -dt_s, 1.0),
+        );
+        let qa = q_accel * q_accel;
+        let (dt2, dt3) = (dt_s * dt_s, dt_s * dt_s * dt_s);
+        let q = DMat3::from_cols(
+            DVec3::new(qa * dt3 / 3.0, qa * dt2 / 2.0, 0.0),
+            DVec3::new(qa * dt2 / 2.0, qa * dt_s, 0.0),
+            DVec3::new(0.0, 0.0, q_bias * q_bias * dt_s),
+        );
+        self.p = f * self.p * f.transpose() + q;
+    }
+
+    /// Corrects state `i` (0 position, 1 velocity) with a measurement `z` of variance `r`
+    /// that describes the instant `age_ticks` ago: the innovation is taken against the
+    /// estimate of then, the correction applied now.
+    pub fn correct(&mut self, i: usize, z: f64, r: f64, age_ticks: u64) {
+        let past = match age_ticks {
+            0 => None,
+            n => self.history.get(n as usize - 1).copied(),
+        };
+        let then = match past {
+            Some((p, v)) => [p, v][i.min(1)],
+            None => self.x[i],
+        };
+        let innovation = z - then;
+        let col = self.p.col(i);
+        let s = col[i] + r;
+        if s <= 0.0 {
+            return;
+        }
+        let k = col / s;
+        self.x += k * innovation;
+        self.p -= DMat3::from_cols(k * col.x, k * col.y, k * col.z);
+    }
+}
+
+/// The estimator: attitude, then the three axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    /// Gains.
+    pub params: EstimatorParams,
+    /// The attitude and gyro bias.
+    pub attitude: AttitudeFilter,
+    /// x, y, z.
+    pub axes: [AxisFilter; 3],
+    /// Variances of a fix's position (x, y, z) and velocity components, and of a baro reading.
+    r_position: DVec3,
+    r_velocity: f64,
+    r_baro: f64,
+    gravity_m_s2: f64,
+    /// The estimate's σ of position at the start, m.
+    start_sigma: DVec3,
+}
+
+impl Estimator {
+    /// An estimator for `spec`'s sensors that starts at `start` (where the UAV was put).
+    pub fn new(
+        spec: &SensorSpec,
+        params: EstimatorParams,
+        gravity_m_s2: f64,
+        start: &VehicleState,
+    ) -> Self {
+        let pos = &spec.position;
+        // The fix's error is taken as white with its σ (its correlation is not modelled: the
+        // filter then trusts a fix a little more than it should); a floor keeps a perfect
+        // sensor from making the filter singular.
+        let floor = 1e-4;
+        let depth = protocol::ticks_in(pos.latency_s) as usize;
+        // A barometer's offset walks: its variance over a minute joins its noise.
+        let baro_var = spec.baro.noise_m.powi(2) + spec.baro.drift_m_sqrt_s.powi(2) * 60.0;
+        let start_sigma = DVec3::new(1.0, 1.0, 1.0);
+        let axes = [0, 1, 2].map(|i| {
+            AxisFilter::new(
+                start.position_m[i],
+                DVec3::new(start_sigma[i], 0.5, params.initial_accel_bias_m_s2),
+                depth,
+            )
+        });
+        Self {
+            params,
+            attitude: AttitudeFilter::new(start.world_from_body),
+            axes,
+            r_position: DVec3::new(
+                pos.noise_m.max(floor).powi(2),
+                pos.noise_m.max(floor).powi(2),
+                pos.vertical_noise_m.max(floor).powi(2),
+            ),
+            r_velocity: pos.velocity_noise_m_s.max(floor).powi(2),
+            r_baro: baro_var.max(floor * floor),
+            gravity_m_s2,
+            start_sigma,
+        }
+    }
+
+    /// Back to `start`, biases forgotten.
+    pub fn reset(&mut self, start: &VehicleState) {
+        self.attitude.reset(start.world_from_body);
+        let b = self.params.initial_accel_bias_m_s2;
+        for (i, axis) in self.axes.iter_mut().enumerate() {
+            axis.reset(start.position_m[i], DVec3::new(self.start_sigma[i], 0.5, b));
+        }
+    }
+
+    /// One tick of `dt_s` with `readings`: the estimated state (battery and faults come from
+    /// `monitors`, which a UAV's power board measures directly).
+    pub fn update(
+        &mut self,
+        readings: &SensorReadings,
+        dt_s: f64,
+        monitors: &VehicleState,
+    ) -> VehicleState {
+        let p = self.params;
+        let rate = self.attitude.update(
+            &p,
+            readings.gyro_rad_s,
+            readings.accel_m_s2,
+            readings.yaw_rad,
+            self.gravity_m_s2,
+            dt_s,
+        );
+        let accel_world = self.attitude.world_from_body * readings.accel_m_s2
+            - DVec3::new(0.0, 0.0, self.gravity_m_s2);
+        for (i, axis) in self.axes.iter_mut().enumerate() {
+            axis.predict(
+                accel_world[i],
+                dt_s,
+                p.accel_process_noise_m_s2_sqrt_hz,
+                p.accel_bias_process_noise_m_s2_sqrt_s,
+            );
+        }
+        if let Some(fix) = readings.fix {
+            for (i, axis) in self.axes.iter_mut().enumerate() {
+                axis.correct(0, fix.position_m[i], self.r_position[i], fix.age_ticks);
+                if let Some(v) = fix.vel_m_s {
+                    axis.correct(1, v[i], self.r_velocity, fix.age_ticks);
+                }
+            }
+        }
+        if let Some(h) = readings.baro_altitude_m {
+            self.axes[2].correct(0, h, self.r_baro, 0);
+        }
+        let position = DVec3::new(self.axes[0].x.x, self.axes[1].x.x, self.axes[2].x.x);
+        let velocity = DVec3::new(self.axes[0].x.y, self.axes[1].x.y, self.axes[2].x.y);
+        VehicleState {
+            battery_fraction: monitors.battery_fraction,
+            faults: monitors.faults,
+            ..VehicleState::new(position, velocity, self.attitude.world_from_body, rate)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::PositionFix;
+
+    const DT: f64 = protocol::TICK_S;
+    const G: f64 = 9.80665;
+
+    /// Exact readings of a UAV at rest at `position_m`, level, facing `yaw`, plus `gyro_bias`.
+    fn at_rest(tick: u64, position_m: DVec3, yaw: f64, gyro_bias: DVec3) -> SensorReadings {
+        SensorReadings {
+            gyro_rad_s: gyro_bias,
+            accel_m_s2: DVec3::new(0.0, 0.0, G),
+            fix: tick.is_multiple_of(4).then_some(PositionFix {
+                position_m,
+                vel_m_s: None,
+                age_ticks: 0,
+            }),
+            baro_altitude_m: None,
+            yaw_rad: tick.is_multiple_of(4).then_some(yaw),
+        }
+    }
+
+    fn estimator(start: &VehicleState) -> Estimator {
+        Estimator::new(&SensorSpec::mocap(), EstimatorParams::default(), G, start)
+    }
+
+    #[test]
+    fn it_converges_from_a_wrong_start() {
+        let truth = DVec3::new(1.0, 2.0, 0.5);
+        // Half a metre off, tilted 10°, facing 20° off.
+        let wrong = VehicleState::new(
+            truth + DVec3::new(0.5, -0.3, 0.2),
+            DVec3::ZERO,
+            DQuat::from_rotation_z(0.35) * DQuat::from_rotation_x(10f64.to_radians()),
+            DVec3::ZERO,
+        );
+        let mut e = estimator(&wrong);
+        let mut s = wrong;
+        for tick in 0..400 * 20 {
+            s = e.update(&at_rest(tick, truth, 0.0, DVec3::ZERO), DT, &wrong);
+        }
+        assert!((s.position_m - truth).length() < 0.005, "{}", s.position_m);
+        assert!(
+            s.vel_in_world_m_s.length() < 0.005,
+            "{}",
+            s.vel_in_world_m_s
+        );
+        assert!(
+            s.roll_rad.abs() < 0.2f64.to_radians(),
+            "roll {}",
+            s.roll_rad.to_degrees()
+        );
+        assert!(s.pitch_rad.abs() < 0.2f64.to_radians());
+        assert!(
+            s.yaw_rad.abs() < 0.2f64.to_radians(),
+            "yaw {}",
+            s.yaw_rad.to_degrees()
+        );
+    }
+
+    #[test]
+    fn it_tracks_a_step_in_position() {
+        let start = VehicleState::at_rest(DVec3::ZERO, 0.0);
+        let mut e = estimator(&start);
+        for tick in 0..400 * 5 {
+            e.update(&at_rest(tick, DVec3::ZERO, 0.0, DVec3::ZERO), DT, &start);
+        }
+        // The fixes jump 1 m east (as a mocap does when a marker is swapped): the estimate
+        // follows within a second, without overshooting far.
+        let step = DVec3::new(1.0, 0.0, 0.0);
+        let mut at_1s = DVec3::ZERO;
+        let mut max_x: f64 = 0.0;
+        for tick in 0..400 * 3 {
+            let s = e.update(&at_rest(tick, step, 0.0, DVec3::ZERO), DT, &start);
+            max_x = max_x.max(s.position_m.x);
+            if tick == 399 {
+                at_1s = s.position_m;
+            }
+        }
+        assert!((at_1s.x - 1.0).abs() < 0.05, "{at_1s}");
+        assert!(max_x < 1.3, "overshoot to {max_x}");
+    }
+
+    #[test]
+    fn it_estimates_the_gyro_bias() {
+        let start = VehicleState::at_rest(DVec3::ZERO, 0.0);
+        let mut e = estimator(&start);
+        let bias = DVec3::new(0.02, -0.015, 0.01);
+        let mut s = start;
+        for tick in 0..400 * 60 {
+            s = e.update(&at_rest(tick, DVec3::ZERO, 0.0, bias), DT, &start);
+        }
+        let found = e.attitude.gyro_bias_rad_s;
+        assert!(
+            (found - bias).length() < 0.1 * bias.length(),
+            "{found} vs {bias}"
+        );
+        // And the attitude did not drift away with it.
+        assert!(s.roll_rad.abs() < 0.5f64.to_radians() && s.yaw_rad.abs() < 0.5f64.to_radians());
+        assert!(s.rate_in_body_rad_s.length() < 0.1 * bias.length());
+    }
+
+    #[test]
+    fn it_estimates_an_accelerometer_bias_from_the_fixes() {
+        let start = VehicleState::at_rest(DVec3::ZERO, 0.0);
+        let mut e = estimator(&start);
+        let readings = |tick| {
+            let mut r = at_rest(tick, DVec3::ZERO, 0.0, DVec3::ZERO);
+            r.accel_m_s2.z += 0.2;
+            r
+        };
+        let mut s = start;
+        for tick in 0..400 * 30 {
+            s = e.update(&readings(tick), DT, &start);
+        }
+        assert!((e.axes[2].x.z - 0.2).abs() < 0.02, "{}", e.axes[2].x.z);
+        assert!(s.position_m.z.abs() < 0.002 && s.vel_in_world_m_s.z.abs() < 0.005);
+    }
+
+    #[test]
+    fn a_late_fix_is_compared_with_the_estimate_of_its_instant() {
+        let mut f = AxisFilter::new(0.0, DVec3::new(1.0, 1.0, 0.1), 40);
+        // Moving at 1 m/s for 0.1 s: the estimate is at 0.1 m.
+        f.x.y = 1.0;
+        f.p = DMat3::from_diagonal(DVec3::new(1e-4, 1e-6, 1e-8));
+        for _ in 0..40 {
+            f.predict(0.0, DT, 0.0, 0.0);
+        }
+        assert!((f.x.x - 0.1).abs() < 1e-9);
+        // A fix of 0 m, 40 ticks old, agrees with the estimate of then: nothing changes.
+        let before = f.x;
+        f.correct(0, 0.0, 1e-4, 40);
+        assert!((f.x - before).length() < 1e-9, "{}", f.x);
+        // Taken as fresh, it would have pulled the estimate back.
+        f.correct(0, 0.0, 1e-4, 0);
+        assert!(f.x.x < 0.09);
+    }
+}
