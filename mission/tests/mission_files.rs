@@ -160,7 +160,7 @@ fn behaviour_parameters_are_typed_and_checked() {
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
         "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
          1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\faultPropeller, \
-         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\behaviourRate, 1\\altitude"
+         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\behaviourRate, 1\\sensors, 1\\altitude"
     );
     assert_eq!(
         refusal(&format!(
@@ -180,7 +180,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind], [Sensors]"
     );
 }
 
@@ -679,4 +679,140 @@ fn python_behaviours_are_files_and_the_interpreter_a_key() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_wind_section_and_its_refusals() {
+    use protocol::wind::{Gust, Shear, Turbulence};
+    let wind = |lines: &str| {
+        format!("[Global]\nmissionType=uav/hover\nduration=60\n{AGENTS}\n[Wind]\n{lines}\n")
+    };
+    // No section: calm air, and nothing about wind in the resolved mission.
+    let calm = parse(&with_global("")).unwrap();
+    assert!(calm.wind.is_none());
+    assert!(!serde_json::to_string(&calm).unwrap().contains("wind"));
+    let m = parse(&wind(
+        "speed=5\ndirection=270\nshear=power\nturbulence=moderate\ngusts=10 2 4, 30 4 6 180",
+    ))
+    .unwrap();
+    let w = m.wind.unwrap();
+    assert_eq!(
+        (w.speed_m_s, w.from_deg, w.reference_height_m),
+        (5.0, 270.0, 10.0)
+    );
+    assert_eq!(
+        w.shear,
+        Shear::PowerLaw {
+            exponent: 1.0 / 7.0
+        }
+    );
+    assert_eq!(w.turbulence, Turbulence::Moderate);
+    assert_eq!(
+        w.gusts,
+        vec![
+            Gust {
+                start_s: 10.0,
+                duration_s: 2.0,
+                amplitude_m_s: 4.0,
+                from_deg: 270.0
+            },
+            Gust {
+                start_s: 30.0,
+                duration_s: 4.0,
+                amplitude_m_s: 6.0,
+                from_deg: 180.0
+            },
+        ]
+    );
+    let m = parse(&wind("turbulence=1.5\nshear=linear\nshearGradient=0.2")).unwrap();
+    let w = m.wind.unwrap();
+    assert_eq!(w.turbulence, Turbulence::Sigma { sigma_m_s: 1.5 });
+    assert_eq!(
+        w.shear,
+        Shear::Linear {
+            gradient_per_s: 0.2
+        }
+    );
+    // The line of [Wind]'s first key: Global 3 lines, agents 4, a blank, the header.
+    let line = 10;
+    assert_eq!(
+        refusal(&wind("direction=west")),
+        format!(
+            "m.ini:{line}: [Wind] direction: expected the direction the wind blows from, in degrees clockwise from north, found 'west' (range: from -360 to 360)"
+        )
+    );
+    assert_eq!(
+        refusal(&wind("turbulence=strong")),
+        format!(
+            "m.ini:{line}: [Wind] turbulence: expected none, light, moderate, severe or a standard deviation in m/s, found 'strong' (range: from 0 to 20)"
+        )
+    );
+    let e = refusal(&wind("gusts=58 4 3"));
+    assert!(
+        e.starts_with(&format!("m.ini:{line}: [Wind] gusts: expected gusts as"))
+            && e.contains("from 0 to 60 s"),
+        "{e}"
+    );
+    assert!(refusal(&wind("gusts=10 0 3")).contains("lasting above 0 s"));
+    assert!(refusal(&wind("gusts=10 2")).contains("[Wind] gusts"));
+    assert!(refusal(&wind("speed=-1")).contains("(range: from 0 to 100)"));
+    assert_eq!(
+        refusal(&wind("shearExponent=0.2")),
+        format!(
+            "m.ini:{line}: [Wind] shearExponent: expected no shearExponent unless shear=power, found '0.2'"
+        )
+    );
+    assert!(refusal(&wind("shear=log")).contains("expected none, power or linear"));
+    assert!(refusal(&wind("gust=1 2 3")).contains("[Wind] unknown key 'gust'"));
+}
+
+#[test]
+fn the_sensors_section_presets_figures_and_per_uav_presets() {
+    use protocol::sensors::SensorSpec;
+    let text = |sensors: &str, uav: &str| {
+        format!(
+            "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=2\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n{uav}\
+             2\\agentId=2\n2\\initialPos=@Point(4 0)\n[Sensors]\n{sensors}\n"
+        )
+    };
+    // Ideal: no sensors anywhere, nothing in the resolved mission.
+    let m = parse(&with_global("")).unwrap();
+    assert!(m.agents.iter().all(|a| a.sensors.is_none()));
+    assert!(!serde_json::to_string(&m).unwrap().contains("sensors"));
+    assert!(
+        parse(&text("preset=ideal", "")).unwrap().agents[0]
+            .sensors
+            .is_none()
+    );
+    // A preset with a figure replaced; a UAV with its own preset keeps that preset's figures.
+    let m = parse(&text(
+        "preset=gps\npositionNoise=0.5\nheadingNoise=3",
+        "1\\sensors=mocap\n",
+    ))
+    .unwrap();
+    assert_eq!(m.agents[0].sensors, Some(SensorSpec::mocap()));
+    let gps = m.agents[1].sensors.clone().unwrap();
+    assert_eq!(gps.position.noise_m, 0.5);
+    assert!((gps.heading.noise_rad - 3f64.to_radians()).abs() < 1e-12);
+    assert_eq!(gps.imu, SensorSpec::gps().imu);
+    let m = parse(&text("", "1\\sensors=gps\n")).unwrap();
+    assert_eq!(m.agents[0].sensors, Some(SensorSpec::gps()));
+    assert!(m.agents[1].sensors.is_none());
+    // Refusals: an unknown preset, figures without a preset, a negative noise density.
+    assert_eq!(
+        refusal(&text("preset=lidar", "")),
+        "m.ini:10: [Sensors] preset: expected a sensor preset: one of ideal, mocap, gps, found 'lidar'"
+    );
+    assert!(
+        refusal(&text("", "1\\sensors=sonar\n"))
+            .contains("[UavAgents] 1\\sensors: expected a sensor preset")
+    );
+    assert!(refusal(&text("positionNoise=1", "")).contains("a [Sensors] preset other than ideal"));
+    assert_eq!(
+        refusal(&text("preset=mocap\ngyroNoiseDensity=-0.1", "")),
+        "m.ini:11: [Sensors] gyroNoiseDensity: expected a noise density in rad/s/√Hz, found '-0.1' (range: from 0 to 10)"
+    );
+    assert!(
+        refusal(&text("preset=gps\nlidarRate=3", "")).contains("[Sensors] unknown key 'lidarRate'")
+    );
 }

@@ -24,8 +24,10 @@ pub mod mission;
 pub mod radio;
 pub mod radio_link;
 pub mod rng;
+pub mod sensors;
 pub mod services;
 pub mod signals;
+pub mod wind;
 pub mod wire;
 
 /// The fixed physics and control period: 2.5 ms, the sampling time of multirotor flight

@@ -65,6 +65,10 @@ pub struct Mission {
     /// (`None`: `UAVSIM_PYTHON`, else `python3` on `PATH`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub python: Option<String>,
+    /// `[Wind]`; `None` (calm air) when the file has no such section, and then left out
+    /// of `mission.json`, whose bytes stay those of missions written before wind existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<crate::wind::WindSpec>,
 }
 
 /// The ticks between two steps of a behaviour stepped every tick (`behaviourRate` 400 Hz).
@@ -165,6 +169,7 @@ impl BaseStationSpec {
             fault_rates: FaultRates::default(),
             scheduled_faults: Vec::new(),
             behaviour_period_ticks: self.behaviour_period_ticks,
+            sensors: None,
         }
     }
 }
@@ -201,6 +206,10 @@ pub struct AgentSpec {
     /// the flight controller runs every tick with the last setpoint. Absent when every tick.
     #[serde(default = "every_tick", skip_serializing_if = "is_every_tick")]
     pub behaviour_period_ticks: u32,
+    /// Its sensors; `None` is `ideal` (the exact state), and is left out of `mission.json`,
+    /// whose bytes stay those of missions written before sensors existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<crate::sensors::SensorSpec>,
 }
 
 /// The world's static geometry and the crash rules.
@@ -316,12 +325,33 @@ pub struct ScheduledFault {
 pub struct FaultParams {
     /// How many times faster a battery with a drain fault empties.
     pub battery_drain_factor: f64,
+    /// How long the motors of a UAV whose agent died (crashed, hung, killed, a software
+    /// fault) keep its last command before they stop, s (whole ticks; default one tick).
+    /// Left out of `mission.json` at its default, so that the results of missions written
+    /// before it existed keep their bytes.
+    #[serde(
+        default = "default_failsafe_delay_s",
+        skip_serializing_if = "is_default_failsafe_delay_s"
+    )]
+    pub failsafe_delay_s: f64,
+}
+
+/// [`FaultParams::failsafe_delay_s`]'s default: one tick.
+pub const DEFAULT_FAILSAFE_DELAY_S: f64 = crate::TICK_S;
+
+fn default_failsafe_delay_s() -> f64 {
+    DEFAULT_FAILSAFE_DELAY_S
+}
+
+fn is_default_failsafe_delay_s(s: &f64) -> bool {
+    *s == DEFAULT_FAILSAFE_DELAY_S
 }
 
 impl Default for FaultParams {
     fn default() -> Self {
         Self {
             battery_drain_factor: 10.0,
+            failsafe_delay_s: DEFAULT_FAILSAFE_DELAY_S,
         }
     }
 }

@@ -3,6 +3,7 @@
 //! tick. Contacts are reported per step: UAV with UAV, and UAV with terrain or obstacle.
 
 use crate::quadrotor::{Motors, body_wrench};
+use crate::wind::Wind;
 use glam::{DQuat, DVec3};
 use mission::obj::Mesh;
 use protocol::airframe::Airframe;
@@ -118,6 +119,9 @@ struct Uav {
     drain_factor: f64,
     /// Static colliders it touches now.
     touching_static: u32,
+    /// Set once its agent is dead: steps its motors still hold the last command (`Some(0)`:
+    /// they are off). `None` while it flies.
+    failsafe_steps: Option<u64>,
 }
 
 impl Uav {
@@ -176,6 +180,9 @@ pub struct Physics {
     collector: Collector,
     contacts: Vec<Contact>,
     speeds_m_s: Vec<f64>,
+    /// The air; `None` is calm air, where drag acts on the velocity itself (the same
+    /// numbers as before wind existed).
+    wind: Option<Wind>,
 }
 
 fn to_vertices(p: &PlacedMesh) -> Vec<Vector> {
@@ -236,6 +243,7 @@ impl Physics {
             collector: Collector::default(),
             contacts: Vec::new(),
             speeds_m_s: Vec::new(),
+            wind: None,
         }
     }
 
@@ -297,9 +305,20 @@ impl Physics {
             battery_wh: airframe.battery_capacity_wh,
             drain_factor: 1.0,
             touching_static: 0,
+            failsafe_steps: None,
         }));
         self.speeds_m_s.push(0.0);
         slot
+    }
+
+    /// The air every UAV flies in from now on; drag acts on the velocity relative to it.
+    pub fn set_wind(&mut self, wind: Wind) {
+        self.wind = Some(wind);
+    }
+
+    /// The wind, when the mission has one.
+    pub fn wind(&self) -> Option<&Wind> {
+        self.wind.as_ref()
     }
 
     /// Sets the motor commands (0..1) that hold until the next call.
@@ -340,6 +359,31 @@ impl Physics {
             .is_some_and(|u| u.touching_static > 0)
     }
 
+    /// The agent of `slot` is dead: its motors hold the last command for `hold_steps` more
+    /// steps (0: off from the next step on), then stop, and the body falls under physics
+    /// until the world takes it out ([`Physics::remove_uav`]). Continuous collision
+    /// detection keeps a fast fall from passing through a thin terrain mesh.
+    pub fn kill_motors_after(&mut self, slot: usize, hold_steps: u64) {
+        if let Some(Some(uav)) = self.uavs.get_mut(slot) {
+            uav.failsafe_steps = Some(hold_steps);
+            if let Some(body) = self.world.bodies.get_mut(uav.body) {
+                body.enable_ccd(true);
+            }
+        }
+    }
+
+    /// True when `slot` lies still on the terrain or an obstacle: touching it, its speed
+    /// below `max_speed_m_s` and its rate below `max_rate_rad_s`.
+    pub fn at_rest_on_static(&self, slot: usize, max_speed_m_s: f64, max_rate_rad_s: f64) -> bool {
+        let Some(uav) = self.uavs.get(slot).and_then(Option::as_ref) else {
+            return false;
+        };
+        uav.touching_static > 0
+            && self.world.bodies.get(uav.body).is_some_and(|b| {
+                b.linvel().length() < max_speed_m_s && b.angvel().length() < max_rate_rad_s
+            })
+    }
+
     /// Removes a UAV's body; its slot stays empty.
     pub fn remove_uav(&mut self, slot: usize) {
         if let Some(uav) = self.uavs.get_mut(slot).and_then(Option::take) {
@@ -356,6 +400,12 @@ impl Physics {
             let Some(body) = self.world.bodies.get_mut(uav.body) else {
                 continue;
             };
+            // A dead agent's last command holds for the failsafe delay, then the motors stop.
+            match &mut uav.failsafe_steps {
+                Some(0) => uav.command = [0.0; 4],
+                Some(n) => *n -= 1,
+                None => {}
+            }
             let mut command = uav.command;
             if uav.battery_wh <= 0.0 {
                 command = [0.0; 4];
@@ -376,12 +426,21 @@ impl Physics {
             let rate_in_body = world_from_body.inverse() * body.angvel();
             let (force_in_body, torque_in_body) =
                 body_wrench(&uav.airframe, uav.motors.thrust_n, rate_in_body);
-            let drag = -uav.airframe.linear_drag_n_per_m_s * body.linvel();
+            let drag = match &mut self.wind {
+                None => -uav.airframe.linear_drag_n_per_m_s * body.linvel(),
+                Some(wind) => {
+                    let air = wind.air_velocity(slot, body.translation(), body.linvel(), dt);
+                    -uav.airframe.linear_drag_n_per_m_s * (body.linvel() - air)
+                }
+            };
             body.reset_forces(false);
             body.reset_torques(false);
             body.add_force(world_from_body * force_in_body + drag, true);
             body.add_torque(world_from_body * torque_in_body, true);
             self.speeds_m_s[slot] = body.linvel().length();
+        }
+        if let Some(wind) = &mut self.wind {
+            wind.end_step();
         }
         self.world.step_with_events(&(), &self.collector);
         self.contacts.clear();

@@ -9,9 +9,10 @@ use crate::MissionError;
 use crate::document::Section;
 use protocol::airframe::Airframe;
 use protocol::mission::{AgentSpec, FaultRates, RunsOn};
+use protocol::sensors::SensorSpec;
 
 /// Every key of a UAV that is not a behaviour parameter.
-const KEYS: [&str; 11] = [
+const KEYS: [&str; 12] = [
     "agentId",
     "initialPos",
     "initialHeading",
@@ -23,6 +24,7 @@ const KEYS: [&str; 11] = [
     "faultSoftware",
     "faults",
     "behaviourRate",
+    "sensors",
 ];
 
 /// What a UAV gets when its entry does not say: `[Global]`'s choices.
@@ -35,6 +37,8 @@ pub struct UavDefaults<'a> {
     pub fault_rates: FaultRates,
     /// `[Global] behaviourRate`, as ticks between steps.
     pub behaviour_period_ticks: u32,
+    /// `[Sensors]`: `None` is `ideal`.
+    pub sensors: Option<SensorSpec>,
 }
 
 /// The UAVs in index order (a UAV's slot is its place here); `behaviours` records what
@@ -109,6 +113,11 @@ fn uav(
         fault_rates,
         scheduled_faults,
         behaviour_period_ticks,
+        // A preset named here is taken with its own figures: [Sensors]' figures describe
+        // the hardware of the UAVs that use the section's preset.
+        sensors: item.read("sensors", defaults.sensors.clone(), |at, v| {
+            super::sensors::preset(ctx, at, v)
+        })?,
     })
 }
 

@@ -15,6 +15,8 @@ mod global;
 mod keys;
 mod obstacles;
 mod radio;
+mod sensors;
+mod wind;
 mod world;
 
 use crate::MissionError;
@@ -27,7 +29,7 @@ use protocol::mission::{BehaviourCatalog, FaultRates, Mission};
 use std::path::Path;
 
 /// Every section a mission may have, in the order a refusal lists them.
-const SECTIONS: [&str; 7] = [
+const SECTIONS: [&str; 9] = [
     "Global",
     "Behaviour",
     "UavAgents",
@@ -35,6 +37,8 @@ const SECTIONS: [&str; 7] = [
     "World",
     "Obstacles",
     "AreasToExplore",
+    "Wind",
+    "Sensors",
 ];
 
 /// Resolves `doc`; relative paths are taken from `base_dir`, behaviours from `catalog`.
@@ -63,6 +67,7 @@ pub fn resolve(
         "an array of UAVs: size=N, then 1\\agentId=..., 1\\initialPos=@Point(x y), ...",
     )?;
     let defaults = UavDefaults {
+        sensors: sensors::sensors(&ctx, doc.section("Sensors"))?,
         behaviour: global::default_behaviour(&global),
         model,
         fault_rates: faults::rates(&ctx, &global, FaultRates::default())?,
@@ -84,6 +89,7 @@ pub fn resolve(
     let camera = global::camera(&ctx, &global)?;
     let faults = global::fault_params(&ctx, &global)?;
     let areas = areas::areas(&ctx, doc.section("AreasToExplore"), camera.cell_size_m)?;
+    let wind = wind::wind(&ctx, doc.section("Wind"), run.duration_s)?;
     Ok(Mission {
         source: doc.file.clone(),
         mission_type: run.mission_type,
@@ -102,6 +108,7 @@ pub fn resolve(
         base_station,
         areas,
         python: run.python,
+        wind,
     })
 }
 
