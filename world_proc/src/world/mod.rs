@@ -278,6 +278,8 @@ struct World<'a> {
     closest: Option<Closest>,
     /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
     flying: Vec<(glam::DVec3, u32)>,
+    /// Their indexes sorted by x, for the closest pair (kept as `flying`).
+    flying_by_x: Vec<usize>,
 }
 
 /// How the tick loop ended, for the results.
@@ -343,6 +345,11 @@ fn geometry(mission: &Mission) -> Result<Geometry, WorldError> {
 /// Runs `mission` to its end (or to an interruption or failure) and writes the results.
 pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldError> {
     let started = Instant::now();
+    // A large swarm needs more descriptors than the usual soft limit; without the raise the
+    // run still goes as far as the limit allows, and says why it stops.
+    if let Err(e) = crate::supervisor::raise_open_file_limit() {
+        eprintln!("uavsim: warning: cannot raise the open file limit: {e}");
+    }
     let geometry = geometry(mission)?;
     let ipc::Joined { config, node, ns } = ipc::join_run(
         &opts.ipc_prefix,
@@ -563,6 +570,7 @@ impl<'a> World<'a> {
             scoring,
             closest: None,
             flying: Vec::with_capacity(uav_count),
+            flying_by_x: Vec::with_capacity(uav_count),
         }
     }
 }
@@ -899,23 +907,19 @@ impl World<'_> {
                 })
                 .map(|(_, b)| (glam::DVec3::from_array(b.position_m), b.agent_id)),
         );
-        let mut best = self
+        let best = self
             .closest
             .map_or(f64::INFINITY, |c| c.distance_m * c.distance_m);
-        for (i, (a, id_a)) in flying.iter().enumerate() {
-            for (b, id_b) in &flying[i + 1..] {
-                let d2 = a.distance_squared(*b);
-                if d2 < best {
-                    best = d2;
-                    self.closest = Some(Closest {
-                        distance_m: d2.sqrt(),
-                        tick,
-                        agents: [*id_a, *id_b],
-                    });
-                }
-            }
+        let mut order = std::mem::take(&mut self.flying_by_x);
+        if let Some((d2, [i, j])) = closest_pair_below(&flying, best, &mut order) {
+            self.closest = Some(Closest {
+                distance_m: d2.sqrt(),
+                tick,
+                agents: [flying[i].1, flying[j].1],
+            });
         }
         self.flying = flying;
+        self.flying_by_x = order;
     }
 
     /// Records the rows of `tick` once: every live UAV, then the coverage sample.
@@ -1330,6 +1334,46 @@ impl RadioProc {
     }
 }
 
+/// The closest pair of `points` nearer (squared) than `below`: its squared distance and its
+/// indexes (i < j), the first in (i, j) order among equally close pairs — the pair a plain
+/// double loop over i < j that keeps strict improvements finds, so results keep their bytes.
+/// A sweep along x (`order` is scratch space): O(N log N) for a swarm spread in x, instead of
+/// N²/2 compares (125 000 a tick at 500 UAVs).
+fn closest_pair_below(
+    points: &[(glam::DVec3, u32)],
+    below: f64,
+    order: &mut Vec<usize>,
+) -> Option<(f64, [usize; 2])> {
+    order.clear();
+    order.extend(0..points.len());
+    order.sort_by(|&a, &b| points[a].0.x.total_cmp(&points[b].0.x).then(a.cmp(&b)));
+    let mut found: Option<(f64, [usize; 2])> = None;
+    let mut bound = below;
+    for (k, &a) in order.iter().enumerate() {
+        let pa = points[a].0;
+        for &b in &order[k + 1..] {
+            let pb = points[b].0;
+            let dx = pb.x - pa.x;
+            // Every later point is at least as far in x; a pair as close as the best so far
+            // must still be looked at (ties go to the first pair in index order).
+            if dx * dx > bound {
+                break;
+            }
+            let pair = if a < b { [a, b] } else { [b, a] };
+            let d2 = points[pair[0]].0.distance_squared(points[pair[1]].0);
+            let better = match found {
+                None => d2 < below,
+                Some((best, best_pair)) => d2 < best || (d2 == best && pair < best_pair),
+            };
+            if better {
+                found = Some((d2, pair));
+                bound = d2;
+            }
+        }
+    }
+    found
+}
+
 /// The wall-clock instant `seconds` from now. The mission reader bounds the watchdog and
 /// the start-up timeout; a value beyond what a `Duration` holds waits a day instead of
 /// panicking.
@@ -1389,4 +1433,51 @@ fn write_body(body: &mut BodyState, s: &UavState) {
     body.motor_thrust_n = s.thrust_n.map(|t| t as f32);
     body.battery_fraction = s.battery_fraction as f32;
     body.faults = s.faults;
+}
+
+#[cfg(test)]
+mod closest_pair_tests {
+    use super::closest_pair_below;
+    use glam::DVec3;
+
+    /// The double loop the sweep replaces.
+    fn by_double_loop(points: &[(DVec3, u32)], below: f64) -> Option<(f64, [usize; 2])> {
+        let mut best = below;
+        let mut found = None;
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                let d2 = points[i].0.distance_squared(points[j].0);
+                if d2 < best {
+                    best = d2;
+                    found = Some((d2, [i, j]));
+                }
+            }
+        }
+        found
+    }
+
+    #[test]
+    fn the_sweep_finds_what_the_double_loop_finds_ties_and_bounds_included() {
+        let mut rng = protocol::rng::Rng::for_stream(5, 9);
+        let mut order = Vec::new();
+        for case in 0..400 {
+            let n = 2 + case % 37;
+            // A coarse grid makes ties and equal x common.
+            let grid = if case % 3 == 0 { 1.0 } else { 0.01 };
+            let points: Vec<(DVec3, u32)> = (0..n)
+                .map(|i| {
+                    let mut c = || (rng.uniform_in(0.0, 6.0) / grid).round() * grid;
+                    (DVec3::new(c(), c(), c()), i as u32)
+                })
+                .collect();
+            for below in [f64::INFINITY, 1.0, 0.25, 0.0] {
+                assert_eq!(
+                    closest_pair_below(&points, below, &mut order),
+                    by_double_loop(&points, below),
+                    "case {case}, below {below}"
+                );
+            }
+        }
+        assert_eq!(closest_pair_below(&[], 1.0, &mut order), None);
+    }
 }
