@@ -51,3 +51,50 @@ fn frames_between_steps_wait_for_the_next_step_and_the_uavs_still_hover() {
     }
     sb.assert_nothing_left();
 }
+
+#[test]
+fn at_a_lower_control_rate_the_radio_delivers_at_the_next_barrier_and_the_uavs_hover() {
+    let sb = Sandbox::new("control-rate");
+    let every_tick = sb.mission("a.ini", &chatter("400"));
+    // Barriers every 8 ticks; latencies stay in physics ticks (0.05 s short range: 20 ticks,
+    // not a multiple of 8), so frames wait for the barrier at or after they are due.
+    let slower = sb.mission(
+        "b.ini",
+        &chatter("50").replace(
+            "shortLoss=0\n",
+            "shortLoss=0\nshortLatency=0.05\ncontrolRate=50\n",
+        ),
+    );
+    let a = sb.run(&every_tick, "a", "cr400", 60);
+    let b = sb.run(&slower, "b", "cr50", 60);
+    assert_success(&a);
+    assert_success(&b);
+    let (heard_a, heard_b) = (
+        heard(&String::from_utf8_lossy(&a.stderr)),
+        heard(&String::from_utf8_lossy(&b.stderr)),
+    );
+    assert_eq!(heard_a.len(), 3, "{heard_a:?}");
+    // The same broadcasts, every one delivered (the last few may still be in the air).
+    let total = |lines: &[String]| -> u64 {
+        lines
+            .iter()
+            .flat_map(|l| l.split(", "))
+            .filter_map(|p| p.split(": ").nth(1)?.parse::<u64>().ok())
+            .sum()
+    };
+    let (ta, tb) = (total(&heard_a), total(&heard_b));
+    assert!(
+        ta > 200 && tb + 6 >= ta && tb <= ta,
+        "{heard_a:?} {heard_b:?}"
+    );
+    let summary = sb.summary("b");
+    assert_eq!(summary["radio_totals"]["received_malformed"], 0);
+    assert_eq!(
+        summary["radio_totals"]["delivered"],
+        summary["radio_totals"]["received"]
+    );
+    for row in trajectory(&sb.out("b")).iter().filter(|r| r.0 >= 3.0) {
+        assert!((row.5 - 1.5).abs() < 0.05, "{row:?}");
+    }
+    sb.assert_nothing_left();
+}

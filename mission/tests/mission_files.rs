@@ -816,3 +816,43 @@ fn the_sensors_section_presets_figures_and_per_uav_presets() {
         refusal(&text("preset=gps\nlidarRate=3", "")).contains("[Sensors] unknown key 'lidarRate'")
     );
 }
+
+#[test]
+fn control_rates_and_the_behaviour_rates_they_allow() {
+    let m = parse(&with_global("controlRate=100")).unwrap();
+    assert_eq!(m.control_period_ticks, 4);
+    // A behaviour steps at every barrier unless it says otherwise.
+    assert_eq!(m.agents[0].behaviour_period_ticks, 4);
+    let m = parse(&with_global("controlRate=100\nbehaviourRate=25")).unwrap();
+    assert_eq!(m.agents[0].behaviour_period_ticks, 16);
+    let m = parse(&with_global("")).unwrap();
+    assert_eq!(m.control_period_ticks, 1);
+    assert!(
+        !serde_json::to_string(&m)
+            .unwrap()
+            .contains("control_period_ticks")
+    );
+    for bad in ["300", "0", "25", "400.5", "x"] {
+        assert_eq!(
+            refusal(&with_global(&format!("controlRate={bad}"))),
+            format!(
+                "m.ini:3: [Global] controlRate: expected a control rate in Hz, found '{bad}' (range: one of 400, 200, 100, 50)"
+            )
+        );
+    }
+    let err = refusal(&with_global("controlRate=50\nbehaviourRate=80"));
+    assert!(
+        err.starts_with("m.ini:4: [Global] behaviourRate: expected a rate in Hz that divides controlRate (50 Hz)"),
+        "{err}"
+    );
+    let err = refusal(&format!(
+        "{}1\\behaviourRate=200\n",
+        with_global("controlRate=100")
+    ));
+    assert!(
+        err.contains(
+            "[UavAgents] 1\\behaviourRate: expected a rate in Hz that divides controlRate (100 Hz)"
+        ),
+        "{err}"
+    );
+}

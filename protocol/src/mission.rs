@@ -20,6 +20,10 @@ pub struct RadioLaunch {
     pub uav_ids: Vec<u32>,
     /// The base station's id and position, when there is one (its slot is `uav_ids.len()`).
     pub base_station: Option<(u32, [f64; 3])>,
+    /// Physics ticks between two barriers (`controlRate`): the radio hands out at each
+    /// barrier the frames due up to the next.
+    #[serde(default = "every_tick")]
+    pub control_period_ticks: u32,
 }
 
 /// Standard gravity, m/s².
@@ -65,6 +69,11 @@ pub struct Mission {
     /// (`None`: `UAVSIM_PYTHON`, else `python3` on `PATH`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub python: Option<String>,
+    /// `[Global] controlRate` as physics ticks between two barriers: the world wakes the
+    /// agents and takes their motor commands every this many ticks and holds the commands
+    /// in between. Absent when every tick (400 Hz).
+    #[serde(default = "every_tick", skip_serializing_if = "is_every_tick")]
+    pub control_period_ticks: u32,
     /// `[Wind]`; `None` (calm air) when the file has no such section, and then left out
     /// of `mission.json`, whose bytes stay those of missions written before wind existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]

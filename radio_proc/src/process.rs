@@ -94,7 +94,10 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
         if let Some(sample) = link.take_route()? {
             let header = *sample.user_header();
             // Saturating: a state of tick u64::MAX (never reached) is no overflow.
-            let now = header.tick.saturating_add(1);
+            // The next barrier (the next tick at 400 Hz), for which it fills the inboxes.
+            let now = header
+                .tick
+                .saturating_add(u64::from(launch.control_period_ticks.max(1)));
             if last_tick.is_none_or(|t| now > t) {
                 view.positions_m.clear();
                 view.alive.clear();

@@ -63,6 +63,21 @@ struct Bucket {
     receivers: Vec<u32>,
 }
 
+impl Bucket {
+    /// Moves `other`'s frames after this bucket's, with their bytes and receivers; the
+    /// emptied bucket is dropped (merging happens only between barriers below 400 Hz).
+    fn append(&mut self, other: Bucket) {
+        let (bytes_at, receivers_at) = (self.bytes.len(), self.receivers.len());
+        self.bytes.extend_from_slice(&other.bytes);
+        self.receivers.extend_from_slice(&other.receivers);
+        self.frames.extend(other.frames.into_iter().map(|mut f| {
+            f.bytes = f.bytes.start + bytes_at..f.bytes.end + bytes_at;
+            f.receivers = f.receivers.start + receivers_at..f.receivers.end + receivers_at;
+            f
+        }));
+    }
+}
+
 /// Who sent an uplink, as routing needs it.
 #[derive(Debug, Clone, Copy)]
 struct Sender {
@@ -188,6 +203,24 @@ impl Router {
         bucket.frames.push(frame);
     }
 
+    /// The frames due at or before `now` in one bucket, in due order; `None` when none are.
+    fn take_due(&mut self, now: u64) -> Option<Bucket> {
+        let mut merged: Option<Bucket> = None;
+        while let Some(entry) = self.due.first_entry() {
+            if *entry.key() > now {
+                break;
+            }
+            let bucket = entry.remove();
+            match merged.as_mut() {
+                None => merged = Some(bucket),
+                Some(into) => {
+                    into.append(bucket);
+                }
+            }
+        }
+        merged
+    }
+
     /// Hands out every frame due at `now` and returns their inbox (`None` when nothing is
     /// due): those filed earlier, then `uplinks` routed with `world`. `uplinks` is left sorted
     /// in routing order, its buffers for the caller to use again.
@@ -198,8 +231,9 @@ impl Router {
         uplinks: &mut [Uplink],
     ) -> Option<(InboxHeader, &[u8])> {
         uplinks.sort_by_key(|u| (u.header.tick, u.header.slot));
-        // Anything due earlier was handed out at its tick; a bucket is only ever due now.
-        let filed = self.due.remove(&now);
+        // Everything due by `now`: at 400 Hz only the bucket of `now` (earlier ones were
+        // handed out at their ticks); between barriers several, merged in due order.
+        let filed = self.take_due(now);
         // The inbox is sized by the frames the uplinks can really hold: a count over the
         // limit or over what its payload holds is refused when the uplink is routed, and
         // sizes nothing (a count of 4294967295 would ask for gigabytes of rows).

@@ -145,6 +145,8 @@ pub struct Chatter {
     refused: u64,
     /// Messages in JSON rather than postcard.
     json: bool,
+    /// The tick of the last step (`behaviourRate`).
+    last_tick: Option<u64>,
 }
 
 /// Sends `message` to `destination` in the encoding the agent speaks.
@@ -191,6 +193,7 @@ impl Chatter {
             acks: 0,
             refused: 0,
             json: agent.flag("json").unwrap_or(false),
+            last_tick: None,
         })
     }
 }
@@ -217,7 +220,9 @@ impl Behaviour for Chatter {
                 self.hear(&message);
             }
         }
-        if ctx.tick.is_multiple_of(self.period_ticks) {
+        let step = super::step_ticks(self.last_tick, ctx.tick);
+        self.last_tick = Some(ctx.tick);
+        if super::due(ctx.tick, self.period_ticks, step) {
             let position = ChatterMessage::Position {
                 position_m: ctx.state.position_m.to_array(),
             };

@@ -159,6 +159,18 @@ pub(crate) fn velocity_towards(
     DVec2::from_angle(-yaw_rad).rotate(in_world)
 }
 
+/// True at the first step at or after each multiple of `period_ticks` of `ticks` (ticks since
+/// some start), for a behaviour that steps every `step_ticks` ticks (`behaviourRate`,
+/// `controlRate`): at 400 Hz exactly the multiples, at a lower rate none is skipped.
+pub(crate) fn due(ticks: u64, period_ticks: u64, step_ticks: u64) -> bool {
+    ticks % period_ticks.max(1) < step_ticks.max(1)
+}
+
+/// Ticks since a behaviour's last step (1 before its first): the step it takes now.
+pub(crate) fn step_ticks(last: Option<u64>, tick: u64) -> u64 {
+    last.map_or(1, |t| tick.saturating_sub(t).max(1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -37,6 +37,8 @@ pub struct UavDefaults<'a> {
     pub fault_rates: FaultRates,
     /// `[Global] behaviourRate`, as ticks between steps.
     pub behaviour_period_ticks: u32,
+    /// `[Global] controlRate`, as ticks between barriers.
+    pub control_period_ticks: u32,
     /// `[Sensors]`: `None` is `ideal`.
     pub sensors: Option<SensorSpec>,
 }
@@ -99,7 +101,8 @@ fn uav(
     let scheduled_faults = item.read("faults", Vec::new(), |at, v| faults::schedule(ctx, at, v))?;
     let behaviour_period_ticks =
         item.read("behaviourRate", defaults.behaviour_period_ticks, |at, v| {
-            ctx.behaviour_period(at, v)
+            let period = ctx.behaviour_period(at, v)?;
+            ctx.behaviour_within_control(at, v, period, defaults.control_period_ticks)
         })?;
     Ok(AgentSpec {
         id,

@@ -31,6 +31,8 @@ pub struct Uavs<'a> {
     pub section: &'a Section,
     /// `[Global] behaviourRate`, as ticks between steps: the base station's unless it says.
     pub behaviour_period_ticks: u32,
+    /// `[Global] controlRate`, as ticks between barriers.
+    pub control_period_ticks: u32,
 }
 
 /// The base station of `section`, or the default one when there is no section (`None` when
@@ -93,7 +95,8 @@ fn written(
     )?;
     let behaviour_period_ticks =
         keys.read("behaviourRate", uavs.behaviour_period_ticks, |at, v| {
-            ctx.behaviour_period(at, v)
+            let period = ctx.behaviour_period(at, v)?;
+            ctx.behaviour_within_control(at, v, period, uavs.control_period_ticks)
         })?;
     Ok(BaseStationSpec {
         id,

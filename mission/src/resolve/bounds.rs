@@ -93,6 +93,9 @@ pub const FAULT_AT_S: Range = Range::closed(0.0, 1e6);
 pub const WALL_CLOCK_S: Range = Range::above(0.0, 3600.0);
 /// Radio latencies: an hour (1.44e6 ticks), so that `sent_tick + latency` cannot overflow.
 pub const LATENCY_S: Range = Range::closed(0.0, 3600.0);
+/// `controlRate`, Hz: the rates whose period is a whole number of ticks the flight controller
+/// is tested at.
+pub const CONTROL_RATES_HZ: [u32; 4] = [400, 200, 100, 50];
 /// `behaviourRate`, Hz: 400 (every tick) down to once every 4000 ticks (0.1 Hz); it must
 /// divide 400 by a whole number.
 pub const BEHAVIOUR_RATE_HZ: Range = Range::closed(0.1, 400.0);

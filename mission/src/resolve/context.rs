@@ -140,6 +140,44 @@ impl Ctx<'_> {
             .ok_or_else(|| self.out_of_range(at, what, value, &bounds::whole(&range)))
     }
 
+    /// `controlRate`: one of [`bounds::CONTROL_RATES_HZ`]; the ticks between two barriers.
+    pub fn control_period(&self, at: At, value: &str) -> Result<u32, MissionError> {
+        let rates = bounds::CONTROL_RATES_HZ;
+        values::number(value)
+            .and_then(|hz| rates.iter().find(|r| f64::from(**r) == hz))
+            .map(|hz| (protocol::TICKS_PER_S as u32) / hz)
+            .ok_or_else(|| {
+                let list: Vec<String> = rates.iter().map(ToString::to_string).collect();
+                self.out_of_range(
+                    at,
+                    "a control rate in Hz",
+                    value,
+                    &format!("one of {}", list.join(", ")),
+                )
+            })
+    }
+
+    /// A behaviour period (ticks) that the control period divides, as a behaviour steps only
+    /// at barriers.
+    pub fn behaviour_within_control(
+        &self,
+        at: At,
+        value: &str,
+        period: u32,
+        control_period: u32,
+    ) -> Result<u32, MissionError> {
+        if period.is_multiple_of(control_period) {
+            return Ok(period);
+        }
+        let control_hz = protocol::TICKS_PER_S / f64::from(control_period);
+        Err(self.out_of_range(
+            at,
+            &format!("a rate in Hz that divides controlRate ({control_hz} Hz) by a whole number"),
+            value,
+            &format!("{control_hz} Hz divided by 1, 2, 3, ..."),
+        ))
+    }
+
     /// `behaviourRate`: Hz, 400 divided by a whole number; the ticks between two steps.
     pub fn behaviour_period(&self, at: At, value: &str) -> Result<u32, MissionError> {
         let range = bounds::BEHAVIOUR_RATE_HZ;

@@ -11,7 +11,7 @@ use protocol::coverage::CameraSpec;
 use protocol::mission::{EVERY_TICK, FaultParams, STANDARD_GRAVITY_M_S2};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 29] = [
+pub const KEYS: [&str; 30] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -23,6 +23,7 @@ pub const KEYS: [&str; 29] = [
     "failsafeDelay",
     "missionType",
     "behaviourRate",
+    "controlRate",
     "python",
     "autoStart",
     "seed",
@@ -61,14 +62,19 @@ pub struct RunParams {
     pub sample_interval_s: f64,
     /// m/s².
     pub gravity_m_s2: f64,
-    /// `behaviourRate` as ticks between steps: what agents that set none get.
+    /// `behaviourRate` as ticks between steps: what agents that set none get (by default
+    /// the control period: a behaviour steps at every barrier).
     pub behaviour_period_ticks: u32,
+    /// `controlRate` as ticks between barriers.
+    pub control_period_ticks: u32,
     /// `python`: the interpreter of the Python behaviours, as written.
     pub python: Option<String>,
 }
 
 /// The run's parameters, with their defaults (docs/mission-files.md).
 pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
+    let control_period_ticks =
+        global.read("controlRate", EVERY_TICK, |at, v| ctx.control_period(at, v))?;
     let wall_clock =
         |at, v: &str| ctx.in_range(at, v, bounds::WALL_CLOCK_S, "a positive number of seconds");
     Ok(RunParams {
@@ -86,9 +92,11 @@ pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
         gravity_m_s2: global.read("gravity", STANDARD_GRAVITY_M_S2, |at, v| {
             ctx.in_range(at, v, bounds::GRAVITY_M_S2, "an acceleration in m/s²")
         })?,
-        behaviour_period_ticks: global.read("behaviourRate", EVERY_TICK, |at, v| {
-            ctx.behaviour_period(at, v)
+        behaviour_period_ticks: global.read("behaviourRate", control_period_ticks, |at, v| {
+            let period = ctx.behaviour_period(at, v)?;
+            ctx.behaviour_within_control(at, v, period, control_period_ticks)
         })?,
+        control_period_ticks,
         python: global.read("python", None, |_, v| Ok(Some(v.to_string())))?,
     })
 }

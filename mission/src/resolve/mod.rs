@@ -72,6 +72,7 @@ pub fn resolve(
         model,
         fault_rates: faults::rates(&ctx, &global, FaultRates::default())?,
         behaviour_period_ticks: run.behaviour_period_ticks,
+        control_period_ticks: run.control_period_ticks,
     };
     let mut behaviours = Behaviours::new(doc.section("Behaviour"));
     let agents = agents::uavs(&ctx, uav_section, &defaults, &mut behaviours)?;
@@ -79,6 +80,7 @@ pub fn resolve(
         agents: &agents,
         section: uav_section,
         behaviour_period_ticks: run.behaviour_period_ticks,
+        control_period_ticks: run.control_period_ticks,
     };
     let base_station =
         base_station::base_station(&ctx, doc.section("BaseStation"), &uavs, &mut behaviours)?;
@@ -108,6 +110,7 @@ pub fn resolve(
         base_station,
         areas,
         python: run.python,
+        control_period_ticks: run.control_period_ticks,
         wind,
     })
 }

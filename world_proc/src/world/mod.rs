@@ -627,6 +627,7 @@ impl World<'_> {
                 radio: mission.radio,
                 uav_ids: mission.agents.iter().map(|a| a.id).collect(),
                 base_station: mission.base_station.as_ref().map(|b| (b.id, b.position_m)),
+                control_period_ticks: mission.control_period_ticks,
             };
             let args = vec![
                 "radio".to_string(),
@@ -673,8 +674,12 @@ impl World<'_> {
                 }
                 #[cfg(feature = "fault-injection")]
                 injected::panic_if_due(tick);
-                if let Next::Stop(why) = self.fly_tick(tick, total_ticks)? {
-                    break Some(why);
+                if self.is_barrier_tick(tick) {
+                    if let Next::Stop(why) = self.fly_tick(tick, total_ticks)? {
+                        break Some(why);
+                    }
+                } else {
+                    self.physics_tick(tick);
                 }
                 tick += 1;
                 self.ticks_flown = tick;
@@ -777,6 +782,27 @@ impl World<'_> {
         self.step_physics(tick);
         timer.charge(&mut self.cost.physics_us);
         Ok(Next::GoOn)
+    }
+
+    /// True at the ticks the agents compute (`controlRate`: every tick at 400 Hz).
+    fn is_barrier_tick(&self, tick: u64) -> bool {
+        tick.is_multiple_of(u64::from(self.mission.control_period_ticks.max(1)))
+    }
+
+    /// A tick between two barriers (`controlRate` below 400 Hz): physics steps with the
+    /// motor commands of the last barrier, and the state is taken in and recorded; nobody is
+    /// woken and nothing is published (observers see the states of barrier ticks).
+    fn physics_tick(&mut self, tick: u64) {
+        self.refresh_bodies();
+        self.take_in(tick);
+        if let Some(radio) = &self.radio
+            && self.recorder.due(tick)
+        {
+            self.recorder.traffic_row(tick, &radio.counters);
+        }
+        let mut timer = TickTimer::start();
+        self.step_physics(tick);
+        timer.charge(&mut self.cost.physics_us);
     }
 
     /// The last state, finished or aborted: published after a last look at the children's
@@ -1267,7 +1293,8 @@ impl World<'_> {
         let Some(radio) = &mut self.radio else {
             return Ok(());
         };
-        let next = tick + 1;
+        // The next barrier: the radio fills its inboxes with everything due by then.
+        let next = tick + u64::from(self.mission.control_period_ticks.max(1));
         let wake = next < total_ticks && (radio.uplink_pending || radio.next_due_tick <= next);
         if wake {
             radio.routing_for = Some(next);

@@ -26,6 +26,8 @@ pub struct Base {
     /// `Confirmed` chunks waiting for room in a tick: (area, first cell).
     chunks: Vec<(usize, usize)>,
     first_tick: u64,
+    /// The tick of the last step (`behaviourRate`).
+    last_tick: Option<u64>,
 }
 
 impl Base {
@@ -41,6 +43,7 @@ impl Base {
             acks: BTreeMap::new(),
             chunks: Vec::new(),
             first_tick: ctx.tick,
+            last_tick: None,
         }
     }
 
@@ -62,8 +65,11 @@ impl Base {
                 self.acks.entry(message.from).or_default().push(id);
             }
         }
+        let step = crate::behaviours::step_ticks(self.last_tick, ctx.tick);
+        self.last_tick = Some(ctx.tick);
         let since = ctx.tick - self.first_tick;
-        if since.is_multiple_of(self.params.confirm_ticks) && self.chunks.is_empty() {
+        if crate::behaviours::due(since, self.params.confirm_ticks, step) && self.chunks.is_empty()
+        {
             for (a, grid) in self.knowledge.grids.iter().enumerate() {
                 for first in (0..grid.len()).step_by(CHUNK_CELLS) {
                     self.chunks.push((a, first));

@@ -7,6 +7,7 @@ use super::messages::{FlockMessage, Heartbeat, Lead, Picture, ReportNote};
 use super::plan::{Formation, Lane, next_lane};
 use crate::behaviour::{Context, log_line};
 use crate::behaviours::velocity_towards;
+use crate::behaviours::{due, step_ticks};
 use crate::control::Setpoint;
 use glam::DVec3;
 use protocol::camera::PictureReport;
@@ -63,6 +64,9 @@ pub struct Member {
     spacing_m: f64,
     short_range_m: f64,
     first_tick: u64,
+    /// The tick of the last step, and the ticks this step spans (`behaviourRate`).
+    last_tick: Option<u64>,
+    step_ticks: u64,
 }
 
 impl Member {
@@ -90,6 +94,8 @@ impl Member {
             spacing_m: 2.0 * half_footprint_m * (1.0 - params.overlap),
             short_range_m: ctx.radio.params().short_range_m,
             first_tick: ctx.tick,
+            last_tick: None,
+            step_ticks: 1,
         }
     }
 
@@ -194,7 +200,11 @@ impl Member {
     /// A picture on every multiple of the camera's interval, when the camera allows (it
     /// refuses below its minimum altitude).
     fn take_picture(&mut self, ctx: &mut Context<'_>) {
-        if !ctx.tick.is_multiple_of(ctx.camera.spec().interval_ticks()) {
+        if !due(
+            ctx.tick,
+            ctx.camera.spec().interval_ticks(),
+            self.step_ticks,
+        ) {
             return;
         }
         let Ok(id) = ctx.camera.take_picture() else {
@@ -219,7 +229,7 @@ impl Member {
 
     fn upload(&mut self, ctx: &mut Context<'_>) {
         let since = ctx.tick - self.first_tick;
-        if !since.is_multiple_of(self.params.upload_ticks) || !ctx.radio.has_base_station() {
+        if !due(since, self.params.upload_ticks, self.step_ticks) || !ctx.radio.has_base_station() {
             return;
         }
         // Pictures of ground the base station already holds are not worth the link.
@@ -255,7 +265,7 @@ impl Member {
 
     fn heartbeat(&mut self, ctx: &mut Context<'_>, lead: Option<Lead>) {
         let since = ctx.tick - self.first_tick;
-        if !since.is_multiple_of(self.params.heartbeat_ticks) {
+        if !due(since, self.params.heartbeat_ticks, self.step_ticks) {
             return;
         }
         let p = ctx.state.position_m;
@@ -291,7 +301,8 @@ impl Member {
 
     /// The leader's step: plan lanes over the needed cells and move the flock's centre.
     fn lead_step(&mut self, ctx: &Context<'_>, alive: &[u32]) -> Lead {
-        let dt = protocol::TICK_S;
+        // The flock's centre moves by the time this step spans, at any behaviour rate.
+        let dt = self.step_ticks as f64 * protocol::TICK_S;
         let gathering = ctx.tick < self.first_tick + self.params.gather_ticks;
         let everyone_up = alive.iter().all(|m| {
             let z = if *m == self.id {
@@ -438,6 +449,8 @@ impl Member {
 
     /// One tick of a member.
     pub fn step(&mut self, ctx: &mut Context<'_>) -> Setpoint {
+        self.step_ticks = step_ticks(self.last_tick, ctx.tick);
+        self.last_tick = Some(ctx.tick);
         self.read_inbox(ctx);
         self.update_membership(ctx.tick);
         self.take_picture(ctx);
