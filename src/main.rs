@@ -49,7 +49,8 @@ enum Command {
     /// OUT/plots/ the plots. Started again with the same arguments, a sweep runs only what
     /// is missing.
     Sweep(SweepArgs),
-    /// Measure the cost of a tick against the bare lockstep floor.
+    /// Measure the cost of a tick against the floors beneath it: the bare futex barrier,
+    /// the barrier with the data, and the bare lockstep.
     Bench(bench::BenchArgs),
     /// Remove what dead uavsim processes left in shared memory.
     Clean,
