@@ -636,6 +636,11 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             picture: self.env.camera.end_tick(),
             ..Default::default()
         };
+        if launch.role == AgentRole::Uav {
+            // What the UAV believes, for the world's results (estimation error, trajectories).
+            command.estimated = 1;
+            command.estimated_position_m = tick.state.position_m.to_array();
+        }
         let Some(from_behaviour) = setpoint else {
             return command;
         };

@@ -168,9 +168,9 @@ pub enum CommandKind {
 pub const MAX_FAILURE_BYTES: usize = 2048;
 
 /// An agent's answer for one tick: the user header of its sample on `agents/commands/<g>`,
-/// whose payload is the frames it sent this tick (empty when `uplink` is 0). 80 bytes.
+/// whose payload is the frames it sent this tick (empty when `uplink` is 0). 104 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.AgentCommand.v3")]
+#[type_name("uavsim.AgentCommand.v4")]
 #[repr(C)]
 pub struct AgentCommand {
     /// The tick this command answers.
@@ -199,11 +199,23 @@ pub struct AgentCommand {
     /// With a UAV's motors: the running number of the picture its camera took at `tick`
     /// (1 for its first; see [`crate::camera`]), or 0 for none.
     pub picture: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// 1 when `estimated_position_m` holds where the UAV believes it is at `tick` (every
+    /// motor command of uavsim's own agents), 0 otherwise.
+    pub estimated: u32,
+    /// With `estimated`: the position the UAV's flight controller and behaviour saw at
+    /// `tick` (its state estimate; the true position with ideal sensors), world frame, m. The
+    /// world compares it with the truth for the results; nothing flies by it.
+    pub estimated_position_m: [f64; 3],
 }
 
 impl AgentCommand {
+    /// The estimated position this command carries, when it does and it is finite (a
+    /// user's executable may send anything).
+    pub fn estimate_m(&self) -> Option<[f64; 3]> {
+        let p = self.estimated_position_m;
+        (self.estimated == 1 && p.iter().all(|v| v.is_finite())).then_some(p)
+    }
+
     /// The uplink this command carries, when it does.
     pub fn uplink_header(&self) -> Option<crate::radio::UplinkHeader> {
         (self.uplink != 0).then_some(crate::radio::UplinkHeader {
@@ -230,12 +242,13 @@ mod tests {
         assert_eq!(core::mem::offset_of!(BodyState, manual_axes), 136);
         assert_eq!(core::mem::offset_of!(BodyState, battery_fraction), 128);
         assert_eq!(core::mem::align_of::<BodyState>(), 8);
-        assert_eq!(core::mem::size_of::<AgentCommand>(), 80);
+        assert_eq!(core::mem::size_of::<AgentCommand>(), 104);
         assert_eq!(core::mem::align_of::<AgentCommand>(), 8);
         assert_eq!(core::mem::offset_of!(AgentCommand, frame_count), 56);
         assert_eq!(core::mem::offset_of!(AgentCommand, malformed), 68);
         assert_eq!(core::mem::offset_of!(AgentCommand, picture), 72);
-        assert_eq!(core::mem::offset_of!(AgentCommand, reserved), 76);
+        assert_eq!(core::mem::offset_of!(AgentCommand, estimated), 76);
+        assert_eq!(core::mem::offset_of!(AgentCommand, estimated_position_m), 80);
         assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);
         assert_eq!(core::mem::offset_of!(BodyState, world_from_body_xyzw), 32);
         assert_eq!(core::mem::offset_of!(BodyState, vel_in_world_m_s), 64);
@@ -244,6 +257,22 @@ mod tests {
         assert_eq!(core::mem::offset_of!(AgentCommand, motors), 16);
         assert_eq!(core::mem::offset_of!(AgentCommand, mode), 32);
         assert_eq!(core::mem::offset_of!(AgentCommand, setpoint), 40);
+    }
+
+    #[test]
+    fn an_estimate_counts_only_when_flagged_and_finite() {
+        let mut c = AgentCommand {
+            estimated_position_m: [1.0, 2.0, 3.0],
+            ..Default::default()
+        };
+        assert_eq!(c.estimate_m(), None);
+        c.estimated = 1;
+        assert_eq!(c.estimate_m(), Some([1.0, 2.0, 3.0]));
+        c.estimated_position_m[2] = f64::NAN;
+        assert_eq!(c.estimate_m(), None);
+        c.estimated_position_m[2] = 3.0;
+        c.estimated = 7;
+        assert_eq!(c.estimate_m(), None);
     }
 
     #[test]

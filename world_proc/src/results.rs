@@ -4,8 +4,10 @@
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
 
+mod sensing;
 mod stream;
 
+pub use sensing::{EstimationError, EstimationTally, WindMet, WindTally};
 pub use stream::FLUSH_INTERVAL_S;
 pub(crate) use stream::{CsvStream, Spool};
 
@@ -85,6 +87,13 @@ pub struct AgentRecord {
     /// some came.
     #[serde(skip_serializing_if = "is_zero")]
     pub foreign_commands: u64,
+    /// How far its state estimate was from the truth; written only for a UAV of a mission
+    /// in which some UAV has sensors other than `ideal`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimation_error: Option<EstimationError>,
+    /// The wind it met; written only for a UAV of a mission with `[Wind]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wind: Option<WindMet>,
 }
 
 /// Why an agent left the run.
@@ -313,10 +322,16 @@ pub struct Recorder {
     tracks: Option<Spool>,
     /// `radio_traffic.csv`, with a radio.
     traffic: Option<TrafficRecorder>,
+    /// Rows carry the UAV's estimated position beside the true one.
+    estimates: bool,
 }
 
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "time_s,agent_id,status,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,roll_deg,pitch_deg,heading_deg,battery\n";
+
+/// Header of `trajectories.csv` in a mission with sensors: the estimated position follows
+/// the true one.
+pub const TRAJECTORY_HEADER_WITH_ESTIMATES: &str = "time_s,agent_id,status,x_m,y_m,z_m,est_x_m,est_y_m,est_z_m,vx_m_s,vy_m_s,vz_m_s,roll_deg,pitch_deg,heading_deg,battery\n";
 
 impl Recorder {
     /// A recorder for `agents` UAVs writing a row every `interval_ticks`; it writes no file
@@ -329,7 +344,19 @@ impl Recorder {
             csv: None,
             tracks: None,
             traffic: None,
+            estimates: false,
         }
+    }
+
+    /// Rows from now on carry the estimated position (call before [`Recorder::open`]).
+    pub fn with_estimates(mut self) -> Self {
+        self.estimates = true;
+        self
+    }
+
+    /// True when rows carry the estimated position.
+    pub fn has_estimates(&self) -> bool {
+        self.estimates
     }
 
     /// Creates `dir` and starts `trajectories.csv` and, when `radio`, `radio_traffic.csv`
@@ -339,11 +366,12 @@ impl Recorder {
             path: dir.to_path_buf(),
             source,
         })?;
-        self.csv = Some(CsvStream::create(
-            dir,
-            "trajectories.csv",
-            TRAJECTORY_HEADER,
-        )?);
+        let header = if self.estimates {
+            TRAJECTORY_HEADER_WITH_ESTIMATES
+        } else {
+            TRAJECTORY_HEADER
+        };
+        self.csv = Some(CsvStream::create(dir, "trajectories.csv", header)?);
         self.tracks = Some(Spool::create(dir, "tracks", self.distance_m.len(), 2)?);
         if radio {
             self.traffic = Some(TrafficRecorder {
@@ -367,24 +395,45 @@ impl Recorder {
         tick.is_multiple_of(self.interval_ticks)
     }
 
-    /// Writes the row of the live UAV in `slot` at `tick`.
-    pub fn row(&mut self, tick: u64, slot: usize, id: u32, status: AgentStatus, s: &UavState) {
+    /// Writes the row of the live UAV in `slot` at `tick`; with estimates, `estimate_m` is
+    /// what it believed at `tick` (empty fields when it sent none for that tick).
+    pub fn row(
+        &mut self,
+        tick: u64,
+        slot: usize,
+        id: u32,
+        status: AgentStatus,
+        s: &UavState,
+        estimate_m: Option<[f64; 3]>,
+    ) {
         let Some(csv) = self.csv.as_mut() else {
             return;
         };
         let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
         let p = s.position_m;
         let v = s.vel_in_world_m_s;
+        let with_estimates = self.estimates;
         csv.row(|line| {
             // Writing to a String cannot fail.
-            let _ = writeln!(
+            let _ = write!(
                 line,
-                "{},{id},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{id},{},{},{},{},",
                 fixed(protocol::sim_time_s(tick), 4),
                 status.as_str(),
                 fixed(p.x, 4),
                 fixed(p.y, 4),
                 fixed(p.z, 4),
+            );
+            match (with_estimates, estimate_m) {
+                (false, _) => {}
+                (true, Some([x, y, z])) => {
+                    let _ = write!(line, "{},{},{},", fixed(x, 4), fixed(y, 4), fixed(z, 4));
+                }
+                (true, None) => line.push_str(",,,"),
+            }
+            let _ = writeln!(
+                line,
+                "{},{},{},{},{},{},{}",
                 fixed(v.x, 4),
                 fixed(v.y, 4),
                 fixed(v.z, 4),

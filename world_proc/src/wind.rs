@@ -148,6 +148,8 @@ pub struct Wind {
     eddies: Vec<Eddies>,
     /// The air velocity each slot met in its last step, m/s.
     last_m_s: Vec<DVec3>,
+    /// Each slot's speed relative to that air, m/s (for the summary's wind figures).
+    last_airspeed_m_s: Vec<f64>,
     /// Steps taken: the time of the next one is `steps · dt`.
     steps: u64,
 }
@@ -180,6 +182,7 @@ impl Wind {
                 .collect(),
             eddies,
             last_m_s: vec![DVec3::ZERO; agent_ids.len()],
+            last_airspeed_m_s: vec![0.0; agent_ids.len()],
             spec: spec.clone(),
             steps: 0,
         }
@@ -229,6 +232,9 @@ impl Wind {
         if let Some(last) = self.last_m_s.get_mut(slot) {
             *last = air;
         }
+        if let Some(last) = self.last_airspeed_m_s.get_mut(slot) {
+            *last = (vel_m_s - air).length();
+        }
         air
     }
 
@@ -240,6 +246,11 @@ impl Wind {
     /// The air velocity `slot` met in the last step, m/s.
     pub fn last_m_s(&self, slot: usize) -> DVec3 {
         self.last_m_s.get(slot).copied().unwrap_or(DVec3::ZERO)
+    }
+
+    /// The speed of `slot` relative to the air in the last step (what drag acts on), m/s.
+    pub fn last_airspeed_m_s(&self, slot: usize) -> f64 {
+        self.last_airspeed_m_s.get(slot).copied().unwrap_or(0.0)
     }
 }
 
@@ -392,6 +403,7 @@ mod tests {
         let air = w.air_velocity(0, DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, 0.0025);
         assert!((air - DVec3::new(0.0, -2.0, 0.0)).length() < 1e-9, "{air}");
         assert_eq!(w.last_m_s(0), air);
+        assert!((w.last_airspeed_m_s(0) - air.length()).abs() < 1e-12);
     }
 
     #[test]

@@ -246,6 +246,41 @@ struct Closest {
     agents: [u32; 2],
 }
 
+/// With sensors: what each UAV believed at the tick it last answered, and how far that was
+/// from the truth over the run.
+struct Estimates {
+    /// By UAV slot: the tick and the position of its latest estimate.
+    latest: Vec<Option<(u64, [f64; 3])>>,
+    tallies: Vec<crate::results::EstimationTally>,
+}
+
+impl Estimates {
+    fn new(uav_count: usize) -> Self {
+        Self {
+            latest: vec![None; uav_count],
+            tallies: vec![crate::results::EstimationTally::default(); uav_count],
+        }
+    }
+
+    /// Keeps the estimate `slot` sent for `tick` and tallies it against `truth_m`, the
+    /// position of `state(tick)`.
+    fn note(&mut self, slot: usize, tick: u64, estimate_m: [f64; 3], truth_m: [f64; 3]) {
+        if let (Some(latest), Some(tally)) = (self.latest.get_mut(slot), self.tallies.get_mut(slot))
+        {
+            *latest = Some((tick, estimate_m));
+            tally.add(estimate_m, truth_m);
+        }
+    }
+
+    /// The estimate `slot` sent for `tick`, if it sent one.
+    fn of(&self, slot: usize, tick: u64) -> Option<[f64; 3]> {
+        match self.latest.get(slot).copied().flatten() {
+            Some((t, p)) if t == tick => Some(p),
+            _ => None,
+        }
+    }
+}
+
 /// The world process while it runs a mission.
 struct World<'a> {
     mission: &'a Mission,
@@ -278,6 +313,22 @@ struct World<'a> {
     closest: Option<Closest>,
     /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
     flying: Vec<(glam::DVec3, u32)>,
+    /// In a mission where some UAV has sensors other than `ideal`.
+    estimates: Option<Estimates>,
+    /// The last tick whose trajectory rows were written (with estimates they come after the
+    /// commands of the tick, which carry them).
+    rows_recorded: Option<u64>,
+    /// In a mission with wind: the wind each UAV met, by slot.
+    winds: Option<Vec<crate::results::WindTally>>,
+}
+
+/// Which status says a UAV gets a trajectory row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RowStatus {
+    /// Its status now (rows written while the world takes in the state).
+    Current,
+    /// Its status as published in the tick's state (rows written after the commands).
+    Published,
 }
 
 /// How the tick loop ended, for the results.
@@ -533,6 +584,11 @@ impl<'a> World<'a> {
         let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
         let slots = new_slots(mission, &mut rng);
         let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
+        let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
+        let mut recorder = Recorder::new(uav_count, interval_ticks);
+        if with_sensors {
+            recorder = recorder.with_estimates();
+        }
         Self {
             mission,
             opts,
@@ -555,7 +611,7 @@ impl<'a> World<'a> {
             bodies: vec![BodyState::default(); uav_count],
             inbox_bytes: Vec::new(),
             admission: admission::Admission::default(),
-            recorder: Recorder::new(uav_count, interval_ticks),
+            recorder,
             last_recorded: None,
             observed: None,
             cost: TickCost::default(),
@@ -563,6 +619,12 @@ impl<'a> World<'a> {
             scoring,
             closest: None,
             flying: Vec::with_capacity(uav_count),
+            estimates: with_sensors.then(|| Estimates::new(uav_count)),
+            rows_recorded: None,
+            winds: mission
+                .wind
+                .as_ref()
+                .map(|_| vec![crate::results::WindTally::default(); uav_count]),
         }
     }
 }
@@ -764,6 +826,10 @@ impl World<'_> {
         if let Next::Stop(why) = commands {
             return Ok(Next::Stop(why));
         }
+        if self.estimates.is_some() && self.recorder.due(tick) {
+            // The rows need the estimates of this tick, which came with its commands.
+            self.record_rows(tick, RowStatus::Published);
+        }
         self.hand_to_radio(tick, total_ticks)?;
         timer.charge(&mut self.cost.radio_us);
         self.step_physics(tick);
@@ -782,6 +848,10 @@ impl World<'_> {
         timer.charge(&mut self.cost.state_us);
         self.observe(tick);
         self.record(tick);
+        if self.estimates.is_some() {
+            // Nobody answers the last state: its rows have no estimates.
+            self.record_rows(tick, RowStatus::Published);
+        }
         if let Some(radio) = &self.radio {
             self.recorder.traffic_row(tick, &radio.counters);
         }
@@ -918,25 +988,44 @@ impl World<'_> {
         self.flying = flying;
     }
 
-    /// Records the rows of `tick` once: every live UAV, then the coverage sample.
+    /// Records the rows of `tick` once: every live UAV (with estimates, after the commands
+    /// of the tick instead), then the coverage sample.
     fn record(&mut self, tick: u64) {
         if self.last_recorded == Some(tick) {
             return;
         }
         self.last_recorded = Some(tick);
-        for slot in 0..self.uav_count {
-            let s = &self.slots[slot];
-            if s.status != AgentStatus::Alive {
-                continue;
-            }
-            if let Some(state) = self.physics.uav_state(slot) {
-                self.recorder.row(tick, slot, s.id, s.status, &state);
-            }
+        if self.estimates.is_none() {
+            self.record_rows(tick, RowStatus::Current);
         }
-        self.recorder.rows_done(tick);
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.sample(tick);
         }
+    }
+
+    /// Writes the trajectory rows of `tick` once, one per UAV alive by `which` status, with
+    /// its estimate of `tick` when the mission has sensors. Physics has not stepped since
+    /// `state(tick)`, so the bodies are those of the tick.
+    fn record_rows(&mut self, tick: u64, which: RowStatus) {
+        if self.rows_recorded == Some(tick) {
+            return;
+        }
+        self.rows_recorded = Some(tick);
+        for slot in 0..self.uav_count {
+            let s = &self.slots[slot];
+            let status = match which {
+                RowStatus::Current => s.status,
+                RowStatus::Published => self.bodies[slot].status(),
+            };
+            if status != AgentStatus::Alive {
+                continue;
+            }
+            let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
+            if let Some(state) = self.physics.uav_state(slot) {
+                self.recorder.row(tick, slot, s.id, status, &state, estimate);
+            }
+        }
+        self.recorder.rows_done(tick);
     }
 
     /// Follows the picture reports delivered at `tick` and scores those at the base station.
@@ -1219,6 +1308,11 @@ impl World<'_> {
                         setpoint: c.setpoint,
                     });
                     self.physics.set_command(slot, c.motors);
+                    if let (Some(estimates), Some(estimate), Some(body)) =
+                        (self.estimates.as_mut(), c.estimate_m(), self.bodies.get(slot))
+                    {
+                        estimates.note(slot, tick, estimate, body.position_m);
+                    }
                     if c.picture != 0
                         && let (Some(scoring), Some(body)) =
                             (self.scoring.as_mut(), self.bodies.get(slot))
@@ -1290,7 +1384,20 @@ impl World<'_> {
     fn step_physics(&mut self, tick: u64) {
         if !self.opts.bare {
             self.physics.step();
+            self.tally_wind();
             self.judge_contacts(tick + 1);
+        }
+    }
+
+    /// With wind: adds the air each live UAV met in the step just taken to its tally.
+    fn tally_wind(&mut self) {
+        let (Some(winds), Some(wind)) = (self.winds.as_mut(), self.physics.wind()) else {
+            return;
+        };
+        for (slot, tally) in winds.iter_mut().enumerate() {
+            if self.slots[slot].status == AgentStatus::Alive {
+                tally.add(wind.last_m_s(slot).length(), wind.last_airspeed_m_s(slot));
+            }
         }
     }
 

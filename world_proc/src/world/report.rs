@@ -129,6 +129,16 @@ impl World<'_> {
             },
             radio: counters.and_then(|c| c.get(slot).copied()),
             foreign_commands: s.foreign_commands,
+            estimation_error: self
+                .estimates
+                .as_ref()
+                .and_then(|e| e.tallies.get(slot))
+                .map(|t| t.summary()),
+            wind: self
+                .winds
+                .as_ref()
+                .and_then(|w| w.get(slot))
+                .map(|t| t.summary()),
         }
     }
 
