@@ -22,10 +22,14 @@ fn four_uavs_hover_for_ten_seconds_within_five_centimetres() {
     assert_eq!(summary["ticks"], 4000);
     assert_eq!(summary["sim_time_s"], 10.0);
     assert_eq!(summary["agents_alive"], 4);
+    // Ideal sensors in calm air: the results of before sensors and wind existed.
+    let header = estimate_columns(&sb.out("r"));
+    assert!(header.is_none(), "{header:?}");
     for agent in summary["agents"].as_array().unwrap() {
         let id = agent["id"].as_u64().unwrap();
         assert_eq!(agent["status"], "alive", "{agent}");
         assert!(agent["cause"].is_null() && agent["death_tick"].is_null());
+        assert!(agent.get("estimation_error").is_none() && agent.get("wind").is_none());
         let target = if id == 3 { 1.5 } else { 1.0 };
         let p = agent["final_position_m"].as_array().unwrap();
         let z = p[2].as_f64().unwrap();
@@ -251,7 +255,39 @@ fn four_uavs_with_mocap_sensors_hover_within_five_centimetres() {
             "agent {id}: {h} m off horizontally, {v} m vertically"
         );
     }
+    // The estimate's error is in the results; calm air leaves the wind out.
+    for agent in summary["agents"].as_array().unwrap() {
+        let e = &agent["estimation_error"];
+        assert!(e["max_m"].as_f64().unwrap() < 0.05, "{agent}");
+        assert_eq!(e["ticks"], 8000, "{agent}");
+        assert!(agent.get("wind").is_none(), "{agent}");
+    }
     sb.assert_nothing_left();
+}
+
+/// With estimates in `trajectories.csv` (a mission with sensors): each row's true and
+/// estimated position, by agent id; `None` when the file has no such columns.
+fn estimate_columns(dir: &Path) -> Option<Vec<(u32, [f64; 3], [f64; 3])>> {
+    let text = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    if header[6..9] != ["est_x_m", "est_y_m", "est_z_m"] {
+        return None;
+    }
+    let rows = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        // The last state's rows have no estimate (nobody answers it).
+        .filter(|f| !f[6].is_empty())
+        .map(|f| {
+            let num = |i: usize| f[i].parse::<f64>().unwrap();
+            (
+                f[1].parse().unwrap(),
+                [num(3), num(4), num(5)],
+                [num(6), num(7), num(8)],
+            )
+        })
+        .collect();
+    Some(rows)
 }
 
 /// With `gps` sensors and moderate turbulence in a 5 m/s wind, UAVs hold their take-off
@@ -286,6 +322,37 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
             h < 8.5 && v < 1.5,
             "agent {id}: {h} m off horizontally, {v} m vertically"
         );
+    }
+    // The results say how far each estimate was from the truth, and agree with the rows
+    // (every 0.1 s of the ticks the summary counts): the receiver's error, σ 2.12 m an axis,
+    // is what is left of it horizontally (an RMS length of about 3 m; 7.4 m is 3.5 σ).
+    let rows = estimate_columns(&sb.out("r")).expect("estimate columns");
+    for agent in summary["agents"].as_array().unwrap() {
+        let id = agent["id"].as_u64().unwrap() as u32;
+        let e = &agent["estimation_error"];
+        let (rms_h, max) = (
+            e["horizontal_rms_m"].as_f64().unwrap(),
+            e["max_m"].as_f64().unwrap(),
+        );
+        assert!(rms_h > 0.1 && rms_h < 7.4 && max >= rms_h, "{agent}");
+        assert!(e["vertical_rms_m"].as_f64().unwrap() < 1.5, "{agent}");
+        let largest_row = rows
+            .iter()
+            .filter(|(i, _, _)| *i == id)
+            .map(|(_, t, est)| (0..3).map(|k| (t[k] - est[k]).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        assert!(
+            largest_row <= max + 1e-3 && largest_row > 0.5 * max,
+            "{largest_row} {agent}"
+        );
+        // A 5 m/s mean wind with moderate turbulence: σ_u about 3 m/s at 5 m, correlated over
+        // L_u / V, some 7 s, so 40 s average about six stretches and the mean speed wanders
+        // by σ ≈ 1.3 m/s around 5 m/s (more with the across and vertical parts): 3.5 σ.
+        let w = &agent["wind"];
+        let mean = w["mean_speed_m_s"].as_f64().unwrap();
+        assert!(mean > 0.5 && mean < 9.5, "{agent}");
+        assert!(w["max_speed_m_s"].as_f64().unwrap() > mean, "{agent}");
+        assert!(w["mean_airspeed_m_s"].as_f64().unwrap() > 1.0, "{agent}");
     }
     // Two runs give the same bytes.
     assert_success(&sb.run(&mission, "r2", "hover-gps2", 60));

@@ -248,7 +248,10 @@ mod tests {
         assert_eq!(core::mem::offset_of!(AgentCommand, malformed), 68);
         assert_eq!(core::mem::offset_of!(AgentCommand, picture), 72);
         assert_eq!(core::mem::offset_of!(AgentCommand, estimated), 76);
-        assert_eq!(core::mem::offset_of!(AgentCommand, estimated_position_m), 80);
+        assert_eq!(
+            core::mem::offset_of!(AgentCommand, estimated_position_m),
+            80
+        );
         assert_eq!(core::mem::offset_of!(BodyState, position_m), 8);
         assert_eq!(core::mem::offset_of!(BodyState, world_from_body_xyzw), 32);
         assert_eq!(core::mem::offset_of!(BodyState, vel_in_world_m_s), 64);

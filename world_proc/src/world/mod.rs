@@ -1022,7 +1022,8 @@ impl World<'_> {
             }
             let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
             if let Some(state) = self.physics.uav_state(slot) {
-                self.recorder.row(tick, slot, s.id, status, &state, estimate);
+                self.recorder
+                    .row(tick, slot, s.id, status, &state, estimate);
             }
         }
         self.recorder.rows_done(tick);
@@ -1308,9 +1309,11 @@ impl World<'_> {
                         setpoint: c.setpoint,
                     });
                     self.physics.set_command(slot, c.motors);
-                    if let (Some(estimates), Some(estimate), Some(body)) =
-                        (self.estimates.as_mut(), c.estimate_m(), self.bodies.get(slot))
-                    {
+                    if let (Some(estimates), Some(estimate), Some(body)) = (
+                        self.estimates.as_mut(),
+                        c.estimate_m(),
+                        self.bodies.get(slot),
+                    ) {
                         estimates.note(slot, tick, estimate, body.position_m);
                     }
                     if c.picture != 0
