@@ -164,6 +164,57 @@ fn the_case_study_recovers_what_recovery_false_leaves_lost() {
     sb.assert_nothing_left();
 }
 
+/// The case study outdoors (`configs/flocking_wind.ini`: gps sensors, a moderate wind across
+/// the lanes, the flock's figures tuned for the receiver's error): it still covers at least
+/// 99 % of its area, whatever UAV 9 took with it comes back, nobody collides, every UAV's
+/// estimate is the receiver's few metres off, and two runs give the same bytes.
+#[test]
+fn the_case_study_in_wind_with_gps_covers_its_area_and_recovers_the_lost_ground() {
+    let sb = Sandbox::new("case-wind");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/flocking_wind.ini");
+    let text = std::fs::read_to_string(path).unwrap();
+    // One mission file for both runs: its name is in the results.
+    let mission = sb.mission("w.ini", &text);
+    assert_success(&sb.run(&mission, "a", "fw-a", 120));
+    let summary = sb.summary("a");
+    assert!(fraction(&summary) >= 0.99, "{}", coverage(&summary));
+    let lost = area_m2(&summary, "lost_area_m2");
+    assert_eq!(
+        area_m2(&summary, "recovered_area_m2"),
+        lost,
+        "{}",
+        coverage(&summary)
+    );
+    assert_eq!(summary["agents_alive"], 9, "{summary}");
+    for agent in summary["agents"].as_array().unwrap() {
+        assert_ne!(agent["cause"], "collision", "{agent}");
+        let rms = agent["estimation_error"]["horizontal_rms_m"]
+            .as_f64()
+            .unwrap();
+        assert!(rms > 0.3 && rms < 7.4, "{agent}");
+        assert!(
+            agent["wind"]["mean_speed_m_s"].as_f64().unwrap() > 1.0,
+            "{agent}"
+        );
+    }
+    assert_success(&sb.run(&mission, "b", "fw-b", 120));
+    assert_identical_results(
+        &sb.out("a"),
+        &sb.out("b"),
+        &[
+            "coverage.csv",
+            "coverage.png",
+            "coverage_map.png",
+            "mission.json",
+            "radio_traffic.csv",
+            "summary.json",
+            "trajectories.csv",
+            "trajectories.png",
+        ],
+    );
+    sb.assert_nothing_left();
+}
+
 #[test]
 fn when_the_leader_fails_the_next_takes_over_and_the_sweep_goes_on() {
     let sb = Sandbox::new("leader");
