@@ -327,6 +327,14 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
     // (every 0.1 s of the ticks the summary counts): the receiver's error, σ 2.12 m an axis,
     // is what is left of it horizontally (an RMS length of about 3 m; 7.4 m is 3.5 σ).
     let rows = estimate_columns(&sb.out("r")).expect("estimate columns");
+    // Every row has its tick's estimate but those of the last state, which nobody answers.
+    let csv = std::fs::read_to_string(sb.out("r").join("trajectories.csv")).unwrap();
+    let without: Vec<&str> = csv.lines().filter(|l| l.contains(",,,")).collect();
+    assert_eq!(without.len(), 4, "{without:?}");
+    assert!(
+        without.iter().all(|l| l.starts_with("40.0000,")),
+        "{without:?}"
+    );
     for agent in summary["agents"].as_array().unwrap() {
         let id = agent["id"].as_u64().unwrap() as u32;
         let e = &agent["estimation_error"];

@@ -315,20 +315,19 @@ struct World<'a> {
     flying: Vec<(glam::DVec3, u32)>,
     /// In a mission where some UAV has sensors other than `ideal`.
     estimates: Option<Estimates>,
-    /// The last tick whose trajectory rows were written (with estimates they come after the
-    /// commands of the tick, which carry them).
-    rows_recorded: Option<u64>,
+    /// With estimates: the rows of a tick taken in, waiting for the estimates that come with
+    /// the tick's commands; written while the world waits in the next tick.
+    pending_rows: PendingRows,
     /// In a mission with wind: the wind each UAV met, by slot.
     winds: Option<Vec<crate::results::WindTally>>,
 }
 
-/// Which status says a UAV gets a trajectory row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum RowStatus {
-    /// Its status now (rows written while the world takes in the state).
-    Current,
-    /// Its status as published in the tick's state (rows written after the commands).
-    Published,
+/// Trajectory rows of one tick that wait for the estimates of its commands: slot, id and
+/// the body's state at the tick.
+#[derive(Default)]
+struct PendingRows {
+    tick: Option<u64>,
+    rows: Vec<(usize, u32, UavState)>,
 }
 
 /// How the tick loop ended, for the results.
@@ -620,7 +619,7 @@ impl<'a> World<'a> {
             closest: None,
             flying: Vec::with_capacity(uav_count),
             estimates: with_sensors.then(|| Estimates::new(uav_count)),
-            rows_recorded: None,
+            pending_rows: PendingRows::default(),
             winds: mission
                 .wind
                 .as_ref()
@@ -826,10 +825,6 @@ impl World<'_> {
         if let Next::Stop(why) = commands {
             return Ok(Next::Stop(why));
         }
-        if self.estimates.is_some() && self.recorder.due(tick) {
-            // The rows need the estimates of this tick, which came with its commands.
-            self.record_rows(tick, RowStatus::Published);
-        }
         self.hand_to_radio(tick, total_ticks)?;
         timer.charge(&mut self.cost.radio_us);
         self.step_physics(tick);
@@ -848,10 +843,8 @@ impl World<'_> {
         timer.charge(&mut self.cost.state_us);
         self.observe(tick);
         self.record(tick);
-        if self.estimates.is_some() {
-            // Nobody answers the last state: its rows have no estimates.
-            self.record_rows(tick, RowStatus::Published);
-        }
+        // Nobody answers the last state: its rows go without estimates.
+        self.write_pending_rows();
         if let Some(radio) = &self.radio {
             self.recorder.traffic_row(tick, &radio.counters);
         }
@@ -938,6 +931,11 @@ impl World<'_> {
     /// ([`World::score_base_inbox`]). It is called from both waits that may come first, the
     /// radio's and the agents', and does its work in the first.
     fn take_in(&mut self, tick: u64) {
+        // The rows of the tick before, now that its commands brought their estimates (not
+        // those of this tick, taken in by the radio's wait: its commands are still to come).
+        if self.pending_rows.tick.is_some_and(|t| t < tick) {
+            self.write_pending_rows();
+        }
         self.observe(tick);
         if self.recorder.due(tick) {
             self.record(tick);
@@ -988,43 +986,50 @@ impl World<'_> {
         self.flying = flying;
     }
 
-    /// Records the rows of `tick` once: every live UAV (with estimates, after the commands
-    /// of the tick instead), then the coverage sample.
+    /// Records the rows of `tick` once: every live UAV, then the coverage sample. With
+    /// estimates the rows wait for the tick's commands, which carry them: they are kept and
+    /// written when the next tick is taken in, while the world waits anyway.
     fn record(&mut self, tick: u64) {
         if self.last_recorded == Some(tick) {
             return;
         }
         self.last_recorded = Some(tick);
-        if self.estimates.is_none() {
-            self.record_rows(tick, RowStatus::Current);
+        // Never two ticks' rows in waiting (the last state follows its tick at once).
+        self.write_pending_rows();
+        let with_estimates = self.estimates.is_some();
+        for slot in 0..self.uav_count {
+            let s = &self.slots[slot];
+            if s.status != AgentStatus::Alive {
+                continue;
+            }
+            if let Some(state) = self.physics.uav_state(slot) {
+                if with_estimates {
+                    self.pending_rows.rows.push((slot, s.id, state));
+                } else {
+                    self.recorder.row(tick, slot, s.id, s.status, &state, None);
+                }
+            }
+        }
+        if with_estimates {
+            self.pending_rows.tick = Some(tick);
+        } else {
+            self.recorder.rows_done(tick);
         }
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.sample(tick);
         }
     }
 
-    /// Writes the trajectory rows of `tick` once, one per UAV alive by `which` status, with
-    /// its estimate of `tick` when the mission has sensors. Physics has not stepped since
-    /// `state(tick)`, so the bodies are those of the tick.
-    fn record_rows(&mut self, tick: u64, which: RowStatus) {
-        if self.rows_recorded == Some(tick) {
+    /// Writes the rows kept by [`World::record`], each with the estimate its UAV sent for
+    /// their tick (none when it did not answer it).
+    fn write_pending_rows(&mut self) {
+        let Some(tick) = self.pending_rows.tick.take() else {
             return;
-        }
-        self.rows_recorded = Some(tick);
-        for slot in 0..self.uav_count {
-            let s = &self.slots[slot];
-            let status = match which {
-                RowStatus::Current => s.status,
-                RowStatus::Published => self.bodies[slot].status(),
-            };
-            if status != AgentStatus::Alive {
-                continue;
-            }
+        };
+        for (slot, id, state) in self.pending_rows.rows.drain(..) {
             let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
-            if let Some(state) = self.physics.uav_state(slot) {
-                self.recorder
-                    .row(tick, slot, s.id, status, &state, estimate);
-            }
+            self.recorder
+                .row(tick, slot, id, AgentStatus::Alive, &state, estimate);
         }
         self.recorder.rows_done(tick);
     }
