@@ -619,6 +619,68 @@ pub struct Context {
     /// The random stream, seeded from (mission seed, agent id).
     #[pyo3(get)]
     rng: Py<Random>,
+    /// This tick's raw sensor readings; `None` with `ideal` sensors (then `state` is exact).
+    #[pyo3(get)]
+    sensors: Option<Py<Sensors>>,
+}
+
+/// The raw readings of a UAV's sensors at one tick (`ctx.sensors`), as plain floats and
+/// tuples: the IMU every tick, a position fix, the barometer and the heading only at the
+/// ticks their readings arrive (`None` otherwise).
+#[pyclass(frozen, module = "uavsim")]
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    /// Angular rate, body frame (x forward, y left, z up), rad/s: noise, bias, saturation.
+    #[pyo3(get)]
+    gyro_rad_s: (f64, f64, f64),
+    /// Specific force (acceleration less gravity), body frame, m/s²: +g up at rest.
+    #[pyo3(get)]
+    accel_m_s2: (f64, f64, f64),
+    /// A position fix delivered this tick: position, world frame, m.
+    #[pyo3(get)]
+    fix_position_m: Option<(f64, f64, f64)>,
+    /// The fix's velocity, world frame, m/s, when the sensor gives one.
+    #[pyo3(get)]
+    fix_velocity_m_s: Option<(f64, f64, f64)>,
+    /// How long before this tick the fix describes (its latency), s.
+    #[pyo3(get)]
+    fix_age_s: Option<f64>,
+    /// Barometric altitude above z = 0, m.
+    #[pyo3(get)]
+    baro_altitude_m: Option<f64>,
+    /// The heading sensor's yaw, rad counter-clockwise from east.
+    #[pyo3(get)]
+    yaw_rad: Option<f64>,
+}
+
+impl Sensors {
+    pub fn of(r: &agent_proc::sensors::SensorReadings) -> Self {
+        Self {
+            gyro_rad_s: tuple3(r.gyro_rad_s),
+            accel_m_s2: tuple3(r.accel_m_s2),
+            fix_position_m: r.fix.map(|f| tuple3(f.position_m)),
+            fix_velocity_m_s: r.fix.and_then(|f| f.vel_m_s).map(tuple3),
+            fix_age_s: r.fix.map(|f| f.age_ticks as f64 * protocol::TICK_S),
+            baro_altitude_m: r.baro_altitude_m,
+            yaw_rad: r.yaw_rad,
+        }
+    }
+}
+
+#[pymethods]
+impl Sensors {
+    /// The heading sensor's reading as a compass heading, degrees clockwise from north.
+    #[getter]
+    fn heading_deg(&self) -> Option<f64> {
+        self.yaw_rad.map(protocol::frames::heading_deg_from_yaw)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Sensors(gyro_rad_s={:?}, accel_m_s2={:?}, fix_position_m={:?}, baro_altitude_m={:?}, yaw_rad={:?})",
+            self.gyro_rad_s, self.accel_m_s2, self.fix_position_m, self.baro_altitude_m, self.yaw_rad
+        )
+    }
 }
 
 /// The parts of a context that stay from step to step.
@@ -673,6 +735,10 @@ impl Context {
             camera: fixed.camera.clone_ref(py),
             radio: fixed.radio.clone_ref(py),
             rng: fixed.rng.clone_ref(py),
+            sensors: ctx
+                .sensors
+                .map(|r| Py::new(py, Sensors::of(r)))
+                .transpose()?,
         })
     }
 }

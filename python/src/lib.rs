@@ -70,6 +70,7 @@ fn _uavsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<context::Context>()?;
     m.add_class::<context::StationContext>()?;
     m.add_class::<context::State>()?;
+    m.add_class::<context::Sensors>()?;
     m.add_class::<context::Radio>()?;
     m.add_class::<context::Message>()?;
     m.add_class::<context::Report>()?;

@@ -65,6 +65,59 @@ def test_an_exception_ends_that_uav_alone(exe, prefix, mission):
     assert boom["death_time_s"] == pytest.approx(1.0)
 
 
+SENSING = """
+import uavsim
+class Sensing(uavsim.Behaviour):
+    def init(self, ctx):
+        self.fixes = 0
+        self.baro = 0
+    def step(self, ctx):
+        s = ctx.sensors
+        if ctx.params["expect"] == "none":
+            if s is not None:
+                raise AssertionError("ideal sensors gave readings: %r" % (s,))
+            return uavsim.GroundSpeedAndAltitude(altitude_m=1.0)
+        if s is None:
+            raise AssertionError("gps sensors gave no readings")
+        if len(s.gyro_rad_s) != 3 or not all(isinstance(v, float) for v in s.accel_m_s2):
+            raise AssertionError("IMU readings: %r" % (s,))
+        if s.fix_position_m is not None:
+            self.fixes += 1
+            off = max(abs(a - b) for a, b in zip(s.fix_position_m, ctx.state.position_m))
+            # The receiver's error is 2.1 m an axis (3.2 m vertically): 20 m is beyond 6 sigma.
+            if off > 20.0 or s.fix_age_s < 0.0 or s.fix_velocity_m_s is None:
+                raise AssertionError("fix %r against %r" % (s, ctx.state.position_m))
+        if s.baro_altitude_m is not None:
+            self.baro += 1
+        if s.yaw_rad is not None and not 0.0 <= s.heading_deg < 360.0:
+            raise AssertionError("heading %r" % (s.heading_deg,))
+        if 2.0 <= ctx.time_s < 2.002:
+            # gps: 5 fixes and 50 barometer readings a second, the first after its latency.
+            if not (7 <= self.fixes <= 11 and 80 <= self.baro <= 101):
+                raise AssertionError("%d fixes, %d barometer readings in 2 s" % (self.fixes, self.baro))
+        return uavsim.GroundSpeedAndAltitude(altitude_m=1.0)
+"""
+
+
+def test_ctx_sensors_is_none_with_ideal_sensors_and_the_readings_with_gps(exe, prefix, mission):
+    text = (
+        "[Global]\nbehaviour=sensing.py\nduration=3\n\n"
+        + uavs(
+            2,
+            spacing_m=25.0,
+            extra={1: ["1\\expect=none"], 2: ["2\\expect=gps", "2\\sensors=gps"]},
+        )
+    )
+    path = mission(text, **{"sensing.py": SENSING})
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    for agent in run.summary["agents"]:
+        assert agent["status"] == "alive", agent
+    assert "est_x_m" in run.trajectories[0]
+    errors = {a["id"]: a["estimation_error"] for a in run.summary["agents"]}
+    assert errors[1]["max_m"] == 0.0  # ideal: the estimate is the truth
+    assert errors[2]["max_m"] > 0.0
+
+
 def test_python_and_rust_agents_talk_both_ways(exe, prefix, tmp_path):
     path = copy_example("chatter.ini", tmp_path)
     run = uavsim.run_mission(path, out=tmp_path / "r", duration=5)

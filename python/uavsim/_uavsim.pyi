@@ -129,6 +129,30 @@ class Context:
     camera: Camera
     radio: Radio
     rng: Random
+    sensors: Optional["Sensors"]
+    """This tick's raw sensor readings; None with ideal sensors (``state`` is then exact)."""
+
+class Sensors:
+    """The raw readings of a UAV's sensors at one tick: the IMU every tick, the others only
+    at the ticks their readings arrive (None otherwise)."""
+    gyro_rad_s: Vec3
+    """Angular rate, body frame (x forward, y left, z up), rad/s."""
+    accel_m_s2: Vec3
+    """Specific force (acceleration less gravity), body frame, m/s²; +g up at rest."""
+    fix_position_m: Optional[Vec3]
+    """A position fix delivered this tick, world frame, m."""
+    fix_velocity_m_s: Optional[Vec3]
+    """The fix's velocity, world frame, m/s, when the sensor gives one."""
+    fix_age_s: Optional[float]
+    """How long before this tick the fix describes (its latency), s."""
+    baro_altitude_m: Optional[float]
+    """Barometric altitude above z = 0, m."""
+    yaw_rad: Optional[float]
+    """The heading sensor's yaw, rad counter-clockwise from east."""
+    @property
+    def heading_deg(self) -> Optional[float]:
+        """The heading reading as degrees clockwise from north."""
+        ...
 
 class StationContext:
     """Everything the base station's behaviour may look at during one step."""
