@@ -265,9 +265,12 @@ fn four_uavs_with_mocap_sensors_hover_within_five_centimetres() {
     sb.assert_nothing_left();
 }
 
+/// A row of `trajectories.csv` with estimates: agent id, true and estimated position.
+type EstimateRow = (u32, [f64; 3], [f64; 3]);
+
 /// With estimates in `trajectories.csv` (a mission with sensors): each row's true and
 /// estimated position, by agent id; `None` when the file has no such columns.
-fn estimate_columns(dir: &Path) -> Option<Vec<(u32, [f64; 3], [f64; 3])>> {
+fn estimate_columns(dir: &Path) -> Option<Vec<EstimateRow>> {
     let text = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
