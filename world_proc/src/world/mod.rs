@@ -246,6 +246,41 @@ struct Closest {
     agents: [u32; 2],
 }
 
+/// With sensors: what each UAV believed at the tick it last answered, and how far that was
+/// from the truth over the run.
+struct Estimates {
+    /// By UAV slot: the tick and the position of its latest estimate.
+    latest: Vec<Option<(u64, [f64; 3])>>,
+    tallies: Vec<crate::results::EstimationTally>,
+}
+
+impl Estimates {
+    fn new(uav_count: usize) -> Self {
+        Self {
+            latest: vec![None; uav_count],
+            tallies: vec![crate::results::EstimationTally::default(); uav_count],
+        }
+    }
+
+    /// Keeps the estimate `slot` sent for `tick` and tallies it against `truth_m`, the
+    /// position of `state(tick)`.
+    fn note(&mut self, slot: usize, tick: u64, estimate_m: [f64; 3], truth_m: [f64; 3]) {
+        if let (Some(latest), Some(tally)) = (self.latest.get_mut(slot), self.tallies.get_mut(slot))
+        {
+            *latest = Some((tick, estimate_m));
+            tally.add(estimate_m, truth_m);
+        }
+    }
+
+    /// The estimate `slot` sent for `tick`, if it sent one.
+    fn of(&self, slot: usize, tick: u64) -> Option<[f64; 3]> {
+        match self.latest.get(slot).copied().flatten() {
+            Some((t, p)) if t == tick => Some(p),
+            _ => None,
+        }
+    }
+}
+
 /// The world process while it runs a mission.
 struct World<'a> {
     mission: &'a Mission,
@@ -280,6 +315,21 @@ struct World<'a> {
     flying: Vec<(glam::DVec3, u32)>,
     /// Their indexes sorted by x, for the closest pair (kept as `flying`).
     flying_by_x: Vec<usize>,
+    /// In a mission where some UAV has sensors other than `ideal`.
+    estimates: Option<Estimates>,
+    /// With estimates: the rows of a tick taken in, waiting for the estimates that come with
+    /// the tick's commands; written while the world waits in the next tick.
+    pending_rows: PendingRows,
+    /// In a mission with wind: the wind each UAV met, by slot.
+    winds: Option<Vec<crate::results::WindTally>>,
+}
+
+/// Trajectory rows of one tick that wait for the estimates of its commands: slot, id and
+/// the body's state at the tick.
+#[derive(Default)]
+struct PendingRows {
+    tick: Option<u64>,
+    rows: Vec<(usize, u32, UavState)>,
 }
 
 /// How the tick loop ended, for the results.
@@ -540,6 +590,11 @@ impl<'a> World<'a> {
         let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
         let slots = new_slots(mission, &mut rng);
         let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
+        let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
+        let mut recorder = Recorder::new(uav_count, interval_ticks);
+        if with_sensors {
+            recorder = recorder.with_estimates();
+        }
         Self {
             mission,
             opts,
@@ -562,7 +617,7 @@ impl<'a> World<'a> {
             bodies: vec![BodyState::default(); uav_count],
             inbox_bytes: Vec::new(),
             admission: admission::Admission::default(),
-            recorder: Recorder::new(uav_count, interval_ticks),
+            recorder,
             last_recorded: None,
             observed: None,
             cost: TickCost::default(),
@@ -571,6 +626,12 @@ impl<'a> World<'a> {
             closest: None,
             flying: Vec::with_capacity(uav_count),
             flying_by_x: Vec::with_capacity(uav_count),
+            estimates: with_sensors.then(|| Estimates::new(uav_count)),
+            pending_rows: PendingRows::default(),
+            winds: mission
+                .wind
+                .as_ref()
+                .map(|_| vec![crate::results::WindTally::default(); uav_count]),
         }
     }
 }
@@ -816,6 +877,8 @@ impl World<'_> {
         timer.charge(&mut self.cost.state_us);
         self.observe(tick);
         self.record(tick);
+        // Nobody answers the last state: its rows go without estimates.
+        self.write_pending_rows();
         if let Some(radio) = &self.radio {
             self.recorder.traffic_row(tick, &radio.counters);
         }
@@ -902,6 +965,11 @@ impl World<'_> {
     /// ([`World::score_base_inbox`]). It is called from both waits that may come first, the
     /// radio's and the agents', and does its work in the first.
     fn take_in(&mut self, tick: u64) {
+        // The rows of the tick before, now that its commands brought their estimates (not
+        // those of this tick, taken in by the radio's wait: its commands are still to come).
+        if self.pending_rows.tick.is_some_and(|t| t < tick) {
+            self.write_pending_rows();
+        }
         self.observe(tick);
         if self.recorder.due(tick) {
             self.record(tick);
@@ -948,25 +1016,52 @@ impl World<'_> {
         self.flying_by_x = order;
     }
 
-    /// Records the rows of `tick` once: every live UAV, then the coverage sample.
+    /// Records the rows of `tick` once: every live UAV, then the coverage sample. With
+    /// estimates the rows wait for the tick's commands, which carry them: they are kept and
+    /// written when the next tick is taken in, while the world waits anyway.
     fn record(&mut self, tick: u64) {
         if self.last_recorded == Some(tick) {
             return;
         }
         self.last_recorded = Some(tick);
+        // Never two ticks' rows in waiting (the last state follows its tick at once).
+        self.write_pending_rows();
+        let with_estimates = self.estimates.is_some();
         for slot in 0..self.uav_count {
             let s = &self.slots[slot];
             if s.status != AgentStatus::Alive {
                 continue;
             }
             if let Some(state) = self.physics.uav_state(slot) {
-                self.recorder.row(tick, slot, s.id, s.status, &state);
+                if with_estimates {
+                    self.pending_rows.rows.push((slot, s.id, state));
+                } else {
+                    self.recorder.row(tick, slot, s.id, s.status, &state, None);
+                }
             }
         }
-        self.recorder.rows_done(tick);
+        if with_estimates {
+            self.pending_rows.tick = Some(tick);
+        } else {
+            self.recorder.rows_done(tick);
+        }
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.sample(tick);
         }
+    }
+
+    /// Writes the rows kept by [`World::record`], each with the estimate its UAV sent for
+    /// their tick (none when it did not answer it).
+    fn write_pending_rows(&mut self) {
+        let Some(tick) = self.pending_rows.tick.take() else {
+            return;
+        };
+        for (slot, id, state) in self.pending_rows.rows.drain(..) {
+            let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
+            self.recorder
+                .row(tick, slot, id, AgentStatus::Alive, &state, estimate);
+        }
+        self.recorder.rows_done(tick);
     }
 
     /// Follows the picture reports delivered at `tick` and scores those at the base station.
@@ -1249,6 +1344,13 @@ impl World<'_> {
                         setpoint: c.setpoint,
                     });
                     self.physics.set_command(slot, c.motors);
+                    if let (Some(estimates), Some(estimate), Some(body)) = (
+                        self.estimates.as_mut(),
+                        c.estimate_m(),
+                        self.bodies.get(slot),
+                    ) {
+                        estimates.note(slot, tick, estimate, body.position_m);
+                    }
                     if c.picture != 0
                         && let (Some(scoring), Some(body)) =
                             (self.scoring.as_mut(), self.bodies.get(slot))
@@ -1321,7 +1423,20 @@ impl World<'_> {
     fn step_physics(&mut self, tick: u64) {
         if !self.opts.bare {
             self.physics.step();
+            self.tally_wind();
             self.judge_contacts(tick + 1);
+        }
+    }
+
+    /// With wind: adds the air each live UAV met in the step just taken to its tally.
+    fn tally_wind(&mut self) {
+        let (Some(winds), Some(wind)) = (self.winds.as_mut(), self.physics.wind()) else {
+            return;
+        };
+        for (slot, tally) in winds.iter_mut().enumerate() {
+            if self.slots[slot].status == AgentStatus::Alive {
+                tally.add(wind.last_m_s(slot).length(), wind.last_airspeed_m_s(slot));
+            }
         }
     }
 
