@@ -411,3 +411,30 @@ fn view_without_a_built_viewer_says_how_to_build_it_and_starts_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("UAVSIM_VIEWER"));
     sb.assert_nothing_left();
 }
+
+#[test]
+fn clean_removes_the_barriers_of_dead_runs_only() {
+    let sb = Sandbox::new("clean");
+    let mission = sb.mission("l.ini", &hover_mission(1, 1.0, 600.0, ""));
+    let live = sb.spawn_run(&mission, "r", "alive", &["--pace", "1"]);
+    agent_pid("alive", 1);
+    // After the run started: a starting world removes such leftovers too.
+    let ghost = protocol::barrier::path(&sb.prefix, "ghost");
+    std::fs::write(&ghost, vec![0u8; 4096]).unwrap();
+    let live_barrier = protocol::barrier::path(&sb.prefix, "alive");
+    assert!(live_barrier.exists());
+    let out = sb.uavsim().arg("clean").output().unwrap();
+    assert_success(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("the tick barrier of ghost"), "{stdout}");
+    assert!(!ghost.exists(), "the dead run's barrier is gone");
+    assert!(live_barrier.exists(), "a live run's barrier stays");
+    signal(live.id(), libc::SIGINT);
+    let out = wait_output(live, 30);
+    assert_eq!(out.status.code(), Some(130));
+    assert!(
+        !live_barrier.exists(),
+        "the world removes its barrier at its end"
+    );
+    sb.assert_nothing_left();
+}
