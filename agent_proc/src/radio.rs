@@ -292,12 +292,23 @@ impl Radio {
     /// picture reports are not among them. A frame that is not JSON of `T` is an error in
     /// its place, counted as malformed (once per frame).
     pub fn inbox_json<T: DeserializeOwned>(&mut self) -> Vec<Result<Message<T>, DecodeError>> {
+        self.decode_frames(false, |bytes| serde_json::from_slice::<T>(bytes))
+    }
+
+    /// Every frame of this tick that is a report (`reports`) or not, decoded by `decode`, in
+    /// delivery order; a frame that does not decode is an error in its place, counted as
+    /// malformed (once per frame).
+    fn decode_frames<B, E: core::fmt::Display>(
+        &mut self,
+        reports: bool,
+        decode: impl Fn(&[u8]) -> Result<B, E>,
+    ) -> Vec<Result<Message<B>, DecodeError>> {
         let mut out = Vec::new();
         for (frame, seen_malformed) in self.inbox.iter().zip(self.malformed_in_inbox.iter_mut()) {
-            if is_report(&frame.bytes) {
+            if is_report(&frame.bytes) != reports {
                 continue;
             }
-            out.push(match serde_json::from_slice::<T>(&frame.bytes) {
+            out.push(match decode(&frame.bytes) {
                 Ok(body) => Ok(Message {
                     from: frame.from,
                     channel: frame.channel,
@@ -305,7 +316,7 @@ impl Radio {
                     sent_tick: frame.sent_tick,
                     body,
                 }),
-                Err(e) => Err(malformed::<T>(
+                Err(e) => Err(malformed::<B>(
                     frame,
                     seen_malformed,
                     &mut self.malformed,
@@ -404,36 +415,16 @@ impl Radio {
     /// The picture reports delivered this tick, their notes decoded as `N`, in delivery
     /// order. A report that does not decode is an error in its place, counted as malformed.
     pub fn reports<N: DeserializeOwned>(&mut self) -> Vec<Result<Message<Report<N>>, DecodeError>> {
-        let mut out = Vec::new();
-        for (frame, seen_malformed) in self.inbox.iter().zip(self.malformed_in_inbox.iter_mut()) {
-            if !is_report(&frame.bytes) {
-                continue;
-            }
-            let decoded = decode_report(&frame.bytes).and_then(|(report, note)| {
+        self.decode_frames(true, |bytes| {
+            decode_report(bytes).and_then(|(report, note)| {
                 postcard::from_bytes::<N>(note)
                     .map(|note| Report {
                         ids: report.ids,
                         note,
                     })
                     .map_err(|e| protocol::camera::ReportError::Malformed(e.to_string()))
-            });
-            out.push(match decoded {
-                Ok(body) => Ok(Message {
-                    from: frame.from,
-                    channel: frame.channel,
-                    broadcast: frame.broadcast,
-                    sent_tick: frame.sent_tick,
-                    body,
-                }),
-                Err(e) => Err(malformed::<Report<N>>(
-                    frame,
-                    seen_malformed,
-                    &mut self.malformed,
-                    e,
-                )),
-            });
-        }
-        out
+            })
+        })
     }
 
     /// [`Radio::inbox`] without the list: each message is decoded as the iterator reaches
