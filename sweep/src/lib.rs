@@ -137,8 +137,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
 
 /// Runs the sweep `options` describes.
 pub fn run(options: &SweepOptions<'_>) -> Result<SweepReport, SweepError> {
-    let plan_and_seeds = plan(options)?;
-    let (plan, seeds) = plan_and_seeds;
+    let (plan, seeds) = plan(options)?;
     let out = &options.out;
     std::fs::create_dir_all(out).map_err(io(out))?;
     let _lock = lock(out)?;

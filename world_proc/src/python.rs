@@ -73,18 +73,13 @@ pub fn interpreter(mission: &Mission) -> PathBuf {
 
 /// Every Python behaviour of `mission` with its role, once each.
 fn python_behaviours(mission: &Mission) -> Vec<(String, AgentRole)> {
-    let uavs = mission.agents.iter().map(|a| (a, AgentRole::Uav));
+    let uavs = mission.agents.iter().cloned().map(|a| (a, AgentRole::Uav));
     let base = mission
         .base_station
         .iter()
         .map(|b| (b.as_agent(), AgentRole::BaseStation));
     let mut out: Vec<(String, AgentRole)> = Vec::new();
-    let all: Vec<_> = uavs
-        .map(|(a, r)| (a.clone(), r))
-        .chain(base)
-        .filter(|(a, _)| a.is_python())
-        .collect();
-    for (agent, role) in all {
+    for (agent, role) in uavs.chain(base).filter(|(a, _)| a.is_python()) {
         if let Some(path) = agent.executable
             && !out.iter().any(|(p, r)| *p == path && *r == role)
         {
