@@ -132,17 +132,7 @@ fn same_mission_and_seed_give_byte_identical_results() {
     let mission = sb.mission("det.ini", text);
     assert_success(&sb.run(&mission, "a", "det-a", 60));
     assert_success(&sb.run(&mission, "b", "det-b", 60));
-    assert_identical_results(
-        &sb.out("a"),
-        &sb.out("b"),
-        &[
-            "mission.json",
-            "radio_traffic.csv",
-            "summary.json",
-            "trajectories.csv",
-            "trajectories.png",
-        ],
-    );
+    assert_identical_results(&sb.out("a"), &sb.out("b"), &RUN_FILES);
     sb.assert_nothing_left();
 }
 
@@ -367,16 +357,6 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
     }
     // Two runs give the same bytes.
     assert_success(&sb.run(&mission, "r2", "hover-gps2", 60));
-    assert_identical_results(
-        &sb.out("r"),
-        &sb.out("r2"),
-        &[
-            "mission.json",
-            "radio_traffic.csv",
-            "summary.json",
-            "trajectories.csv",
-            "trajectories.png",
-        ],
-    );
+    assert_identical_results(&sb.out("r"), &sb.out("r2"), &RUN_FILES);
     sb.assert_nothing_left();
 }

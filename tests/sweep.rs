@@ -142,13 +142,7 @@ fn a_sweep_runs_every_combination_and_seed_and_its_table_matches_each_run() {
     assert_identical_results(
         &dir.join("runs/altitude=2/seed-2"),
         &sb.out("alone"),
-        &[
-            "mission.json",
-            "radio_traffic.csv",
-            "summary.json",
-            "trajectories.csv",
-            "trajectories.png",
-        ],
+        &RUN_FILES,
     );
     sb.assert_nothing_left();
 }

@@ -241,14 +241,7 @@ fn viewers_coming_and_going_leave_the_results_byte_identical() {
     let out = wait_output(run, 60);
     assert_success(&out);
     assert_eq!(sb.summary("watched")["end"], "completed");
-    let names = [
-        "mission.json",
-        "radio_traffic.csv",
-        "summary.json",
-        "trajectories.csv",
-        "trajectories.png",
-    ];
-    assert_identical_results(&sb.out("alone"), &sb.out("watched"), &names);
+    assert_identical_results(&sb.out("alone"), &sb.out("watched"), &RUN_FILES);
     sb.assert_nothing_left();
 }
 

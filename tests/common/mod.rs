@@ -285,6 +285,16 @@ pub fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
     files
 }
 
+/// Every results file of a run of a mission without areas to explore, but `timing.json`, in
+/// name order: what two runs of the same mission and seed must give byte for byte.
+pub const RUN_FILES: [&str; 5] = [
+    "mission.json",
+    "radio_traffic.csv",
+    "summary.json",
+    "trajectories.csv",
+    "trajectories.png",
+];
+
 /// Asserts that the results folders `a` and `b` hold the files `names` (besides
 /// `timing.json`) and that each has the same bytes in both.
 pub fn assert_identical_results(a: &Path, b: &Path, names: &[&str]) {
