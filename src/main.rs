@@ -3,6 +3,7 @@
 
 mod bench;
 mod floor;
+mod hosts;
 
 use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
@@ -65,6 +66,18 @@ enum Command {
     View {
         /// The viewer's arguments: [SIM] [--screenshot FILE.png] [--view 3d|top|agent:ID]
         /// [--size WxH] [--wait S].
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<std::ffi::OsString>,
+    },
+    /// Fly this host's agents of a run on another host (`uavsim run FILE --listen ...`).
+    ///
+    /// The relay is its own executable, `uavsim-host` beside `uavsim` (built by
+    /// `cargo build --release -p uavsim-host`); every argument goes to it
+    /// (`uavsim host --help` lists them): --connect tcp/ADDRESS:PORT --name NAME
+    /// [--key-file FILE] [--run NAME] [--mission FILE] [--zenoh-config FILE].
+    #[command(disable_help_flag = true)]
+    Host {
+        /// The relay's arguments.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<std::ffi::OsString>,
     },
@@ -175,6 +188,18 @@ struct RunArgs {
     /// Benchmark floor: no physics and no control, agents answer at once.
     #[arg(long, hide = true)]
     bare: bool,
+    /// Let relays on other hosts join on this Zenoh endpoint (tcp/ADDRESS:PORT or
+    /// tls/ADDRESS:PORT): the mission's agents placed on a host (`[Global] hosts`,
+    /// `N\host`) fly there.
+    #[arg(long, value_name = "ENDPOINT")]
+    listen: Option<String>,
+    /// With --listen: a relay must present the key in this file to join.
+    #[arg(long, value_name = "FILE")]
+    key_file: Option<PathBuf>,
+    /// With --listen: a Zenoh configuration file (JSON5) to start from, for TLS or access
+    /// control.
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -239,6 +264,7 @@ fn main() -> ExitCode {
         Command::Clean => clean(),
         Command::List => list(),
         Command::View { args } => view(&args),
+        Command::Host { args } => hosts::relay(&args),
         Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
@@ -333,6 +359,9 @@ fn run(mut args: RunArgs) -> ExitCode {
             if let Err(code) = check_python(&mission) {
                 return code;
             }
+            if let Err(code) = hosts::options(&args, &mission) {
+                return code;
+            }
         }
         Err(code) => return code,
     }
@@ -388,6 +417,15 @@ fn world_args(args: &RunArgs) -> Vec<String> {
     }
     flag("pace", args.pace.map(|p| p.to_string()));
     flag("name", args.name.clone());
+    flag("listen", args.listen.clone());
+    flag(
+        "key-file",
+        args.key_file.as_ref().map(|p| p.display().to_string()),
+    );
+    flag(
+        "zenoh-config",
+        args.zenoh_config.as_ref().map(|p| p.display().to_string()),
+    );
     if args.quiet {
         out.push("--quiet".into());
     }
@@ -421,7 +459,12 @@ fn world(args: RunArgs) -> ExitCode {
         Ok(exe) => exe,
         Err(e) => return fail(&e),
     };
+    let hosts = match hosts::options(&args, &mission) {
+        Ok(hosts) => hosts,
+        Err(code) => return code,
+    };
     let options = world_proc::WorldOptions {
+        hosts,
         run_name: name.clone(),
         ipc_prefix: ipc::prefix_from_env(),
         uavsim_exe,
@@ -590,25 +633,36 @@ fn control_client(
 /// The viewer's executable, `uavsim-viewer`: where `UAVSIM_VIEWER` says, else beside this
 /// executable (where cargo builds it), else on `PATH`.
 fn viewer_exe() -> Result<PathBuf, String> {
-    const NAME: &str = "uavsim-viewer";
-    if let Some(path) = std::env::var_os(VIEWER_ENV) {
+    companion_exe(
+        "uavsim-viewer",
+        VIEWER_ENV,
+        "the viewer is not built: it is its own executable, uavsim-viewer, so that the \
+         headless simulator builds without the GPU stack; build it with \
+         `cargo build --release -p viewer_proc` (a few minutes) and run this again",
+    )
+}
+
+/// An executable of uavsim's beside this one: where the variable `env` says, else beside
+/// this executable (where cargo builds it), else on `PATH`; `missing` says how to build it.
+fn companion_exe(name: &str, env: &str, missing: &str) -> Result<PathBuf, String> {
+    if let Some(path) = std::env::var_os(env) {
         let path = PathBuf::from(path);
         return if path.is_file() {
             Ok(path)
         } else {
             Err(format!(
-                "{VIEWER_ENV}={} names no file; unset it to use the viewer built beside uavsim",
+                "{env}={} names no file; unset it to use the {name} built beside uavsim",
                 path.display()
             ))
         };
     }
     let beside = std::env::current_exe()
         .ok()
-        .and_then(|exe| exe.parent().map(|dir| dir.join(NAME)));
+        .and_then(|exe| exe.parent().map(|dir| dir.join(name)));
     let on_path: Vec<PathBuf> = std::env::var_os("PATH")
         .map(|paths| {
             std::env::split_paths(&paths)
-                .map(|dir| dir.join(NAME))
+                .map(|dir| dir.join(name))
                 .collect()
         })
         .unwrap_or_default();
@@ -616,12 +670,7 @@ fn viewer_exe() -> Result<PathBuf, String> {
         .into_iter()
         .chain(on_path)
         .find(|path| path.is_file())
-        .ok_or_else(|| {
-            "the viewer is not built: it is its own executable, uavsim-viewer, so that the \
-             headless simulator builds without the GPU stack; build it with \
-             `cargo build --release -p viewer_proc` (a few minutes) and run this again"
-                .to_string()
-        })
+        .ok_or_else(|| missing.to_string())
 }
 
 /// `uavsim view ARGS`: becomes the viewer, `uavsim-viewer ARGS`.

@@ -160,7 +160,7 @@ fn behaviour_parameters_are_typed_and_checked() {
         refusal(&format!("{}1\\altitud=2\n", with_global(""))),
         "m.ini:8: [UavAgents] unknown key '1\\altitud': expected one of 1\\agentId, 1\\initialPos, \
          1\\initialHeading, 1\\initialAltitude, 1\\behaviour, 1\\model, 1\\faultPropeller, \
-         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\behaviourRate, 1\\sensors, 1\\altitude"
+         1\\faultBattery, 1\\faultSoftware, 1\\faults, 1\\behaviourRate, 1\\sensors, 1\\host, 1\\altitude"
     );
     assert_eq!(
         refusal(&format!(
@@ -869,3 +869,40 @@ fn a_control_rate_below_400_hz_needs_ideal_sensors() {
 }
 
 const AGENTS_TEXT: &str = "[Global]\nmissionType=uav/hover\nduration=5\ncontrolRate=100\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n";
+
+#[test]
+fn hosts_place_uavs_in_blocks_and_an_own_host_wins() {
+    let text = "[Global]\nmissionType=uav/hover\nhosts=world,b\n[UavAgents]\nsize=4\n\
+                1\\agentId=1\n1\\initialPos=@Point(0 0)\n2\\agentId=2\n2\\initialPos=@Point(1 0)\n\
+                3\\agentId=3\n3\\initialPos=@Point(2 0)\n3\\host=world\n\
+                4\\agentId=4\n4\\initialPos=@Point(3 0)\n1\\host=c\n";
+    let m = parse(text).unwrap();
+    let placed: Vec<Option<&str>> = m.placement.iter().map(|p| p.as_deref()).collect();
+    assert_eq!(placed, [Some("c"), None, None, Some("b")]);
+    assert_eq!(m.hosts(), ["c", "b"]);
+    // Placement is not part of what is simulated: mission.json never names a host.
+    let json = serde_json::to_string(&m).unwrap();
+    assert!(!json.contains("\"c\"") && !json.contains("placement"));
+    assert!(parse(&with_global("")).unwrap().hosts().is_empty());
+}
+
+#[test]
+fn host_names_are_checked_with_their_line() {
+    assert_eq!(
+        refusal(&with_global("hosts=b,b")),
+        "m.ini:3: [Global] hosts: expected a list of distinct host names, found 'b,b'"
+    );
+    assert_eq!(
+        refusal(&with_global("hosts=b,no dots.here")),
+        "m.ini:3: [Global] hosts: expected a host name: 1 to 32 letters, digits, '-' or '_' \
+         (`world` is the world's own host), found 'no dots.here'"
+    );
+    assert_eq!(
+        refusal(&format!("{}1\\host={}\n", with_global(""), "h".repeat(33))),
+        format!(
+            "m.ini:8: [UavAgents] 1\\host: expected a host name: 1 to 32 letters, digits, '-' or \
+             '_' (`world` is the world's own host), found '{}'",
+            "h".repeat(33)
+        )
+    );
+}

@@ -18,6 +18,8 @@ pub mod camera;
 pub mod control;
 pub mod coverage;
 pub mod frames;
+pub mod gateway_link;
+pub mod hosts;
 pub mod ipc;
 pub mod lockstep;
 pub mod mission;

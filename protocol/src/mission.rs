@@ -26,6 +26,61 @@ pub struct RadioLaunch {
     pub control_period_ticks: u32,
 }
 
+/// What the world hands the host gateway (`uavsim-host gateway`) on its standard input, as
+/// JSON: the link to listen on and, for every host, the launch description of each agent
+/// its relay starts there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GatewayLaunch {
+    /// The run, which names its services.
+    pub run_name: String,
+    /// The iceoryx2 prefix of the run on the world's host.
+    pub ipc_prefix: String,
+    /// The Zenoh endpoint relays connect to (`tcp/127.0.0.1:7447`).
+    pub listen: String,
+    /// A Zenoh configuration file (JSON5) to start from: TLS, access control.
+    pub zenoh_config: Option<String>,
+    /// The key a relay must present to join, when the run has one.
+    pub key: Option<String>,
+    /// The mission file, as given, and a digest of its bytes (FNV-1a, 64 bits, hex): a
+    /// relay that names another mission is refused.
+    pub mission_source: String,
+    /// See `mission_source`.
+    pub mission_digest: String,
+    /// `[Global] watchdog`, s.
+    pub watchdog_s: f64,
+    /// `[Global] startupTimeout`, s.
+    pub startup_timeout_s: f64,
+    /// `[Global] python`, as written: a relay finds the interpreter on its host from it.
+    pub python: Option<String>,
+    /// Agents of the run (UAVs and the base station), to size the services on every host.
+    pub agent_count: u32,
+    /// Number of UAVs (entries of the world state).
+    pub uav_count: u32,
+    /// Every host but the world's, with its agents.
+    pub hosts: Vec<HostPlan>,
+}
+
+/// One host of a run and the agents it flies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HostPlan {
+    /// The host's name (`uavsim host --name`).
+    pub name: String,
+    /// The launch description of each agent, in slot order; its relay puts its own
+    /// iceoryx2 prefix in.
+    pub agents: Vec<AgentLaunch>,
+}
+
+/// FNV-1a, 64 bits, as 16 hex digits: a digest that tells two mission files apart (not a
+/// defence against a forger: the key is).
+pub fn digest_hex(bytes: &[u8]) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        hash ^= u64::from(b);
+        hash = hash.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{hash:016x}")
+}
+
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
@@ -78,6 +133,24 @@ pub struct Mission {
     /// of `mission.json`, whose bytes stay those of missions written before wind existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wind: Option<crate::wind::WindSpec>,
+    /// Where each UAV flies, by slot: `None` on the world's host, else the name of the host
+    /// whose relay flies it (`[Global] hosts`, `N\host`). Placement changes no result, so
+    /// `mission.json` leaves it out (and agents are never told).
+    #[serde(skip)]
+    pub placement: Vec<Option<String>>,
+}
+
+impl Mission {
+    /// The hosts other than the world's that fly agents, each once, in slot order.
+    pub fn hosts(&self) -> Vec<&str> {
+        let mut hosts: Vec<&str> = Vec::new();
+        for name in self.placement.iter().flatten() {
+            if !hosts.contains(&name.as_str()) {
+                hosts.push(name);
+            }
+        }
+        hosts
+    }
 }
 
 /// The ticks between two steps of a behaviour stepped every tick (`behaviourRate` 400 Hz).

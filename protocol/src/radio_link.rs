@@ -117,6 +117,70 @@ where
         .map_err(|e| open_error(name, e))
 }
 
+/// Creates the run's `radio/inbox` service: one publisher (the radio, or a host relay's
+/// copy of it), every agent and the observers subscribed.
+fn create_inbox_service(
+    node: &Node<ipc::Service>,
+    ns: &RunNamespace,
+    sizes: ServiceSizes,
+) -> Result<BytesService<InboxHeader>, CreateError> {
+    let inbox_name = ns.radio_inbox()?;
+    node.service_builder(&inbox_name)
+        .publish_subscribe::<[u8]>()
+        .user_header::<InboxHeader>()
+        .max_publishers(1)
+        .max_subscribers(sizes.agents + crate::services::MAX_OBSERVERS)
+        .max_nodes(sizes.nodes())
+        .history_size(0)
+        // An agent takes its inbox every tick, after the radio is done: the newest is all
+        // it needs, and every extra sample costs shared memory per subscriber.
+        .subscriber_max_buffer_size(1)
+        .subscriber_max_borrowed_samples(1)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| service_create_error(&inbox_name, ns, e))
+}
+
+/// The inboxes of a run whose radio is elsewhere: a host relay creates the service on its
+/// host and publishes there, byte for byte, what the radio published beside the world.
+pub struct InboxPublisher {
+    inbox: Publisher<ipc::Service, [u8], InboxHeader>,
+    _service: BytesService<InboxHeader>,
+}
+
+impl InboxPublisher {
+    /// Creates the run's `radio/inbox` service and its one publisher.
+    pub fn create(
+        node: &Node<ipc::Service>,
+        ns: &RunNamespace,
+        sizes: ServiceSizes,
+    ) -> Result<Self, CreateError> {
+        let service = create_inbox_service(node, ns, sizes)?;
+        let inbox = service
+            .publisher_builder()
+            .initial_max_slice_len(INITIAL_INBOX_BYTES)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| CreateError::Port {
+                service: service.name().to_string(),
+                detail: describe(e),
+            })?;
+        Ok(Self {
+            inbox,
+            _service: service,
+        })
+    }
+
+    /// Publishes the inbox of one tick.
+    pub fn publish(&self, header: InboxHeader, payload: &[u8]) -> Result<(), TransferError> {
+        let mut sample = self.inbox.loan_slice_uninit(payload.len())?;
+        *sample.user_header_mut() = header;
+        sample.write_from_slice(payload).send()?;
+        Ok(())
+    }
+}
+
 impl WorldRadioLink {
     /// Creates the run's radio services.
     pub fn create(
@@ -143,22 +207,7 @@ impl WorldRadioLink {
         let uplinks_name = ns.radio_uplinks()?;
         let uplinks_service =
             world_to_radio::<u8, UplinkBatchHeader>(node, &uplinks_name, ns, sizes)?;
-        let inbox_name = ns.radio_inbox()?;
-        let inbox_service = node
-            .service_builder(&inbox_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<InboxHeader>()
-            .max_publishers(1)
-            .max_subscribers(sizes.agents + crate::services::MAX_OBSERVERS)
-            .max_nodes(sizes.nodes())
-            .history_size(0)
-            // An agent takes its inbox every tick, after the radio is done: the newest is all
-            // it needs, and every extra sample costs shared memory per subscriber.
-            .subscriber_max_buffer_size(1)
-            .subscriber_max_borrowed_samples(1)
-            .enable_safe_overflow(true)
-            .create()
-            .map_err(|e| service_create_error(&inbox_name, ns, e))?;
+        let inbox_service = create_inbox_service(node, ns, sizes)?;
         let stats_name = ns.radio_stats()?;
         let stats_service = node
             .service_builder(&stats_name)

@@ -74,7 +74,7 @@ impl AgentStatus {
 pub const NO_BASE_STATION: u32 = u32::MAX;
 
 /// User header of every world state sample (service `state`). 32 bytes.
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[type_name("uavsim.StateHeader.v1")]
 #[repr(C)]
 pub struct StateHeader {
@@ -162,6 +162,35 @@ pub enum CommandKind {
     /// exits: the payload is what failed, UTF-8, at most [`MAX_FAILURE_BYTES`]. The world
     /// marks it `crashed` with cause `software` and the text as its detail.
     Failed = 4,
+    /// The agent left the run on another host (see [`LeftCause`]): only a host gateway
+    /// sends it, for a slot its host flies. The payload is the [`LeftCause`] byte, then what
+    /// happened, UTF-8, at most [`MAX_FAILURE_BYTES`] in all; `uplink` is 0.
+    Left = 5,
+}
+
+/// Why an agent on another host left the run: the first byte of a [`CommandKind::Left`]
+/// command's payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum LeftCause {
+    /// Its process ended (the text says how): the world marks it `crashed`.
+    Exited = 1,
+    /// It missed the watchdog and its relay killed it: `hung`.
+    Hung = 2,
+    /// Its host failed (the relay died, hung or lost the link): `crashed`, cause `host`.
+    Host = 3,
+}
+
+impl LeftCause {
+    /// The cause a payload's first byte names, if any.
+    pub fn from_byte(byte: u8) -> Option<Self> {
+        match byte {
+            1 => Some(Self::Exited),
+            2 => Some(Self::Hung),
+            3 => Some(Self::Host),
+            _ => None,
+        }
+    }
 }
 
 /// The longest failure text an agent sends with [`CommandKind::Failed`], bytes.

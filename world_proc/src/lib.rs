@@ -20,4 +20,4 @@ pub mod wind;
 pub mod world;
 
 pub use progress::ProgressMode;
-pub use world::{RunReport, WorldError, WorldOptions, run};
+pub use world::{HostsOptions, RunReport, WorldError, WorldOptions, run};

@@ -63,9 +63,14 @@ pub enum PythonError {
 
 /// The interpreter of `mission`'s Python behaviours.
 pub fn interpreter(mission: &Mission) -> PathBuf {
-    mission
-        .python
-        .clone()
+    interpreter_from(mission.python.as_deref())
+}
+
+/// The interpreter named by a mission's `[Global] python` (as written), else by
+/// `UAVSIM_PYTHON`, else `python3`: a relay on another host finds its own so.
+pub fn interpreter_from(python: Option<&str>) -> PathBuf {
+    python
+        .map(str::to_string)
         .or_else(|| std::env::var(PYTHON_ENV).ok().filter(|p| !p.is_empty()))
         .unwrap_or_else(|| DEFAULT_PYTHON.to_string())
         .into()

@@ -119,11 +119,13 @@ pub enum DeathCause {
     /// It sent a command whose frames break the mission's limits or disagree with the
     /// command's header; the world killed it.
     Protocol,
+    /// The host it flew on failed: its relay died, hung or lost the link to the world.
+    Host,
 }
 
 impl DeathCause {
     /// Every cause, in the order tables list them.
-    pub const ALL: [DeathCause; 9] = [
+    pub const ALL: [DeathCause; 10] = [
         DeathCause::Collision,
         DeathCause::Terrain,
         DeathCause::Propeller,
@@ -133,6 +135,7 @@ impl DeathCause {
         DeathCause::Hung,
         DeathCause::Manual,
         DeathCause::Protocol,
+        DeathCause::Host,
     ];
 }
 
@@ -148,6 +151,7 @@ pub fn cause_name(cause: DeathCause) -> &'static str {
         DeathCause::Hung => "hung",
         DeathCause::Manual => "manual",
         DeathCause::Protocol => "protocol",
+        DeathCause::Host => "host",
     }
 }
 

@@ -12,7 +12,7 @@ use protocol::mission::{AgentSpec, FaultRates, RunsOn};
 use protocol::sensors::SensorSpec;
 
 /// Every key of a UAV that is not a behaviour parameter.
-const KEYS: [&str; 12] = [
+const KEYS: [&str; 13] = [
     "agentId",
     "initialPos",
     "initialHeading",
@@ -25,6 +25,7 @@ const KEYS: [&str; 12] = [
     "faults",
     "behaviourRate",
     "sensors",
+    "host",
 ];
 
 /// What a UAV gets when its entry does not say: `[Global]`'s choices.
@@ -43,19 +44,25 @@ pub struct UavDefaults<'a> {
     pub sensors: Option<SensorSpec>,
 }
 
-/// The UAVs in index order (a UAV's slot is its place here); `behaviours` records what
-/// each took from `[Behaviour]`.
+/// The UAVs in index order (a UAV's slot is its place here), each with the host its own
+/// `N\host` names; `behaviours` records what each took from `[Behaviour]`.
 pub fn uavs(
     ctx: &Ctx,
     section: &Section,
     defaults: &UavDefaults,
     behaviours: &mut Behaviours,
-) -> Result<Vec<AgentSpec>, MissionError> {
+) -> Result<(Vec<AgentSpec>, Vec<Option<String>>), MissionError> {
     let mut seen = Seen::default();
-    array(ctx, section, "agentId", &KEYS)?
-        .iter()
-        .map(|item| uav(ctx, item, defaults, &mut seen, behaviours))
-        .collect()
+    let items = array(ctx, section, "agentId", &KEYS)?;
+    let mut agents = Vec::with_capacity(items.len());
+    let mut hosts = Vec::with_capacity(items.len());
+    for item in &items {
+        agents.push(uav(ctx, item, defaults, &mut seen, behaviours)?);
+        hosts.push(item.read("host", None, |at, v| {
+            super::hosts::host_name(ctx, at, v).map(Some)
+        })?);
+    }
+    Ok((agents, hosts))
 }
 
 /// What reading one UAV leaves for the next.

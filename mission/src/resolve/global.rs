@@ -11,7 +11,7 @@ use protocol::coverage::CameraSpec;
 use protocol::mission::{EVERY_TICK, FaultParams, STANDARD_GRAVITY_M_S2};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 30] = [
+pub const KEYS: [&str; 31] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -25,6 +25,7 @@ pub const KEYS: [&str; 30] = [
     "behaviourRate",
     "controlRate",
     "python",
+    "hosts",
     "autoStart",
     "seed",
     "duration",

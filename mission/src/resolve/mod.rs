@@ -12,6 +12,7 @@ pub mod bounds;
 mod context;
 mod faults;
 mod global;
+pub mod hosts;
 mod keys;
 mod obstacles;
 mod radio;
@@ -75,7 +76,9 @@ pub fn resolve(
         control_period_ticks: run.control_period_ticks,
     };
     let mut behaviours = Behaviours::new(doc.section("Behaviour"));
-    let agents = agents::uavs(&ctx, uav_section, &defaults, &mut behaviours)?;
+    let (agents, own_hosts) = agents::uavs(&ctx, uav_section, &defaults, &mut behaviours)?;
+    let host_list = hosts::host_list(&ctx, &global)?;
+    let placement = hosts::placement(host_list.as_deref(), &own_hosts);
     refuse_estimator_below_400_hz(&ctx, &global, &agents, run.control_period_ticks)?;
     let uavs = base_station::Uavs {
         agents: &agents,
@@ -113,6 +116,7 @@ pub fn resolve(
         python: run.python,
         control_period_ticks: run.control_period_ticks,
         wind,
+        placement,
     })
 }
 

@@ -77,6 +77,24 @@ impl World<'_> {
             return false;
         }
         let frames = &self.inbox_bytes[r.frames.clone()];
+        if c.kind == CommandKind::Left as u32 {
+            if s.host.is_some() {
+                let payload = frames.to_vec();
+                self.host_reported_left(slot, &payload, tick);
+            } else {
+                let detail = format!(
+                    "sent a host's report (command kind 5) in tick {tick}, which only the gateway of an agent on another host may"
+                );
+                self.kill_and_mark(
+                    slot,
+                    AgentStatus::Crashed,
+                    DeathCause::Protocol,
+                    detail,
+                    tick,
+                );
+            }
+            return false;
+        }
         // The behaviour failed (a Python exception, say) and the agent is on its way out.
         if c.kind == CommandKind::Failed as u32 {
             let detail = failure_text(frames);

@@ -28,7 +28,7 @@ impl World<'_> {
         detail: String,
         tick: u64,
     ) {
-        self.supervisor.kill(slot);
+        self.kill_process_of(slot);
         self.mark_dead(slot, status, cause, detail, tick, None);
     }
 
@@ -110,7 +110,8 @@ impl World<'_> {
             | DeathCause::Crashed
             | DeathCause::Hung
             | DeathCause::Manual
-            | DeathCause::Protocol => ticks_in(self.mission.faults.failsafe_delay_s),
+            | DeathCause::Protocol
+            | DeathCause::Host => ticks_in(self.mission.faults.failsafe_delay_s),
         };
         self.physics.kill_motors_after(slot, hold_ticks);
         self.slots[slot].rest_ticks = 0;
@@ -336,7 +337,7 @@ impl World<'_> {
                     tick,
                     None,
                 );
-                self.supervisor.kill(slot);
+                self.kill_process_of(slot);
                 ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
             }
         }

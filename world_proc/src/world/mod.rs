@@ -12,6 +12,7 @@
 mod admission;
 mod control;
 mod deaths;
+mod hosts;
 mod report;
 
 use crate::coverage::Coverage;
@@ -68,6 +69,25 @@ pub struct WorldOptions {
     pub progress: ProgressMode,
     /// Simulated seconds per wall second; 0 runs as fast as possible.
     pub pace: f64,
+    /// How agents on other hosts join (`uavsim run --listen`); `None` flies every agent
+    /// here.
+    pub hosts: Option<HostsOptions>,
+}
+
+/// How a run whose mission places agents on other hosts links them: a gateway process
+/// beside the world listens for their relays (docs/hosts.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HostsOptions {
+    /// The Zenoh endpoint relays connect to (`tcp/127.0.0.1:7447`).
+    pub listen: String,
+    /// The gateway's executable, `uavsim-host`.
+    pub exe: PathBuf,
+    /// A Zenoh configuration file (JSON5) to start from: TLS, access control.
+    pub zenoh_config: Option<PathBuf>,
+    /// The key every relay must present to join.
+    pub key: Option<String>,
+    /// The bytes of the mission file, whose digest a relay may check.
+    pub mission_digest: String,
 }
 
 /// What a finished run reports.
@@ -108,6 +128,12 @@ pub enum WorldError {
     /// Results could not be written.
     #[error(transparent)]
     Results(#[from] ResultsError),
+    /// The mission places agents on other hosts (named here), and the run was not given a
+    /// link for their relays.
+    #[error(
+        "the mission places agents on other hosts ({0}) ([Global] hosts or N\\host): start it with --listen ENDPOINT (for instance --listen tcp/0.0.0.0:7447) and a relay on each host"
+    )]
+    NoListen(String),
     /// The world could not watch the base station's inbox to score coverage.
     #[error("cannot watch the base station's inbox: {0}")]
     Observer(protocol::lockstep::OpenError),
@@ -161,6 +187,21 @@ struct Slot {
     foreign_commands: u64,
     /// Ticks its fallen body has lain still on the ground (a dead UAV's, until it leaves).
     rest_ticks: u32,
+    /// Its process's index in the supervisor; `None` for an agent on another host.
+    proc: Option<usize>,
+    /// The host it flies on, as an index into the gateway's hosts; `None` here.
+    host: Option<usize>,
+}
+
+/// What a child process of the world is, by its index in the supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Child {
+    /// The agent of a slot.
+    Agent(usize),
+    /// The radio.
+    Radio,
+    /// The gateway of the agents on other hosts.
+    Gateway,
 }
 
 /// Ticks the radio was woken for, and ticks it was left asleep.
@@ -292,6 +333,12 @@ struct World<'a> {
     clock: Clock,
     physics: Physics,
     supervisor: Supervisor,
+    /// Every child the supervisor started, by its index there.
+    children: Vec<Child>,
+    /// With agents on other hosts: their gateway.
+    gateway: Option<hosts::Gateway>,
+    /// True until the first tick: a gateway that exits then fails the run.
+    starting: bool,
     rng: Rng,
     /// UAVs by slot, then the base station.
     slots: Vec<Slot>,
@@ -509,10 +556,13 @@ fn new_physics(mission: &Mission, geometry: &Geometry) -> Physics {
 /// shift another's draws.
 fn new_slots(mission: &Mission, rng: &mut Rng) -> Vec<Slot> {
     let mut slots = Vec::with_capacity(mission.agents.len() + 1);
-    for agent in &mission.agents {
+    let hosts = mission.hosts();
+    for (slot, agent) in mission.agents.iter().enumerate() {
+        let host = mission.placement.get(slot).cloned().flatten();
         slots.push(Slot {
             random_at_s: random_fault_times_s(agent, rng),
             scheduled: agent.scheduled_faults.clone(),
+            host: host.and_then(|h| hosts.iter().position(|n| *n == h)),
             ..Slot::new(agent.id, AgentRole::Uav)
         });
     }
@@ -569,6 +619,8 @@ impl Slot {
             publisher: None,
             foreign_commands: 0,
             rest_ticks: 0,
+            proc: None,
+            host: None,
         }
     }
 }
@@ -610,6 +662,9 @@ impl<'a> World<'a> {
             },
             physics,
             supervisor: Supervisor::new(),
+            children: Vec::new(),
+            gateway: None,
+            starting: true,
             rng,
             inbox: Vec::with_capacity(slots.len() * 2),
             slots,
@@ -651,6 +706,7 @@ impl World<'_> {
             entries.push((AgentRole::BaseStation, base.as_agent()));
         }
         let python = crate::python::interpreter(mission);
+        let mut remote = self.host_plans();
         for (slot, (role, agent)) in entries.into_iter().enumerate() {
             let (exe, args) = agent_command(
                 &self.opts.uavsim_exe,
@@ -678,8 +734,14 @@ impl World<'_> {
                 AgentRole::Uav => format!("agent {}", launch.agent.id),
                 AgentRole::BaseStation => format!("base station {}", launch.agent.id),
             };
-            self.supervisor.spawn(&who, &exe, &args, &launch)?;
+            if let Some(host) = self.slots[slot].host {
+                remote[host].agents.push(launch);
+                continue;
+            }
+            let proc = self.start(&who, &exe, &args, &launch, Child::Agent(slot))?;
+            self.slots[slot].proc = Some(proc);
         }
+        self.spawn_gateway(remote)?;
         if let Some(link) = radio_link {
             let launch = RadioLaunch {
                 run_name: self.opts.run_name.clone(),
@@ -695,9 +757,8 @@ impl World<'_> {
                 "--run".to_string(),
                 self.opts.run_name.clone(),
             ];
-            let proc = self
-                .supervisor
-                .spawn("the radio", &self.opts.uavsim_exe, &args, &launch)?;
+            let exe = self.opts.uavsim_exe.clone();
+            let proc = self.start("the radio", &exe, &args, &launch, Child::Radio)?;
             self.radio = Some(RadioProc {
                 link,
                 proc,
@@ -713,12 +774,36 @@ impl World<'_> {
         Ok(())
     }
 
+    /// Starts one child process and notes what it is.
+    fn start(
+        &mut self,
+        who: &str,
+        exe: &std::path::Path,
+        args: &[String],
+        launch: &impl serde::Serialize,
+        child: Child,
+    ) -> Result<usize, WorldError> {
+        let proc = self.supervisor.spawn(who, exe, args, launch)?;
+        debug_assert_eq!(proc, self.children.len());
+        self.children.push(child);
+        Ok(proc)
+    }
+
+    /// Kills the process of the agent in `slot`, when it runs here (an agent on another
+    /// host is ended by its relay, which sees its status in the next state).
+    fn kill_process_of(&mut self, slot: usize) {
+        if let Some(proc) = self.slots[slot].proc {
+            self.supervisor.kill(proc);
+        }
+    }
+
     /// Start-up, then the ticks until the end of the mission (or until the run stops), then
     /// the last state.
     fn fly(&mut self, started: Instant) -> Result<Flight, WorldError> {
         let total_ticks = ticks_in(self.mission.duration_s);
         let mut progress = Progress::new(self.opts.progress, total_ticks);
         let ready = self.wait_until_ready()?;
+        self.starting = false;
         if ready == Next::GoOn {
             self.announce_paused_start();
         }
@@ -882,19 +967,22 @@ impl World<'_> {
         if let Some(radio) = &self.radio {
             self.recorder.traffic_row(tick, &radio.counters);
         }
-        self.link.wake_agents(self.live_agents())?;
+        self.link.wake_agents(self.barrier_count())?;
         if let Some(radio) = &self.radio {
             radio.link.wake_radio()?;
         }
         Ok(())
     }
 
-    /// Agents (UAVs and the base station) that answer ticks: the barrier's count.
-    fn live_agents(&self) -> u32 {
-        self.slots
+    /// The answers the barrier awaits: every live agent here (UAVs and the base station),
+    /// and one per host with a live agent, whose gateway answers for all of them at once.
+    fn barrier_count(&self) -> u32 {
+        let here = self
+            .slots
             .iter()
-            .filter(|s| s.status == AgentStatus::Alive)
-            .count() as u32
+            .filter(|s| s.status == AgentStatus::Alive && s.host.is_none())
+            .count() as u32;
+        here + self.hosts_alive()
     }
 
     fn alive_uavs(&self) -> usize {
@@ -1095,7 +1183,7 @@ impl World<'_> {
         let next = self.wait_for_connections(&mut ready, &mut radio_ready)?;
         if let Next::Stop(_) = next {
             for (slot, _) in ready.iter().enumerate().filter(|(_, r)| !**r) {
-                self.supervisor.kill(slot);
+                self.kill_process_of(slot);
             }
             if let (Some(radio), false) = (&self.radio, radio_ready) {
                 let proc = radio.proc;
@@ -1259,7 +1347,7 @@ impl World<'_> {
     /// Step 3: wakes the agents and collects their commands for `tick`; meanwhile takes in
     /// `state(tick)` (unless the radio's wait did) and scores what the base station received.
     fn collect_commands(&mut self, tick: u64) -> Result<Next, WorldError> {
-        self.link.wake_agents(self.live_agents())?;
+        self.link.wake_agents(self.barrier_count())?;
         self.take_in(tick);
         self.score_base_inbox(tick)?;
         self.barrier(tick)
@@ -1273,6 +1361,10 @@ impl World<'_> {
             s.answered = s.status != AgentStatus::Alive;
         }
         let deadline = deadline_in(self.mission.watchdog_s);
+        // Agents on other hosts have their relay's watchdog, then their gateway's: the world
+        // gives up on the gateway only after both.
+        let host_deadline = self.gateway.as_ref().map(|_| deadline + hosts::HOST_GRACE);
+        let mut overdue_here = false;
         loop {
             self.drain_commands()?;
             self.admit_commands(tick, admission::Binding::Closed);
@@ -1284,13 +1376,23 @@ impl World<'_> {
                 return Ok(Next::Stop(StopReason::Interrupted));
             }
             let now = Instant::now();
-            if now >= deadline {
+            if now >= deadline && !overdue_here {
                 self.kill_unanswered(tick);
+                overdue_here = true;
+                continue;
+            }
+            let until = match (overdue_here, host_deadline) {
+                (false, _) => deadline,
+                (true, Some(host_deadline)) => host_deadline,
+                (true, None) => return Ok(Next::GoOn),
+            };
+            if now >= until {
+                self.gateway_overdue(tick);
                 return Ok(Next::GoOn);
             }
             // Agents that died since the tick opened will not answer.
-            self.link.expect(self.live_agents());
-            if !self.link.wait(REAP_SLICE.min(deadline - now))?
+            self.link.expect(self.barrier_count());
+            if !self.link.wait(REAP_SLICE.min(until - now))?
                 && let Some(why) = self.reap(tick, "")
             {
                 return Ok(Next::Stop(StopReason::Failed(why)));
@@ -1364,15 +1466,15 @@ impl World<'_> {
         }
     }
 
-    /// The watchdog expired at `tick`: every agent that did not answer is killed and marked
-    /// hung.
+    /// The watchdog expired at `tick`: every agent here that did not answer is killed and
+    /// marked hung (those on other hosts are their relays' to judge).
     fn kill_unanswered(&mut self, tick: u64) {
         let cause = format!(
             "no answer to tick {tick} within the watchdog of {} s; killed",
             self.mission.watchdog_s
         );
         for slot in 0..self.slots.len() {
-            if !self.slots[slot].answered {
+            if !self.slots[slot].answered && self.slots[slot].host.is_none() {
                 self.kill_and_mark(
                     slot,
                     AgentStatus::Hung,
@@ -1445,17 +1547,26 @@ impl World<'_> {
     fn reap(&mut self, tick: u64, context: &str) -> Option<String> {
         let mut failure = None;
         for (proc, status) in self.supervisor.reap() {
-            if self.radio.as_ref().is_some_and(|r| r.proc == proc) {
-                failure = Some(radio_died(tick, status));
+            let slot = match self.children[proc] {
+                Child::Agent(slot) => slot,
+                Child::Radio => {
+                    failure = Some(radio_died(tick, status));
+                    continue;
+                }
+                Child::Gateway => {
+                    if let Some(why) = self.gateway_exited(tick, status) {
+                        failure = Some(why);
+                    }
+                    continue;
+                }
+            };
+            if self.slots[slot].status != AgentStatus::Alive {
                 continue;
             }
-            if self.slots[proc].status != AgentStatus::Alive {
-                continue;
-            }
-            self.slots[proc].answered = true;
+            self.slots[slot].answered = true;
             let detail = format!("{context}{}", describe_exit(status));
             self.mark_dead(
-                proc,
+                slot,
                 AgentStatus::Crashed,
                 DeathCause::Crashed,
                 detail,

@@ -150,8 +150,11 @@ impl World<'_> {
             wall_s,
             ..
         } = *flight;
-        let agent_rss = (0..self.slots.len())
-            .map(|s| self.supervisor.peak_rss_bytes(s))
+        let agent_rss = self
+            .slots
+            .iter()
+            .filter_map(|s| s.proc)
+            .map(|p| self.supervisor.peak_rss_bytes(p))
             .max()
             .unwrap_or(0);
         let radio_rss = self
