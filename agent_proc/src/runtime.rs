@@ -29,6 +29,9 @@ use std::process::ExitCode;
 /// How long one wait for a tick lasts before the loop checks for termination requests and
 /// its parent. A running world wakes the agent long before.
 const WAIT_SLICE: Duration = Duration::from_millis(100);
+/// After a termination signal, how long the agent looks for its parent's death before it
+/// takes the signal for a request to stop (see [`signals::parent_gone`]).
+const PARENT_SETTLE: Duration = Duration::from_millis(100);
 
 /// Why an agent process stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -452,7 +455,12 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         // (the kernel sends SIGTERM when the world dies): no system call on the fast path.
         let woken = self.link.wait(WAIT_SLICE)?;
         let signalled = signals::termination_signal().is_some();
-        if (!woken || signalled) && signals::parent_pid() != self.parent {
+        let settle = if signalled {
+            PARENT_SETTLE
+        } else {
+            Duration::ZERO
+        };
+        if (!woken || signalled) && signals::parent_gone(self.parent, settle) {
             return Ok(Some(End::CleanUpAfterWorld));
         }
         Ok(signalled.then_some(End::Done))

@@ -69,9 +69,12 @@ pub fn open(end: End, base: Option<&Path>) -> Result<zenoh::Session, LinkError> 
         ("scouting/gossip/enabled", "false".to_string()),
         ("listen/endpoints", listen),
         ("connect/endpoints", connect),
-        // A relay that cannot reach the world says so at once instead of waiting.
+        // A relay may start before the world listens: it tries for ten seconds, every
+        // tenth of a second at first, then says that it cannot reach it.
         ("connect/exit_on_failure", "true".to_string()),
         ("connect/timeout_ms", "10000".to_string()),
+        ("connect/retry/period_init_ms", "100".to_string()),
+        ("connect/retry/period_max_ms", "1000".to_string()),
         ("listen/exit_on_failure", "true".to_string()),
     ];
     for (key, value) in settings {

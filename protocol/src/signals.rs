@@ -69,6 +69,24 @@ pub fn terminate_with_parent(expected_parent: u32) -> std::io::Result<bool> {
     Ok(parent_pid() == expected_parent)
 }
 
+/// True when this process's parent is no longer `expected_parent`. After a termination
+/// signal pass a `settle` time: a parent with several threads (a relay, whose Zenoh runtime
+/// has its own) sends the death signal when the thread that started this process dies,
+/// while its other threads are still dying and `getppid` still names it; the question is
+/// asked again until `settle` has passed.
+pub fn parent_gone(expected_parent: u32, settle: std::time::Duration) -> bool {
+    let deadline = std::time::Instant::now() + settle;
+    loop {
+        if parent_pid() != expected_parent {
+            return true;
+        }
+        if std::time::Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
 /// This process's parent process id.
 pub fn parent_pid() -> u32 {
     // SAFETY: getppid has no failure modes.
