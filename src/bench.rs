@@ -38,6 +38,11 @@ pub struct BenchArgs {
     /// barrier every 400/rate ticks, and every figure is per physics tick.
     #[arg(long, default_value_t = 400)]
     pub control_rate: u32,
+    /// Instead of the tables above: N UAVs here against N/2 here and N/2 on a relay of
+    /// another "host" (another iceoryx2 prefix, linked over Zenoh on 127.0.0.1); needs
+    /// uavsim-host (cargo build --release -p uavsim-host).
+    #[arg(long, value_name = "N")]
+    pub hosts: Option<usize>,
 }
 
 /// Swarm sizes given on the command line.
@@ -64,8 +69,8 @@ fn swarm_sizes(text: &str) -> Result<SwarmSizes, String> {
 
 /// What one run cost, from its `timing.json`.
 #[derive(Debug, Clone, Copy)]
-struct Cost {
-    per_tick_us: f64,
+pub struct Cost {
+    pub per_tick_us: f64,
     rtf: f64,
     world_rss: f64,
     agent_rss: f64,
@@ -76,7 +81,7 @@ struct Cost {
 }
 
 /// A mission for `n` Crazyflies on a 2 m grid running `behaviour` at `control_rate` Hz.
-fn mission(n: usize, seconds: f64, behaviour: &str, radio: bool, control_rate: u32) -> String {
+pub fn mission(n: usize, seconds: f64, behaviour: &str, radio: bool, control_rate: u32) -> String {
     let period = if behaviour == "chatter" {
         "period=0.0025\n"
     } else {
@@ -100,7 +105,7 @@ fn mission(n: usize, seconds: f64, behaviour: &str, radio: bool, control_rate: u
     ini
 }
 
-fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
+pub fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
     let path = dir.join("timing.json");
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read {}", path.display()))?;
@@ -131,7 +136,7 @@ fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
 }
 
 /// One run of the mission `text` (`bare` for the floor), labelled `label`.
-fn measure(
+pub fn measure(
     exe: &Path,
     dir: &Path,
     label: &str,
@@ -192,7 +197,7 @@ fn measure_pair(
 }
 
 /// The median of `values` (not empty).
-fn median_of(mut values: Vec<f64>) -> f64 {
+pub fn median_of(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
     values[values.len() / 2]
 }
@@ -226,6 +231,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         None => std::env::temp_dir().join(format!("uavsim-bench-{}", std::process::id())),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    if let Some(n) = args.hosts {
+        let outcome = crate::bench_hosts::run(&exe, &dir, n, args.seconds, repeat, control);
+        if args.keep.is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        return outcome;
+    }
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);

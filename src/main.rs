@@ -2,6 +2,7 @@
 //! `uavsim run` becomes the world (`uavsim world`), which starts one `uavsim agent` per UAV.
 
 mod bench;
+mod bench_hosts;
 mod floor;
 mod hosts;
 
