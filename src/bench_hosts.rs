@@ -63,6 +63,7 @@ fn measure_remote(
         .arg("--out")
         .arg(&out)
         .args(["--quiet", "--name", &name, "--listen", &endpoint])
+        .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .with_context(|| format!("cannot start {}", exe.display()))?;

@@ -73,8 +73,10 @@ pub fn open(end: End, base: Option<&Path>) -> Result<zenoh::Session, LinkError> 
         // tenth of a second at first, then says that it cannot reach it.
         ("connect/exit_on_failure", "true".to_string()),
         ("connect/timeout_ms", "10000".to_string()),
-        ("connect/retry/period_init_ms", "100".to_string()),
-        ("connect/retry/period_max_ms", "1000".to_string()),
+        (
+            "connect/retry",
+            "{ period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2 }".to_string(),
+        ),
         ("listen/exit_on_failure", "true".to_string()),
     ];
     for (key, value) in settings {

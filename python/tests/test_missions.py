@@ -283,3 +283,34 @@ def test_a_behaviour_that_blocks_is_hung_after_the_watchdog(exe, prefix, mission
     assert run.summary["end"] == "completed"
     assert (a[1]["status"], a[2]["status"], a[2]["cause"]) == ("alive", "hung", "hung")
     assert a[2]["death_time_s"] == pytest.approx(0.5)
+
+
+def test_python_behaviours_fly_on_another_host_with_the_same_bytes(exe, prefix, tmp_path):
+    """Half the UAVs of the chatter example on a relay ("host" b: another iceoryx2 prefix,
+    linked to the world by Zenoh on 127.0.0.1): the results of one host, byte for byte."""
+    import socket
+
+    path = copy_example("chatter.ini", tmp_path)
+    one = uavsim.run_mission(path, out=tmp_path / "one", duration=3)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        endpoint = f"tcp/127.0.0.1:{s.getsockname()[1]}"
+    two = tmp_path / "two"
+    world = subprocess.Popen(
+        [exe, "run", str(path), "--set", "Global.hosts=world,b", "--listen", endpoint,
+         "--out", str(two), "--duration", "3", "--quiet"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )
+    relay = subprocess.run(
+        [exe, "host", "--connect", endpoint, "--name", "b"],
+        capture_output=True, text=True, timeout=60,
+        env={**os.environ, "UAVSIM_IPC_PREFIX": prefix + "b_"},
+    )
+    _, world_err = world.communicate(timeout=60)
+    assert world.returncode == 0, world_err
+    assert relay.returncode == 0, relay.stderr
+    assert "host b joined" in world_err
+    files = sorted(f for f in os.listdir(one.out) if f != "timing.json")
+    assert "trajectories.csv" in files
+    match, mismatch, errors = filecmp.cmpfiles(one.out, two, files, shallow=False)
+    assert (mismatch, errors) == ([], [])
