@@ -571,3 +571,58 @@ fn a_client_gone_before_its_reply_costs_nothing_but_the_reply() {
     assert_eq!(sb.summary("r")["end"], "completed");
     sb.assert_nothing_left();
 }
+
+#[test]
+fn the_status_carries_each_uavs_estimate_when_its_sensors_are_not_ideal() {
+    let sb = Sandbox::new("estimate-status");
+    let sensed = format!(
+        "{}\n[Sensors]\npreset=mocap\n",
+        hover_mission(2, 1.0, 5.0, "autoStart=false")
+    );
+    for (file, text, run, sensors) in [
+        (
+            "ideal.ini",
+            hover_mission(2, 1.0, 5.0, "autoStart=false"),
+            "est-ideal",
+            false,
+        ),
+        ("mocap.ini", sensed, "est-mocap", true),
+    ] {
+        let mission = sb.mission(file, &text);
+        let proc = sb.spawn_run(&mission, run, run, &[]);
+        wait_for_control(&sb, run);
+        assert_eq!(ctl(&sb, run, &["step", "400"]).0, Some(0));
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let status = loop {
+            let (_, s, _) = ctl(&sb, run, &["status"]);
+            if s["paused"] == true && tick_of(&s) == 400 {
+                break s;
+            }
+            assert!(Instant::now() < deadline, "{s}");
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        for (slot, a) in status["agents"].as_array().unwrap().iter().enumerate() {
+            match (sensors, a.get("estimate_m")) {
+                (false, None) => {}
+                (true, Some(e)) => {
+                    // One second after take-off with mocap: near its start, climbing to 1 m.
+                    let e: Vec<f64> = e
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|v| v.as_f64().unwrap())
+                        .collect();
+                    assert!(
+                        (e[0] - 2.0 * slot as f64).abs() < 0.2 && e[1].abs() < 0.2,
+                        "{a}"
+                    );
+                    assert!(e[2] > 0.1 && e[2] < 1.5, "{a}");
+                }
+                other => panic!("{run}: estimate {other:?} in {a}"),
+            }
+        }
+        assert_eq!(ctl(&sb, run, &["resume"]).0, Some(0));
+        assert_success(&wait_output(proc, 60));
+    }
+    sb.assert_nothing_left();
+}

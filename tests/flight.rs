@@ -360,3 +360,52 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
     assert_identical_results(&sb.out("r"), &sb.out("r2"), &RUN_FILES);
     sb.assert_nothing_left();
 }
+
+/// The estimator steps with the barriers: below 400 Hz it still holds a `mocap` hover
+/// within 5 cm, and `gps` in moderate wind within the bounds of the 400 Hz test.
+#[test]
+fn sensors_and_the_estimator_fly_at_every_control_rate() {
+    let sb = Sandbox::new("sensors-rates");
+    for rate in [200, 100, 50] {
+        let text = hover_mission(2, 1.0, 15.0, &format!("controlRate={rate}"))
+            + "\n[Sensors]\npreset=mocap\n";
+        let mission = sb.mission(&format!("m{rate}.ini"), &text);
+        let out = format!("mocap{rate}");
+        assert_success(&sb.run(&mission, &out, &format!("mocap-{rate}"), 60));
+        let rows = trajectory(&sb.out(&out));
+        for id in 1..=2u32 {
+            let target = [2.0 * (id - 1) as f64, 0.0, 1.0];
+            let (h, v) = hold_errors(&rows, id, 5.0, target);
+            assert!(
+                h < 0.05 && v < 0.05,
+                "{rate} Hz, agent {id}: {h} m, {v} m off"
+            );
+        }
+        for agent in sb.summary(&out)["agents"].as_array().unwrap() {
+            let max = agent["estimation_error"]["max_m"].as_f64().unwrap();
+            assert!(max < 0.05, "{rate} Hz: {agent}");
+        }
+    }
+    let mut text = "[Global]\nmissionType=uav/hover\nseed=5\nduration=30\ncontrolRate=50\n\n\
+                    [Behaviour]\naltitude=5\n\n[UavAgents]\nsize=2\n"
+        .to_string();
+    for i in 1..=2 {
+        text += &format!(
+            "{i}\\agentId={i}\n{i}\\initialPos=@Point({} 0)\n",
+            25 * (i - 1)
+        );
+    }
+    text += "\n[Sensors]\npreset=gps\n\n[Wind]\nspeed=5\ndirection=270\nturbulence=moderate\n";
+    let mission = sb.mission("g50.ini", &text);
+    assert_success(&sb.run(&mission, "gps50", "gps-50", 60));
+    assert_eq!(sb.summary("gps50")["agents_alive"], 2);
+    let rows = trajectory(&sb.out("gps50"));
+    for id in 1..=2u32 {
+        let (h, v) = hold_errors(&rows, id, 10.0, [25.0 * (id - 1) as f64, 0.0, 5.0]);
+        assert!(
+            h < 8.5 && v < 1.5,
+            "50 Hz gps, agent {id}: {h} m, {v} m off"
+        );
+    }
+    sb.assert_nothing_left();
+}

@@ -160,6 +160,40 @@ fn a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere() {
     finish(&sb, session, run);
 }
 
+/// Pixels of the wind arrow's blue in `pixels`.
+fn wind_pixels(pixels: &[u8], w: u32, h: u32) -> usize {
+    let mut n = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let [r, g, b] = pixel(pixels, w, x, y);
+            if b > 200 && r < 90 && (90..150).contains(&g) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+fn the_wind_is_drawn_as_an_arrow_and_calm_air_as_none() {
+    let sb = Sandbox::new("shot-wind");
+    let windy = format!("{}\n[Wind]\nspeed=6\ndirection=270\n", known_state());
+    let calm = sb.mission("calm.ini", &known_state());
+    let windy = sb.mission("windy.ini", &windy);
+    let mut counts = Vec::new();
+    for (mission, run) in [(&calm, "shot-calm"), (&windy, "shot-windy")] {
+        let proc = sb.spawn_run(mission, run, run, &[]);
+        let session = attach(&sb, run);
+        let file = format!("{run}.png");
+        assert_success(&screenshot(&sb, run, "top", "600x600", &file));
+        let (w, h, pixels) = read_png(&sb.dir.join(&file));
+        counts.push(wind_pixels(&pixels, w, h));
+        finish(&sb, session, proc);
+    }
+    // A west wind of 6 m/s: a 12 m arrow, drawn in blue; calm air draws none.
+    assert_eq!(counts[0], 0, "blue pixels in calm air");
+    assert!(counts[1] > 20, "no wind arrow: {counts:?}");
+}
+
 fn the_3d_and_chase_views_are_not_blank_and_have_the_size_asked() {
     let sb = Sandbox::new("shot-3d");
     let mission = sb.mission("k.ini", &known_state());
@@ -348,6 +382,11 @@ fn main() {
             name: "a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere",
             needs: &[Need::ViewerExe, Need::Adapter],
             run: a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere,
+        },
+        Test {
+            name: "the_wind_is_drawn_as_an_arrow_and_calm_air_as_none",
+            needs: &[Need::ViewerExe, Need::Adapter],
+            run: the_wind_is_drawn_as_an_arrow_and_calm_air_as_none,
         },
         Test {
             name: "the_3d_and_chase_views_are_not_blank_and_have_the_size_asked",

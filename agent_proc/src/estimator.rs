@@ -140,8 +140,11 @@ pub struct AxisFilter {
     pub x: DVec3,
     /// Covariance.
     pub p: DMat3,
-    /// Past (position, velocity), newest first.
-    history: VecDeque<(f64, f64)>,
+    /// Time since the start, s: the sum of every step predicted.
+    t_s: f64,
+    /// Past (time, position, velocity), newest first: one entry a step, whatever the step's
+    /// length (one tick at 400 Hz, several below).
+    history: VecDeque<(f64, f64, f64)>,
     depth: usize,
 }
 
@@ -151,6 +154,7 @@ impl AxisFilter {
         Self {
             x: DVec3::new(position_m, 0.0, 0.0),
             p: DMat3::from_diagonal(sigma * sigma),
+            t_s: 0.0,
             history: VecDeque::with_capacity(depth + 1),
             depth,
         }
@@ -164,8 +168,9 @@ impl AxisFilter {
     /// Predicts `dt_s` ahead with the measured acceleration `accel_m_s2` (bias included),
     /// process noise densities `q_accel` (m/s²/√Hz) and `q_bias` (m/s²/√s).
     pub fn predict(&mut self, accel_m_s2: f64, dt_s: f64, q_accel: f64, q_bias: f64) {
-        self.history.push_front((self.x.x, self.x.y));
+        self.history.push_front((self.t_s, self.x.x, self.x.y));
         self.history.truncate(self.depth.max(1));
+        self.t_s += dt_s;
         let a = accel_m_s2 - self.x.z;
         self.x.x += self.x.y * dt_s + 0.5 * a * dt_s * dt_s;
         self.x.y += a * dt_s;
@@ -187,11 +192,18 @@ impl AxisFilter {
 
     /// Corrects state `i` (0 position, 1 velocity) with a measurement `z` of variance `r`
     /// that describes the instant `age_ticks` ago: the innovation is taken against the
-    /// estimate of then, the correction applied now.
+    /// estimate of then (the newest one at or before it), the correction applied now.
     pub fn correct(&mut self, i: usize, z: f64, r: f64, age_ticks: u64) {
+        let then_s = self.t_s - age_ticks as f64 * protocol::TICK_S;
+        // Half a tick of slack: the times are sums of steps, not exact.
         let past = match age_ticks {
             0 => None,
-            n => self.history.get(n as usize - 1).copied(),
+            _ => self
+                .history
+                .iter()
+                .find(|(t, _, _)| *t <= then_s + 0.5 * protocol::TICK_S)
+                .or(self.history.back())
+                .map(|&(_, p, v)| (p, v)),
         };
         let then = match past {
             Some((p, v)) => [p, v][i.min(1)],

@@ -46,6 +46,49 @@ fn period_ticks(rate_hz: f64) -> Option<u64> {
     (rate_hz > 0.0).then(|| ((1.0 / (rate_hz * TICK_S)).round() as u64).max(1))
 }
 
+/// When a sensor of one period samples: at every multiple of its period, or, for an agent
+/// that looks only every few ticks (a control rate below 400 Hz), at the first look after
+/// one passed. Called every tick, it samples at the multiples exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Schedule {
+    period: u64,
+    /// The last tick looked at.
+    looked: Option<u64>,
+    /// The last tick a sample was taken.
+    sampled: Option<u64>,
+}
+
+impl Schedule {
+    fn new(period: u64) -> Self {
+        Self {
+            period,
+            looked: None,
+            sampled: None,
+        }
+    }
+
+    /// `Some(ticks since the sample before, or one period for the first)` when a sample is
+    /// due at `tick`.
+    fn due(&mut self, tick: u64) -> Option<u64> {
+        let due = match self.looked {
+            None => tick.is_multiple_of(self.period),
+            Some(last) => tick / self.period > last / self.period,
+        };
+        self.looked = Some(tick);
+        if !due {
+            return None;
+        }
+        let elapsed = self.sampled.map_or(self.period, |s| tick - s);
+        self.sampled = Some(tick);
+        Some(elapsed)
+    }
+
+    fn reset(&mut self) {
+        self.looked = None;
+        self.sampled = None;
+    }
+}
+
 /// A draw of three standard normals.
 fn normal3(rng: &mut Rng) -> DVec3 {
     DVec3::new(rng.normal(), rng.normal(), rng.normal())
@@ -115,7 +158,7 @@ pub struct PositionSensor {
     pub error_m: DVec3,
     /// Fixes taken, not yet delivered: (tick taken, fix).
     queue: VecDeque<(u64, PositionFix)>,
-    period: u64,
+    schedule: Schedule,
     latency: u64,
 }
 
@@ -126,7 +169,7 @@ impl PositionSensor {
             spec,
             error_m: DVec3::ZERO,
             queue: VecDeque::new(),
-            period: period_ticks(spec.rate_hz).unwrap_or(u64::MAX),
+            schedule: Schedule::new(period_ticks(spec.rate_hz).unwrap_or(u64::MAX)),
             latency: protocol::ticks_in(spec.latency_s),
         };
         s.reset(rng);
@@ -136,6 +179,7 @@ impl PositionSensor {
     /// Nothing in flight; a new error drawn from its stationary distribution.
     pub fn reset(&mut self, rng: &mut Rng) {
         self.queue.clear();
+        self.schedule.reset();
         self.error_m = normal3(rng) * self.sigma();
     }
 
@@ -156,8 +200,8 @@ impl PositionSensor {
         vel_m_s: DVec3,
         rng: &mut Rng,
     ) -> Option<PositionFix> {
-        if tick.is_multiple_of(self.period) {
-            let dt = self.period as f64 * TICK_S;
+        if let Some(elapsed) = self.schedule.due(tick) {
+            let dt = elapsed as f64 * TICK_S;
             let tau = self.spec.correlation_time_s;
             // Exact for a Gauss-Markov process sampled every `dt`; a = 0 is white noise.
             let a = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
@@ -173,8 +217,14 @@ impl PositionSensor {
                 },
             ));
         }
+        // Below 400 Hz the agent looks only every few ticks: a fix due between two looks
+        // is older than its latency when it comes, and says so.
         match self.queue.front() {
-            Some((taken, _)) if taken + self.latency <= tick => self.queue.pop_front().map(|f| f.1),
+            Some((taken, _)) if taken + self.latency <= tick => {
+                let (taken, mut fix) = self.queue.pop_front()?;
+                fix.age_ticks = tick - taken;
+                Some(fix)
+            }
             _ => None,
         }
     }
@@ -187,7 +237,7 @@ pub struct Barometer {
     pub spec: BaroSpec,
     /// Its offset now, m.
     pub offset_m: f64,
-    period: Option<u64>,
+    schedule: Option<Schedule>,
 }
 
 impl Barometer {
@@ -196,22 +246,22 @@ impl Barometer {
         Self {
             spec,
             offset_m: 0.0,
-            period: period_ticks(spec.rate_hz),
+            schedule: period_ticks(spec.rate_hz).map(Schedule::new),
         }
     }
 
     /// Offset back to zero.
     pub fn reset(&mut self) {
         self.offset_m = 0.0;
+        if let Some(s) = &mut self.schedule {
+            s.reset();
+        }
     }
 
     /// At `tick` with the true altitude: a reading when one is due.
     pub fn update(&mut self, tick: u64, altitude_m: f64, rng: &mut Rng) -> Option<f64> {
-        let period = self.period?;
-        if !tick.is_multiple_of(period) {
-            return None;
-        }
-        let dt = period as f64 * TICK_S;
+        let elapsed = self.schedule.as_mut()?.due(tick)?;
+        let dt = elapsed as f64 * TICK_S;
         self.offset_m += rng.normal() * self.spec.drift_m_sqrt_s * dt.sqrt();
         Some(altitude_m + self.offset_m + rng.normal() * self.spec.noise_m)
     }
@@ -222,7 +272,7 @@ impl Barometer {
 pub struct HeadingSensor {
     /// Figures.
     pub spec: HeadingSpec,
-    period: Option<u64>,
+    schedule: Option<Schedule>,
 }
 
 impl HeadingSensor {
@@ -230,18 +280,23 @@ impl HeadingSensor {
     pub fn new(spec: HeadingSpec) -> Self {
         Self {
             spec,
-            period: period_ticks(spec.rate_hz),
+            schedule: period_ticks(spec.rate_hz).map(Schedule::new),
         }
     }
 
-    /// Nothing to forget.
-    pub fn reset(&mut self) {}
+    /// When it last read, forgotten.
+    pub fn reset(&mut self) {
+        if let Some(s) = &mut self.schedule {
+            s.reset();
+        }
+    }
 
     /// At `tick` with the true yaw: a reading when one is due.
     pub fn update(&mut self, tick: u64, yaw_rad: f64, rng: &mut Rng) -> Option<f64> {
-        let period = self.period?;
-        tick.is_multiple_of(period)
-            .then(|| protocol::frames::wrap_pi(yaw_rad + rng.normal() * self.spec.noise_rad))
+        self.schedule.as_mut()?.due(tick)?;
+        Some(protocol::frames::wrap_pi(
+            yaw_rad + rng.normal() * self.spec.noise_rad,
+        ))
     }
 }
 
@@ -310,6 +365,28 @@ impl SensorSuite {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_schedule_samples_at_its_multiples_or_at_the_first_look_after_one() {
+        let looks = |period: u64, every: u64| {
+            let mut s = Schedule::new(period);
+            (0..200)
+                .step_by(every as usize)
+                .filter_map(|t| s.due(t).map(|e| (t, e)))
+                .collect::<Vec<_>>()
+        };
+        // Every tick: the multiples, each a period after the one before.
+        assert_eq!(&looks(4, 1)[..3], &[(0, 4), (4, 4), (8, 4)]);
+        // Every 8 ticks: a 4-tick sensor samples at each look, 8 ticks apart.
+        assert_eq!(&looks(4, 8)[..3], &[(0, 4), (8, 8), (16, 8)]);
+        // An 80-tick sensor at the looks that land on its multiples.
+        assert_eq!(looks(80, 8), vec![(0, 80), (80, 80), (160, 80)]);
+        // A 12-tick sensor looked at every 8: 16, 8, 16, 8 ticks apart, 12 on average.
+        assert_eq!(
+            &looks(12, 8)[..5],
+            &[(0, 12), (16, 16), (24, 8), (40, 16), (48, 8)]
+        );
+    }
     use protocol::sensors::SensorSpec;
 
     fn mean_and_var(xs: &[f64]) -> (f64, f64) {

@@ -858,14 +858,11 @@ fn control_rates_and_the_behaviour_rates_they_allow() {
 }
 
 #[test]
-fn a_control_rate_below_400_hz_needs_ideal_sensors() {
+fn sensors_other_than_ideal_fly_at_every_control_rate() {
     let text = format!("{AGENTS_TEXT}[Sensors]\npreset=mocap\n");
-    let err = refusal(&text);
-    assert!(
-        err.starts_with("m.ini:4: [Global] controlRate: expected 400 with sensors other than ideal (UAV 1 has them)"),
-        "{err}"
-    );
-    assert!(parse(&text.replace("preset=mocap", "preset=ideal")).is_ok());
+    let m = parse(&text).unwrap();
+    assert_eq!(m.control_period_ticks, 4);
+    assert!(m.agents[0].sensors.is_some());
 }
 
 const AGENTS_TEXT: &str = "[Global]\nmissionType=uav/hover\nduration=5\ncontrolRate=100\n[UavAgents]\nsize=1\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n";

@@ -182,6 +182,10 @@ pub struct AgentStatusEntry {
     /// True while flown by hand.
     #[serde(default)]
     pub manual: bool,
+    /// With sensors other than `ideal`: the position its last command said it believed it
+    /// was at (its state estimate), world frame, m; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate_m: Option<[f64; 3]>,
 }
 
 /// Where a run is.

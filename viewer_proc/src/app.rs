@@ -266,6 +266,11 @@ fn draw_views(w: &mut WindowState, live: &Live, encoder: &mut wgpu::CommandEncod
         coverage: live.coverage.as_ref(),
         selected: live.selected,
         trails: &live.trails,
+        sim_time_s: live.snapshot.as_ref().map_or(0.0, |s| s.header.sim_time_s),
+        estimate_m: live
+            .selected
+            .and_then(|id| live.entry(id))
+            .and_then(|e| e.estimate_m),
     };
     w.renderer.prepare(device, queue, &live.scene, &frame_data);
     for (k, pane) in w.panes.iter_mut().enumerate() {

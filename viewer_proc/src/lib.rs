@@ -19,6 +19,7 @@ pub mod scene;
 pub mod screenshot;
 pub mod session;
 pub mod views;
+pub mod wind;
 
 pub use camera::ViewKind;
 pub use screenshot::{ScreenshotOptions, screenshot};

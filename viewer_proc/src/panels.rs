@@ -50,6 +50,8 @@ fn color32(c: [f32; 4]) -> Color32 {
 
 /// Text of a failure: a cause, a dead agent's name.
 const FAILURE_TEXT: Color32 = Color32::from_rgb(200, 80, 80);
+/// The wind's line: the blue of its arrow.
+const WIND_TEXT: Color32 = Color32::from_rgb(40, 115, 240);
 
 /// The whole window.
 pub fn show(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>, pixels_per_point: f32) {
@@ -114,6 +116,10 @@ fn run_state(ui: &mut Ui, live: &Live, paused: bool) {
     });
     if let Some(percent) = coverage_percent(live) {
         ui.label(format!("coverage {percent:.1} %"));
+    }
+    if let Some(wind) = &live.session.mission.wind {
+        let t_s = live.snapshot.as_ref().map_or(0.0, |s| s.header.sim_time_s);
+        ui.label(RichText::new(crate::wind::describe(wind, t_s)).color(WIND_TEXT));
     }
 }
 
@@ -278,6 +284,7 @@ fn inspector(ui: &mut Ui, live: &mut Live) {
         .show(ui, |ui| {
             if let Some(b) = &body {
                 pose_rows(ui, b);
+                estimate_row(ui, b, entry.as_ref());
                 power_rows(ui, b);
                 airframe_rows(ui, live, id);
             }
@@ -365,6 +372,22 @@ fn shown_heading_deg(yaw_rad: f64) -> f64 {
         0.0
     } else {
         heading_deg
+    }
+}
+
+/// With sensors other than `ideal`: where the UAV believes it is (its state estimate, as
+/// its last command said) and how far that is from where it is.
+fn estimate_row(ui: &mut Ui, b: &BodyState, entry: Option<&AgentStatusEntry>) {
+    if let Some(e) = entry.and_then(|e| e.estimate_m) {
+        let off_m = (DVec3::from_array(e) - DVec3::from_array(b.position_m)).length();
+        grid_row(
+            ui,
+            "estimate",
+            format!(
+                "{:.2}, {:.2}, {:.2} m  (off by {off_m:.2} m)",
+                e[0], e[1], e[2]
+            ),
+        );
     }
 }
 

@@ -67,6 +67,10 @@ const AREA_LINE: [f32; 4] = [0.2, 0.45, 0.2, 1.0];
 const GRID_LINE: [f32; 4] = [0.55, 0.6, 0.52, 1.0];
 /// The selected UAV's ring and drop line.
 const SELECTED_LINE: [f32; 4] = [1.0, 0.95, 0.2, 1.0];
+/// The selected UAV's state estimate: orange.
+const ESTIMATE_LINE: [f32; 4] = [1.0, 0.5, 0.1, 1.0];
+/// The wind arrow: blue.
+const WIND_LINE: [f32; 4] = [0.15, 0.45, 0.95, 1.0];
 
 /// One instance of a mesh: where it is and its colour.
 #[repr(C)]
@@ -123,6 +127,11 @@ pub struct Frame<'a> {
     pub selected: Option<u32>,
     /// Recent positions of each UAV, by slot (drawn as trails).
     pub trails: &'a [Vec<[f32; 3]>],
+    /// Simulated time of the state, s (the gusts of the wind arrow).
+    pub sim_time_s: f64,
+    /// Where the selected UAV believes it is (its state estimate), when its sensors are
+    /// not ideal: marked beside its true pose.
+    pub estimate_m: Option<[f64; 3]>,
 }
 
 /// A colour and depth target of one size.
@@ -561,6 +570,46 @@ fn push_ring(lines: &mut Vec<LineVertex>, centre_m: Vec3, radius_m: f32) {
     }
 }
 
+/// A cross at the selected UAV's estimated position, joined to its true one: how far off
+/// its state estimate is.
+fn push_estimate(lines: &mut Vec<LineVertex>, true_m: DVec3, estimate_m: DVec3, size_m: f32) {
+    let e = estimate_m.as_vec3();
+    let half = size_m * 0.5;
+    for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+        push_line(lines, e - axis * half, e + axis * half, ESTIMATE_LINE);
+    }
+    push_line(lines, true_m.as_vec3(), e, ESTIMATE_LINE);
+}
+
+/// The wind at `t_s` as an arrow near the scene's south-west corner, 2 m up: downwind, its
+/// length by the speed (see [`crate::wind::arrow`]).
+fn push_wind_arrow(lines: &mut Vec<LineVertex>, scene: &Scene, t_s: f64) {
+    let Some(spec) = &scene.wind else {
+        return;
+    };
+    let (centre, side) = scene.extent();
+    let origin = DVec3::new(centre.x - side * 0.4, centre.y - side * 0.4, 0.0);
+    let origin = origin.with_z(scene.ground_height(origin.x, origin.y) + 2.0);
+    let Some((tail, head)) = crate::wind::arrow(spec, t_s, origin, side) else {
+        return;
+    };
+    let back = (tail - head).normalize() * ((head - tail).length() * 0.25);
+    let side_way = DVec3::new(-back.y, back.x, 0.0) * 0.5;
+    push_line(lines, tail.as_vec3(), head.as_vec3(), WIND_LINE);
+    push_line(
+        lines,
+        head.as_vec3(),
+        (head + back + side_way).as_vec3(),
+        WIND_LINE,
+    );
+    push_line(
+        lines,
+        head.as_vec3(),
+        (head + back - side_way).as_vec3(),
+        WIND_LINE,
+    );
+}
+
 /// The recent positions `trail_m` joined, in a darker `color` than the UAV's.
 fn push_trail(lines: &mut Vec<LineVertex>, trail_m: &[[f32; 3]], color: [f32; 4]) {
     let darker = [color[0] * 0.8, color[1] * 0.8, color[2] * 0.8, 1.0];
@@ -664,11 +713,20 @@ impl Renderer {
             if selected {
                 let radius_m = (scene.uav_scale(slot) * 2.2) as f32;
                 push_ring(&mut lines, position_m.as_vec3(), radius_m);
+                if let Some(estimate_m) = frame.estimate_m.filter(|_| alive) {
+                    push_estimate(
+                        &mut lines,
+                        position_m,
+                        DVec3::from_array(estimate_m),
+                        radius_m,
+                    );
+                }
             }
             if let Some(trail) = frame.trails.get(slot) {
                 push_trail(&mut lines, trail, color);
             }
         }
+        push_wind_arrow(&mut lines, scene, frame.sim_time_s);
         self.uav_count = uavs.len() as u32;
         self.uav_instances
             .write(device, queue, bytemuck::cast_slice(&uavs));

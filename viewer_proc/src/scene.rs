@@ -96,6 +96,8 @@ pub struct Scene {
     pub bounds: (DVec3, DVec3),
     /// Models that could not be loaded (drawn as nothing), with why.
     pub warnings: Vec<String>,
+    /// The mission's `[Wind]`, drawn as an arrow; `None` in calm air.
+    pub wind: Option<protocol::wind::WindSpec>,
     terrain: Option<mission::obj::Mesh>,
 }
 
@@ -285,6 +287,7 @@ impl Scene {
             arm_m: mission.agents.iter().map(|a| a.airframe.arm_m).collect(),
             bounds: (lo, hi),
             warnings,
+            wind: mission.wind.clone(),
             terrain,
         };
         scene.cell_heights = scene.cell_heights_m();

@@ -105,6 +105,8 @@ pub fn render(
         coverage: coverage.as_ref(),
         selected: None,
         trails: &[],
+        sim_time_s: snapshot.header.sim_time_s,
+        estimate_m: None,
     };
     renderer.prepare(&gpu.device, &gpu.queue, &scene, &frame);
     let target = Target::new(&gpu.device, options.width, options.height);

@@ -79,7 +79,6 @@ pub fn resolve(
     let (agents, own_hosts) = agents::uavs(&ctx, uav_section, &defaults, &mut behaviours)?;
     let host_list = hosts::host_list(&ctx, &global)?;
     let placement = hosts::placement(host_list.as_deref(), &own_hosts);
-    refuse_estimator_below_400_hz(&ctx, &global, &agents, run.control_period_ticks)?;
     let uavs = base_station::Uavs {
         agents: &agents,
         section: uav_section,
@@ -118,33 +117,6 @@ pub fn resolve(
         wind,
         placement,
     })
-}
-
-/// The state estimator steps every 2.5 ms: a control rate below 400 Hz runs only with ideal
-/// sensors (at a lower rate it has been seen to diverge), and says so on `controlRate`'s line.
-fn refuse_estimator_below_400_hz(
-    ctx: &Ctx,
-    global: &Keys,
-    agents: &[protocol::mission::AgentSpec],
-    control_period_ticks: u32,
-) -> Result<(), MissionError> {
-    if control_period_ticks <= 1 {
-        return Ok(());
-    }
-    let Some(uav) = agents.iter().find(|a| a.sensors.is_some()) else {
-        return Ok(());
-    };
-    let Some(entry) = global.get("controlRate") else {
-        return Ok(());
-    };
-    Err(ctx.invalid(
-        global.at(entry),
-        &format!(
-            "400 with sensors other than ideal (UAV {} has them): the state estimator steps every 2.5 ms",
-            uav.id
-        ),
-        &entry.value,
-    ))
 }
 
 /// Refuses the first section that is none of [`SECTIONS`] (a typo, usually).
