@@ -147,5 +147,21 @@ pub fn run(
         median_of(relay),
         median_of(gateway),
     );
+    // The floor under the added cost: Zenoh's own round trip between two processes here.
+    let host_exe = exe.with_file_name("uavsim-host");
+    let ping = Command::new(&host_exe)
+        .args(["ping", "--rounds", "1000", "--bytes"])
+        .arg((n * 152 + 64).to_string())
+        .output()
+        .with_context(|| format!("cannot start {}", host_exe.display()))?;
+    if !ping.status.success() {
+        bail!(
+            "{} ping failed: {}",
+            host_exe.display(),
+            String::from_utf8_lossy(&ping.stderr)
+        );
+    }
+    println!();
+    print!("{}", String::from_utf8_lossy(&ping.stdout));
     Ok(())
 }

@@ -10,6 +10,7 @@
 mod gateway;
 mod link;
 mod message;
+mod ping;
 mod relay;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,26 @@ enum Role {
         /// The run (shown by `ps`; the launch description is authoritative).
         #[arg(long)]
         run: Option<String>,
+    },
+    /// Zenoh's own round trip between two processes of this machine, as the link is set up
+    /// (`uavsim bench --hosts` prints it).
+    Ping {
+        /// Round trips measured.
+        #[arg(long, default_value_t = 2000)]
+        rounds: usize,
+        /// Bytes of each message (20 UAVs' state is about 3 KB).
+        #[arg(long, default_value_t = 3100)]
+        bytes: usize,
+    },
+    /// The other end of `ping`.
+    #[command(hide = true)]
+    Echo {
+        /// The endpoint of `ping`.
+        #[arg(long)]
+        connect: String,
+        /// Who answers.
+        #[arg(long, value_enum)]
+        echo: ping::Echo,
     },
 }
 
@@ -78,7 +99,42 @@ fn main() -> ExitCode {
             }
         },
         Role::Relay(args) => relay(args),
+        Role::Ping { rounds, bytes } => ping(rounds, bytes),
+        Role::Echo { connect, echo } => match ping::echo(&connect, echo) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("uavsim: error: {e}");
+                ExitCode::FAILURE
+            }
+        },
     }
+}
+
+/// `uavsim-host ping`: prints the round trip with either echo.
+fn ping(rounds: usize, bytes: usize) -> ExitCode {
+    if rounds == 0 || bytes > 16 << 20 {
+        return bad_input("--rounds: at least 1; --bytes: at most 16 MiB");
+    }
+    for (echo, who) in [
+        (ping::Echo::Callback, "echoed by Zenoh's receiving thread"),
+        (
+            ping::Echo::Thread,
+            "echoed from a thread it is handed to (as a relay does)",
+        ),
+    ] {
+        match ping::measure(rounds, bytes, echo) {
+            Ok(rtts) => println!(
+                "zenoh round trip on 127.0.0.1, {bytes} bytes, {who}: median {:.1} µs, 90 % {:.1} µs",
+                rtts[rtts.len() / 2],
+                rtts[rtts.len() * 9 / 10]
+            ),
+            Err(e) => {
+                eprintln!("uavsim: error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 fn bad_input(message: &str) -> ExitCode {

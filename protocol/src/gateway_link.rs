@@ -6,7 +6,9 @@
 //! gateway once per relay: it publishes every command a relay collected for one tick, then
 //! arrives once, and only the last awaited arrival wakes the world.
 
-use crate::lockstep::{OpenError, StateSample, TransferError, describe, newest_state, open_state};
+use crate::lockstep::{
+    OpenError, StateSample, TransferError, describe, newest_state, subscribe_state,
+};
 use crate::radio::InboxHeader;
 use crate::radio_link::InboxReader;
 use crate::services::{RunNamespace, group_of};
@@ -45,15 +47,7 @@ impl GatewayLink {
         radio: bool,
         prefix: &str,
     ) -> Result<Self, OpenError> {
-        let state_service = open_state(node, ns)?;
-        let state = state_service
-            .subscriber_builder()
-            .buffer_size(1)
-            .create()
-            .map_err(|e| OpenError::Port {
-                service: ns.root() + "/world/state",
-                detail: describe(e),
-            })?;
+        let (state_service, state) = subscribe_state(node, ns)?;
         let mut services: BTreeMap<usize, CommandService> = BTreeMap::new();
         let mut commands = BTreeMap::new();
         for &slot in slots {

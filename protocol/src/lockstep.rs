@@ -439,6 +439,30 @@ pub(crate) fn open_state(
         })
 }
 
+/// Opens a running world's state with a subscriber that keeps only the newest sample (what
+/// every reader but the world wants).
+pub(crate) fn subscribe_state(
+    node: &Node<ipc::Service>,
+    ns: &RunNamespace,
+) -> Result<
+    (
+        StateService,
+        Subscriber<ipc::Service, [BodyState], StateHeader>,
+    ),
+    OpenError,
+> {
+    let service = open_state(node, ns)?;
+    let state = service
+        .subscriber_builder()
+        .buffer_size(1)
+        .create()
+        .map_err(|e| OpenError::Port {
+            service: ns.root() + "/world/state",
+            detail: describe(e),
+        })?;
+    Ok((service, state))
+}
+
 /// An agent's end: waits for ticks, reads state, answers.
 pub struct AgentLink {
     state: Subscriber<ipc::Service, [BodyState], StateHeader>,
@@ -523,15 +547,7 @@ pub struct StateObserver {
 impl StateObserver {
     /// Subscribes to a running world's state; the newest state arrives at once (history 1).
     pub fn open(node: &Node<ipc::Service>, ns: &RunNamespace) -> Result<Self, OpenError> {
-        let service = open_state(node, ns)?;
-        let state = service
-            .subscriber_builder()
-            .buffer_size(1)
-            .create()
-            .map_err(|e| OpenError::Port {
-                service: ns.root() + "/world/state",
-                detail: describe(e),
-            })?;
+        let (service, state) = subscribe_state(node, ns)?;
         Ok(Self {
             state,
             _service: service,
