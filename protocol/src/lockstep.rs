@@ -34,6 +34,9 @@ type EventService = event::PortFactory<ipc::Service>;
 /// lockstep's time at 100 agents.
 const EVENT_ID_MAX: usize = 0;
 
+/// A subscriber of the world state.
+pub(crate) type StateSubscriber = Subscriber<ipc::Service, [BodyState], StateHeader>;
+
 /// A world state sample: header plus one [`BodyState`] per UAV.
 pub type StateSample = Sample<ipc::Service, [BodyState], StateHeader>;
 
@@ -444,13 +447,7 @@ pub(crate) fn open_state(
 pub(crate) fn subscribe_state(
     node: &Node<ipc::Service>,
     ns: &RunNamespace,
-) -> Result<
-    (
-        StateService,
-        Subscriber<ipc::Service, [BodyState], StateHeader>,
-    ),
-    OpenError,
-> {
+) -> Result<(StateService, StateSubscriber), OpenError> {
     let service = open_state(node, ns)?;
     let state = service
         .subscriber_builder()
