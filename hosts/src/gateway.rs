@@ -456,6 +456,12 @@ impl Gateway {
                 join.name, join.version
             ));
         }
+        if join.little_endian != cfg!(target_endian = "little") {
+            return JoinReply::Refused(format!(
+                "relay '{}' runs on a host of the other byte order: the samples travel as their bytes",
+                join.name
+            ));
+        }
         if let Some(key) = &launch.key
             && !join.key.as_deref().is_some_and(|k| same_key(k, key))
         {

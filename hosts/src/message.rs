@@ -34,6 +34,9 @@ pub struct Join {
     pub run: Option<String>,
     /// The digest of the mission file the relay means to fly (`--mission`), if it says.
     pub mission_digest: Option<String>,
+    /// True on a little-endian host: the samples travel as their bytes, so both ends must
+    /// agree.
+    pub little_endian: bool,
 }
 
 /// The gateway's answer to a [`Join`].

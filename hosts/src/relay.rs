@@ -183,6 +183,7 @@ fn ask_to_join(session: &zenoh::Session, opts: &RelayOptions) -> Result<Accepted
         key: opts.key.clone(),
         run: opts.run.clone(),
         mission_digest: opts.mission_digest.clone(),
+        little_endian: cfg!(target_endian = "little"),
     };
     let payload = serde_json::to_vec(&join).map_err(|e| RelayError::Answer(e.to_string()))?;
     let deadline = Instant::now() + JOIN_TIMEOUT;
