@@ -141,6 +141,37 @@ fn a_mission_spread_over_two_hosts_gives_the_bytes_of_one_host() {
     for ((name, x), (_, y)) in one.iter().zip(&two) {
         assert!(x == y, "{name} differs between one host and two");
     }
+    // At 100 Hz and real time the world takes its time between barriers (more than the
+    // gateway's 10 ms look): states and inboxes must still go out together.
+    let slow = ["--duration", "3", "--set", "Global.controlRate=100"];
+    assert_success(&wait_output(
+        sandbox.spawn_run(&flocking, "one-slow", "one-slow", &slow),
+        120,
+    ));
+    let mut extra = vec![
+        "--set",
+        "Global.hosts=world,b",
+        "--listen",
+        &endpoint,
+        "--pace",
+        "1",
+    ];
+    extra.extend(slow);
+    let world = sandbox.spawn_run(&flocking, "two-slow", "two-slow", &extra);
+    let relay = b.relay(&endpoint, "b", &[]);
+    assert_success(&wait_output(world, 120));
+    assert!(wait_output(relay, 30).status.success());
+    let (one, two) = (
+        common::files_of(&sandbox.out("one-slow")),
+        common::files_of(&sandbox.out("two-slow")),
+    );
+    assert_eq!(one.len(), two.len());
+    for ((name, x), (_, y)) in one.iter().zip(&two) {
+        assert!(
+            x == y,
+            "{name} differs between one host and two at 100 Hz, real time"
+        );
+    }
     sandbox.assert_nothing_left();
     assert!(b.leftovers().is_empty(), "{:?}", b.leftovers());
 }
@@ -392,6 +423,78 @@ fn a_hung_relay_is_given_up_and_its_agents_crashed_with_cause_host() {
     let relay = wait_output(relay, 10);
     assert!(!relay.status.success());
     assert_all_gone("relay-hung", Duration::from_secs(2));
+    sandbox.assert_nothing_left();
+    assert!(b.leftovers().is_empty(), "{:?}", b.leftovers());
+}
+
+#[test]
+fn a_relay_stopped_with_sigterm_ends_its_agents_and_the_run_goes_on() {
+    require_host_exe();
+    let sandbox = Sandbox::new("hosts-relay-term");
+    let mission = sandbox.mission("m.ini", &hover_mission(2, 1.0, 4.0, "hosts=world,b"));
+    let b = Host::new(&sandbox, "b");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let world = sandbox.spawn_run(
+        &mission,
+        "out",
+        "relay-term",
+        &["--listen", &endpoint, "--pace", "2"],
+    );
+    let relay = b.relay(&endpoint, "b", &[]);
+    common::wait_for_process(&["--run relay-term --id 2 "], Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(500));
+    signal(relay.id(), libc::SIGTERM);
+    let relay = wait_output(relay, 10);
+    assert!(relay.status.success(), "relay: {}", stderr(&relay));
+    assert_success(&wait_output(world, 60));
+    let summary = sandbox.summary("out");
+    let a = agent(&summary, 2);
+    assert_eq!(
+        (a["status"].as_str(), a["cause"].as_str()),
+        (Some("crashed"), Some("host")),
+        "{a}"
+    );
+    let detail = a["cause_detail"].as_str().unwrap();
+    assert!(detail.contains("stopped before the run ended"), "{detail}");
+    assert_eq!(agent(&summary, 1)["status"], "alive");
+    assert_all_gone("relay-term", Duration::from_secs(2));
+    sandbox.assert_nothing_left();
+    assert!(b.leftovers().is_empty(), "{:?}", b.leftovers());
+}
+
+#[test]
+fn an_agent_that_dies_before_it_is_ready_on_a_relay_is_crashed_at_once() {
+    require_host_exe();
+    let sandbox = Sandbox::new("hosts-early-exit");
+    // A start-up timeout longer than the test would wait: `hung` would come only after it.
+    let text = hover_mission(2, 1.0, 2.0, "hosts=world,b\nstartupTimeout=300")
+        + "2\\behaviour=/bin/false\n";
+    let mission = sandbox.mission("m.ini", &text);
+    let b = Host::new(&sandbox, "b");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let world = sandbox.spawn_run(&mission, "out", "early-exit", &["--listen", &endpoint]);
+    let relay = b.relay(&endpoint, "b", &[]);
+    assert_success(&wait_output(world, 60));
+    assert!(wait_output(relay, 30).status.success());
+    let summary = sandbox.summary("out");
+    let a = agent(&summary, 2);
+    assert_eq!(
+        (a["status"].as_str(), a["cause"].as_str()),
+        (Some("crashed"), Some("crashed")),
+        "{a}"
+    );
+    let detail = a["cause_detail"].as_str().unwrap();
+    assert!(
+        detail.contains("on host b: process exited with code 1"),
+        "{detail}"
+    );
+    // Its host's report bound its slot: nothing was dropped as foreign.
+    assert_eq!(
+        summary["foreign_commands"].as_u64().unwrap_or(0),
+        0,
+        "{summary}"
+    );
+    assert_eq!(agent(&summary, 1)["status"], "alive");
     sandbox.assert_nothing_left();
     assert!(b.leftovers().is_empty(), "{:?}", b.leftovers());
 }

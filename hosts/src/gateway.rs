@@ -119,10 +119,15 @@ pub fn run() -> Result<(), GatewayError> {
     )?;
     let zenoh_config = launch.zenoh_config.as_deref().map(std::path::Path::new);
     let session = link::open(End::Listen(&launch.listen), zenoh_config)?;
+    let (ipc_prefix, run_name) = (launch.ipc_prefix.clone(), launch.run_name.clone());
     let mut gateway = Gateway::new(launch, session, world, parent)?;
     let outcome = gateway.serve();
     gateway.finish();
     drop(gateway);
+    if signals::parent_pid() != parent {
+        // The world died: with every agent on other hosts nobody else here cleans after it.
+        ipc::cleanup_after_world(&joined.config, &ipc_prefix, &run_name);
+    }
     ipc::cleanup_dead_nodes(&joined.config, ipc::NODE_NAME_PREFIX);
     outcome
 }
@@ -140,6 +145,8 @@ struct Gateway {
     parent: u32,
     /// The last state sent on, by tick and phase.
     forwarded: Option<(u64, u32)>,
+    /// Set once the final state (finished or aborted) went out.
+    ended: bool,
     /// The buffer the states are written into.
     scratch: Vec<u8>,
 }
@@ -228,6 +235,7 @@ impl Gateway {
             _ports: ports,
             parent,
             forwarded: None,
+            ended: false,
             scratch: Vec::new(),
         })
     }
@@ -241,12 +249,13 @@ impl Gateway {
             if signals::termination_signal().is_some() || signals::parent_pid() != self.parent {
                 return Ok(());
             }
-            self.world.wait(BARRIER_SLICE);
-            let Some((tick, phase)) = self.forward_state()? else {
+            let woken = self.world.wait(BARRIER_SLICE);
+            let Some((tick, phase)) = self.forward_state(woken)? else {
                 continue;
             };
             if phase != RunPhase::Running as u32 {
                 if phase == RunPhase::Finished as u32 || phase == RunPhase::Aborted as u32 {
+                    self.ended = true;
                     return Ok(());
                 }
                 continue;
@@ -256,25 +265,26 @@ impl Gateway {
     }
 
     /// Sends the newest state on to every relay, once per tick and phase; returns its tick
-    /// and phase when it is new.
-    fn forward_state(&mut self) -> Result<Option<(u64, u32)>, GatewayError> {
+    /// and phase when it is new. A running state goes only once the barrier has opened for
+    /// it (`woken`): the world publishes it before the radio has filled its inboxes, and
+    /// opens the barrier after.
+    fn forward_state(&mut self, woken: bool) -> Result<Option<(u64, u32)>, GatewayError> {
         let Some(state) = self.world.latest_state()? else {
             return Ok(None);
         };
         let header = *state.user_header();
         let key = (header.tick, header.phase);
-        if self.forwarded == Some(key) {
+        if self.forwarded == Some(key) || (header.phase == RunPhase::Running as u32 && !woken) {
             return Ok(None);
         }
-        self.forwarded = Some(key);
-        let inbox_tick = header.tick;
         let scratch = &mut self.scratch;
-        let with_inbox = self.world.read_inbox(inbox_tick, |h, payload| {
+        let with_inbox = self.world.read_inbox(header.tick, |h, payload| {
             Down::encode_state(&header, state.payload(), Some((h, payload)), scratch);
         })?;
         if with_inbox.is_none() {
             Down::encode_state(&header, state.payload(), None, scratch);
         }
+        self.forwarded = Some(key);
         let running = header.phase == RunPhase::Running as u32;
         for host in &mut self.hosts {
             if host.failed.is_some() {
@@ -364,13 +374,25 @@ impl Gateway {
             }
         };
         match up {
-            Up::Bye => self.hosts[h].bye = true,
+            Up::Bye => {
+                self.hosts[h].bye = true;
+                // Before the run's end a goodbye is a relay that stopped (Ctrl-C, SIGTERM).
+                if !self.ended {
+                    self.fail_host(h, "its relay stopped before the run ended".to_string());
+                }
+            }
             Up::Batch { tick, commands } => {
-                let host = &self.hosts[h];
                 for (command, payload) in &commands {
                     // A relay speaks only for its own agents.
-                    if host.slots().any(|s| s == command.slot) {
-                        self.world.send(command, payload)?;
+                    if !self.hosts[h].slots().any(|s| s == command.slot) {
+                        continue;
+                    }
+                    if let Err(e) = self.world.send(command, payload) {
+                        self.fail_host(
+                            h,
+                            format!("its relay sent a command the gateway cannot pass on: {e}"),
+                        );
+                        return Ok(());
                     }
                 }
                 match tick {
@@ -501,7 +523,7 @@ impl Gateway {
                 join.name, launch.run_name
             ));
         }
-        if self.forwarded.is_some_and(|(tick, _)| tick > 0) || self.hosts[h].failed.is_some() {
+        if self.forwarded.is_some() || self.hosts[h].failed.is_some() {
             return JoinReply::Refused(format!(
                 "run {} started before relay '{}' joined",
                 launch.run_name, join.name

@@ -432,6 +432,10 @@ impl Relay {
             return Ok(over.then_some(End2::Over));
         }
         self.collect(header.tick)?;
+        if signals::termination_signal().is_some() {
+            // Stopped mid-tick: no partial answer; the goodbye tells the gateway.
+            return Ok(Some(End2::Interrupted));
+        }
         self.send_batch(Some(header.tick));
         Ok(None)
     }
@@ -490,14 +494,27 @@ impl Relay {
     fn take_commands(&mut self, tick: Option<u64>) {
         let agents = &mut self.agents;
         let batch = &mut self.batch;
+        let mut impostors = Vec::new();
         let _ = self.world.drain(|origin, c, payload| {
+            // One publisher speaks for one slot, as beside the world.
+            let taken = agents.iter().any(|a| a.publisher == Some(origin));
             let Some(a) = agents.iter_mut().find(|a| a.slot == c.slot) else {
                 return;
             };
-            if c.kind == CommandKind::Ready as u32 && a.publisher.is_none() && tick.is_none() {
+            if c.kind == CommandKind::Ready as u32
+                && a.publisher.is_none()
+                && !taken
+                && tick.is_none()
+            {
                 a.publisher = Some(origin);
             }
             if a.publisher != Some(origin) || !a.alive {
+                return;
+            }
+            if c.kind == CommandKind::Left as u32 {
+                // Only the gateway may say that an agent left; an agent that does broke the
+                // protocol, as it would beside the world.
+                impostors.push(a.slot);
                 return;
             }
             let wanted = match tick {
@@ -509,6 +526,26 @@ impl Relay {
                 batch.push((*c, payload.to_vec()));
             }
         });
+        for slot in impostors {
+            self.end_impostor(slot, tick.unwrap_or(0));
+        }
+    }
+
+    /// The agent in `slot` sent a host's report: killed, and reported as the world would
+    /// judge it.
+    fn end_impostor(&mut self, slot: u32, tick: u64) {
+        let Some(a) = self.agents.iter_mut().find(|a| a.slot == slot && a.alive) else {
+            return;
+        };
+        a.alive = false;
+        a.answered = true;
+        self.supervisor.kill(a.proc);
+        let text = format!(
+            "sent a host's report (command kind 5) in tick {tick}, which only the gateway of an agent on another host may"
+        );
+        self.batch
+            .push(left(tick, slot, LeftCause::Protocol, &text));
+        ipc::cleanup_dead_nodes(&self.config, ipc::NODE_NAME_PREFIX);
     }
 
     /// Agents whose process ended since the last look: reported gone at `tick`.
@@ -571,9 +608,9 @@ impl Relay {
             eprintln!("uavsim: run {}: {why}; its agents here stop", self.run);
         }
         self.supervisor.stop_all(EXIT_GRACE);
-        if !self.batch.is_empty() {
-            self.send_batch(None);
-        }
+        // A partial answer would count as the host's: the goodbye alone tells the gateway,
+        // which reports the agents still alive there gone unless the run has ended.
+        self.batch.clear();
         let _ = self.up.put(Up::Bye.encode()).wait();
     }
 }

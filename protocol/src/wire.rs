@@ -179,6 +179,9 @@ pub enum LeftCause {
     Hung = 2,
     /// Its host failed (the relay died, hung or lost the link): `crashed`, cause `host`.
     Host = 3,
+    /// It broke the protocol on its host (it sent a host's report itself) and its relay
+    /// killed it: `crashed`, cause `protocol`.
+    Protocol = 4,
 }
 
 impl LeftCause {
@@ -188,6 +191,7 @@ impl LeftCause {
             1 => Some(Self::Exited),
             2 => Some(Self::Hung),
             3 => Some(Self::Host),
+            4 => Some(Self::Protocol),
             _ => None,
         }
     }

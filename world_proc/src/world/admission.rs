@@ -55,8 +55,12 @@ impl World<'_> {
             return false;
         }
         // One publisher speaks for one slot: a second `ready` of it claims another's.
+        // A remote agent that dies before it is ready is reported by its host: the report
+        // binds too (the gateway's publisher of that slot sends both).
+        let binds = c.kind == CommandKind::Ready as u32
+            || (c.kind == CommandKind::Left as u32 && self.slots[slot].host.is_some());
         if binding == Binding::Open
-            && c.kind == CommandKind::Ready as u32
+            && binds
             && self.slots[slot].publisher.is_none()
             && !self.slots.iter().any(|s| s.publisher == Some(r.origin))
         {

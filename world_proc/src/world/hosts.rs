@@ -102,6 +102,7 @@ impl World<'_> {
         let (status, cause) = match payload.first().copied().and_then(LeftCause::from_byte) {
             Some(LeftCause::Exited) => (AgentStatus::Crashed, DeathCause::Crashed),
             Some(LeftCause::Hung) => (AgentStatus::Hung, DeathCause::Hung),
+            Some(LeftCause::Protocol) => (AgentStatus::Crashed, DeathCause::Protocol),
             Some(LeftCause::Host) | None => (AgentStatus::Crashed, DeathCause::Host),
         };
         let detail = format!("on host {host}: {}", text.trim());

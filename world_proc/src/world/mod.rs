@@ -48,6 +48,8 @@ use std::time::Instant;
 const REAP_SLICE: Duration = Duration::from_millis(10);
 /// How long a paused world waits for a request before it looks at its children.
 const PAUSE_SLICE: Duration = Duration::from_millis(100);
+/// How long the world pauses after a wake that brought no new answer (see [`World::barrier`]).
+const STALLED_WAKE_PAUSE: Duration = Duration::from_micros(500);
 /// How long agents have to exit on their own once the run is over.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
 
@@ -1365,13 +1367,25 @@ impl World<'_> {
         // gives up on the gateway only after both.
         let host_deadline = self.gateway.as_ref().map(|_| deadline + hosts::HOST_GRACE);
         let mut overdue_here = false;
+        let (mut answered, mut woken) = (0, false);
         loop {
             self.drain_commands()?;
             self.admit_commands(tick, admission::Binding::Closed);
             self.take_commands(tick);
-            if self.slots.iter().all(|s| s.answered) {
+            let now_answered = self.slots.iter().filter(|s| s.answered).count();
+            if now_answered == self.slots.len() {
                 return Ok(Next::GoOn);
             }
+            if woken && now_answered == answered {
+                // Woken without a new answer: more arrivals than answers (a host's report of
+                // its agents, say) keep the barrier open, and waiting on it would spin. Look
+                // again a little later, as after a timeout.
+                std::thread::sleep(STALLED_WAKE_PAUSE);
+                if let Some(why) = self.reap(tick, "") {
+                    return Ok(Next::Stop(StopReason::Failed(why)));
+                }
+            }
+            answered = now_answered;
             if signals::termination_signal().is_some() {
                 return Ok(Next::Stop(StopReason::Interrupted));
             }
@@ -1392,9 +1406,8 @@ impl World<'_> {
             }
             // Agents that died since the tick opened will not answer.
             self.link.expect(self.barrier_count());
-            if !self.link.wait(REAP_SLICE.min(until - now))?
-                && let Some(why) = self.reap(tick, "")
-            {
+            woken = self.link.wait(REAP_SLICE.min(until - now))?;
+            if !woken && let Some(why) = self.reap(tick, "") {
                 return Ok(Next::Stop(StopReason::Failed(why)));
             }
         }
