@@ -10,12 +10,12 @@
 //! kernel), which closes the link and so ends every relay.
 
 use crate::link::{self, End, HostKeys};
-use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up};
+use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up, left};
 use protocol::gateway_link::GatewayLink;
 use protocol::ipc;
 use protocol::mission::{GatewayLaunch, HostPlan};
 use protocol::signals;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase};
+use protocol::wire::{AgentStatus, LeftCause, RunPhase};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::Wait as _;
@@ -430,17 +430,9 @@ impl Gateway {
             let (Some(why), false) = (&host.failed, host.reported) else {
                 continue;
             };
-            let mut payload = vec![LeftCause::Host as u8];
-            payload.extend_from_slice(why.as_bytes());
-            payload.truncate(protocol::wire::MAX_FAILURE_BYTES);
             for slot in host.slots() {
-                let left = AgentCommand {
-                    tick,
-                    slot,
-                    kind: CommandKind::Left as u32,
-                    ..Default::default()
-                };
-                self.world.send(&left, &payload)?;
+                let (command, payload) = left(tick, slot, LeftCause::Host, why);
+                self.world.send(&command, &payload)?;
             }
             host.reported = true;
             host.owes = None;

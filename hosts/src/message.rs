@@ -15,7 +15,7 @@
 
 use protocol::mission::AgentLaunch;
 use protocol::radio::InboxHeader;
-use protocol::wire::{AgentCommand, BodyState, StateHeader};
+use protocol::wire::{AgentCommand, BodyState, CommandKind, LeftCause, StateHeader};
 use serde::{Deserialize, Serialize};
 
 /// The version of this exchange; a relay of another version is refused.
@@ -63,6 +63,22 @@ pub struct Accepted {
     pub python: Option<String>,
     /// The launch description of each of its agents.
     pub agents: Vec<AgentLaunch>,
+}
+
+/// A `left` command (see [`CommandKind::Left`]): the agent in `slot` is gone at `tick`, for `cause`, as `text` says.
+pub fn left(tick: u64, slot: u32, cause: LeftCause, text: &str) -> (AgentCommand, Vec<u8>) {
+    let mut payload = vec![cause as u8];
+    payload.extend_from_slice(text.as_bytes());
+    payload.truncate(protocol::wire::MAX_FAILURE_BYTES);
+    (
+        AgentCommand {
+            tick,
+            slot,
+            kind: CommandKind::Left as u32,
+            ..Default::default()
+        },
+        payload,
+    )
 }
 
 /// Types whose bytes are their whole value: `#[repr(C)]`, made of integers and floats only,

@@ -11,7 +11,7 @@
 //! within two seconds, leaving nothing in shared memory.
 
 use crate::link::{self, End, HostKeys};
-use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up};
+use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up, left};
 use protocol::ipc;
 use protocol::lockstep::{CommandOrigin, WorldLink};
 use protocol::radio_link::InboxPublisher;
@@ -613,20 +613,4 @@ impl Relay {
         self.batch.clear();
         let _ = self.up.put(Up::Bye.encode()).wait();
     }
-}
-
-/// A `left` command: the agent in `slot` is gone at `tick`, for `cause`, as `text` says.
-fn left(tick: u64, slot: u32, cause: LeftCause, text: &str) -> (AgentCommand, Vec<u8>) {
-    let mut payload = vec![cause as u8];
-    payload.extend_from_slice(text.as_bytes());
-    payload.truncate(protocol::wire::MAX_FAILURE_BYTES);
-    (
-        AgentCommand {
-            tick,
-            slot,
-            kind: CommandKind::Left as u32,
-            ..Default::default()
-        },
-        payload,
-    )
 }

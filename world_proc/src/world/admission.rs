@@ -131,15 +131,21 @@ impl World<'_> {
     }
 }
 
-/// The text of a failure report, for `cause_detail`: UTF-8 (anything else replaced), at
-/// most `MAX_FAILURE_BYTES`, control characters but line breaks replaced.
-fn failure_text(payload: &[u8]) -> String {
+/// A text another process sent for `cause_detail` (a failure report, a host's report):
+/// UTF-8 (anything else replaced), at most `MAX_FAILURE_BYTES`, control characters but line
+/// breaks replaced, trimmed.
+pub(super) fn reported_text(payload: &[u8]) -> String {
     let payload = &payload[..payload.len().min(protocol::wire::MAX_FAILURE_BYTES)];
     let text: String = String::from_utf8_lossy(payload)
         .chars()
         .map(|c| if c.is_control() && c != '\n' { '?' } else { c })
         .collect();
-    let text = text.trim();
+    text.trim().to_string()
+}
+
+/// The text of a failure report, for `cause_detail` (see [`reported_text`]).
+fn failure_text(payload: &[u8]) -> String {
+    let text = reported_text(payload);
     if text.is_empty() {
         "the behaviour failed and said nothing".to_string()
     } else {

@@ -10,7 +10,7 @@ use crate::results::DeathCause;
 use crate::supervisor::describe_exit;
 use core::time::Duration;
 use protocol::mission::{GatewayLaunch, HostPlan};
-use protocol::wire::{AgentStatus, LeftCause, MAX_FAILURE_BYTES};
+use protocol::wire::{AgentStatus, LeftCause};
 use std::process::ExitStatus;
 
 /// What the world waits for a host beyond the watchdog before it gives up on the gateway:
@@ -94,18 +94,14 @@ impl World<'_> {
     /// says (`payload`: the cause byte, then the text).
     pub(super) fn host_reported_left(&mut self, slot: usize, payload: &[u8], tick: u64) {
         let host = self.host_name(slot);
-        let text = payload.get(1..).unwrap_or_default();
-        let text = String::from_utf8_lossy(&text[..text.len().min(MAX_FAILURE_BYTES)])
-            .chars()
-            .map(|c| if c.is_control() { '?' } else { c })
-            .collect::<String>();
+        let text = super::admission::reported_text(payload.get(1..).unwrap_or_default());
         let (status, cause) = match payload.first().copied().and_then(LeftCause::from_byte) {
             Some(LeftCause::Exited) => (AgentStatus::Crashed, DeathCause::Crashed),
             Some(LeftCause::Hung) => (AgentStatus::Hung, DeathCause::Hung),
             Some(LeftCause::Protocol) => (AgentStatus::Crashed, DeathCause::Protocol),
             Some(LeftCause::Host) | None => (AgentStatus::Crashed, DeathCause::Host),
         };
-        let detail = format!("on host {host}: {}", text.trim());
+        let detail = format!("on host {host}: {text}");
         self.mark_dead(slot, status, cause, detail, tick, None);
     }
 
