@@ -7,23 +7,18 @@
 //! arrives once, and only the last awaited arrival wakes the world.
 
 use crate::lockstep::{
-    OpenError, StateSample, TransferError, describe, newest_state, subscribe_state,
+    CommandService, OpenError, StateSample, TransferError, command_publisher, newest_state,
+    open_commands, subscribe_state,
 };
 use crate::radio::InboxHeader;
 use crate::radio_link::InboxReader;
 use crate::services::{RunNamespace, group_of};
-use crate::wire::{AgentCommand, BodyState, MAX_FAILURE_BYTES, StateHeader};
+use crate::wire::{AgentCommand, BodyState, StateHeader};
 use core::time::Duration;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
-
-type CommandService = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-    ipc::Service,
-    [u8],
-    AgentCommand,
->;
 
 /// The gateway's ports in the world's run.
 pub struct GatewayLink {
@@ -52,30 +47,13 @@ impl GatewayLink {
         let mut commands = BTreeMap::new();
         for &slot in slots {
             let group = group_of(slot as usize);
-            let name = ns.commands(group)?;
             let service = match services.entry(group) {
                 std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                std::collections::btree_map::Entry::Vacant(e) => e.insert(
-                    node.service_builder(&name)
-                        .publish_subscribe::<[u8]>()
-                        .user_header::<AgentCommand>()
-                        .open()
-                        .map_err(|e| OpenError::Service {
-                            service: name.to_string(),
-                            detail: describe(e),
-                        })?,
-                ),
+                std::collections::btree_map::Entry::Vacant(e) => {
+                    e.insert(open_commands(node, ns, group)?)
+                }
             };
-            let publisher = service
-                .publisher_builder()
-                .initial_max_slice_len(max_uplink_bytes.max(MAX_FAILURE_BYTES))
-                .max_loaned_samples(1)
-                .create()
-                .map_err(|e| OpenError::Port {
-                    service: name.to_string(),
-                    detail: describe(e),
-                })?;
-            commands.insert(slot, publisher);
+            commands.insert(slot, command_publisher(service, max_uplink_bytes)?);
         }
         let inbox = if radio {
             Some(InboxReader::open(node, ns)?)

@@ -26,7 +26,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 pub(crate) type StateService =
     publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
-type CommandService = publish_subscribe::PortFactory<ipc::Service, [u8], AgentCommand>;
+pub(crate) type CommandService = publish_subscribe::PortFactory<ipc::Service, [u8], AgentCommand>;
 type EventService = event::PortFactory<ipc::Service>;
 
 /// The events carry no information but the wake-up itself, so one id suffices. Every wait
@@ -460,6 +460,41 @@ pub(crate) fn subscribe_state(
     Ok((service, state))
 }
 
+/// Opens command group `group` of a running world.
+pub(crate) fn open_commands(
+    node: &Node<ipc::Service>,
+    ns: &RunNamespace,
+    group: usize,
+) -> Result<CommandService, OpenError> {
+    let name = ns.commands(group)?;
+    node.service_builder(&name)
+        .publish_subscribe::<[u8]>()
+        .user_header::<AgentCommand>()
+        .open()
+        .map_err(|e| OpenError::Service {
+            service: name.to_string(),
+            detail: describe(e),
+        })
+}
+
+/// A publisher of one agent's commands on `service`, whose frames of one tick take at most
+/// `max_uplink_bytes` (its failure report, at most [`crate::wire::MAX_FAILURE_BYTES`], fits
+/// too).
+pub(crate) fn command_publisher(
+    service: &CommandService,
+    max_uplink_bytes: usize,
+) -> Result<Publisher<ipc::Service, [u8], AgentCommand>, OpenError> {
+    service
+        .publisher_builder()
+        .initial_max_slice_len(max_uplink_bytes.max(crate::wire::MAX_FAILURE_BYTES))
+        .max_loaned_samples(1)
+        .create()
+        .map_err(|e| OpenError::Port {
+            service: service.name().to_string(),
+            detail: describe(e),
+        })
+}
+
 /// An agent's end: waits for ticks, reads state, answers.
 pub struct AgentLink {
     state: Subscriber<ipc::Service, [BodyState], StateHeader>,
@@ -480,29 +515,9 @@ impl AgentLink {
         max_uplink_bytes: usize,
         prefix: &str,
     ) -> Result<Self, OpenError> {
-        let state_service = open_state(node, ns)?;
-        let commands_name = ns.commands(crate::services::group_of(slot))?;
-        let command_service = node
-            .service_builder(&commands_name)
-            .publish_subscribe::<[u8]>()
-            .user_header::<AgentCommand>()
-            .open()
-            .map_err(|e| OpenError::Service {
-                service: commands_name.to_string(),
-                detail: describe(e),
-            })?;
-        let port = |service: String, e: String| OpenError::Port { service, detail: e };
-        let state = state_service
-            .subscriber_builder()
-            .buffer_size(1)
-            .create()
-            .map_err(|e| port(ns.root() + "/world/state", describe(e)))?;
-        let commands = command_service
-            .publisher_builder()
-            .initial_max_slice_len(max_uplink_bytes.max(crate::wire::MAX_FAILURE_BYTES))
-            .max_loaned_samples(1)
-            .create()
-            .map_err(|e| port(commands_name.to_string(), describe(e)))?;
+        let (state_service, state) = subscribe_state(node, ns)?;
+        let command_service = open_commands(node, ns, crate::services::group_of(slot))?;
+        let commands = command_publisher(&command_service, max_uplink_bytes)?;
         let barrier = AgentBarrier::open(prefix, ns.run_name())?;
         Ok(Self {
             state,
