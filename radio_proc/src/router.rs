@@ -17,6 +17,9 @@ use protocol::radio::{
 use protocol::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
 
+mod grid;
+use grid::Grid;
+
 /// One agent's frames of one tick, as the world's batch handed them over.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Uplink {
@@ -122,6 +125,25 @@ pub struct Router {
     /// live receivers, and is handed out without looking again.
     seen_alive: (Vec<bool>, bool),
     last_death: u64,
+    /// The UAVs of this step's view by cell, built at the step's first broadcast when the
+    /// swarm is large enough to gain from it, and the scratch list of a broadcast's
+    /// candidates.
+    grid: Grid,
+    grid_state: GridState,
+    near: Vec<u32>,
+    /// The swarm size from which broadcasts use the grid (`grid::MIN_UAVS`; tests set it
+    /// to compare with a scan).
+    grid_from_uavs: usize,
+}
+
+/// Whether this step's view has its grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum GridState {
+    /// Not built for this step's view yet.
+    Stale,
+    Built,
+    /// The range is one the grid cannot serve (or the swarm too small): broadcasts scan.
+    Unused,
 }
 
 /// Squared distance, m²: compared with the squared range, no square root per pair.
@@ -173,6 +195,10 @@ impl Router {
             spans: Vec::new(),
             seen_alive: (Vec::new(), false),
             last_death: 0,
+            grid: Grid::default(),
+            grid_state: GridState::Stale,
+            near: Vec::new(),
+            grid_from_uavs: grid::MIN_UAVS,
         }
     }
 
@@ -250,6 +276,7 @@ impl Router {
                 .saturating_add(sent),
         );
         self.note_deaths(now, world);
+        self.grid_state = GridState::Stale;
         if let Some(mut bucket) = filed {
             let mut live = std::mem::take(&mut self.live);
             for frame in &bucket.frames {
@@ -481,7 +508,9 @@ impl Router {
     }
 
     /// To every other live UAV within range, by slot, a loss draw each; those out of range
-    /// are not counted as lost (a broadcast has no addressee).
+    /// are not counted as lost (a broadcast has no addressee). In a large swarm only the UAVs
+    /// the grid puts near the sender are tested, in the same slot order, so the receivers and
+    /// the draws are those of a test of every slot.
     fn pick_neighbours(
         &mut self,
         world: &WorldView,
@@ -489,21 +518,59 @@ impl Router {
         loss: f64,
         receivers: &mut Vec<u32>,
     ) {
-        let range2 = self.params.short_range_m * self.params.short_range_m;
-        for to in 0..self.uav_ids.len() {
-            // A UAV the view does not have is neither alive nor in range.
-            let (Some(true), Some(at)) = (world.alive.get(to).copied(), world.positions_m.get(to))
-            else {
-                continue;
-            };
-            if to == sender.slot || distance2_m2(sender.position_m, *at) > range2 {
-                continue;
-            }
-            if lost(&mut self.rng, loss) {
-                self.counters[sender.slot].lost_loss_draw += 1;
+        let mut near = std::mem::take(&mut self.near);
+        near.clear();
+        if self.grid_state == GridState::Stale {
+            let large = self.uav_ids.len() >= self.grid_from_uavs;
+            let built = large
+                && self
+                    .grid
+                    .build(self.params.short_range_m, &world.positions_m, &world.alive);
+            self.grid_state = if built {
+                GridState::Built
             } else {
-                receivers.push(to as u32);
+                GridState::Unused
+            };
+        }
+        let narrowed = self.grid_state == GridState::Built
+            && self.grid.candidates(sender.position_m, &mut near);
+        if narrowed {
+            // A view longer than the swarm has no UAVs past its slots.
+            let uavs = self.uav_ids.len();
+            for to in near.iter().map(|to| *to as usize).filter(|to| *to < uavs) {
+                self.offer_neighbour(world, sender, to, loss, receivers);
             }
+        } else {
+            for to in 0..self.uav_ids.len() {
+                self.offer_neighbour(world, sender, to, loss, receivers);
+            }
+        }
+        self.near = near;
+    }
+
+    /// Adds UAV `to` to a broadcast's `receivers` when it is alive, not the sender, within
+    /// range, and not lost in its loss draw.
+    fn offer_neighbour(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        to: usize,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        let range2 = self.params.short_range_m * self.params.short_range_m;
+        // A UAV the view does not have is neither alive nor in range.
+        let (Some(true), Some(at)) = (world.alive.get(to).copied(), world.positions_m.get(to))
+        else {
+            return;
+        };
+        if to == sender.slot || distance2_m2(sender.position_m, *at) > range2 {
+            return;
+        }
+        if lost(&mut self.rng, loss) {
+            self.counters[sender.slot].lost_loss_draw += 1;
+        } else {
+            receivers.push(to as u32);
         }
     }
 

@@ -362,3 +362,45 @@ fn senders_counters_from_the_uplink_are_kept() {
         (3, 2, 1)
     );
 }
+
+/// A swarm large enough for the grid: 200 UAVs scattered over 300 m × 300 m, every one
+/// broadcasting every tick with a 30 m range and a 30 % loss, through a router that narrows
+/// each broadcast with its grid and through one that tests every slot. The grid may only
+/// change the cost: the same receivers, the same loss draws, byte for byte.
+#[test]
+fn a_grid_delivers_what_a_scan_of_every_slot_delivers() {
+    let mut rng = Rng::for_stream(7, 0);
+    let positions: Vec<[f64; 3]> = (0..200)
+        .map(|_| {
+            [
+                rng.uniform() * 300.0 - 150.0,
+                rng.uniform() * 300.0 - 150.0,
+                rng.uniform() * 10.0,
+            ]
+        })
+        .collect();
+    let mut w = world(&positions);
+    w.alive[17] = false;
+    let mut p = params();
+    p.short_range_m = 30.0;
+    p.short_loss = 0.3;
+    let ids: Vec<u32> = (1..=200).collect();
+    let sends: Vec<Uplink> = (1..6u64)
+        .flat_map(|tick| {
+            (0..200u32).map(move |slot| uplink(tick, slot, &[(Destination::Broadcast, b"hi")]))
+        })
+        .collect();
+    let mut by_grid = Router::new(p, 3, ids.clone(), None);
+    let mut by_scan = Router::new(p, 3, ids, None);
+    by_scan.grid_from_uavs = usize::MAX;
+    // Step 6 routes the last broadcasts (sent at 5); their deliveries are due at 9.
+    let mut got = run(&mut by_grid, &w, 1, 7, sends.clone());
+    assert_eq!(by_grid.grid_state, GridState::Built);
+    got.extend(run(&mut by_grid, &w, 7, 12, Vec::new()));
+    let mut want = run(&mut by_scan, &w, 1, 7, sends);
+    assert_eq!(by_scan.grid_state, GridState::Unused);
+    want.extend(run(&mut by_scan, &w, 7, 12, Vec::new()));
+    assert!(got.len() > 1000, "{} deliveries", got.len());
+    assert_eq!(got, want);
+    assert_eq!(by_grid.counters(), by_scan.counters());
+}
