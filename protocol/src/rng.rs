@@ -5,6 +5,8 @@
 //! through SplitMix64, written out here so that a stream never changes with a dependency's
 //! version.
 
+mod ziggurat;
+
 /// A seeded xoshiro256++ generator.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rng {
@@ -81,8 +83,14 @@ impl Rng {
         self.uniform() < p.clamp(0.0, 1.0)
     }
 
-    /// Standard normal (Box-Muller).
+    /// Standard normal, by the ziggurat method: the draw of sensor noise and turbulence.
     pub fn normal(&mut self) -> f64 {
+        ziggurat::standard_normal(self)
+    }
+
+    /// Standard normal by Box–Muller: the stream of Python behaviours' `gauss`, which keeps
+    /// the values it had before the ziggurat (their missions' results stay as they were).
+    pub fn normal_box_muller(&mut self) -> f64 {
         let u1 = 1.0 - self.uniform(); // (0, 1], so ln is finite
         let u2 = self.uniform();
         (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
@@ -111,7 +119,7 @@ mod tests {
         let n = 100_000;
         let mean = (0..n).map(|_| r.uniform()).sum::<f64>() / n as f64;
         assert!((mean - 0.5).abs() < 0.01, "{mean}");
-        let xs: Vec<f64> = (0..n).map(|_| r.normal()).collect();
+        let xs: Vec<f64> = (0..n).map(|_| r.normal_box_muller()).collect();
         let m = xs.iter().sum::<f64>() / n as f64;
         let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n as f64;
         assert!(m.abs() < 0.02 && (var - 1.0).abs() < 0.03, "{m} {var}");

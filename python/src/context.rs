@@ -339,7 +339,7 @@ impl Random {
                 "gauss({mu}, {sigma}): expected a finite mean and a standard deviation >= 0"
             )));
         }
-        with_rng(|r| mu + sigma * r.normal())
+        with_rng(|r| mu + sigma * r.normal_box_muller())
     }
 
     /// True with probability `p` (0..1).
