@@ -40,6 +40,11 @@ pub struct EstimatorParams {
     pub accel_bias_process_noise_m_s2_sqrt_s: f64,
     /// σ of the accelerometer bias at the start, m/s².
     pub initial_accel_bias_m_s2: f64,
+    /// Power-on at rest before tick 0: the gyro bias starts as the mean reading over this
+    /// long, s (the Crazyflie's sensor task does the same before it lets the UAV fly); 0
+    /// starts it at zero. Against the BMI088's 1 °/s turn-on bias, a second leaves
+    /// 0.014 °/s (its noise density over √1 s).
+    pub rest_calibration_s: f64,
 }
 
 impl Default for EstimatorParams {
@@ -58,6 +63,7 @@ impl Default for EstimatorParams {
             accel_process_noise_m_s2_sqrt_hz: 0.3,
             accel_bias_process_noise_m_s2_sqrt_s: 0.01,
             initial_accel_bias_m_s2: 0.3,
+            rest_calibration_s: 1.0,
         }
     }
 }
@@ -277,6 +283,11 @@ impl Estimator {
             gravity_m_s2,
             start_sigma,
         }
+    }
+
+    /// Takes `bias_rad_s`, found at rest before the flight, as the gyro bias.
+    pub fn calibrate_gyro(&mut self, bias_rad_s: DVec3) {
+        self.attitude.gyro_bias_rad_s = bias_rad_s;
     }
 
     /// Back to `start`, biases forgotten.

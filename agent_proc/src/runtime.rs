@@ -359,10 +359,16 @@ impl Senses {
             return None;
         }
         let rng = Rng::for_stream(launch.seed, protocol::rng::stream::sensors(launch.agent.id));
-        Some(Self {
-            suite: SensorSuite::new(spec, launch.gravity_m_s2, rng),
-            estimator: Estimator::new(spec, EstimatorParams::default(), launch.gravity_m_s2, start),
-        })
+        let params = EstimatorParams::default();
+        let mut suite = SensorSuite::new(spec, launch.gravity_m_s2, rng);
+        let mut estimator = Estimator::new(spec, params, launch.gravity_m_s2, start);
+        // Power-on at rest, before tick 0.
+        let ticks = protocol::ticks_in(params.rest_calibration_s);
+        if ticks > 0 {
+            let ticks = u32::try_from(ticks).unwrap_or(u32::MAX);
+            estimator.calibrate_gyro(suite.gyro_mean_at_rest(start.world_from_body, ticks));
+        }
+        Some(Self { suite, estimator })
     }
 
     /// The readings of `tick` from `truth`, and the estimate after `dt_s`.

@@ -7,7 +7,7 @@
 //! `reset`; the suite draws in a fixed order, so a run repeats.
 
 use crate::control::VehicleState;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use protocol::TICK_S;
 use protocol::rng::Rng;
 use protocol::sensors::{BaroSpec, HeadingSpec, ImuSpec, PositionSpec, SensorSpec};
@@ -360,6 +360,21 @@ impl SensorSuite {
             yaw_rad: self.heading.update(tick, truth.yaw_rad, rng),
         }
     }
+
+    /// The mean gyro reading over `ticks` samples at rest in attitude `world_from_body`,
+    /// rad/s: power-on before tick 0, where the IMU's biases walk as in flight. Only the
+    /// IMU draws (the other sensors have not started).
+    pub fn gyro_mean_at_rest(&mut self, world_from_body: DQuat, ticks: u32) -> DVec3 {
+        let specific_body = world_from_body.inverse() * DVec3::new(0.0, 0.0, self.gravity_m_s2);
+        let mut sum = DVec3::ZERO;
+        for _ in 0..ticks {
+            let (gyro, _) = self
+                .imu
+                .update(DVec3::ZERO, specific_body, TICK_S, &mut self.rng);
+            sum += gyro;
+        }
+        sum / f64::from(ticks.max(1))
+    }
 }
 
 #[cfg(test)]
@@ -427,6 +442,27 @@ mod tests {
         let sigma = spec.accel_noise_density_m_s2_sqrt_hz / TICK_S.sqrt();
         assert!((m - 9.81 - imu.accel_bias_m_s2.z).abs() < 4.0 * sigma / 200.0);
         assert!((v.sqrt() / sigma - 1.0).abs() < 0.02);
+    }
+
+    #[test]
+    fn a_second_at_rest_finds_the_turn_on_gyro_bias_within_its_noise() {
+        // Over 400 samples the mean's noise is 0.014 °/s/√Hz over √1 s = 2.4e-4 rad/s an
+        // axis; the walk adds 3.9e-5. Against a turn-on bias of 1 °/s (0.017 rad/s).
+        let spec = SensorSpec::mocap();
+        let tilted = DQuat::from_rotation_y(0.3);
+        let errors: Vec<f64> = (0..500)
+            .map(|k| {
+                let mut suite = SensorSuite::new(&spec, 9.80665, Rng::for_stream(k, 7));
+                let found = suite.gyro_mean_at_rest(tilted, 400);
+                (found - suite.imu.gyro_bias_rad_s).x
+            })
+            .collect();
+        let (m, v) = mean_and_var(&errors);
+        assert!(
+            m.abs() < 3e-5 && v.sqrt() < 3e-4 && v.sqrt() > 2e-4,
+            "{m} {}",
+            v.sqrt()
+        );
     }
 
     #[test]
