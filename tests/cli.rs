@@ -309,6 +309,8 @@ fn bench_prints_a_row_per_swarm_size() {
             "1,2",
             "--radio-agents",
             "2",
+            "--sensor-agents",
+            "2",
             "--seconds",
             "0.5",
             "--repeat",
@@ -356,6 +358,26 @@ fn bench_prints_a_row_per_swarm_size() {
     }
     assert!(stdout.contains("cores") && stdout.contains("median of 2 run(s)"));
     assert!(stdout.contains("radio share"), "{stdout}");
+    // The sensors table: one row for 2 UAVs, ideal and realistic costs, the share added.
+    let sensors = stdout
+        .split("sensors:")
+        .nth(1)
+        .expect("a sensors table")
+        .to_string();
+    let row: Vec<f64> = sensors
+        .lines()
+        .find(|l| l.trim_start().starts_with("2 "))
+        .expect(&sensors)
+        .split_whitespace()
+        .map(|w| w.trim_end_matches('%').parse::<f64>().unwrap())
+        .collect();
+    assert_eq!(row.len(), 8, "{sensors}");
+    assert!(
+        row[1] > 0.0 && row[2] > 0.0 && row[4] > 0.0 && row[5] > 0.0,
+        "{sensors}"
+    );
+    let added = 100.0 * (row[2] / row[1] - 1.0);
+    assert!((added - row[3]).abs() < 0.5, "{sensors}");
     let bad = sb
         .uavsim()
         .args(["bench", "--agents", "1", "--repeat", "0"])
