@@ -449,5 +449,10 @@ fn sensors_table(
             real.barrier_us,
         );
     }
+    let alone = crate::bench_sensing::measure(20_000);
+    println!(
+        "\none UAV's gps sensors and estimator alone, a tick: {:.0} ns with warm caches, {:.0} ns with caches flushed before it (as an agent woken among many meets them)",
+        alone.warm_ns, alone.cold_ns
+    );
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_hosts;
+mod bench_sensing;
 mod floor;
 mod hosts;
 

@@ -378,6 +378,18 @@ fn bench_prints_a_row_per_swarm_size() {
     );
     let added = 100.0 * (row[2] / row[1] - 1.0);
     assert!((added - row[3]).abs() < 0.5, "{sensors}");
+    // And one UAV's sensors and estimator alone: warm, and with the caches flushed.
+    let alone: Vec<f64> = sensors
+        .lines()
+        .find(|l| l.contains("alone, a tick"))
+        .expect(&sensors)
+        .split_whitespace()
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect();
+    assert!(
+        alone.len() == 2 && alone.iter().all(|ns| *ns > 0.0),
+        "{sensors}"
+    );
     let bad = sb
         .uavsim()
         .args(["bench", "--agents", "1", "--repeat", "0"])
