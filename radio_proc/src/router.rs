@@ -142,7 +142,8 @@ enum GridState {
     /// Not built for this step's view yet.
     Stale,
     Built,
-    /// The range is one the grid cannot serve (or the swarm too small): broadcasts scan.
+    /// The range is one the grid cannot serve, or the swarm too small or too crowded for
+    /// it to pay: broadcasts scan.
     Unused,
 }
 
@@ -522,10 +523,11 @@ impl Router {
         near.clear();
         if self.grid_state == GridState::Stale {
             let large = self.uav_ids.len() >= self.grid_from_uavs;
+            let range_m = self.params.short_range_m;
             let built = large
-                && self
-                    .grid
-                    .build(self.params.short_range_m, &world.positions_m, &world.alive);
+                && grid::spreads_beyond_a_window(range_m, &world.positions_m, &world.alive)
+                && self.grid.build(range_m, &world.positions_m, &world.alive)
+                && self.grid.pays_off();
             self.grid_state = if built {
                 GridState::Built
             } else {

@@ -28,6 +28,37 @@ pub struct Grid {
     /// Live UAVs whose position is not finite: the distance test cannot exclude them (a NaN
     /// compares false), so every query offers them.
     unplaced: Vec<u32>,
+    /// The occupied cells and how many UAVs each holds, sorted.
+    occupied: Vec<(i64, i64, u32)>,
+}
+
+/// A candidate costs about this many distance tests (gathering, sorting): the grid pays
+/// when the candidates of every UAV together are fewer than the scan's tests over this.
+const CANDIDATE_COST: u64 = 3;
+
+fn cell_of(c: f64, side_m: f64) -> i64 {
+    (c / side_m).floor() as i64
+}
+
+/// Whether the live UAVs with a finite position spread over more than 3 × 3 cells of a
+/// grid for `range_m`: if not, every window covers them all and a grid would exclude
+/// nobody. A box of their extremes, no sort: what a swarm within its range pays a step.
+pub fn spreads_beyond_a_window(range_m: f64, positions_m: &[[f64; 3]], alive: &[bool]) -> bool {
+    let side_m = range_m * (1.0 + MARGIN);
+    let mut low = [i64::MAX; 2];
+    let mut high = [i64::MIN; 2];
+    let placed = positions_m
+        .iter()
+        .zip(alive)
+        .filter(|(at, alive)| **alive && at.iter().all(|c| c.is_finite()));
+    for (at, _) in placed {
+        for axis in 0..2 {
+            let cell = cell_of(at[axis], side_m);
+            low[axis] = low[axis].min(cell);
+            high[axis] = high[axis].max(cell);
+        }
+    }
+    (0..2).any(|axis| high[axis].saturating_sub(low[axis]) >= 3)
 }
 
 impl Grid {
@@ -36,6 +67,7 @@ impl Grid {
     pub fn build(&mut self, range_m: f64, positions_m: &[[f64; 3]], alive: &[bool]) -> bool {
         self.cells.clear();
         self.unplaced.clear();
+        self.occupied.clear();
         if !(range_m.is_finite() && range_m >= MIN_RANGE_M) {
             return false;
         }
@@ -52,13 +84,44 @@ impl Grid {
             }
         }
         self.cells.sort_unstable();
+        self.occupied.clear();
+        for &(x, y, _) in &self.cells {
+            match self.occupied.last_mut() {
+                Some((cx, cy, count)) if (*cx, *cy) == (x, y) => *count += 1,
+                _ => self.occupied.push((x, y, 1)),
+            }
+        }
         true
+    }
+
+    /// Whether narrowing by cells costs less than testing every UAV: false when the UAVs
+    /// crowd into a few cells (a swarm smaller than the range), where every broadcast would
+    /// gather most of the swarm and sort it. Each UAV's candidates are counted over the 3×3
+    /// cells around its own, a bound on what a query from it gathers.
+    pub fn pays_off(&self) -> bool {
+        let placed = self.cells.len() as u64 + self.unplaced.len() as u64;
+        let mut gathered = 0u64;
+        for &(x, y, count) in &self.occupied {
+            let mut near = self.unplaced.len() as u64;
+            for cx in [x.saturating_sub(1), x, x.saturating_add(1)] {
+                let from = self
+                    .occupied
+                    .partition_point(|&(ox, oy, _)| (ox, oy) < (cx, y.saturating_sub(1)));
+                near += self.occupied[from..]
+                    .iter()
+                    .take_while(|&&(ox, oy, _)| ox == cx && oy <= y.saturating_add(1))
+                    .map(|&(_, _, n)| u64::from(n))
+                    .sum::<u64>();
+            }
+            gathered += u64::from(count) * near;
+        }
+        CANDIDATE_COST * gathered < placed * placed
     }
 
     /// The cell of coordinate `c`, m. `as` saturates, and `floor` and division round
     /// monotonically, so a coordinate between two others has a cell between theirs.
     fn cell(&self, c: f64) -> i64 {
-        (c / self.side_m).floor() as i64
+        cell_of(c, self.side_m)
     }
 
     /// Appends to `out`, in slot order, every UAV of the grid that may lie within the range
@@ -189,6 +252,34 @@ mod tests {
             in_range_by_scan(10.0, &positions, &alive, positions[2])
         );
         assert_eq!(found, vec![1, 2]);
+    }
+
+    #[test]
+    fn it_pays_off_for_a_spread_swarm_and_not_for_one_within_a_range() {
+        let grid_of = |spacing_m: f64, range_m: f64| {
+            let positions: Vec<[f64; 3]> = (0..400)
+                .map(|i| {
+                    [
+                        (i % 20) as f64 * spacing_m,
+                        (i / 20) as f64 * spacing_m,
+                        1.0,
+                    ]
+                })
+                .collect();
+            let alive = vec![true; 400];
+            let mut grid = Grid::default();
+            assert!(grid.build(range_m, &positions, &alive));
+            (
+                spreads_beyond_a_window(range_m, &positions, &alive),
+                grid.pays_off(),
+            )
+        };
+        // 400 UAVs 2 m apart: with a 5 m range a UAV's 3×3 cells hold some 50 of them;
+        assert_eq!(grid_of(2.0, 5.0), (true, true));
+        // with a 15 m range the swarm's 38 m lie across 3 cells each way: no grid at all;
+        assert!(!grid_of(2.0, 15.0).0);
+        // with 10 m, 4 × 4 cells, but a UAV's 3 × 3 gather most of the swarm.
+        assert_eq!(grid_of(2.0, 10.0), (true, false));
     }
 
     #[test]
