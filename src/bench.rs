@@ -419,7 +419,7 @@ fn sensors_table(
         "N",
         "ideal µs/t",
         "realistic µs/t",
-        "added",
+        "+ a tick",
         "ideal physics",
         "realistic physics",
         "ideal barrier",
@@ -449,10 +449,33 @@ fn sensors_table(
             real.barrier_us,
         );
     }
-    let alone = crate::bench_sensing::measure(20_000);
+    let alone = crate::bench_sensing::measure();
     println!(
-        "\none UAV's gps sensors and estimator alone, a tick: {:.0} ns with warm caches, {:.0} ns with caches flushed before it (as an agent woken among many meets them)",
+        "\none UAV's gps sensors and estimator alone, a tick: {:.0} ns with warm caches, {:.0} ns after 32 MiB of other writes (as an agent woken among many meets them)",
         alone.warm_ns, alone.cold_ns
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_realistic_sensors_mission_differs_from_the_ideal_one_only_in_sensors_and_wind() {
+        let ideal = sensors_mission(4, 2.0, false, 400);
+        let realistic = sensors_mission(4, 2.0, true, 400);
+        assert!(
+            !ideal.contains("[Sensors]") && !ideal.contains("[Wind]"),
+            "{ideal}"
+        );
+        assert!(
+            realistic.contains("\n[Sensors]\npreset=gps\n"),
+            "{realistic}"
+        );
+        assert!(realistic.contains("\n[Wind]\nspeed=5\n"), "{realistic}");
+        assert!(realistic.starts_with(&ideal), "{realistic}");
+        // Four UAVs on a grid 20 m apart.
+        assert!(ideal.contains("4\\initialPos=@Point(20 20)"), "{ideal}");
+    }
 }

@@ -1,61 +1,100 @@
-//! One UAV's sensors and estimator alone, timed a tick at a time with warm caches and with
-//! caches flushed before every tick: in a swarm of a hundred agents on two cores each agent
-//! wakes every tick after the others have run, so its sensors meet the second case. The
-//! `--sensor-agents` table's added cost is to be read against these two figures.
+//! One UAV's sensors and estimator alone, timed a tick at a time with warm caches and after
+//! 32 MiB of other writes before every tick: in a swarm of a hundred agents on two cores
+//! each agent wakes every tick after the others have run, and meets its sensors' code and
+//! data much as in the second case. The `--sensor-agents` table's added cost is to be read
+//! against these two figures.
 
 use agent_proc::VehicleState;
 use agent_proc::estimator::{Estimator, EstimatorParams};
 use agent_proc::sensors::SensorSuite;
 use glam::DVec3;
+use protocol::mission::STANDARD_GRAVITY_M_S2;
 use protocol::rng::Rng;
 use protocol::sensors::SensorSpec;
 use std::time::{Duration, Instant};
 
-/// Bytes written between two cold ticks: more than the last-level cache holds.
+/// Bytes written between two cold ticks: more than the first two cache levels hold (a
+/// large last-level cache may keep part of the sensors' lines, so the cold figure is a
+/// bound from below of a fully cold tick).
 const FLUSH_BYTES: usize = 32 << 20;
 
-/// Nanoseconds a tick of `gps` sensors and the estimator take, warm and cold.
+/// What a tick of `gps` sensors and the estimator costs.
 pub struct SensingCost {
+    /// With every line it touches in the caches, ns.
     pub warm_ns: f64,
+    /// After `FLUSH_BYTES` of other writes, ns (each tick timed alone: a clock read more).
     pub cold_ns: f64,
 }
 
-/// Times `ticks` warm ticks (after as many to warm up) and `ticks / 10` cold ones.
-pub fn measure(ticks: u64) -> SensingCost {
-    let spec = SensorSpec::gps();
-    let gravity_m_s2 = 9.80665;
-    let truth = VehicleState::at_rest(DVec3::new(0.0, 0.0, 5.0), 0.0);
-    let mut suite = SensorSuite::new(&spec, gravity_m_s2, Rng::for_stream(1, 1));
-    let mut estimator = Estimator::new(&spec, EstimatorParams::default(), gravity_m_s2, &truth);
-    let mut tick = 0u64;
-    let mut step = |suite: &mut SensorSuite, estimator: &mut Estimator| {
-        let readings = suite.update(tick, &truth);
-        let estimate = estimator.update(&readings, protocol::TICK_S, &truth);
-        tick += 1;
+/// One UAV hovering at 5 m with `gps` sensors: its sensors, its estimator and the tick.
+struct Hover {
+    truth: VehicleState,
+    suite: SensorSuite,
+    estimator: Estimator,
+    tick: u64,
+}
+
+impl Hover {
+    fn new() -> Self {
+        let spec = SensorSpec::gps();
+        let truth = VehicleState::at_rest(DVec3::new(0.0, 0.0, 5.0), 0.0);
+        Self {
+            suite: SensorSuite::new(&spec, STANDARD_GRAVITY_M_S2, Rng::for_stream(1, 1)),
+            estimator: Estimator::new(
+                &spec,
+                EstimatorParams::default(),
+                STANDARD_GRAVITY_M_S2,
+                &truth,
+            ),
+            truth,
+            tick: 0,
+        }
+    }
+
+    /// One tick: readings from the truth, then the estimate.
+    fn step(&mut self) {
+        let readings = self.suite.update(self.tick, &self.truth);
+        let estimate = self
+            .estimator
+            .update(&readings, protocol::TICK_S, &self.truth);
+        self.tick += 1;
         std::hint::black_box(estimate);
-    };
+    }
+}
+
+/// `ticks` ticks in a row (after as many to warm up), ns a tick.
+fn warm_ns(hover: &mut Hover, ticks: u64) -> f64 {
     for _ in 0..ticks {
-        step(&mut suite, &mut estimator);
+        hover.step();
     }
     let start = Instant::now();
     for _ in 0..ticks {
-        step(&mut suite, &mut estimator);
+        hover.step();
     }
-    let warm = start.elapsed();
+    start.elapsed().as_nanos() as f64 / ticks as f64
+}
+
+/// `ticks` ticks each after `FLUSH_BYTES` of writes, ns a tick.
+fn cold_ns(hover: &mut Hover, ticks: u64) -> f64 {
     let mut junk = vec![0u8; FLUSH_BYTES];
-    let cold_ticks = (ticks / 10).max(1);
-    let mut cold = Duration::ZERO;
-    for _ in 0..cold_ticks {
+    let mut total = Duration::ZERO;
+    for _ in 0..ticks {
         for byte in junk.iter_mut().step_by(64) {
             *byte = byte.wrapping_add(1);
         }
         std::hint::black_box(&junk);
         let start = Instant::now();
-        step(&mut suite, &mut estimator);
-        cold += start.elapsed();
+        hover.step();
+        total += start.elapsed();
     }
+    total.as_nanos() as f64 / ticks.max(1) as f64
+}
+
+/// 20 000 warm ticks and 300 cold ones (a second or two).
+pub fn measure() -> SensingCost {
+    let mut hover = Hover::new();
     SensingCost {
-        warm_ns: warm.as_nanos() as f64 / ticks as f64,
-        cold_ns: cold.as_nanos() as f64 / cold_ticks as f64,
+        warm_ns: warm_ns(&mut hover, 20_000),
+        cold_ns: cold_ns(&mut hover, 300),
     }
 }

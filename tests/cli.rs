@@ -373,18 +373,24 @@ fn bench_prints_a_row_per_swarm_size() {
         .collect();
     assert_eq!(row.len(), 8, "{sensors}");
     assert!(
-        row[1] > 0.0 && row[2] > 0.0 && row[4] > 0.0 && row[5] > 0.0,
+        row[1..3].iter().chain(&row[4..]).all(|x| *x > 0.0),
         "{sensors}"
     );
+    // The share from the printed costs, within what their rounding to 0.1 µs allows.
     let added = 100.0 * (row[2] / row[1] - 1.0);
-    assert!((added - row[3]).abs() < 0.5, "{sensors}");
-    // And one UAV's sensors and estimator alone: warm, and with the caches flushed.
-    let alone: Vec<f64> = sensors
+    let rounding = 100.0 * (0.05 / row[1] + 0.05 * row[2] / (row[1] * row[1])) + 0.05;
+    assert!((added - row[3]).abs() <= rounding + 1e-9, "{sensors}");
+    // And one UAV's sensors and estimator alone: warm, and after 32 MiB of other writes.
+    let words: Vec<&str> = sensors
         .lines()
         .find(|l| l.contains("alone, a tick"))
         .expect(&sensors)
         .split_whitespace()
-        .filter_map(|w| w.parse::<f64>().ok())
+        .collect();
+    let alone: Vec<f64> = words
+        .windows(2)
+        .filter(|w| w[1] == "ns")
+        .map(|w| w[0].parse::<f64>().unwrap())
         .collect();
     assert!(
         alone.len() == 2 && alone.iter().all(|ns| *ns > 0.0),

@@ -248,6 +248,9 @@ fn four_uavs_with_mocap_sensors_hover_within_five_centimetres() {
             h < 0.05 && v < 0.05,
             "agent {id}: {h} m off horizontally, {v} m vertically"
         );
+        // The transient itself stays within twice the hover's bound from 5 s.
+        let (h, _) = hold_errors(&rows, id, 5.0, target);
+        assert!(h < 0.1, "agent {id}: {h} m off horizontally from 5 s");
     }
     // The estimate's error is in the results; calm air leaves the wind out.
     for agent in summary["agents"].as_array().unwrap() {
@@ -312,6 +315,9 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
     let summary = sb.summary("r");
     assert_eq!(summary["agents_alive"], 4, "{summary}");
     let rows = trajectory(&sb.out("r"));
+    // The bound is the receiver's error and what moderate turbulence does to a UAV that
+    // can hold against it. Turbulence can do more: with seed 7 one UAV met a mean wind of
+    // 10 m/s over its 40 s and, at its tilt limit, was carried 16.8 m downwind (docs/design.md).
     for id in 1..=4u32 {
         let target = [25.0 * (id - 1) as f64, 0.0, 5.0];
         let (h, v) = hold_errors(&rows, id, 10.0, target);
@@ -385,6 +391,8 @@ fn sensors_and_the_estimator_fly_at_every_control_rate() {
                 h < 0.05 && v < 0.05,
                 "{rate} Hz, agent {id}: {h} m, {v} m off"
             );
+            let (h, _) = hold_errors(&rows, id, 5.0, target);
+            assert!(h < 0.1, "{rate} Hz, agent {id}: {h} m off from 5 s");
         }
         for agent in sb.summary(&out)["agents"].as_array().unwrap() {
             let max = agent["estimation_error"]["max_m"].as_f64().unwrap();

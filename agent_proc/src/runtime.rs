@@ -363,10 +363,9 @@ impl Senses {
         let mut suite = SensorSuite::new(spec, launch.gravity_m_s2, rng);
         let mut estimator = Estimator::new(spec, params, launch.gravity_m_s2, start);
         // Power-on at rest, before tick 0.
-        let ticks = protocol::ticks_in(params.rest_calibration_s);
-        if ticks > 0 {
-            let ticks = u32::try_from(ticks).unwrap_or(u32::MAX);
-            estimator.calibrate_gyro(suite.gyro_mean_at_rest(start.world_from_body, ticks));
+        let samples = protocol::ticks_in(params.rest_calibration_s);
+        if samples > 0 {
+            estimator.calibrate_gyro(suite.gyro_mean_at_rest(start.world_from_body, samples));
         }
         Some(Self { suite, estimator })
     }

@@ -361,19 +361,19 @@ impl SensorSuite {
         }
     }
 
-    /// The mean gyro reading over `ticks` samples at rest in attitude `world_from_body`,
-    /// rad/s: power-on before tick 0, where the IMU's biases walk as in flight. Only the
-    /// IMU draws (the other sensors have not started).
-    pub fn gyro_mean_at_rest(&mut self, world_from_body: DQuat, ticks: u32) -> DVec3 {
+    /// The mean gyro reading over `samples` IMU samples a tick apart at rest in attitude
+    /// `world_from_body`, rad/s: power-on before tick 0, where the IMU's biases walk as in
+    /// flight. Only the IMU draws (the other sensors have not started).
+    pub fn gyro_mean_at_rest(&mut self, world_from_body: DQuat, samples: u64) -> DVec3 {
         let specific_body = world_from_body.inverse() * DVec3::new(0.0, 0.0, self.gravity_m_s2);
         let mut sum = DVec3::ZERO;
-        for _ in 0..ticks {
+        for _ in 0..samples {
             let (gyro, _) = self
                 .imu
                 .update(DVec3::ZERO, specific_body, TICK_S, &mut self.rng);
             sum += gyro;
         }
-        sum / f64::from(ticks.max(1))
+        sum / samples.max(1) as f64
     }
 }
 
@@ -450,19 +450,21 @@ mod tests {
         // axis; the walk adds 3.9e-5. Against a turn-on bias of 1 °/s (0.017 rad/s).
         let spec = SensorSpec::mocap();
         let tilted = DQuat::from_rotation_y(0.3);
-        let errors: Vec<f64> = (0..500)
+        let errors: Vec<DVec3> = (0..500)
             .map(|k| {
                 let mut suite = SensorSuite::new(&spec, 9.80665, Rng::for_stream(k, 7));
                 let found = suite.gyro_mean_at_rest(tilted, 400);
-                (found - suite.imu.gyro_bias_rad_s).x
+                found - suite.imu.gyro_bias_rad_s
             })
             .collect();
-        let (m, v) = mean_and_var(&errors);
-        assert!(
-            m.abs() < 3e-5 && v.sqrt() < 3e-4 && v.sqrt() > 2e-4,
-            "{m} {}",
-            v.sqrt()
-        );
+        for axis in 0..3 {
+            let (m, v) = mean_and_var(&errors.iter().map(|e| e[axis]).collect::<Vec<_>>());
+            assert!(
+                m.abs() < 3e-5 && v.sqrt() < 3e-4 && v.sqrt() > 2e-4,
+                "axis {axis}: {m} {}",
+                v.sqrt()
+            );
+        }
     }
 
     #[test]

@@ -89,7 +89,8 @@ impl Rng {
     }
 
     /// Standard normal by Box–Muller: the stream of Python behaviours' `gauss`, which keeps
-    /// the values it had before the ziggurat (their missions' results stay as they were).
+    /// the values it had before the ziggurat (the results of their missions without sensors
+    /// or turbulence stay as they were).
     pub fn normal_box_muller(&mut self) -> f64 {
         let u1 = 1.0 - self.uniform(); // (0, 1], so ln is finite
         let u2 = self.uniform();

@@ -534,33 +534,34 @@ impl Router {
                 GridState::Unused
             };
         }
+        let range2 = self.params.short_range_m * self.params.short_range_m;
         let narrowed = self.grid_state == GridState::Built
             && self.grid.candidates(sender.position_m, &mut near);
         if narrowed {
             // A view longer than the swarm has no UAVs past its slots.
             let uavs = self.uav_ids.len();
             for to in near.iter().map(|to| *to as usize).filter(|to| *to < uavs) {
-                self.offer_neighbour(world, sender, to, loss, receivers);
+                self.offer_neighbour(world, sender, to, range2, loss, receivers);
             }
         } else {
             for to in 0..self.uav_ids.len() {
-                self.offer_neighbour(world, sender, to, loss, receivers);
+                self.offer_neighbour(world, sender, to, range2, loss, receivers);
             }
         }
         self.near = near;
     }
 
     /// Adds UAV `to` to a broadcast's `receivers` when it is alive, not the sender, within
-    /// range, and not lost in its loss draw.
+    /// range (its square `range2`, m²), and not lost in its loss draw.
     fn offer_neighbour(
         &mut self,
         world: &WorldView,
         sender: &Sender,
         to: usize,
+        range2: f64,
         loss: f64,
         receivers: &mut Vec<u32>,
     ) {
-        let range2 = self.params.short_range_m * self.params.short_range_m;
         // A UAV the view does not have is neither alive nor in range.
         let (Some(true), Some(at)) = (world.alive.get(to).copied(), world.positions_m.get(to))
         else {

@@ -1,6 +1,6 @@
 //! Standard normal draws by the ziggurat method (Marsaglia and Tsang, 2000, in the form of
-//! Doornik's ZIGNOR, 2005, with 256 layers): one 64-bit draw and a comparison for 99 % of
-//! samples, where Box–Muller takes a logarithm, a square root and a cosine each. Sensors draw
+//! Doornik's ZIGNOR, 2005, with Marsaglia and Tsang's constants for 256 layers): one 64-bit
+//! draw and a comparison for 98.5 % of samples, where Box–Muller takes a logarithm, a square root and a cosine each. Sensors draw
 //! a dozen normals per UAV and tick and turbulence three per UAV and physics step.
 //!
 //! The normal density under `f(x) = exp(−x²/2)` is covered by 256 layers of equal area
@@ -182,7 +182,7 @@ mod tests {
         assert!(EDGE.windows(2).all(|w| w[0] > w[1]));
         let top = EDGE[LAYERS - 1] * (1.0 - density(EDGE[LAYERS - 1]));
         assert!(
-            (top / LAYER_AREA - 1.0).abs() < 0.02,
+            (top / LAYER_AREA - 1.0).abs() < 1e-6,
             "top layer {top} against {LAYER_AREA}"
         );
     }
@@ -212,6 +212,26 @@ mod tests {
             })
             .fold(0.0, f64::max);
         assert!(d < 0.0031, "KS distance {d}");
+    }
+
+    #[test]
+    fn consecutive_draws_are_uncorrelated() {
+        let mut rng = Rng::for_stream(2, 8);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| standard_normal(&mut rng)).collect();
+        // Lag 1 to 3 (a draw may take several 64-bit words); standard error 1/√n = 0.0022.
+        for lag in 1..=3 {
+            let r = xs.iter().zip(&xs[lag..]).map(|(a, b)| a * b).sum::<f64>() / n as f64;
+            assert!(r.abs() < 0.01, "lag {lag}: {r}");
+        }
+        // And the square's: a layer chosen with a bias would show in how far draws reach.
+        let r2 = xs
+            .iter()
+            .zip(&xs[1..])
+            .map(|(a, b)| (a * a - 1.0) * (b * b - 1.0))
+            .sum::<f64>()
+            / n as f64;
+        assert!(r2.abs() < 0.02, "{r2}");
     }
 
     #[test]

@@ -15,7 +15,8 @@ pub const MIN_UAVS: usize = 48;
 const MARGIN: f64 = 1e-6;
 
 /// Smallest range the grid serves, m: below it the squared range underflows (1e-300² is 0)
-/// and the distance test is no longer a bound the cells can follow; such ranges scan.
+/// and the distance test is no longer a bound the cells can follow; such ranges scan, as do
+/// those whose square overflows (above 1.3e154 m the test accepts any distance).
 const MIN_RANGE_M: f64 = 1e-100;
 
 /// Cells of side `range·(1 + MARGIN)` in the horizontal plane (x, y); height is left to the
@@ -41,8 +42,8 @@ fn cell_of(c: f64, side_m: f64) -> i64 {
 }
 
 /// Whether the live UAVs with a finite position spread over more than 3 × 3 cells of a
-/// grid for `range_m`: if not, every window covers them all and a grid would exclude
-/// nobody. A box of their extremes, no sort: what a swarm within its range pays a step.
+/// grid for `range_m`: if not, a window of 3 × 3 cells covers most of them and a grid would
+/// exclude few. A box of their extremes, no sort: what a swarm within its range pays a step.
 pub fn spreads_beyond_a_window(range_m: f64, positions_m: &[[f64; 3]], alive: &[bool]) -> bool {
     let side_m = range_m * (1.0 + MARGIN);
     let mut low = [i64::MAX; 2];
@@ -68,7 +69,7 @@ impl Grid {
         self.cells.clear();
         self.unplaced.clear();
         self.occupied.clear();
-        if !(range_m.is_finite() && range_m >= MIN_RANGE_M) {
+        if !(range_m >= MIN_RANGE_M && (range_m * range_m).is_finite()) {
             return false;
         }
         self.side_m = range_m * (1.0 + MARGIN);
@@ -84,7 +85,6 @@ impl Grid {
             }
         }
         self.cells.sort_unstable();
-        self.occupied.clear();
         for &(x, y, _) in &self.cells {
             match self.occupied.last_mut() {
                 Some((cx, cy, count)) if (*cx, *cy) == (x, y) => *count += 1,
@@ -288,6 +288,9 @@ mod tests {
         let mut grid = Grid::default();
         assert!(!grid.build(f64::INFINITY, &positions, &[true]));
         assert!(!grid.build(1e-200, &positions, &[true]));
+        // Its square is infinite: the distance test accepts everyone, a grid would not.
+        assert!(!grid.build(1e160, &positions, &[true]));
+        assert!(grid.build(1e150, &positions, &[true]));
         assert!(grid.build(1.0, &positions, &[true]));
         assert!(!grid.candidates([f64::NAN, 0.0, 0.0], &mut Vec::new()));
     }

@@ -404,3 +404,61 @@ fn a_grid_delivers_what_a_scan_of_every_slot_delivers() {
     assert_eq!(got, want);
     assert_eq!(by_grid.counters(), by_scan.counters());
 }
+
+/// The grid is built for each step's view: UAVs that move, die and come back without a
+/// finite position between steps reach, through the grid, the receivers a scan gives them.
+#[test]
+fn each_step_routes_with_a_grid_of_its_own_view() {
+    let mut rng = Rng::for_stream(9, 0);
+    let start: Vec<[f64; 3]> = (0..120)
+        .map(|_| [rng.uniform() * 200.0, rng.uniform() * 200.0, 2.0])
+        .collect();
+    let view_at = |step: u64| {
+        // Everyone drifts 3 m east a step; 5 dies at step 3, 6 has no position from step 4.
+        let mut w = world(
+            &start
+                .iter()
+                .map(|p| [p[0] + 3.0 * step as f64, p[1], p[2]])
+                .collect::<Vec<_>>(),
+        );
+        if step >= 3 {
+            w.alive[5] = false;
+        }
+        if step >= 4 {
+            w.positions_m[6] = [f64::NAN, 0.0, 2.0];
+        }
+        w
+    };
+    let mut p = params();
+    p.short_range_m = 25.0;
+    p.short_latency_s = 0.0025;
+    p.short_loss = 0.2;
+    let ids: Vec<u32> = (1..=120).collect();
+    let mut by_grid = Router::new(p, 4, ids.clone(), None);
+    let mut by_scan = Router::new(p, 4, ids, None);
+    by_scan.grid_from_uavs = usize::MAX;
+    let mut got = Vec::new();
+    let mut want = Vec::new();
+    for now in 1..10u64 {
+        let w = view_at(now - 1);
+        let sends = || -> Vec<Uplink> {
+            (0..120u32)
+                .map(|slot| uplink(now - 1, slot, &[(Destination::Broadcast, b"at")]))
+                .collect()
+        };
+        for (router, out) in [(&mut by_grid, &mut got), (&mut by_scan, &mut want)] {
+            let mut due = sends();
+            if let Some((header, payload)) = router.step(now, &w, &mut due) {
+                for r in 0..header.receiver_count {
+                    for f in inbox_frames_for(&header, payload, r).unwrap() {
+                        out.push((now, r, f.from));
+                    }
+                }
+            }
+        }
+        assert_eq!(by_grid.grid_state, GridState::Built, "step {now}");
+    }
+    assert!(got.len() > 2000, "{} deliveries", got.len());
+    assert_eq!(got, want);
+    assert_eq!(by_grid.counters(), by_scan.counters());
+}
