@@ -160,7 +160,8 @@ fn a_mission_spread_over_two_hosts_gives_the_bytes_of_one_host() {
     let world = sandbox.spawn_run(&flocking, "two-slow", "two-slow", &extra);
     let relay = b.relay(&endpoint, "b", &[]);
     assert_success(&wait_output(world, 120));
-    assert!(wait_output(relay, 30).status.success());
+    let relay = wait_output(relay, 30);
+    assert!(relay.status.success(), "relay: {}", stderr(&relay));
     let (one, two) = (
         common::files_of(&sandbox.out("one-slow")),
         common::files_of(&sandbox.out("two-slow")),
