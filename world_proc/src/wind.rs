@@ -18,6 +18,13 @@ const LOW_ALTITUDE_FT: (f64, f64) = (10.0, 1000.0);
 /// The frozen-turbulence airspeed never drops below this, m/s: a UAV hovering in calm mean
 /// air would otherwise see a field that never changes.
 pub const MIN_AIRSPEED_M_S: f64 = 1.0;
+/// The turbulence is sampled every this many steps (100 Hz at the 2.5 ms tick) and held
+/// between samples. Its spectrum lies far below: the Dryden filters' break frequency V / 2πL
+/// is under 1 Hz for a UAV at 3 to 15 m/s through the low-altitude scale lengths (L ≥ 3 m),
+/// and the filters are discretised exactly at whatever step they take, so a sample every
+/// 10 ms has the statistics of one every tick at a quarter of the cost (two `powf`, three
+/// `exp` and three draws a UAV and sample).
+pub const TURBULENCE_PERIOD_STEPS: u64 = 4;
 
 /// First-order Dryden filter (the longitudinal component, u), at unit variance: the exact
 /// discretisation of a Gauss-Markov process whose autocorrelation is e^(−ξ/L) over the
@@ -126,13 +133,16 @@ impl DrydenScales {
     }
 }
 
-/// The turbulence one UAV meets: its three filters and its own stream.
+/// The turbulence one UAV meets: its three filters, its own stream, and the sample held
+/// until the next.
 #[derive(Debug, Clone)]
 struct Eddies {
     u: LongitudinalFilter,
     v: TransverseFilter,
     w: TransverseFilter,
     rng: Rng,
+    /// The last sample, world frame, m/s.
+    held_m_s: DVec3,
 }
 
 /// The air of the mission at every UAV.
@@ -166,7 +176,13 @@ impl Wind {
                 let u = LongitudinalFilter::start(rng.normal());
                 let v = TransverseFilter::start(rng.normal(), rng.normal());
                 let w = TransverseFilter::start(rng.normal(), rng.normal());
-                Eddies { u, v, w, rng }
+                Eddies {
+                    u,
+                    v,
+                    w,
+                    rng,
+                    held_m_s: DVec3::ZERO,
+                }
             })
             .collect();
         Self {
@@ -202,8 +218,9 @@ impl Wind {
     }
 
     /// The air velocity at the UAV in `slot`, at `position_m` moving at `vel_m_s`, for the
-    /// step of `dt_s` now beginning (world frame, m/s). Draws three numbers from the UAV's
-    /// stream when there is turbulence.
+    /// step of `dt_s` now beginning (world frame, m/s). With turbulence, every
+    /// [`TURBULENCE_PERIOD_STEPS`] steps the UAV's filters take one step of that many `dt_s`
+    /// (three draws from its stream) and the sample holds until the next.
     pub fn air_velocity(
         &mut self,
         slot: usize,
@@ -215,16 +232,18 @@ impl Wind {
         let height_m = position_m.z.max(0.0);
         let mean = self.along * self.mean_speed_m_s(height_m);
         let mut air = mean;
-        if let (Some(scales), Some(e)) = (
-            DrydenScales::at(self.spec.turbulence, height_m),
-            self.eddies.get_mut(slot),
-        ) {
-            let airspeed = (vel_m_s - mean).length().max(MIN_AIRSPEED_M_S);
-            let (n1, n2, n3) = (e.rng.normal(), e.rng.normal(), e.rng.normal());
-            let u = scales.sigma_uv_m_s * e.u.update(scales.length_uv_m, airspeed, dt_s, n1);
-            let v = scales.sigma_uv_m_s * e.v.update(scales.length_uv_m, airspeed, dt_s, n2);
-            let w = scales.sigma_w_m_s * e.w.update(scales.length_w_m, airspeed, dt_s, n3);
-            air += self.along * u + self.across * v + DVec3::Z * w;
+        let sampling = self.steps.is_multiple_of(TURBULENCE_PERIOD_STEPS);
+        if let Some(e) = self.eddies.get_mut(slot) {
+            if sampling && let Some(scales) = DrydenScales::at(self.spec.turbulence, height_m) {
+                let step_s = dt_s * TURBULENCE_PERIOD_STEPS as f64;
+                let airspeed = (vel_m_s - mean).length().max(MIN_AIRSPEED_M_S);
+                let (n1, n2, n3) = (e.rng.normal(), e.rng.normal(), e.rng.normal());
+                let u = scales.sigma_uv_m_s * e.u.update(scales.length_uv_m, airspeed, step_s, n1);
+                let v = scales.sigma_uv_m_s * e.v.update(scales.length_uv_m, airspeed, step_s, n2);
+                let w = scales.sigma_w_m_s * e.w.update(scales.length_w_m, airspeed, step_s, n3);
+                e.held_m_s = self.along * u + self.across * v + DVec3::Z * w;
+            }
+            air += e.held_m_s;
         }
         for (g, dir) in self.spec.gusts.iter().zip(&self.gust_dirs) {
             air += *dir * g.speed_m_s(t_s);
@@ -424,5 +443,41 @@ mod tests {
         // A UAV's turbulence is its own, whoever else flies.
         assert_eq!(run(&[1, 2], 1), run(&[2], 0));
         assert_ne!(run(&[1, 2], 0), run(&[1, 2], 1));
+    }
+
+    #[test]
+    fn turbulence_is_sampled_every_period_and_held_between_with_its_intensity() {
+        let mut s = spec(Shear::None);
+        s.speed_m_s = 0.0;
+        s.turbulence = Turbulence::Sigma { sigma_m_s: 1.5 };
+        let mut w = Wind::new(&s, 3, &[1]);
+        let period = TURBULENCE_PERIOD_STEPS as usize;
+        // Hovering at 5 m: airspeed is the 1 m/s floor, L_w = 5 m, τ_w = 5 s; 4000 s.
+        let airs: Vec<DVec3> = (0..400 * 4000)
+            .map(|_| {
+                let a = w.air_velocity(0, DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, 0.0025);
+                w.end_step();
+                a
+            })
+            .collect();
+        for block in airs.chunks(period) {
+            assert!(block.iter().all(|a| *a == block[0]), "{block:?}");
+        }
+        assert!(
+            airs.chunks(period)
+                .zip(airs.chunks(period).skip(1))
+                .all(|(a, b)| a[0] != b[0])
+        );
+        let n = airs.len() as f64;
+        for axis in 0..3 {
+            let mean = airs.iter().map(|a| a[axis]).sum::<f64>() / n;
+            let var = airs.iter().map(|a| (a[axis] - mean).powi(2)).sum::<f64>() / n;
+            // 800 correlation times of the slowest axis (L_u = 36 m at 5 m, τ 36 s: 110).
+            assert!(
+                (var.sqrt() - 1.5).abs() < 0.25,
+                "axis {axis}: σ {}",
+                var.sqrt()
+            );
+        }
     }
 }
