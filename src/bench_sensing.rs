@@ -5,6 +5,7 @@
 //! against these two figures.
 
 use agent_proc::VehicleState;
+use agent_proc::control::Truth;
 use agent_proc::estimator::{Estimator, EstimatorParams};
 use agent_proc::sensors::SensorSuite;
 use glam::DVec3;
@@ -28,7 +29,7 @@ pub struct SensingCost {
 
 /// One UAV hovering at 5 m with `gps` sensors: its sensors, its estimator and the tick.
 struct Hover {
-    truth: VehicleState,
+    truth: Truth,
     suite: SensorSuite,
     estimator: Estimator,
     tick: u64,
@@ -37,14 +38,15 @@ struct Hover {
 impl Hover {
     fn new() -> Self {
         let spec = SensorSpec::gps();
-        let truth = VehicleState::at_rest(DVec3::new(0.0, 0.0, 5.0), 0.0);
+        let start = VehicleState::at_rest(DVec3::new(0.0, 0.0, 5.0), 0.0);
+        let truth = Truth::from(&start);
         Self {
             suite: SensorSuite::new(&spec, STANDARD_GRAVITY_M_S2, Rng::for_stream(1, 1)),
             estimator: Estimator::new(
                 &spec,
                 EstimatorParams::default(),
                 STANDARD_GRAVITY_M_S2,
-                &truth,
+                &start,
             ),
             truth,
             tick: 0,

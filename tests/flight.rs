@@ -241,7 +241,7 @@ fn four_uavs_with_mocap_sensors_hover_within_five_centimetres() {
         // climb's transient: the accelerometer's turn-on bias (0.02 g) tilts the estimate by
         // about a degree, and the UAV, levelling the estimate, drifts until the position
         // loop's integral takes the bias up (as a Crazyflie without a level calibration
-        // does). Over twelve seeds: up to 7.5 cm off at 5 s, at most 2.3 cm from 8 s.
+        // does). Over twelve seeds: up to 7.1 cm off at 5 s, at most 2.6 cm from 8 s.
         let target = [2.0 * (id - 1) as f64, 0.0, 1.0];
         let (h, v) = hold_errors(&rows, id, 8.0, target);
         assert!(
@@ -316,8 +316,9 @@ fn uavs_with_gps_sensors_in_moderate_wind_hold_their_place_and_none_crashes() {
     assert_eq!(summary["agents_alive"], 4, "{summary}");
     let rows = trajectory(&sb.out("r"));
     // The bound is the receiver's error and what moderate turbulence does to a UAV that
-    // can hold against it. Turbulence can do more: with seed 7 one UAV met a mean wind of
-    // 10 m/s over its 40 s and, at its tilt limit, was carried 16.8 m downwind (docs/design.md).
+    // can hold against it (1.3 to 7.2 m over seeds 1 to 12). Turbulence can do more: with
+    // other draws one UAV met a mean wind of 10 m/s over its 40 s and, at its tilt limit,
+    // was carried 16.8 m downwind (docs/design.md).
     for id in 1..=4u32 {
         let target = [25.0 * (id - 1) as f64, 0.0, 5.0];
         let (h, v) = hold_errors(&rows, id, 10.0, target);

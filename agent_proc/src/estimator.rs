@@ -12,7 +12,7 @@
 //!
 //! Body frame FLU, world ENU.
 
-use crate::control::VehicleState;
+use crate::control::{Truth, VehicleState};
 use crate::sensors::SensorReadings;
 use glam::{DMat3, DQuat, DVec3};
 use protocol::frames::wrap_pi;
@@ -139,44 +139,32 @@ impl AttitudeFilter {
 }
 
 /// A Kalman filter of one world axis: position (m), velocity (m/s) and accelerometer bias
-/// (m/s²), with a short history of estimates for fixes that arrive late.
+/// (m/s²).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AxisFilter {
     /// State: position, velocity, bias.
     pub x: DVec3,
     /// Covariance.
     pub p: DMat3,
-    /// Time since the start, s: the sum of every step predicted.
-    t_s: f64,
-    /// Past (time, position, velocity), newest first: one entry a step, whatever the step's
-    /// length (one tick at 400 Hz, several below).
-    history: VecDeque<(f64, f64, f64)>,
-    depth: usize,
 }
 
 impl AxisFilter {
-    /// At `position_m` at rest, with the σ of each state; keeps `depth` ticks of history.
-    pub fn new(position_m: f64, sigma: DVec3, depth: usize) -> Self {
+    /// At `position_m` at rest, with the σ of each state.
+    pub fn new(position_m: f64, sigma: DVec3) -> Self {
         Self {
             x: DVec3::new(position_m, 0.0, 0.0),
             p: DMat3::from_diagonal(sigma * sigma),
-            t_s: 0.0,
-            history: VecDeque::with_capacity(depth + 1),
-            depth,
         }
     }
 
     /// Back to `position_m` at rest.
     pub fn reset(&mut self, position_m: f64, sigma: DVec3) {
-        *self = Self::new(position_m, sigma, self.depth);
+        *self = Self::new(position_m, sigma);
     }
 
     /// Predicts `dt_s` ahead with the measured acceleration `accel_m_s2` (bias included),
     /// process noise densities `q_accel` (m/s²/√Hz) and `q_bias` (m/s²/√s).
     pub fn predict(&mut self, accel_m_s2: f64, dt_s: f64, q_accel: f64, q_bias: f64) {
-        self.history.push_front((self.t_s, self.x.x, self.x.y));
-        self.history.truncate(self.depth.max(1));
-        self.t_s += dt_s;
         let a = accel_m_s2 - self.x.z;
         self.x.x += self.x.y * dt_s + 0.5 * a * dt_s * dt_s;
         self.x.y += a * dt_s;
@@ -197,21 +185,11 @@ impl AxisFilter {
     }
 
     /// Corrects state `i` (0 position, 1 velocity) with a measurement `z` of variance `r`
-    /// that describes the instant `age_ticks` ago: the innovation is taken against the
-    /// estimate of then (the newest one at or before it), the correction applied now.
-    pub fn correct(&mut self, i: usize, z: f64, r: f64, age_ticks: u64) {
-        let then_s = self.t_s - age_ticks as f64 * protocol::TICK_S;
-        // Half a tick of slack: the times are sums of steps, not exact.
-        let past = match age_ticks {
-            0 => None,
-            _ => self
-                .history
-                .iter()
-                .find(|(t, _, _)| *t <= then_s + 0.5 * protocol::TICK_S)
-                .or(self.history.back())
-                .map(|&(_, p, v)| (p, v)),
-        };
-        let then = match past {
+    /// that describes the instant `then` (the estimate of then, position and velocity, for a
+    /// measurement that arrives late; `None` for one of now): the innovation is taken
+    /// against that estimate, the correction applied now.
+    pub fn correct(&mut self, i: usize, z: f64, r: f64, then: Option<(f64, f64)>) {
+        let then = match then {
             Some((p, v)) => [p, v][i.min(1)],
             None => self.x[i],
         };
@@ -227,6 +205,64 @@ impl AxisFilter {
     }
 }
 
+/// One past estimate of the three axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Past {
+    /// When, s since the start.
+    t_s: f64,
+    position_m: DVec3,
+    vel_m_s: DVec3,
+}
+
+/// The estimates of the last ticks, for fixes that arrive late: one ring for the three axes
+/// (a line of memory a step, where a ring per axis touched three).
+#[derive(Debug, Clone, PartialEq)]
+struct History {
+    /// Time since the start, s: the sum of every step predicted.
+    t_s: f64,
+    /// Newest first: one entry a step, whatever the step's length (one tick at 400 Hz,
+    /// several below).
+    past: VecDeque<Past>,
+    depth: usize,
+}
+
+impl History {
+    /// Keeps `depth` ticks.
+    fn new(depth: usize) -> Self {
+        Self {
+            t_s: 0.0,
+            past: VecDeque::with_capacity(depth.max(1) + 1),
+            depth,
+        }
+    }
+
+    /// Before a step of `dt_s` from the estimate `position_m`, `vel_m_s`: that estimate
+    /// joins the past.
+    fn push(&mut self, position_m: DVec3, vel_m_s: DVec3, dt_s: f64) {
+        self.past.push_front(Past {
+            t_s: self.t_s,
+            position_m,
+            vel_m_s,
+        });
+        self.past.truncate(self.depth.max(1));
+        self.t_s += dt_s;
+    }
+
+    /// The estimate of the instant `age_ticks` ago: the newest at or before it, else the
+    /// oldest kept; `None` for now.
+    fn at(&self, age_ticks: u64) -> Option<&Past> {
+        if age_ticks == 0 {
+            return None;
+        }
+        let then_s = self.t_s - age_ticks as f64 * protocol::TICK_S;
+        // Half a tick of slack: the times are sums of steps, not exact.
+        self.past
+            .iter()
+            .find(|past| past.t_s <= then_s + 0.5 * protocol::TICK_S)
+            .or(self.past.back())
+    }
+}
+
 /// The estimator: attitude, then the three axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimator {
@@ -236,6 +272,7 @@ pub struct Estimator {
     pub attitude: AttitudeFilter,
     /// x, y, z.
     pub axes: [AxisFilter; 3],
+    history: History,
     /// Variances of a fix's position (x, y, z) and velocity components, and of a baro reading.
     r_position: DVec3,
     r_velocity: f64,
@@ -266,13 +303,13 @@ impl Estimator {
             AxisFilter::new(
                 start.position_m[i],
                 DVec3::new(start_sigma[i], 0.5, params.initial_accel_bias_m_s2),
-                depth,
             )
         });
         Self {
             params,
             attitude: AttitudeFilter::new(start.world_from_body),
             axes,
+            history: History::new(depth),
             r_position: DVec3::new(
                 pos.noise_m.max(floor).powi(2),
                 pos.noise_m.max(floor).powi(2),
@@ -283,6 +320,15 @@ impl Estimator {
             gravity_m_s2,
             start_sigma,
         }
+    }
+
+    /// The three axes' position and velocity estimates.
+    fn position_and_velocity(&self) -> (DVec3, DVec3) {
+        let [x, y, z] = &self.axes;
+        (
+            DVec3::new(x.x.x, y.x.x, z.x.x),
+            DVec3::new(x.x.y, y.x.y, z.x.y),
+        )
     }
 
     /// Takes `bias_rad_s`, found at rest before the flight, as the gyro bias.
@@ -297,6 +343,7 @@ impl Estimator {
         for (i, axis) in self.axes.iter_mut().enumerate() {
             axis.reset(start.position_m[i], DVec3::new(self.start_sigma[i], 0.5, b));
         }
+        self.history = History::new(self.history.depth);
     }
 
     /// One tick of `dt_s` with `readings`: the estimated state (battery and faults come from
@@ -305,7 +352,7 @@ impl Estimator {
         &mut self,
         readings: &SensorReadings,
         dt_s: f64,
-        monitors: &VehicleState,
+        monitors: &Truth,
     ) -> VehicleState {
         let p = self.params;
         let rate = self.attitude.update(
@@ -318,6 +365,8 @@ impl Estimator {
         );
         let accel_world = self.attitude.world_from_body * readings.accel_m_s2
             - DVec3::new(0.0, 0.0, self.gravity_m_s2);
+        let (position, velocity) = self.position_and_velocity();
+        self.history.push(position, velocity, dt_s);
         for (i, axis) in self.axes.iter_mut().enumerate() {
             axis.predict(
                 accel_world[i],
@@ -327,18 +376,19 @@ impl Estimator {
             );
         }
         if let Some(fix) = readings.fix {
+            let then = self.history.at(fix.age_ticks);
             for (i, axis) in self.axes.iter_mut().enumerate() {
-                axis.correct(0, fix.position_m[i], self.r_position[i], fix.age_ticks);
+                let then = then.map(|past| (past.position_m[i], past.vel_m_s[i]));
+                axis.correct(0, fix.position_m[i], self.r_position[i], then);
                 if let Some(v) = fix.vel_m_s {
-                    axis.correct(1, v[i], self.r_velocity, fix.age_ticks);
+                    axis.correct(1, v[i], self.r_velocity, then);
                 }
             }
         }
         if let Some(h) = readings.baro_altitude_m {
-            self.axes[2].correct(0, h, self.r_baro, 0);
+            self.axes[2].correct(0, h, self.r_baro, None);
         }
-        let position = DVec3::new(self.axes[0].x.x, self.axes[1].x.x, self.axes[2].x.x);
-        let velocity = DVec3::new(self.axes[0].x.y, self.axes[1].x.y, self.axes[2].x.y);
+        let (position, velocity) = self.position_and_velocity();
         VehicleState {
             battery_fraction: monitors.battery_fraction,
             faults: monitors.faults,
@@ -387,7 +437,11 @@ mod tests {
         let mut e = estimator(&wrong);
         let mut s = wrong;
         for tick in 0..400 * 20 {
-            s = e.update(&at_rest(tick, truth, 0.0, DVec3::ZERO), DT, &wrong);
+            s = e.update(
+                &at_rest(tick, truth, 0.0, DVec3::ZERO),
+                DT,
+                &(&wrong).into(),
+            );
         }
         assert!((s.position_m - truth).length() < 0.005, "{}", s.position_m);
         assert!(
@@ -413,7 +467,11 @@ mod tests {
         let start = VehicleState::at_rest(DVec3::ZERO, 0.0);
         let mut e = estimator(&start);
         for tick in 0..400 * 5 {
-            e.update(&at_rest(tick, DVec3::ZERO, 0.0, DVec3::ZERO), DT, &start);
+            e.update(
+                &at_rest(tick, DVec3::ZERO, 0.0, DVec3::ZERO),
+                DT,
+                &(&start).into(),
+            );
         }
         // The fixes jump 1 m east (as a mocap does when a marker is swapped): the estimate
         // follows within a second, without overshooting far.
@@ -421,7 +479,7 @@ mod tests {
         let mut at_1s = DVec3::ZERO;
         let mut max_x: f64 = 0.0;
         for tick in 0..400 * 3 {
-            let s = e.update(&at_rest(tick, step, 0.0, DVec3::ZERO), DT, &start);
+            let s = e.update(&at_rest(tick, step, 0.0, DVec3::ZERO), DT, &(&start).into());
             max_x = max_x.max(s.position_m.x);
             if tick == 399 {
                 at_1s = s.position_m;
@@ -438,7 +496,7 @@ mod tests {
         let bias = DVec3::new(0.02, -0.015, 0.01);
         let mut s = start;
         for tick in 0..400 * 60 {
-            s = e.update(&at_rest(tick, DVec3::ZERO, 0.0, bias), DT, &start);
+            s = e.update(&at_rest(tick, DVec3::ZERO, 0.0, bias), DT, &(&start).into());
         }
         let found = e.attitude.gyro_bias_rad_s;
         assert!(
@@ -461,7 +519,7 @@ mod tests {
         };
         let mut s = start;
         for tick in 0..400 * 30 {
-            s = e.update(&readings(tick), DT, &start);
+            s = e.update(&readings(tick), DT, &(&start).into());
         }
         assert!((e.axes[2].x.z - 0.2).abs() < 0.02, "{}", e.axes[2].x.z);
         assert!(s.position_m.z.abs() < 0.002 && s.vel_in_world_m_s.z.abs() < 0.005);
@@ -469,20 +527,29 @@ mod tests {
 
     #[test]
     fn a_late_fix_is_compared_with_the_estimate_of_its_instant() {
-        let mut f = AxisFilter::new(0.0, DVec3::new(1.0, 1.0, 0.1), 40);
+        let mut f = AxisFilter::new(0.0, DVec3::new(1.0, 1.0, 0.1));
+        let mut history = History::new(40);
         // Moving at 1 m/s for 0.1 s: the estimate is at 0.1 m.
         f.x.y = 1.0;
         f.p = DMat3::from_diagonal(DVec3::new(1e-4, 1e-6, 1e-8));
         for _ in 0..40 {
+            history.push(DVec3::new(f.x.x, 0.0, 0.0), DVec3::new(f.x.y, 0.0, 0.0), DT);
             f.predict(0.0, DT, 0.0, 0.0);
         }
         assert!((f.x.x - 0.1).abs() < 1e-9);
+        // The ring holds 40 ticks: 40 ticks ago is its oldest, the start; 10 ticks ago,
+        // 0.075 m; older than it keeps, its oldest; now, nothing.
+        let then = |age| history.at(age).map(|p| (p.position_m.x, p.vel_m_s.x));
+        assert_eq!(then(40).map(|(p, _)| p), Some(0.0));
+        assert!((then(10).map_or(0.0, |(p, _)| p) - 0.075).abs() < 1e-9);
+        assert_eq!(then(400), then(40));
+        assert_eq!(then(0), None);
         // A fix of 0 m, 40 ticks old, agrees with the estimate of then: nothing changes.
         let before = f.x;
-        f.correct(0, 0.0, 1e-4, 40);
+        f.correct(0, 0.0, 1e-4, then(40));
         assert!((f.x - before).length() < 1e-9, "{}", f.x);
         // Taken as fresh, it would have pulled the estimate back.
-        f.correct(0, 0.0, 1e-4, 0);
+        f.correct(0, 0.0, 1e-4, None);
         assert!(f.x.x < 0.09);
     }
 }

@@ -12,7 +12,7 @@
 use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 use crate::behaviours;
 use crate::camera::Camera;
-use crate::control::{ControllerParams, FlightController, Setpoint, VehicleState};
+use crate::control::{ControllerParams, FlightController, Setpoint, Truth, VehicleState};
 use crate::estimator::{Estimator, EstimatorParams};
 use crate::radio::Radio;
 use crate::sensors::{SensorReadings, SensorSuite};
@@ -371,12 +371,7 @@ impl Senses {
     }
 
     /// The readings of `tick` from `truth`, and the estimate after `dt_s`.
-    fn sense(
-        &mut self,
-        tick: u64,
-        truth: &VehicleState,
-        dt_s: f64,
-    ) -> (VehicleState, SensorReadings) {
+    fn sense(&mut self, tick: u64, truth: &Truth, dt_s: f64) -> (VehicleState, SensorReadings) {
         let readings = self.suite.update(tick, truth);
         (self.estimator.update(&readings, dt_s, truth), readings)
     }
@@ -501,7 +496,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
                 let (estimate, readings) = senses.sense(header.tick, &truth, dt_s);
                 (estimate, Some(readings))
             }
-            None => (truth, None),
+            None => (truth.state(), None),
         };
         if self.mind.is_some() {
             self.receive(&header, due)?;
@@ -517,20 +512,21 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         }))
     }
 
-    /// This agent's state in a running tick's `sample`; `None` once it is no longer alive.
-    fn sense(&self, sample: &StateSample) -> Option<(VehicleState, ManualInput)> {
+    /// This agent's true state in a running tick's `sample`; `None` once it is no longer
+    /// alive.
+    fn sense(&self, sample: &StateSample) -> Option<(Truth, ManualInput)> {
         let launch = self.env.launch;
         match launch.role {
             AgentRole::Uav => {
                 let body = sample.payload().get(launch.slot as usize).copied()?;
                 (body.status() == AgentStatus::Alive).then(|| {
                     let manual = (body.manual_mode, body.manual_axes);
-                    (VehicleState::from_body(&body), manual)
+                    (Truth::from_body(&body), manual)
                 })
             }
             AgentRole::BaseStation => {
                 let status = AgentStatus::from_wire(sample.user_header().base_station as u8);
-                let at_rest = VehicleState::at_rest(self.env.position_m(), 0.0);
+                let at_rest = Truth::from(&VehicleState::at_rest(self.env.position_m(), 0.0));
                 (status == Some(AgentStatus::Alive)).then_some((at_rest, (0, [0.0; 4])))
             }
         }

@@ -6,7 +6,7 @@
 //! Body frame FLU, world ENU. Each sensor is a small struct with `update` (one tick) and
 //! `reset`; the suite draws in a fixed order, so a run repeats.
 
-use crate::control::VehicleState;
+use crate::control::Truth;
 use glam::{DQuat, DVec3};
 use protocol::TICK_S;
 use protocol::rng::Rng;
@@ -94,6 +94,12 @@ fn normal3(rng: &mut Rng) -> DVec3 {
     DVec3::new(rng.normal(), rng.normal(), rng.normal())
 }
 
+/// The IMU's biases take a step of their random walk every this long, s (50 Hz), and hold
+/// between: a walk sampled at its own steps has the statistics of one that moves every
+/// tick (σ grows as √t either way), and a bias that drifts over minutes gains nothing from
+/// 400 Hz but six of the twelve normal draws of a tick.
+pub const BIAS_WALK_PERIOD_S: f64 = 0.02;
+
 /// Gyroscope and accelerometer, every tick: truth + bias + white noise, clipped to range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Imu {
@@ -103,6 +109,8 @@ pub struct Imu {
     pub gyro_bias_rad_s: DVec3,
     /// Accelerometer bias now, m/s².
     pub accel_bias_m_s2: DVec3,
+    /// Time since the biases last walked, s.
+    since_walk_s: f64,
 }
 
 impl Imu {
@@ -112,6 +120,7 @@ impl Imu {
             spec,
             gyro_bias_rad_s: DVec3::ZERO,
             accel_bias_m_s2: DVec3::ZERO,
+            since_walk_s: 0.0,
         };
         imu.reset(rng);
         imu
@@ -121,10 +130,12 @@ impl Imu {
     pub fn reset(&mut self, rng: &mut Rng) {
         self.gyro_bias_rad_s = normal3(rng) * self.spec.gyro_turn_on_bias_rad_s;
         self.accel_bias_m_s2 = normal3(rng) * self.spec.accel_turn_on_bias_m_s2;
+        self.since_walk_s = 0.0;
     }
 
     /// One sample of `dt_s` for the true body rate and specific force (body frame): the
-    /// biases walk, white noise of σ = density / √dt is added, the result clipped.
+    /// biases walk when [`BIAS_WALK_PERIOD_S`] has passed (by the σ of the time since
+    /// their last step), white noise of σ = density / √dt is added, the result clipped.
     pub fn update(
         &mut self,
         rate_rad_s: DVec3,
@@ -133,9 +144,17 @@ impl Imu {
         rng: &mut Rng,
     ) -> (DVec3, DVec3) {
         let s = &self.spec;
+        self.since_walk_s += dt_s;
+        // Half a tick of slack: the time is a sum of steps, not exact.
+        if self.since_walk_s + 0.5 * TICK_S >= BIAS_WALK_PERIOD_S {
+            let sqrt_walk = self.since_walk_s.sqrt();
+            self.gyro_bias_rad_s +=
+                normal3(rng) * (s.gyro_bias_random_walk_rad_s_sqrt_s * sqrt_walk);
+            self.accel_bias_m_s2 +=
+                normal3(rng) * (s.accel_bias_random_walk_m_s2_sqrt_s * sqrt_walk);
+            self.since_walk_s = 0.0;
+        }
         let sqrt_dt = dt_s.sqrt();
-        self.gyro_bias_rad_s += normal3(rng) * (s.gyro_bias_random_walk_rad_s_sqrt_s * sqrt_dt);
-        self.accel_bias_m_s2 += normal3(rng) * (s.accel_bias_random_walk_m_s2_sqrt_s * sqrt_dt);
         let gyro = rate_rad_s
             + self.gyro_bias_rad_s
             + normal3(rng) * (s.gyro_noise_density_rad_s_sqrt_hz / sqrt_dt);
@@ -291,9 +310,11 @@ impl HeadingSensor {
         }
     }
 
-    /// At `tick` with the true yaw: a reading when one is due.
-    pub fn update(&mut self, tick: u64, yaw_rad: f64, rng: &mut Rng) -> Option<f64> {
+    /// At `tick` in the true attitude `world_from_body`: a reading when one is due (the
+    /// yaw is derived only then).
+    pub fn update(&mut self, tick: u64, world_from_body: DQuat, rng: &mut Rng) -> Option<f64> {
         self.schedule.as_mut()?.due(tick)?;
+        let (yaw_rad, _, _) = world_from_body.to_euler(glam::EulerRot::ZYX);
         Some(protocol::frames::wrap_pi(
             yaw_rad + rng.normal() * self.spec.noise_rad,
         ))
@@ -334,7 +355,7 @@ impl SensorSuite {
     /// The readings of `tick` from the true state. The acceleration is the velocity's
     /// change since the last tick read (physics integrates velocity that way, so this is
     /// the acceleration of the step, contacts included); the first tick reads none.
-    pub fn update(&mut self, tick: u64, truth: &VehicleState) -> SensorReadings {
+    pub fn update(&mut self, tick: u64, truth: &Truth) -> SensorReadings {
         let dt = match self.last {
             Some((t, _)) if tick > t => (tick - t) as f64 * TICK_S,
             _ => TICK_S,
@@ -357,7 +378,7 @@ impl SensorSuite {
                 .position
                 .update(tick, truth.position_m, truth.vel_in_world_m_s, rng),
             baro_altitude_m: self.baro.update(tick, truth.position_m.z, rng),
-            yaw_rad: self.heading.update(tick, truth.yaw_rad, rng),
+            yaw_rad: self.heading.update(tick, truth.world_from_body, rng),
         }
     }
 
@@ -474,7 +495,8 @@ mod tests {
             gyro_bias_random_walk_rad_s_sqrt_s: 0.01,
             ..ImuSpec::bmi088()
         };
-        // Over 1 s of 400 steps the walk's σ is 0.01 rad/s: its spread over many IMUs.
+        // Over 1 s of 400 ticks (50 steps of the walk) its σ is 0.01 rad/s: the spread over
+        // many IMUs.
         let ends: Vec<f64> = (0..2000)
             .map(|k| {
                 let mut rng = Rng::for_stream(k, 3);
@@ -491,6 +513,21 @@ mod tests {
             "{m} {}",
             v.sqrt()
         );
+        // The walk steps every 8 ticks at 400 Hz, every look at 50 Hz, and holds between.
+        let mut rng = Rng::for_stream(1, 2);
+        let mut imu = Imu::new(spec, &mut rng);
+        let steps_at = |imu: &mut Imu, rng: &mut Rng, dt_s: f64, looks: usize| {
+            (1..=looks)
+                .filter(|_| {
+                    let before = imu.gyro_bias_rad_s;
+                    imu.update(DVec3::ZERO, DVec3::ZERO, dt_s, rng);
+                    imu.gyro_bias_rad_s != before
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(steps_at(&mut imu, &mut rng, TICK_S, 24), [8, 16, 24]);
+        assert_eq!(steps_at(&mut imu, &mut rng, 8.0 * TICK_S, 3), [1, 2, 3]);
+        assert_eq!(steps_at(&mut imu, &mut rng, 4.0 * TICK_S, 4), [2, 4]);
         let mut rng = Rng::for_stream(1, 1);
         let mut imu = Imu::new(ImuSpec::bmi088(), &mut rng);
         let (g, a) = imu.update(DVec3::splat(100.0), DVec3::splat(-1000.0), TICK_S, &mut rng);
@@ -563,7 +600,7 @@ mod tests {
         assert!((m - 5.0).abs() < 0.005 && (v.sqrt() / 0.1 - 1.0).abs() < 0.04);
         let mut h = HeadingSensor::new(SensorSpec::gps().heading);
         let ys: Vec<f64> = (0..400 * 100)
-            .filter_map(|t| h.update(t, 3.1, &mut rng))
+            .filter_map(|t| h.update(t, DQuat::from_rotation_z(3.1), &mut rng))
             .collect();
         assert_eq!(ys.len(), 1000);
         // Near ±π readings wrap; unwrapped about 3.1 they have σ = 2°.
@@ -601,7 +638,7 @@ mod tests {
             ..SensorSpec::mocap()
         };
         let mut suite = SensorSuite::new(&spec, 9.8, Rng::for_stream(1, 9));
-        let at_rest = VehicleState::at_rest(DVec3::ZERO, 0.0);
+        let at_rest = Truth::from(&crate::VehicleState::at_rest(DVec3::ZERO, 0.0));
         let r = suite.update(0, &at_rest);
         assert_eq!(r.accel_m_s2, DVec3::new(0.0, 0.0, 9.8));
         // Accelerating east at 2 m/s² (0.005 m/s more in one tick).

@@ -26,22 +26,69 @@ pub struct VehicleState {
     pub faults: u32,
 }
 
-impl VehicleState {
-    /// The state from a world sample.
+/// The UAV's true state as the world's sample gives it, without the Euler angles derived
+/// from it: what the sensors of a UAV measure and its power board reports. A UAV with
+/// sensors never needs the true angles (its controller flies on the estimate's), and
+/// deriving them is two `atan2` and an `asin` a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// Position of the centre of mass, world frame, m.
+    pub position_m: DVec3,
+    /// Velocity, world frame, m/s.
+    pub vel_in_world_m_s: DVec3,
+    /// Orientation `world_from_body`, normalised.
+    pub world_from_body: DQuat,
+    /// Angular velocity, body frame, rad/s.
+    pub rate_in_body_rad_s: DVec3,
+    /// Battery charge left, 0..1.
+    pub battery_fraction: f64,
+    /// Active faults, `protocol::wire::fault_bits`.
+    pub faults: u32,
+}
+
+impl Truth {
+    /// The truth of a world sample.
     pub fn from_body(body: &BodyState) -> Self {
         let [x, y, z, w] = body.world_from_body_xyzw;
         Self {
+            position_m: DVec3::from_array(body.position_m),
+            vel_in_world_m_s: DVec3::from_array(body.vel_in_world_m_s),
+            world_from_body: DQuat::from_xyzw(x, y, z, w).normalize(),
+            rate_in_body_rad_s: DVec3::from_array(body.rate_in_body_rad_s),
             battery_fraction: f64::from(body.battery_fraction),
             faults: body.faults,
-            ..Self::new(
-                DVec3::from_array(body.position_m),
-                DVec3::from_array(body.vel_in_world_m_s),
-                DQuat::from_xyzw(x, y, z, w).normalize(),
-                DVec3::from_array(body.rate_in_body_rad_s),
-            )
         }
     }
 
+    /// The exact state, Euler angles derived (what `ideal` sensors give).
+    pub fn state(&self) -> VehicleState {
+        VehicleState {
+            battery_fraction: self.battery_fraction,
+            faults: self.faults,
+            ..VehicleState::new(
+                self.position_m,
+                self.vel_in_world_m_s,
+                self.world_from_body,
+                self.rate_in_body_rad_s,
+            )
+        }
+    }
+}
+
+impl From<&VehicleState> for Truth {
+    fn from(s: &VehicleState) -> Self {
+        Self {
+            position_m: s.position_m,
+            vel_in_world_m_s: s.vel_in_world_m_s,
+            world_from_body: s.world_from_body,
+            rate_in_body_rad_s: s.rate_in_body_rad_s,
+            battery_fraction: s.battery_fraction,
+            faults: s.faults,
+        }
+    }
+}
+
+impl VehicleState {
     /// The state from its parts; Euler angles are derived.
     pub fn new(
         position_m: DVec3,
@@ -97,6 +144,30 @@ mod tests {
             DVec3::ZERO,
         );
         assert!((s.roll_rad - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_truth_of_a_sample_gives_the_state_of_the_sample() {
+        let body = BodyState {
+            position_m: [1.0, 2.0, 3.0],
+            vel_in_world_m_s: [0.5, -0.5, 0.1],
+            world_from_body_xyzw: [0.1, 0.0, 0.3, 0.9],
+            rate_in_body_rad_s: [0.01, 0.02, 0.03],
+            battery_fraction: 0.75,
+            faults: 2,
+            ..BodyState::default()
+        };
+        let truth = Truth::from_body(&body);
+        let state = truth.state();
+        assert!((truth.world_from_body.length() - 1.0).abs() < 1e-15);
+        assert_eq!(state.world_from_body, truth.world_from_body);
+        assert_eq!((state.battery_fraction, state.faults), (0.75, 2));
+        let (yaw, pitch, roll) = truth.world_from_body.to_euler(glam::EulerRot::ZYX);
+        assert_eq!(
+            (state.yaw_rad, state.pitch_rad, state.roll_rad),
+            (yaw, pitch, roll)
+        );
+        assert_eq!(Truth::from(&state), truth);
     }
 
     #[test]
