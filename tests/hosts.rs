@@ -159,9 +159,15 @@ fn a_mission_spread_over_two_hosts_gives_the_bytes_of_one_host() {
     extra.extend(slow);
     let world = sandbox.spawn_run(&flocking, "two-slow", "two-slow", &extra);
     let relay = b.relay(&endpoint, "b", &[]);
-    assert_success(&wait_output(world, 120));
+    let world = wait_output(world, 120);
+    assert_success(&world);
     let relay = wait_output(relay, 30);
-    assert!(relay.status.success(), "relay: {}", stderr(&relay));
+    assert!(
+        relay.status.success(),
+        "relay: {}\nworld: {}",
+        stderr(&relay),
+        stderr(&world)
+    );
     let (one, two) = (
         common::files_of(&sandbox.out("one-slow")),
         common::files_of(&sandbox.out("two-slow")),

@@ -28,6 +28,10 @@ use zenoh::Wait as _;
 const EXIT_GRACE: Duration = Duration::from_secs(2);
 /// How long the relay waits on its agents before it looks for exited processes.
 const REAP_SLICE: Duration = Duration::from_millis(10);
+/// After the gateway's token went, how long the relay still waits for the world's final
+/// state: the token and the states come through different subscribers, whose callbacks
+/// need not run in the order the gateway sent them.
+const GONE_GRACE: Duration = Duration::from_secs(1);
 /// How long a request to join waits for the gateway's answer.
 const JOIN_TIMEOUT: Duration = Duration::from_secs(10);
 
@@ -388,11 +392,7 @@ impl Relay {
     /// One message of the gateway; `Some` when it ends the run here.
     fn on_event(&mut self, event: Event) -> Result<Option<End2>, RelayError> {
         let bytes = match event {
-            Event::Gone => {
-                return Ok(Some(End2::Lost(
-                    "the world's gateway went away (the world ended or the link broke)".to_string(),
-                )));
-            }
+            Event::Gone => return self.after_gateway_gone().map(Some),
             Event::Down(bytes) => bytes,
         };
         match Down::decode(&bytes) {
@@ -408,6 +408,33 @@ impl Relay {
                 inbox,
             }) => self.on_state(header, bodies, inbox),
         }
+    }
+
+    /// The gateway's token went: the run ended well if the world's final state still comes
+    /// within [`GONE_GRACE`]; else the link or the world is lost.
+    fn after_gateway_gone(&mut self) -> Result<End2, RelayError> {
+        let deadline = Instant::now() + GONE_GRACE;
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            let Ok(event) = self.events.recv_timeout(left) else {
+                break;
+            };
+            let Event::Down(bytes) = event else {
+                continue;
+            };
+            if let Ok(Down::State {
+                header,
+                bodies,
+                inbox,
+            }) = Down::decode(&bytes)
+                && (header.phase == RunPhase::Finished as u32
+                    || header.phase == RunPhase::Aborted as u32)
+            {
+                return Ok(self.on_state(header, bodies, inbox)?.unwrap_or(End2::Over));
+            }
+        }
+        Ok(End2::Lost(
+            "the world's gateway went away (the world ended or the link broke)".to_string(),
+        ))
     }
 
     /// A state of the world: published here, and for a running tick the agents' answers
