@@ -254,7 +254,7 @@ impl Gateway {
                 continue;
             };
             if phase != RunPhase::Running as u32 {
-                if phase == RunPhase::Finished as u32 || phase == RunPhase::Aborted as u32 {
+                if link::ends_the_run(phase) {
                     self.ended = true;
                     return Ok(());
                 }

@@ -426,8 +426,7 @@ impl Relay {
                 bodies,
                 inbox,
             }) = Down::decode(&bytes)
-                && (header.phase == RunPhase::Finished as u32
-                    || header.phase == RunPhase::Aborted as u32)
+                && link::ends_the_run(header.phase)
             {
                 return Ok(self.on_state(header, bodies, inbox)?.unwrap_or(End2::Over));
             }
@@ -451,8 +450,7 @@ impl Relay {
         }
         self.world.publish(header, &bodies)?;
         let running = header.phase == RunPhase::Running as u32;
-        let over =
-            header.phase == RunPhase::Finished as u32 || header.phase == RunPhase::Aborted as u32;
+        let over = link::ends_the_run(header.phase);
         self.last = Some((header, bodies));
         if !running {
             self.world.wake_agents(self.live_count())?;
