@@ -308,10 +308,44 @@ fn heading_2dp(heading_deg: f64) -> f64 {
     }
 }
 
-/// `x` with `decimals` digits, never as "-0.00".
-fn fixed(x: f64, decimals: usize) -> String {
-    let scale = 10f64.powi(decimals as i32);
-    format!("{:.*}", decimals, (x * scale).round() / scale + 0.0)
+/// `x` with `decimals` digits, never as "-0.00": written where it is formatted, without a
+/// `String` of its own.
+fn fixed(x: f64, decimals: usize) -> Fixed {
+    Fixed { x, decimals }
+}
+
+/// A number as [`fixed`] prints it.
+#[derive(Debug, Clone, Copy)]
+struct Fixed {
+    x: f64,
+    decimals: usize,
+}
+
+/// Below this the rounded integer's digits are exactly what `{:.*}` prints of the rounded
+/// value: the value is the double nearest `n / 10^decimals`, less than half a last decimal
+/// away (its ulp stays under 10^-decimals up to 2^52 · 10^-decimals).
+const FIXED_EXACT_BELOW: f64 = 1e15;
+
+impl std::fmt::Display for Fixed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let decimals = self.decimals;
+        let scale = 10f64.powi(decimals as i32);
+        let n = (self.x * scale).round();
+        // The integer's digits: Rust's exact float formatting (Grisu, else Dragon) costs a
+        // microsecond a field, and trajectories.csv has a dozen fields a row. NaN fails the
+        // comparison and goes the general way, as do huge values.
+        if n.abs() < FIXED_EXACT_BELOW && decimals <= 18 {
+            let digits = n.abs() as u64;
+            // A rounded -0 prints as 0 (the `+ 0.0` below).
+            let sign = if n < 0.0 { "-" } else { "" };
+            if decimals == 0 {
+                return write!(f, "{sign}{digits}");
+            }
+            let unit = 10u64.pow(decimals as u32);
+            return write!(f, "{sign}{}.{:0decimals$}", digits / unit, digits % unit,);
+        }
+        write!(f, "{:.*}", decimals, n / scale + 0.0)
+    }
 }
 
 /// Records the trajectory rows, the radio's totals and per-agent distances while the run
@@ -623,9 +657,79 @@ mod tests {
 
     #[test]
     fn numbers_never_print_as_negative_zero() {
-        assert_eq!(fixed(-0.00001, 4), "0.0000");
-        assert_eq!(fixed(-0.5, 2), "-0.50");
+        assert_eq!(fixed(-0.00001, 4).to_string(), "0.0000");
+        assert_eq!(fixed(-0.5, 2).to_string(), "-0.50");
         assert_eq!(micro(-1e-9).to_string(), "0");
-        assert_eq!(fixed(heading_2dp(359.999), 2), "0.00");
+        assert_eq!(fixed(heading_2dp(359.999), 2).to_string(), "0.00");
+    }
+
+    /// What `fixed` printed when it went through Rust's float formatting every time.
+    fn by_float_formatting(x: f64, decimals: usize) -> String {
+        let scale = 10f64.powi(decimals as i32);
+        format!("{:.*}", decimals, (x * scale).round() / scale + 0.0)
+    }
+
+    #[test]
+    fn fixed_prints_what_float_formatting_prints() {
+        let special = [
+            0.0,
+            -0.0,
+            0.00005,
+            -0.00005,
+            0.000049999,
+            0.005,
+            -0.005,
+            1.00005,
+            2.675,
+            1e-300,
+            -1e-300,
+            9.99995,
+            99999.99995,
+            1e10,
+            -1e10,
+            1e11 - 1e-4,
+            1e11,
+            1e13,
+            4.5e15,
+            1e20,
+            -1e20,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            f64::EPSILON,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for decimals in [0, 1, 2, 4, 6] {
+            for &x in &special {
+                assert_eq!(
+                    fixed(x, decimals).to_string(),
+                    by_float_formatting(x, decimals),
+                    "{x:e} with {decimals} decimals"
+                );
+            }
+        }
+        // Every magnitude a result meets, and each side of the fast path's bound.
+        let mut rng = protocol::rng::Rng::for_stream(7, 1);
+        for _ in 0..200_000 {
+            let exponent = rng.uniform_in(-8.0, 17.0);
+            let sign = if rng.chance(0.5) { -1.0 } else { 1.0 };
+            let x = sign * 10f64.powf(exponent) * rng.uniform();
+            for decimals in [2, 4] {
+                assert_eq!(
+                    fixed(x, decimals).to_string(),
+                    by_float_formatting(x, decimals),
+                    "{x:e} with {decimals} decimals"
+                );
+            }
+        }
+        // Halfway cases of the rounding itself.
+        for k in -20_000i64..20_000 {
+            let x = k as f64 / 1e4 + 0.00005;
+            assert_eq!(fixed(x, 4).to_string(), by_float_formatting(x, 4), "{x:e}");
+            let x = k as f64 / 100.0 + 0.005;
+            assert_eq!(fixed(x, 2).to_string(), by_float_formatting(x, 2), "{x:e}");
+        }
     }
 }

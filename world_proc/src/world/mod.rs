@@ -838,6 +838,10 @@ impl World<'_> {
                 }
             },
         };
+        // The tick loop's time, without the last state's bookkeeping: reading every child's
+        // memory takes about half a millisecond a process, a twentieth of a 4 s run's time
+        // at 100 UAVs, and is no part of a tick.
+        let wall_s = loop_started.elapsed().as_secs_f64();
         let phase = match stop {
             None => RunPhase::Finished,
             Some(_) => RunPhase::Aborted,
@@ -857,7 +861,7 @@ impl World<'_> {
             failure,
             ticks: tick,
             startup_s: (loop_started - started).as_secs_f64(),
-            wall_s: loop_started.elapsed().as_secs_f64(),
+            wall_s,
         })
     }
 
@@ -1025,13 +1029,14 @@ impl World<'_> {
     /// Copies the physical state of every live UAV, and of every dead one still falling,
     /// into the published bodies, with the manual input of those flown by hand.
     fn refresh_bodies(&mut self) {
-        let now = Instant::now();
+        // The clock is read only while someone flies by hand.
+        let mut now = None;
         for (slot, body) in self.bodies.iter_mut().enumerate() {
             let s = &mut self.slots[slot];
             // A client that stopped sending (closed, killed) hands the UAV back.
-            if s.manual
-                .is_some_and(|m| now - m.received_at > control::MANUAL_HOLD)
-            {
+            if s.manual.is_some_and(|m| {
+                *now.get_or_insert_with(Instant::now) - m.received_at > control::MANUAL_HOLD
+            }) {
                 s.manual = None;
             }
             let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |m| (m.mode as u8, m.axes));
@@ -1603,15 +1608,19 @@ impl RadioProc {
 /// The closest pair of `points` nearer (squared) than `below`: its squared distance and its
 /// indexes (i < j), the first in (i, j) order among equally close pairs — the pair a plain
 /// double loop over i < j that keeps strict improvements finds, so results keep their bytes.
-/// A sweep along x (`order` is scratch space): O(N log N) for a swarm spread in x, instead of
-/// N²/2 compares (125 000 a tick at 500 UAVs).
+/// A sweep along x: O(N log N) for a swarm spread in x, instead of N²/2 compares (125 000 a
+/// tick at 500 UAVs). `order` is kept from call to call: the order by x of the tick before,
+/// when as many points come, is nearly the order of this one and sorts in about N compares
+/// (the order is the same whatever it starts from: x, then the index, decides every place).
 fn closest_pair_below(
     points: &[(glam::DVec3, u32)],
     below: f64,
     order: &mut Vec<usize>,
 ) -> Option<(f64, [usize; 2])> {
-    order.clear();
-    order.extend(0..points.len());
+    if order.len() != points.len() {
+        order.clear();
+        order.extend(0..points.len());
+    }
     order.sort_by(|&a, &b| points[a].0.x.total_cmp(&points[b].0.x).then(a.cmp(&b)));
     let mut found: Option<(f64, [usize; 2])> = None;
     let mut bound = below;
@@ -1621,8 +1630,9 @@ fn closest_pair_below(
             let pb = points[b].0;
             let dx = pb.x - pa.x;
             // Every later point is at least as far in x; a pair as close as the best so far
-            // must still be looked at (ties go to the first pair in index order).
-            if dx * dx > bound {
+            // must still be looked at (ties go to the first pair in index order), one as far
+            // as `below` never (it must be nearer).
+            if dx * dx > bound || (found.is_none() && dx * dx >= below) {
                 break;
             }
             let pair = if a < b { [a, b] } else { [b, a] };
@@ -1743,6 +1753,16 @@ mod closest_pair_tests {
                     "case {case}, below {below}"
                 );
             }
+            // The order kept from these points, for the same points moved (a tick later).
+            let moved: Vec<(DVec3, u32)> = points
+                .iter()
+                .map(|&(p, id)| (p + DVec3::splat(rng.uniform_in(-0.5, 0.5)), id))
+                .collect();
+            assert_eq!(
+                closest_pair_below(&moved, f64::INFINITY, &mut order),
+                by_double_loop(&moved, f64::INFINITY),
+                "case {case}, moved"
+            );
         }
         assert_eq!(closest_pair_below(&[], 1.0, &mut order), None);
     }
