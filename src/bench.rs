@@ -76,6 +76,8 @@ fn swarm_sizes(text: &str) -> Result<SwarmSizes, String> {
 #[derive(Debug, Clone, Copy)]
 pub struct Cost {
     pub per_tick_us: f64,
+    /// CPU time of every process of the run a tick, µs (of a pair's runs: their median).
+    cpu_per_tick_us: f64,
     rtf: f64,
     world_rss: f64,
     agent_rss: f64,
@@ -152,6 +154,7 @@ pub fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
     };
     Ok(Cost {
         per_tick_us: number("per_tick_us")?,
+        cpu_per_tick_us: json["cpu_per_tick_us"].as_f64().unwrap_or(0.0),
         rtf: number("real_time_factor")?,
         world_rss: number("world_peak_rss_bytes")?,
         agent_rss: number("agent_peak_rss_bytes")?,
@@ -226,9 +229,15 @@ fn measure_pair(
         runs.0.push(measure(exe, dir, a.0, a.1, n, a.2)?);
         runs.1.push(measure(exe, dir, b.0, b.1, n, b.2)?);
     }
+    // The median run by wall time, with the median of the CPU times, which need not be
+    // the same run's.
     let median = |mut costs: Vec<Cost>| {
+        let cpu = median_of(costs.iter().map(|c| c.cpu_per_tick_us).collect());
         costs.sort_by(|x, y| x.per_tick_us.total_cmp(&y.per_tick_us));
-        costs[costs.len() / 2]
+        Cost {
+            cpu_per_tick_us: cpu,
+            ..costs[costs.len() / 2]
+        }
     };
     Ok((median(runs.0), median(runs.1)))
 }
@@ -401,8 +410,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
 }
 
 /// The sensors table: for each size, `ideal` sensors in calm air against `gps` sensors in
-/// moderate wind, in turns, and what the second adds to a tick, to physics (the wind) and
-/// to the barrier (the agents' sensors and estimators).
+/// moderate wind, in turns, and what the second adds to a tick, to physics (the wind), to
+/// the barrier (the agents' sensors and estimators) and to the CPU time of every process
+/// (which the idle gaps of two cores waking a hundred processes disturb less).
 fn sensors_table(
     exe: &Path,
     dir: &Path,
@@ -415,7 +425,7 @@ fn sensors_table(
         "\nsensors: a hover at 5 m, UAVs 20 m apart; ideal sensors in calm air against gps sensors in a 5 m/s wind with moderate turbulence\n"
     );
     println!(
-        "{:>5} {:>10} {:>14} {:>7} {:>13} {:>17} {:>13} {:>17}",
+        "{:>5} {:>10} {:>14} {:>7} {:>13} {:>17} {:>13} {:>17} {:>10} {:>14} {:>7}",
         "N",
         "ideal µs/t",
         "realistic µs/t",
@@ -423,7 +433,10 @@ fn sensors_table(
         "ideal physics",
         "realistic physics",
         "ideal barrier",
-        "realistic barrier"
+        "realistic barrier",
+        "ideal CPU",
+        "realistic CPU",
+        "+ CPU"
     );
     for &n in sizes {
         let (ideal, real) = measure_pair(
@@ -439,7 +452,7 @@ fn sensors_table(
             ),
         )?;
         println!(
-            "{n:>5} {:>10.1} {:>14.1} {:>6.1}% {:>13.1} {:>17.1} {:>13.1} {:>17.1}",
+            "{n:>5} {:>10.1} {:>14.1} {:>6.1}% {:>13.1} {:>17.1} {:>13.1} {:>17.1} {:>10.1} {:>14.1} {:>6.1}%",
             ideal.per_tick_us,
             real.per_tick_us,
             100.0 * (real.per_tick_us / ideal.per_tick_us - 1.0),
@@ -447,6 +460,9 @@ fn sensors_table(
             real.physics_us,
             ideal.barrier_us,
             real.barrier_us,
+            ideal.cpu_per_tick_us,
+            real.cpu_per_tick_us,
+            100.0 * (real.cpu_per_tick_us / ideal.cpu_per_tick_us - 1.0),
         );
     }
     let alone = crate::bench_sensing::measure();

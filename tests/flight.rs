@@ -56,6 +56,15 @@ fn four_uavs_hover_for_ten_seconds_within_five_centimetres() {
             .unwrap();
     assert_eq!(timing["ticks"], 4000);
     assert!(timing["real_time_factor"].as_f64().unwrap() > 0.0);
+    // The world and four agents work every tick; together no more than every core all the
+    // time (with slack: the CPU samples bracket the timed loop).
+    let cpu_us = timing["cpu_per_tick_us"].as_f64().unwrap();
+    let wall_us = timing["per_tick_us"].as_f64().unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    assert!(
+        cpu_us > 0.0 && cpu_us <= 1.5 * cores * wall_us,
+        "{cpu_us} µs of CPU a tick against {wall_us} µs of wall time on {cores} cores"
+    );
 
     // mission.json is what `uavsim check` prints.
     let check = sb.uavsim().arg("check").arg(&mission).output().unwrap();

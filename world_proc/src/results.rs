@@ -246,6 +246,10 @@ pub struct Timing {
     pub ticks: u64,
     /// Mean wall time per tick, µs.
     pub per_tick_us: f64,
+    /// Mean CPU time per tick of the world and every child still running at the end
+    /// (agents, radio), all cores together, µs: what a tick costs the machine, which idle
+    /// cores and other load disturb less than the wall time (0 when the loop broke off).
+    pub cpu_per_tick_us: f64,
     /// Simulated seconds per wall second.
     pub real_time_factor: f64,
     /// Where a tick's time goes, µs per tick on average.

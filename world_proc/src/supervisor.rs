@@ -39,6 +39,8 @@ struct AgentProcess {
     peak_rss_bytes: u64,
     /// True once `peak_rss_bytes` was read from the running process.
     sampled: bool,
+    /// Its CPU time when the tick loop began ([`Supervisor::mark_cpu_start`]), ns.
+    cpu_at_start_ns: Option<u64>,
 }
 
 impl AgentProcess {
@@ -92,6 +94,26 @@ pub fn pss_bytes(pid: u32) -> Option<u64> {
     let line = rollup.lines().find(|l| l.starts_with("Pss:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
+}
+
+/// The CPU time the live process `pid` has had so far, every thread of it, ns: the first
+/// field of each `/proc/PID/task/TID/schedstat`, the scheduler's own count of time on a
+/// CPU (the clock ticks of `/proc/PID/stat` are 4 to 10 ms coarse).
+pub fn cpu_ns(pid: u32) -> Option<u64> {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).ok()?;
+    let mut total = 0u64;
+    for task in tasks.flatten() {
+        // A thread that ended since the listing counts nothing more.
+        let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) else {
+            continue;
+        };
+        total += stat
+            .split_whitespace()
+            .next()
+            .and_then(|ns| ns.parse::<u64>().ok())
+            .unwrap_or(0);
+    }
+    Some(total)
 }
 
 /// Raises this process's soft limit of open files to its hard limit: the world holds
@@ -193,6 +215,7 @@ impl Supervisor {
             exit: None,
             peak_rss_bytes: 0,
             sampled: false,
+            cpu_at_start_ns: None,
         });
         Ok(slot)
     }
@@ -240,6 +263,25 @@ impl Supervisor {
             pss += pss_bytes(p.child.id()).unwrap_or(0);
         }
         self.children_pss_bytes = pss;
+    }
+
+    /// Notes every live child's CPU time so far: [`Supervisor::cpu_since_start_ns`] counts
+    /// from here.
+    pub fn mark_cpu_start(&mut self) {
+        for p in self.procs.iter_mut().filter(|p| p.exit.is_none()) {
+            p.cpu_at_start_ns = cpu_ns(p.child.id());
+        }
+    }
+
+    /// The CPU time the children still running have had since
+    /// [`Supervisor::mark_cpu_start`], ns; one that has exited is not counted (its time is
+    /// gone with it).
+    pub fn cpu_since_start_ns(&self) -> u64 {
+        self.procs
+            .iter()
+            .filter(|p| p.exit.is_none())
+            .filter_map(|p| Some(cpu_ns(p.child.id())?.saturating_sub(p.cpu_at_start_ns?)))
+            .sum()
     }
 
     /// The sum of the live children's proportional set sizes at the last
@@ -337,5 +379,30 @@ pub fn agent_command(
             uavsim_exe.to_path_buf(),
             std::iter::once("agent".to_string()).chain(tag).collect(),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cpu_time_grows_with_work_and_a_process_that_is_not_has_none() {
+        let me = std::process::id();
+        let start = cpu_ns(me).expect("this process has a CPU time");
+        // Work until the scheduler counts 20 ms more (a loaded machine gives less CPU per
+        // second of wall time, never none for long).
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let mut x = 1u64;
+        let mut now = start;
+        while now < start + 20_000_000 && Instant::now() < deadline {
+            for _ in 0..100_000 {
+                x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+            }
+            now = cpu_ns(me).expect("this process has a CPU time");
+        }
+        assert!(now >= start + 20_000_000, "{start} ns then {now} ns");
+        // Pids above the kernel's pid_max (4 194 304 at most) never exist.
+        assert_eq!(cpu_ns(u32::MAX), None);
     }
 }

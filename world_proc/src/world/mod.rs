@@ -392,6 +392,9 @@ struct Flight {
     startup_s: f64,
     /// Wall time of the tick loop, s.
     wall_s: f64,
+    /// CPU time of the world and of the children still running at its end, over the tick
+    /// loop, s.
+    cpu_s: f64,
 }
 
 /// Splits the wall time of a tick into the parts of [`TickCost`]: each charge is the time
@@ -809,6 +812,9 @@ impl World<'_> {
         if ready == Next::GoOn {
             self.announce_paused_start();
         }
+        // CPU time is counted over the same span as the wall time: the tick loop.
+        self.supervisor.mark_cpu_start();
+        let world_cpu_at_start_ns = crate::supervisor::cpu_ns(std::process::id());
         let loop_started = Instant::now();
         let mut tick = 0u64;
         let stop = match ready {
@@ -842,6 +848,11 @@ impl World<'_> {
         // memory takes about half a millisecond a process, a twentieth of a 4 s run's time
         // at 100 UAVs, and is no part of a tick.
         let wall_s = loop_started.elapsed().as_secs_f64();
+        let world_cpu_ns = world_cpu_at_start_ns.and_then(|start| {
+            Some(crate::supervisor::cpu_ns(std::process::id())?.saturating_sub(start))
+        });
+        let cpu_s =
+            (world_cpu_ns.unwrap_or(0) + self.supervisor.cpu_since_start_ns()) as f64 * 1e-9;
         let phase = match stop {
             None => RunPhase::Finished,
             Some(_) => RunPhase::Aborted,
@@ -862,6 +873,7 @@ impl World<'_> {
             ticks: tick,
             startup_s: (loop_started - started).as_secs_f64(),
             wall_s,
+            cpu_s,
         })
     }
 
@@ -880,6 +892,8 @@ impl World<'_> {
             ticks,
             startup_s: 0.0,
             wall_s: started.elapsed().as_secs_f64(),
+            // Not counted when the loop broke off.
+            cpu_s: 0.0,
         }
     }
 

@@ -148,6 +148,7 @@ impl World<'_> {
             ticks,
             startup_s,
             wall_s,
+            cpu_s,
             ..
         } = *flight;
         let agent_rss = self
@@ -168,6 +169,11 @@ impl World<'_> {
             ticks,
             per_tick_us: if ticks > 0 {
                 wall_s * 1e6 / ticks as f64
+            } else {
+                0.0
+            },
+            cpu_per_tick_us: if ticks > 0 {
+                cpu_s * 1e6 / ticks as f64
             } else {
                 0.0
             },
