@@ -358,7 +358,8 @@ fn bench_prints_a_row_per_swarm_size() {
     }
     assert!(stdout.contains("cores") && stdout.contains("median of 2 run(s)"));
     assert!(stdout.contains("radio share"), "{stdout}");
-    // The sensors table: one row for 2 UAVs, ideal and realistic costs, the share added.
+    // The sensors table: one row for 2 UAVs, ideal and realistic costs in wall time (then
+    // physics and barrier) and in CPU time, each with the share added.
     let sensors = stdout
         .split("sensors:")
         .nth(1)
@@ -371,15 +372,18 @@ fn bench_prints_a_row_per_swarm_size() {
         .split_whitespace()
         .map(|w| w.trim_end_matches('%').parse::<f64>().unwrap())
         .collect();
-    assert_eq!(row.len(), 8, "{sensors}");
+    assert_eq!(row.len(), 11, "{sensors}");
     assert!(
-        row[1..3].iter().chain(&row[4..]).all(|x| *x > 0.0),
+        row[1..3].iter().chain(&row[4..10]).all(|x| *x > 0.0),
         "{sensors}"
     );
-    // The share from the printed costs, within what their rounding to 0.1 µs allows.
-    let added = 100.0 * (row[2] / row[1] - 1.0);
-    let rounding = 100.0 * (0.05 / row[1] + 0.05 * row[2] / (row[1] * row[1])) + 0.05;
-    assert!((added - row[3]).abs() <= rounding + 1e-9, "{sensors}");
+    // Each share from its printed costs, within what their rounding to 0.1 µs allows.
+    for (ideal, realistic, share) in [(1, 2, 3), (8, 9, 10)] {
+        let (ideal, realistic) = (row[ideal], row[realistic]);
+        let added = 100.0 * (realistic / ideal - 1.0);
+        let rounding = 100.0 * (0.05 / ideal + 0.05 * realistic / (ideal * ideal)) + 0.05;
+        assert!((added - row[share]).abs() <= rounding + 1e-9, "{sensors}");
+    }
     // And one UAV's sensors and estimator alone: warm, and after 32 MiB of other writes.
     let words: Vec<&str> = sensors
         .lines()
