@@ -346,7 +346,7 @@ impl std::fmt::Display for Fixed {
                 return write!(f, "{sign}{digits}");
             }
             let unit = 10u64.pow(decimals as u32);
-            return write!(f, "{sign}{}.{:0decimals$}", digits / unit, digits % unit,);
+            return write!(f, "{sign}{}.{:0decimals$}", digits / unit, digits % unit);
         }
         write!(f, "{:.*}", decimals, n / scale + 0.0)
     }

@@ -142,6 +142,8 @@ pub fn raise_open_file_limit() -> std::io::Result<u64> {
 /// Every agent process of a run, by slot.
 pub struct Supervisor {
     procs: Vec<AgentProcess>,
+    /// This process's CPU time at [`Supervisor::mark_cpu_start`], ns.
+    own_cpu_at_start_ns: Option<u64>,
     /// The sum of every live child's PSS when last sampled, bytes.
     children_pss_bytes: u64,
 }
@@ -177,6 +179,7 @@ impl Supervisor {
     pub fn new() -> Self {
         Self {
             procs: Vec::new(),
+            own_cpu_at_start_ns: None,
             children_pss_bytes: 0,
         }
     }
@@ -265,23 +268,27 @@ impl Supervisor {
         self.children_pss_bytes = pss;
     }
 
-    /// Notes every live child's CPU time so far: [`Supervisor::cpu_since_start_ns`] counts
-    /// from here.
+    /// Notes the CPU time so far of this process and of every live child:
+    /// [`Supervisor::cpu_since_start_ns`] counts from here.
     pub fn mark_cpu_start(&mut self) {
+        self.own_cpu_at_start_ns = cpu_ns(std::process::id());
         for p in self.procs.iter_mut().filter(|p| p.exit.is_none()) {
             p.cpu_at_start_ns = cpu_ns(p.child.id());
         }
     }
 
-    /// The CPU time the children still running have had since
-    /// [`Supervisor::mark_cpu_start`], ns; one that has exited is not counted (its time is
-    /// gone with it).
+    /// The CPU time this process and the children still running have had since
+    /// [`Supervisor::mark_cpu_start`], ns; a child that has exited is not counted (its time
+    /// is gone with it).
     pub fn cpu_since_start_ns(&self) -> u64 {
-        self.procs
+        let since = |pid: u32, start: Option<u64>| Some(cpu_ns(pid)?.saturating_sub(start?));
+        let children: u64 = self
+            .procs
             .iter()
             .filter(|p| p.exit.is_none())
-            .filter_map(|p| Some(cpu_ns(p.child.id())?.saturating_sub(p.cpu_at_start_ns?)))
-            .sum()
+            .filter_map(|p| since(p.child.id(), p.cpu_at_start_ns))
+            .sum();
+        children + since(std::process::id(), self.own_cpu_at_start_ns).unwrap_or(0)
     }
 
     /// The sum of the live children's proportional set sizes at the last

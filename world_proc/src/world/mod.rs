@@ -814,7 +814,6 @@ impl World<'_> {
         }
         // CPU time is counted over the same span as the wall time: the tick loop.
         self.supervisor.mark_cpu_start();
-        let world_cpu_at_start_ns = crate::supervisor::cpu_ns(std::process::id());
         let loop_started = Instant::now();
         let mut tick = 0u64;
         let stop = match ready {
@@ -848,11 +847,7 @@ impl World<'_> {
         // memory takes about half a millisecond a process, a twentieth of a 4 s run's time
         // at 100 UAVs, and is no part of a tick.
         let wall_s = loop_started.elapsed().as_secs_f64();
-        let world_cpu_ns = world_cpu_at_start_ns.and_then(|start| {
-            Some(crate::supervisor::cpu_ns(std::process::id())?.saturating_sub(start))
-        });
-        let cpu_s =
-            (world_cpu_ns.unwrap_or(0) + self.supervisor.cpu_since_start_ns()) as f64 * 1e-9;
+        let cpu_s = self.supervisor.cpu_since_start_ns() as f64 * 1e-9;
         let phase = match stop {
             None => RunPhase::Finished,
             Some(_) => RunPhase::Aborted,

@@ -163,20 +163,19 @@ impl World<'_> {
             .as_ref()
             .map_or(0, |r| self.supervisor.peak_rss_bytes(r.proc));
         let wakes = self.radio.as_ref().map(|r| r.wakes).unwrap_or_default();
+        let per_tick_us = |s: f64| {
+            if ticks > 0 {
+                s * 1e6 / ticks as f64
+            } else {
+                0.0
+            }
+        };
         Timing {
             startup_s,
             wall_s,
             ticks,
-            per_tick_us: if ticks > 0 {
-                wall_s * 1e6 / ticks as f64
-            } else {
-                0.0
-            },
-            cpu_per_tick_us: if ticks > 0 {
-                cpu_s * 1e6 / ticks as f64
-            } else {
-                0.0
-            },
+            per_tick_us: per_tick_us(wall_s),
+            cpu_per_tick_us: per_tick_us(cpu_s),
             real_time_factor: if wall_s > 0.0 {
                 sim_time_s(ticks) / wall_s
             } else {
