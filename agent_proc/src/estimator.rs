@@ -13,7 +13,7 @@
 //! Body frame FLU, world ENU.
 
 use crate::control::{Truth, VehicleState};
-use crate::sensors::SensorReadings;
+use crate::sensors::{PositionFix, SensorReadings};
 use glam::{DMat3, DQuat, DVec3};
 use protocol::frames::wrap_pi;
 use protocol::sensors::SensorSpec;
@@ -95,6 +95,7 @@ impl AttitudeFilter {
     }
 
     /// One step of `dt_s`: the body rate estimate (gyro less bias).
+    #[inline]
     pub fn update(
         &mut self,
         p: &EstimatorParams,
@@ -118,13 +119,9 @@ impl AttitudeFilter {
         }
         self.since_heading_s += dt_s;
         if let Some(yaw) = yaw_rad {
-            let (yaw_est, _, _) = self.world_from_body.to_euler(glam::EulerRot::ZYX);
-            // A reading stands for the time since the one before: its weight.
-            let weight = self.since_heading_s / dt_s;
-            let e = up_est * wrap_pi(yaw - yaw_est) * weight;
+            let e = self.heading_error(yaw, up_est, dt_s);
             correction += e * p.heading_kp_per_s;
             bias_rate -= e * p.heading_ki_per_s2;
-            self.since_heading_s = 0.0;
         }
         self.gyro_bias_rad_s += bias_rate * dt_s;
         let rate = gyro_rad_s - self.gyro_bias_rad_s;
@@ -135,6 +132,18 @@ impl AttitudeFilter {
                 (self.world_from_body * DQuat::from_axis_angle(turn / angle, angle)).normalize();
         }
         rate
+    }
+
+    /// The body rate that turns the estimate's yaw towards a heading reading `yaw_rad`,
+    /// about the estimated up `up_est`, weighted by the time the reading stands for. Out of
+    /// line: a reading comes every few ticks.
+    #[inline(never)]
+    fn heading_error(&mut self, yaw_rad: f64, up_est: DVec3, dt_s: f64) -> DVec3 {
+        let (yaw_est, _, _) = self.world_from_body.to_euler(glam::EulerRot::ZYX);
+        // A reading stands for the time since the one before: its weight.
+        let weight = self.since_heading_s / dt_s;
+        self.since_heading_s = 0.0;
+        up_est * wrap_pi(yaw_rad - yaw_est) * weight
     }
 }
 
@@ -164,6 +173,7 @@ impl AxisFilter {
 
     /// Predicts `dt_s` ahead with the measured acceleration `accel_m_s2` (bias included),
     /// process noise densities `q_accel` (m/s²/√Hz) and `q_bias` (m/s²/√s).
+    #[inline]
     pub fn predict(&mut self, accel_m_s2: f64, dt_s: f64, q_accel: f64, q_bias: f64) {
         let a = accel_m_s2 - self.x.z;
         self.x.x += self.x.y * dt_s + 0.5 * a * dt_s * dt_s;
@@ -238,6 +248,7 @@ impl History {
 
     /// Before a step of `dt_s` from the estimate `position_m`, `vel_m_s`: that estimate
     /// joins the past.
+    #[inline]
     fn push(&mut self, position_m: DVec3, vel_m_s: DVec3, dt_s: f64) {
         self.past.push_front(Past {
             t_s: self.t_s,
@@ -323,12 +334,33 @@ impl Estimator {
     }
 
     /// The three axes' position and velocity estimates.
+    #[inline]
     fn position_and_velocity(&self) -> (DVec3, DVec3) {
         let [x, y, z] = &self.axes;
         (
             DVec3::new(x.x.x, y.x.x, z.x.x),
             DVec3::new(x.x.y, y.x.y, z.x.y),
         )
+    }
+
+    /// Corrects the three axes with a position fix (and its velocity), against the estimate
+    /// of the instant it describes. Out of line, as a fix comes every few ticks.
+    #[inline(never)]
+    fn correct_with_fix(&mut self, fix: &PositionFix) {
+        let then = self.history.at(fix.age_ticks);
+        for (i, axis) in self.axes.iter_mut().enumerate() {
+            let then = then.map(|past| (past.position_m[i], past.vel_m_s[i]));
+            axis.correct(0, fix.position_m[i], self.r_position[i], then);
+            if let Some(v) = fix.vel_m_s {
+                axis.correct(1, v[i], self.r_velocity, then);
+            }
+        }
+    }
+
+    /// Corrects the height with a barometer reading, m. Out of line, as the fix.
+    #[inline(never)]
+    fn correct_with_baro(&mut self, altitude_m: f64) {
+        self.axes[2].correct(0, altitude_m, self.r_baro, None);
     }
 
     /// Takes `bias_rad_s`, found at rest before the flight, as the gyro bias.
@@ -348,6 +380,7 @@ impl Estimator {
 
     /// One tick of `dt_s` with `readings`: the estimated state (battery and faults come from
     /// `monitors`, which a UAV's power board measures directly).
+    #[inline]
     pub fn update(
         &mut self,
         readings: &SensorReadings,
@@ -375,18 +408,11 @@ impl Estimator {
                 p.accel_bias_process_noise_m_s2_sqrt_s,
             );
         }
-        if let Some(fix) = readings.fix {
-            let then = self.history.at(fix.age_ticks);
-            for (i, axis) in self.axes.iter_mut().enumerate() {
-                let then = then.map(|past| (past.position_m[i], past.vel_m_s[i]));
-                axis.correct(0, fix.position_m[i], self.r_position[i], then);
-                if let Some(v) = fix.vel_m_s {
-                    axis.correct(1, v[i], self.r_velocity, then);
-                }
-            }
+        if let Some(fix) = &readings.fix {
+            self.correct_with_fix(fix);
         }
         if let Some(h) = readings.baro_altitude_m {
-            self.axes[2].correct(0, h, self.r_baro, None);
+            self.correct_with_baro(h);
         }
         let (position, velocity) = self.position_and_velocity();
         VehicleState {
@@ -400,7 +426,6 @@ impl Estimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensors::PositionFix;
 
     const DT: f64 = protocol::TICK_S;
     const G: f64 = 9.80665;

@@ -83,6 +83,18 @@ impl Schedule {
         Some(elapsed)
     }
 
+    /// The first tick at which a sample can be due: [`Self::due`] returns `None` before
+    /// it, and a tick skipped before it changes nothing (it lies in the period of the last
+    /// one looked at).
+    fn next_due(&self) -> u64 {
+        match self.looked {
+            None => 0,
+            Some(last) => (last / self.period)
+                .saturating_add(1)
+                .saturating_mul(self.period),
+        }
+    }
+
     fn reset(&mut self) {
         self.looked = None;
         self.sampled = None;
@@ -136,6 +148,7 @@ impl Imu {
     /// One sample of `dt_s` for the true body rate and specific force (body frame): the
     /// biases walk when [`BIAS_WALK_PERIOD_S`] has passed (by the σ of the time since
     /// their last step), white noise of σ = density / √dt is added, the result clipped.
+    #[inline]
     pub fn update(
         &mut self,
         rate_rad_s: DVec3,
@@ -200,6 +213,15 @@ impl PositionSensor {
         self.queue.clear();
         self.schedule.reset();
         self.error_m = normal3(rng) * self.sigma();
+    }
+
+    /// The first tick at which a fix can be taken or delivered.
+    fn next_event(&self) -> u64 {
+        let delivery = self
+            .queue
+            .front()
+            .map_or(u64::MAX, |(taken, _)| taken.saturating_add(self.latency));
+        self.schedule.next_due().min(delivery)
     }
 
     fn sigma(&self) -> DVec3 {
@@ -277,6 +299,11 @@ impl Barometer {
         }
     }
 
+    /// The first tick at which a reading can be due.
+    fn next_due(&self) -> u64 {
+        self.schedule.as_ref().map_or(u64::MAX, Schedule::next_due)
+    }
+
     /// At `tick` with the true altitude: a reading when one is due.
     pub fn update(&mut self, tick: u64, altitude_m: f64, rng: &mut Rng) -> Option<f64> {
         let elapsed = self.schedule.as_mut()?.due(tick)?;
@@ -310,6 +337,11 @@ impl HeadingSensor {
         }
     }
 
+    /// The first tick at which a reading can be due.
+    fn next_due(&self) -> u64 {
+        self.schedule.as_ref().map_or(u64::MAX, Schedule::next_due)
+    }
+
     /// At `tick` in the true attitude `world_from_body`: a reading when one is due (the
     /// yaw is derived only then).
     pub fn update(&mut self, tick: u64, world_from_body: DQuat, rng: &mut Rng) -> Option<f64> {
@@ -325,17 +357,17 @@ impl HeadingSensor {
 /// velocity, to know the acceleration).
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
-    /// The IMU.
-    pub imu: Imu,
-    /// Position fixes.
-    pub position: PositionSensor,
-    /// The barometer.
-    pub baro: Barometer,
-    /// The heading sensor.
-    pub heading: HeadingSensor,
+    imu: Imu,
+    position: PositionSensor,
+    baro: Barometer,
+    heading: HeadingSensor,
     rng: Rng,
     gravity_m_s2: f64,
     last: Option<(u64, DVec3)>,
+    /// Before this tick only the IMU reads: no position fix, barometer or heading reading
+    /// is due, so the three are not looked at (their state stays out of the caches on
+    /// most ticks of a swarm's agent).
+    quiet_until: u64,
 }
 
 impl SensorSuite {
@@ -349,12 +381,34 @@ impl SensorSuite {
             rng,
             gravity_m_s2,
             last: None,
+            quiet_until: 0,
         }
+    }
+
+    /// The IMU.
+    pub fn imu(&self) -> &Imu {
+        &self.imu
+    }
+
+    /// The position sensor.
+    pub fn position(&self) -> &PositionSensor {
+        &self.position
+    }
+
+    /// The barometer.
+    pub fn baro(&self) -> &Barometer {
+        &self.baro
+    }
+
+    /// The heading sensor.
+    pub fn heading(&self) -> &HeadingSensor {
+        &self.heading
     }
 
     /// The readings of `tick` from the true state. The acceleration is the velocity's
     /// change since the last tick read (physics integrates velocity that way, so this is
     /// the acceleration of the step, contacts included); the first tick reads none.
+    #[inline]
     pub fn update(&mut self, tick: u64, truth: &Truth) -> SensorReadings {
         let dt = match self.last {
             Some((t, _)) if tick > t => (tick - t) as f64 * TICK_S,
@@ -367,19 +421,43 @@ impl SensorSuite {
         self.last = Some((tick, truth.vel_in_world_m_s));
         let specific_world = accel_world + DVec3::new(0.0, 0.0, self.gravity_m_s2);
         let specific_body = truth.world_from_body.inverse() * specific_world;
-        let rng = &mut self.rng;
-        let (gyro, accel) = self
-            .imu
-            .update(truth.rate_in_body_rad_s, specific_body, dt, rng);
+        let (gyro, accel) =
+            self.imu
+                .update(truth.rate_in_body_rad_s, specific_body, dt, &mut self.rng);
+        let (fix, baro_altitude_m, yaw_rad) = if tick < self.quiet_until {
+            (None, None, None)
+        } else {
+            self.read_the_slower_sensors(tick, truth)
+        };
         SensorReadings {
             gyro_rad_s: gyro,
             accel_m_s2: accel,
-            fix: self
-                .position
-                .update(tick, truth.position_m, truth.vel_in_world_m_s, rng),
-            baro_altitude_m: self.baro.update(tick, truth.position_m.z, rng),
-            yaw_rad: self.heading.update(tick, truth.world_from_body, rng),
+            fix,
+            baro_altitude_m,
+            yaw_rad,
         }
+    }
+
+    /// The position fix, barometer and heading readings of `tick`, in that order of draws,
+    /// and the first tick at which one of them can read again.
+    #[inline(never)]
+    fn read_the_slower_sensors(
+        &mut self,
+        tick: u64,
+        truth: &Truth,
+    ) -> (Option<PositionFix>, Option<f64>, Option<f64>) {
+        let rng = &mut self.rng;
+        let fix = self
+            .position
+            .update(tick, truth.position_m, truth.vel_in_world_m_s, rng);
+        let baro = self.baro.update(tick, truth.position_m.z, rng);
+        let yaw = self.heading.update(tick, truth.world_from_body, rng);
+        self.quiet_until = self
+            .position
+            .next_event()
+            .min(self.baro.next_due())
+            .min(self.heading.next_due());
+        (fix, baro, yaw)
     }
 
     /// The mean gyro reading over `samples` IMU samples a tick apart at rest in attitude
@@ -475,7 +553,7 @@ mod tests {
             .map(|k| {
                 let mut suite = SensorSuite::new(&spec, 9.80665, Rng::for_stream(k, 7));
                 let found = suite.gyro_mean_at_rest(tilted, 400);
-                found - suite.imu.gyro_bias_rad_s
+                found - suite.imu().gyro_bias_rad_s
             })
             .collect();
         for axis in 0..3 {
@@ -621,6 +699,48 @@ mod tests {
                 .update(0, 1.0, &mut rng)
                 .is_none()
         );
+    }
+
+    #[test]
+    fn the_slower_sensors_skipped_while_quiet_read_as_if_looked_at_every_tick() {
+        // A UAV moving and turning, read every tick and every 2, 4 and 8 ticks (the control
+        // rates below 400 Hz), by a suite that skips its slower sensors while none can be
+        // due and by one that looks at them every time.
+        for spec in [SensorSpec::gps(), SensorSpec::mocap()] {
+            for every in [1, 2, 4, 8] {
+                let mut gated = SensorSuite::new(&spec, 9.81, Rng::for_stream(5, 5));
+                let mut always = gated.clone();
+                let (mut fixes, mut baros, mut yaws) = (0, 0, 0);
+                for tick in (3..4000).step_by(every) {
+                    let t = tick as f64 * TICK_S;
+                    let truth = Truth {
+                        position_m: DVec3::new(t.sin(), 0.5 * t, 5.0 + 0.1 * t.cos()),
+                        vel_in_world_m_s: DVec3::new(t.cos(), 0.5, -0.1 * t.sin()),
+                        world_from_body: DQuat::from_rotation_z(0.3 * t),
+                        rate_in_body_rad_s: DVec3::new(0.0, 0.0, 0.3),
+                        battery_fraction: 1.0,
+                        faults: 0,
+                    };
+                    always.quiet_until = 0;
+                    let r = gated.update(tick, &truth);
+                    assert_eq!(r, always.update(tick, &truth), "tick {tick} every {every}");
+                    fixes += usize::from(r.fix.is_some());
+                    baros += usize::from(r.baro_altitude_m.is_some());
+                    yaws += usize::from(r.yaw_rad.is_some());
+                }
+                // Ten seconds at each sensor's rate, or at most one a look (less the first
+                // look's and the fixes still within their latency at the end).
+                let looks_hz = 1.0 / (every as f64 * TICK_S);
+                let expect = |hz: f64| (hz.min(looks_hz) * 4000.0 * TICK_S).round() as i64;
+                for (count, hz) in [
+                    (fixes, spec.position.rate_hz),
+                    (baros, spec.baro.rate_hz),
+                    (yaws, spec.heading.rate_hz),
+                ] {
+                    assert!((count as i64 - expect(hz)).abs() <= 3, "{count} at {hz} Hz");
+                }
+            }
+        }
     }
 
     #[test]

@@ -55,6 +55,7 @@ impl Rng {
     }
 
     /// The next 64 random bits.
+    #[inline]
     pub fn next_u64(&mut self) -> u64 {
         let s = &mut self.state;
         let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
@@ -69,6 +70,7 @@ impl Rng {
     }
 
     /// Uniform in [0, 1).
+    #[inline]
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
@@ -84,6 +86,7 @@ impl Rng {
     }
 
     /// Standard normal, by the ziggurat method: the draw of sensor noise and turbulence.
+    #[inline]
     pub fn normal(&mut self) -> f64 {
         ziggurat::standard_normal(self)
     }

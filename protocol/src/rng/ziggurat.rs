@@ -93,18 +93,33 @@ const EDGE: [f64; LAYERS + 1] = [
 ];
 
 /// A standard normal draw from `rng`.
+#[inline]
 pub fn standard_normal(rng: &mut Rng) -> f64 {
+    let bits = rng.next_u64();
+    let (layer, u, x) = point(bits);
+    // Within the next layer's edge the whole height of this layer is under the curve.
+    if x.abs() < EDGE[layer + 1] {
+        return x;
+    }
+    beyond_the_rectangle(rng, layer, u, x)
+}
+
+/// The layer from the low 8 bits of `bits`, the point along it (in −1..1) from the top 53,
+/// and that point's `x`: no bit serves both.
+#[inline(always)]
+fn point(bits: u64) -> (usize, f64, f64) {
+    let layer = (bits & 0xff) as usize;
+    let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+    (layer, u, u * EDGE[layer])
+}
+
+/// The 1.5 % of draws that fall outside their layer's rectangle: the wedge's test, the
+/// tail, and new draws until one is taken. Out of line, so that the inlined fast path of
+/// every caller stays a few instructions long.
+#[cold]
+#[inline(never)]
+fn beyond_the_rectangle(rng: &mut Rng, mut layer: usize, mut u: f64, mut x: f64) -> f64 {
     loop {
-        let bits = rng.next_u64();
-        // The layer from the low 8 bits, the point along it from the top 53: no bit serves
-        // both.
-        let layer = (bits & 0xff) as usize;
-        let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
-        let x = u * EDGE[layer];
-        // Within the next layer's edge the whole height of this layer is under the curve.
-        if x.abs() < EDGE[layer + 1] {
-            return x;
-        }
         if layer == 0 {
             return tail(rng, u < 0.0);
         }
@@ -114,10 +129,13 @@ pub fn standard_normal(rng: &mut Rng) -> f64 {
         if f_inner + rng.uniform() * (f_outer - f_inner) < 1.0 {
             return x;
         }
+        (layer, u, x) = point(rng.next_u64());
+        if x.abs() < EDGE[layer + 1] {
+            return x;
+        }
     }
 }
 
-/// A draw beyond `R` (Marsaglia, 1964), negative when `negative`.
 fn tail(rng: &mut Rng, negative: bool) -> f64 {
     loop {
         // (0, 1]: the logarithms are finite.
