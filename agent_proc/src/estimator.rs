@@ -126,10 +126,8 @@ impl AttitudeFilter {
         self.gyro_bias_rad_s += bias_rate * dt_s;
         let rate = gyro_rad_s - self.gyro_bias_rad_s;
         let turn = (rate + correction) * dt_s;
-        let angle = turn.length();
-        if angle > 0.0 {
-            self.world_from_body =
-                (self.world_from_body * DQuat::from_axis_angle(turn / angle, angle)).normalize();
+        if turn.length_squared() > 0.0 {
+            self.world_from_body = (self.world_from_body * rotation_by(turn)).normalize();
         }
         rate
     }
@@ -145,6 +143,36 @@ impl AttitudeFilter {
         self.since_heading_s = 0.0;
         up_est * wrap_pi(yaw_rad - yaw_est) * weight
     }
+}
+
+/// Below this square of a step's turn, rad², [`rotation_by`] takes its half angle's sine
+/// and cosine from their series (0.25 rad: 100 rad/s at 400 Hz; the first term left out is
+/// below 1e-19 of the result).
+const SERIES_TURN_RAD2: f64 = 0.0625;
+
+/// The rotation by `turn` (its axis, by its length in rad). A tick's turn is small: the
+/// series of its half angle's sine and cosine need no square root, no division and no call
+/// into libm, whose code an agent woken after a hundred others meets cold (counted by the
+/// time-stamp counter in such a swarm: about 540 cycles a tick for `from_axis_angle` and
+/// the normalisation).
+#[inline]
+fn rotation_by(turn: DVec3) -> DQuat {
+    let angle2 = turn.length_squared();
+    if angle2 >= SERIES_TURN_RAD2 {
+        let angle = angle2.sqrt();
+        return DQuat::from_axis_angle(turn / angle, angle);
+    }
+    // h² = (θ/2)²: sin(θ/2) / θ = (1 − h²/3! + h⁴/5! − … − h¹⁰/11!) / 2 and
+    // cos(θ/2) = 1 − h²/2! + h⁴/4! − … − h¹⁰/10!, by Horner.
+    let h2 = 0.25 * angle2;
+    let sin_over_angle = 0.5
+        * (1.0
+            - h2 / 6.0
+                * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0 * (1.0 - h2 / 72.0 * (1.0 - h2 / 110.0)))));
+    let cos = 1.0
+        - h2 / 2.0 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0 * (1.0 - h2 / 90.0))));
+    let axis = turn * sin_over_angle;
+    DQuat::from_xyzw(axis.x, axis.y, axis.z, cos)
 }
 
 /// A Kalman filter of one world axis: position (m), velocity (m/s) and accelerometer bias
@@ -418,7 +446,7 @@ impl Estimator {
         VehicleState {
             battery_fraction: monitors.battery_fraction,
             faults: monitors.faults,
-            ..VehicleState::new(position, velocity, self.attitude.world_from_body, rate)
+            ..VehicleState::estimated(position, velocity, self.attitude.world_from_body, rate)
         }
     }
 }
@@ -447,6 +475,25 @@ mod tests {
 
     fn estimator(start: &VehicleState) -> Estimator {
         Estimator::new(&SensorSpec::mocap(), EstimatorParams::default(), G, start)
+    }
+
+    #[test]
+    fn a_turn_is_the_rotation_by_its_axis_and_angle() {
+        let mut rng = protocol::rng::Rng::for_stream(3, 3);
+        // Every magnitude from a gyro's noise to beyond the series' limit, every direction.
+        for i in 0..20_000 {
+            let angle = 10f64.powf(-9.0 + 9.5 * (i as f64 / 20_000.0));
+            let axis = DVec3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
+            let turn = axis * angle;
+            let exact = DQuat::from_axis_angle(axis, angle);
+            let q = rotation_by(turn);
+            let error = (q - exact).length();
+            // Within the series a rounding of the result; beyond it, of the axis' division.
+            let bound = if angle < 0.25 { 3e-16 } else { 1e-15 };
+            assert!(error < bound, "{turn}: {q} against {exact}: {error}");
+            assert!((q.length() - 1.0).abs() < 1e-15);
+        }
+        assert_eq!(rotation_by(DVec3::new(1e-300, 0.0, 0.0)).w, 1.0);
     }
 
     #[test]

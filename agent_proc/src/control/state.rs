@@ -1,6 +1,6 @@
 //! What the controller measures: the UAV's own body state.
 
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use protocol::wire::BodyState;
 
 /// The UAV's own state as its sensors give it, SI units, world ENU and body FLU.
@@ -88,7 +88,49 @@ impl From<&VehicleState> for Truth {
     }
 }
 
+/// Yaw, pitch and roll (ZYX Euler angles, rad) of `world_from_body`: glam's
+/// `to_euler(EulerRot::ZYX)` step for step, with the `libm` crate's `atan2` for glibc's
+/// (they differ by an ulp at most). The estimator's state takes its angles from here: an
+/// agent woken among a hundred meets glibc's `atan2` cold, and glam's three calls of it
+/// cost it about 2000 CPU cycles a tick (counted by the time-stamp counter in a swarm of
+/// 100 on two cores). The exact state keeps glam's, so that results without sensors stay
+/// what they were.
+pub fn euler_zyx(world_from_body: DQuat) -> (f64, f64, f64) {
+    let m = DMat3::from_quat(world_from_body);
+    let cos_pitch = (m.z_axis.z * m.z_axis.z + m.y_axis.z * m.y_axis.z).sqrt();
+    let pitch = libm::atan2(-m.x_axis.z, cos_pitch);
+    if cos_pitch > 16.0 * f64::EPSILON {
+        let yaw = libm::atan2(m.x_axis.y, m.x_axis.x);
+        let roll = libm::atan2(m.y_axis.z, m.z_axis.z);
+        (yaw, pitch, roll)
+    } else {
+        // Pitched up or down by 90°: yaw and roll turn about the same axis; all in yaw.
+        (libm::atan2(-m.y_axis.x, m.y_axis.y), pitch, 0.0)
+    }
+}
+
 impl VehicleState {
+    /// An estimated state from its parts, Euler angles by [`euler_zyx`].
+    pub fn estimated(
+        position_m: DVec3,
+        vel_in_world_m_s: DVec3,
+        world_from_body: DQuat,
+        rate_in_body_rad_s: DVec3,
+    ) -> Self {
+        let (yaw, pitch, roll) = euler_zyx(world_from_body);
+        Self {
+            position_m,
+            vel_in_world_m_s,
+            world_from_body,
+            rate_in_body_rad_s,
+            roll_rad: roll,
+            pitch_rad: pitch,
+            yaw_rad: yaw,
+            battery_fraction: 1.0,
+            faults: 0,
+        }
+    }
+
     /// The state from its parts; Euler angles are derived.
     pub fn new(
         position_m: DVec3,
@@ -168,6 +210,33 @@ mod tests {
             (yaw, pitch, roll)
         );
         assert_eq!(Truth::from(&state), truth);
+    }
+
+    #[test]
+    fn the_estimates_euler_angles_are_glams_within_an_ulp() {
+        let mut rng = protocol::rng::Rng::for_stream(9, 9);
+        let mut quats: Vec<DQuat> = (0..50_000)
+            .map(|_| {
+                DQuat::from_xyzw(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalize()
+            })
+            .collect();
+        // Level, and at the poles of pitch where yaw and roll merge.
+        quats.extend([
+            DQuat::IDENTITY,
+            DQuat::from_rotation_y(core::f64::consts::FRAC_PI_2),
+            DQuat::from_rotation_z(0.7) * DQuat::from_rotation_y(-core::f64::consts::FRAC_PI_2),
+            DQuat::from_rotation_z(-2.0) * DQuat::from_rotation_x(0.3),
+        ]);
+        for q in quats {
+            let (yaw, pitch, roll) = q.to_euler(glam::EulerRot::ZYX);
+            let (y, p, r) = euler_zyx(q);
+            for (mine, glams) in [(y, yaw), (p, pitch), (r, roll)] {
+                assert!(
+                    (mine - glams).abs() <= 4.0 * f64::EPSILON,
+                    "{q}: {mine} against {glams}"
+                );
+            }
+        }
     }
 
     #[test]
