@@ -224,22 +224,106 @@ fn measure_pair(
     a: Side<'_>,
     b: Side<'_>,
 ) -> anyhow::Result<(Cost, Cost)> {
+    let runs = measure_turns(exe, dir, n, repeat, a, b)?;
+    Ok((median_cost(runs.0), median_cost(runs.1)))
+}
+
+/// `repeat` runs of `a` and of `b` in turns, every run: the i-th of each ran one after
+/// the other.
+fn measure_turns(
+    exe: &Path,
+    dir: &Path,
+    n: usize,
+    repeat: usize,
+    a: Side<'_>,
+    b: Side<'_>,
+) -> anyhow::Result<(Vec<Cost>, Vec<Cost>)> {
     let mut runs = (Vec::with_capacity(repeat), Vec::with_capacity(repeat));
     for _ in 0..repeat {
         runs.0.push(measure(exe, dir, a.0, a.1, n, a.2)?);
         runs.1.push(measure(exe, dir, b.0, b.1, n, b.2)?);
     }
-    // The median run by wall time, with the median of the CPU times, which need not be
-    // the same run's.
-    let median = |mut costs: Vec<Cost>| {
-        let cpu = median_of(costs.iter().map(|c| c.cpu_per_tick_us).collect());
-        costs.sort_by(|x, y| x.per_tick_us.total_cmp(&y.per_tick_us));
-        Cost {
-            cpu_per_tick_us: cpu,
-            ..costs[costs.len() / 2]
+    Ok(runs)
+}
+
+/// The median run by wall time, with the median of the CPU times, which need not be the
+/// same run's.
+fn median_cost(mut costs: Vec<Cost>) -> Cost {
+    let cpu = median_of(costs.iter().map(|c| c.cpu_per_tick_us).collect());
+    costs.sort_by(|x, y| x.per_tick_us.total_cmp(&y.per_tick_us));
+    Cost {
+        cpu_per_tick_us: cpu,
+        ..costs[costs.len() / 2]
+    }
+}
+
+/// What `b` adds to `a`, %, from runs taken in pairs one after the other: the mean of the
+/// pairs' shares and its 95 % interval (Student's t; none from one pair). A pair's two
+/// runs meet the machine in much the same state, so their share varies less than the
+/// runs do, and the interval says how far the machine's noise leaves the mean uncertain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedShare {
+    /// Mean of the pairs' shares, %.
+    pub mean_pct: f64,
+    /// Half the width of its 95 % interval, %; `None` for a single pair.
+    pub half_interval_pct: Option<f64>,
+    /// Pairs.
+    pub pairs: usize,
+}
+
+/// The paired share of the costs `b` over `a` (the i-th of each a pair).
+pub fn paired_share(a: &[f64], b: &[f64]) -> PairedShare {
+    let shares: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .map(|(a, b)| 100.0 * (b / a - 1.0))
+        .collect();
+    let n = shares.len();
+    let mean_pct = shares.iter().sum::<f64>() / n.max(1) as f64;
+    let half_interval_pct = (n >= 2).then(|| {
+        let var = shares.iter().map(|s| (s - mean_pct).powi(2)).sum::<f64>() / (n - 1) as f64;
+        student_t_975(n - 1) * (var / n as f64).sqrt()
+    });
+    PairedShare {
+        mean_pct,
+        half_interval_pct,
+        pairs: n,
+    }
+}
+
+/// The 97.5 % quantile of Student's t with `dof` degrees of freedom (at least 1): the
+/// table to 30, then the series in 1/dof of Abramowitz and Stegun 26.7.5 (error below
+/// 0.001 from 30 on).
+fn student_t_975(dof: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::INFINITY,
+        1..=30 => TABLE[dof - 1],
+        _ => {
+            let (z, v) = (1.959_964, dof as f64);
+            let (z3, z5) = (z * z * z, z * z * z * z * z);
+            z + (z3 + z) / (4.0 * v) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v)
         }
-    };
-    Ok((median(runs.0), median(runs.1)))
+    }
+}
+
+impl std::fmt::Display for PairedShare {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.half_interval_pct {
+            Some(h) => write!(
+                f,
+                "{:+.1} % (95 % interval {:+.1} to {:+.1} %)",
+                self.mean_pct,
+                self.mean_pct - h,
+                self.mean_pct + h
+            ),
+            None => write!(f, "{:+.1} % (one pair: no interval)", self.mean_pct),
+        }
+    }
 }
 
 /// The median of `values` (not empty).
@@ -439,7 +523,7 @@ fn sensors_table(
         "+ CPU"
     );
     for &n in sizes {
-        let (ideal, real) = measure_pair(
+        let (ideal_runs, real_runs) = measure_turns(
             exe,
             dir,
             n,
@@ -451,6 +535,17 @@ fn sensors_table(
                 false,
             ),
         )?;
+        let of = |runs: &[Cost], value: fn(&Cost) -> f64| runs.iter().map(value).collect();
+        let (wall_a, wall_b): (Vec<f64>, Vec<f64>) = (
+            of(&ideal_runs, |c| c.per_tick_us),
+            of(&real_runs, |c| c.per_tick_us),
+        );
+        let (cpu_a, cpu_b): (Vec<f64>, Vec<f64>) = (
+            of(&ideal_runs, |c| c.cpu_per_tick_us),
+            of(&real_runs, |c| c.cpu_per_tick_us),
+        );
+        let (wall, cpu) = (paired_share(&wall_a, &wall_b), paired_share(&cpu_a, &cpu_b));
+        let (ideal, real) = (median_cost(ideal_runs), median_cost(real_runs));
         println!(
             "{n:>5} {:>10.1} {:>14.1} {:>6.1}% {:>13.1} {:>17.1} {:>13.1} {:>17.1} {:>10.1} {:>14.1} {:>6.1}%",
             ideal.per_tick_us,
@@ -463,6 +558,10 @@ fn sensors_table(
             ideal.cpu_per_tick_us,
             real.cpu_per_tick_us,
             100.0 * (real.cpu_per_tick_us / ideal.cpu_per_tick_us - 1.0),
+        );
+        println!(
+            "{:>5} the share by pairs of runs ({} pairs): a tick {wall}, CPU {cpu}",
+            "", wall.pairs
         );
     }
     let alone = crate::bench_sensing::measure();
@@ -493,5 +592,35 @@ mod tests {
         assert!(realistic.starts_with(&ideal), "{realistic}");
         // Four UAVs on a grid 20 m apart.
         assert!(ideal.contains("4\\initialPos=@Point(20 20)"), "{ideal}");
+    }
+
+    #[test]
+    fn a_paired_share_is_the_mean_of_the_pairs_with_its_t_interval() {
+        // Shares of 1, 2 and 3 %: mean 2, standard deviation 1, t(2) = 4.303.
+        let share = paired_share(&[100.0, 200.0, 400.0], &[101.0, 204.0, 412.0]);
+        assert!((share.mean_pct - 2.0).abs() < 1e-9, "{share:?}");
+        let half = share.half_interval_pct.unwrap();
+        assert!((half - 4.303 / 3f64.sqrt()).abs() < 1e-9, "{share:?}");
+        assert_eq!(share.pairs, 3);
+        assert_eq!(share.to_string(), "+2.0 % (95 % interval -0.5 to +4.5 %)");
+        // The same share in every pair: no uncertainty.
+        let same = paired_share(&[10.0, 20.0], &[11.0, 22.0]);
+        assert!(same.half_interval_pct.unwrap() < 1e-9, "{same:?}");
+        // One pair gives a share and says it has no interval.
+        let one = paired_share(&[10.0], &[9.0]);
+        assert_eq!(one.half_interval_pct, None);
+        assert_eq!(one.to_string(), "-10.0 % (one pair: no interval)");
+    }
+
+    #[test]
+    fn the_t_quantile_meets_the_normal_one_from_its_table() {
+        assert_eq!(student_t_975(1), 12.706);
+        assert_eq!(student_t_975(30), 2.042);
+        // 40 and 120 degrees of freedom: 2.021 and 1.980 in the tables.
+        assert!((student_t_975(40) - 2.021).abs() < 1e-3);
+        assert!((student_t_975(120) - 1.980).abs() < 1e-3);
+        assert!(student_t_975(31) < student_t_975(30));
+        assert!((student_t_975(1_000_000) - 1.96).abs() < 1e-3);
+        assert_eq!(student_t_975(0), f64::INFINITY);
     }
 }

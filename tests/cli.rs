@@ -384,6 +384,23 @@ fn bench_prints_a_row_per_swarm_size() {
         let rounding = 100.0 * (0.05 / ideal + 0.05 * realistic / (ideal * ideal)) + 0.05;
         assert!((added - row[share]).abs() <= rounding + 1e-9, "{sensors}");
     }
+    // Below it, the share by pairs of runs in turns: its mean and 95 % interval, wall time
+    // and CPU time, from the two pairs of the two runs of each.
+    let paired = sensors
+        .lines()
+        .find(|l| l.contains("the share by pairs of runs"))
+        .expect(&sensors);
+    assert!(paired.contains("(2 pairs)"), "{paired}");
+    // Signed: mean, low and high for the tick, then for the CPU.
+    let percents: Vec<f64> = paired
+        .split_whitespace()
+        .filter(|w| w.starts_with(['+', '-']))
+        .map(|w| w.parse::<f64>().unwrap())
+        .collect();
+    assert_eq!(percents.len(), 6, "{paired}");
+    for s in [&percents[0..3], &percents[3..6]] {
+        assert!(s[1] <= s[0] && s[0] <= s[2], "{paired}");
+    }
     // And one UAV's sensors and estimator alone: warm, and after 32 MiB of other writes.
     let words: Vec<&str> = sensors
         .lines()
