@@ -215,17 +215,9 @@ pub fn measure(
 /// One side of a comparison: label, mission text, floor or not.
 type Side<'a> = (&'a str, &'a str, bool);
 
-/// `repeat` runs of `a` and of `b` in turns; the median run of each by cost per tick.
-fn measure_pair(
-    exe: &Path,
-    dir: &Path,
-    n: usize,
-    repeat: usize,
-    a: Side<'_>,
-    b: Side<'_>,
-) -> anyhow::Result<(Cost, Cost)> {
-    let runs = measure_turns(exe, dir, n, repeat, a, b)?;
-    Ok((median_cost(runs.0), median_cost(runs.1)))
+/// The median run of each side of `runs` by cost per tick.
+fn medians(runs: (Vec<Cost>, Vec<Cost>)) -> (Cost, Cost) {
+    (median_cost(runs.0), median_cost(runs.1))
 }
 
 /// `repeat` runs of `a` and of `b` in turns, every run: the i-th of each ran one after
@@ -413,7 +405,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             Ok::<_, anyhow::Error>((median_of(futex), median_of(data)))
         })();
         let result = floors.and_then(|floors| {
-            measure_pair(
+            measure_turns(
                 &exe,
                 &dir,
                 n,
@@ -421,7 +413,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 ("floor", &hover, true),
                 ("sim", &hover, false),
             )
-            .map(|pair| (floors, pair))
+            .map(|runs| (floors, medians(runs)))
         });
         match result {
             Ok(((futex, data), (floor, sim))) => println!(
@@ -451,7 +443,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "N", "no radio µs/t", "radio µs/t", "radio share", "RTF", "deliveries/tick", "radio MB"
         );
         for &n in &args.radio_agents.0 {
-            let result = measure_pair(
+            let result = measure_turns(
                 &exe,
                 &dir,
                 n,
@@ -466,7 +458,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     &mission(n, seconds, "chatter", true, control),
                     false,
                 ),
-            );
+            )
+            .map(medians);
             match result {
                 Ok((off, on)) => println!(
                     "{n:>5} {:>14.1} {:>12.1} {:>11.0}% {:>9.2} {:>16.0} {:>10.1}",

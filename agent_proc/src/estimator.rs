@@ -12,7 +12,7 @@
 //!
 //! Body frame FLU, world ENU.
 
-use crate::control::{Truth, VehicleState};
+use crate::control::{Truth, VehicleState, euler_zyx};
 use crate::sensors::{PositionFix, SensorReadings};
 use glam::{DMat3, DQuat, DVec3};
 use protocol::frames::wrap_pi;
@@ -443,10 +443,18 @@ impl Estimator {
             self.correct_with_baro(h);
         }
         let (position, velocity) = self.position_and_velocity();
+        let world_from_body = self.attitude.world_from_body;
+        let (yaw_rad, pitch_rad, roll_rad) = euler_zyx(world_from_body);
         VehicleState {
+            position_m: position,
+            vel_in_world_m_s: velocity,
+            world_from_body,
+            rate_in_body_rad_s: rate,
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
             battery_fraction: monitors.battery_fraction,
             faults: monitors.faults,
-            ..VehicleState::estimated(position, velocity, self.attitude.world_from_body, rate)
         }
     }
 }

@@ -30,7 +30,7 @@ pub use mixer::{Mixer, MixerOutput};
 pub use pid::{Pid, PidParams, PidTerms};
 pub use rate::{RateController, RateParams};
 pub use setpoint::{ControlMode, Setpoint};
-pub use state::{Truth, VehicleState};
+pub use state::{Truth, VehicleState, euler_zyx};
 pub use velocity::{VelocityController, VelocityParams};
 
 #[cfg(test)]

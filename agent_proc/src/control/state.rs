@@ -110,27 +110,6 @@ pub fn euler_zyx(world_from_body: DQuat) -> (f64, f64, f64) {
 }
 
 impl VehicleState {
-    /// An estimated state from its parts, Euler angles by [`euler_zyx`].
-    pub fn estimated(
-        position_m: DVec3,
-        vel_in_world_m_s: DVec3,
-        world_from_body: DQuat,
-        rate_in_body_rad_s: DVec3,
-    ) -> Self {
-        let (yaw, pitch, roll) = euler_zyx(world_from_body);
-        Self {
-            position_m,
-            vel_in_world_m_s,
-            world_from_body,
-            rate_in_body_rad_s,
-            roll_rad: roll,
-            pitch_rad: pitch,
-            yaw_rad: yaw,
-            battery_fraction: 1.0,
-            faults: 0,
-        }
-    }
-
     /// The state from its parts; Euler angles are derived.
     pub fn new(
         position_m: DVec3,
