@@ -283,8 +283,8 @@ pub fn paired_share(a: &[f64], b: &[f64]) -> PairedShare {
     }
 }
 
-/// The 97.5 % quantile of Student's t with `dof` degrees of freedom (at least 1): the
-/// table to 30, then the series in 1/dof of Abramowitz and Stegun 26.7.5 (error below
+/// The 97.5 % quantile of Student's t with `dof` degrees of freedom (infinite for none):
+/// the table to 30, then the series in 1/dof of Abramowitz and Stegun 26.7.5 (error below
 /// 0.001 from 30 on).
 fn student_t_975(dof: usize) -> f64 {
     const TABLE: [f64; 30] = [
@@ -528,16 +528,11 @@ fn sensors_table(
                 false,
             ),
         )?;
-        let of = |runs: &[Cost], value: fn(&Cost) -> f64| runs.iter().map(value).collect();
-        let (wall_a, wall_b): (Vec<f64>, Vec<f64>) = (
-            of(&ideal_runs, |c| c.per_tick_us),
-            of(&real_runs, |c| c.per_tick_us),
-        );
-        let (cpu_a, cpu_b): (Vec<f64>, Vec<f64>) = (
-            of(&ideal_runs, |c| c.cpu_per_tick_us),
-            of(&real_runs, |c| c.cpu_per_tick_us),
-        );
-        let (wall, cpu) = (paired_share(&wall_a, &wall_b), paired_share(&cpu_a, &cpu_b));
+        let share = |value: fn(&Cost) -> f64| {
+            let of = |runs: &[Cost]| runs.iter().map(value).collect::<Vec<f64>>();
+            paired_share(&of(&ideal_runs), &of(&real_runs))
+        };
+        let (wall, cpu) = (share(|c| c.per_tick_us), share(|c| c.cpu_per_tick_us));
         let (ideal, real) = (median_cost(ideal_runs), median_cost(real_runs));
         println!(
             "{n:>5} {:>10.1} {:>14.1} {:>6.1}% {:>13.1} {:>17.1} {:>13.1} {:>17.1} {:>10.1} {:>14.1} {:>6.1}%",

@@ -95,6 +95,11 @@ impl Schedule {
         }
     }
 
+    /// [`Self::next_due`] of a sensor that may have no schedule (a rate of 0: never).
+    fn next_due_of(schedule: Option<&Self>) -> u64 {
+        schedule.map_or(u64::MAX, Self::next_due)
+    }
+
     fn reset(&mut self) {
         self.looked = None;
         self.sampled = None;
@@ -299,11 +304,6 @@ impl Barometer {
         }
     }
 
-    /// The first tick at which a reading can be due.
-    fn next_due(&self) -> u64 {
-        self.schedule.as_ref().map_or(u64::MAX, Schedule::next_due)
-    }
-
     /// At `tick` with the true altitude: a reading when one is due.
     pub fn update(&mut self, tick: u64, altitude_m: f64, rng: &mut Rng) -> Option<f64> {
         let elapsed = self.schedule.as_mut()?.due(tick)?;
@@ -335,11 +335,6 @@ impl HeadingSensor {
         if let Some(s) = &mut self.schedule {
             s.reset();
         }
-    }
-
-    /// The first tick at which a reading can be due.
-    fn next_due(&self) -> u64 {
-        self.schedule.as_ref().map_or(u64::MAX, Schedule::next_due)
     }
 
     /// At `tick` in the true attitude `world_from_body`: a reading when one is due (the
@@ -455,8 +450,8 @@ impl SensorSuite {
         self.quiet_until = self
             .position
             .next_event()
-            .min(self.baro.next_due())
-            .min(self.heading.next_due());
+            .min(Schedule::next_due_of(self.baro.schedule.as_ref()))
+            .min(Schedule::next_due_of(self.heading.schedule.as_ref()));
         (fix, baro, yaw)
     }
 

@@ -136,6 +136,7 @@ fn beyond_the_rectangle(rng: &mut Rng, mut layer: usize, mut u: f64, mut x: f64)
     }
 }
 
+/// A draw beyond `R` (Marsaglia, 1964), negative when `negative`.
 fn tail(rng: &mut Rng, negative: bool) -> f64 {
     loop {
         // (0, 1]: the logarithms are finite.
