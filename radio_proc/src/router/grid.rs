@@ -152,8 +152,14 @@ impl Grid {
     }
 }
 
+// The workspace's proptest settings (seeds and recorded failures), from protocol's tests.
+#[cfg(test)]
+#[path = "../../../protocol/tests/support/proptest_config.rs"]
+mod proptest_config;
+
 #[cfg(test)]
 mod tests {
+    use super::proptest_config::config;
     use super::*;
     use proptest::prelude::*;
 
@@ -296,6 +302,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(config(256))]
+
         /// Whatever the positions and the range, the grid finds exactly what a scan finds.
         #[test]
         fn the_grid_finds_what_a_scan_finds(
