@@ -49,14 +49,14 @@ pub fn agent(kind: FloorKind, prefix: &str, run: &str, slot: u32) -> anyhow::Res
     let answer = |tick: u64| AgentCommand {
         tick,
         slot,
-        kind: CommandKind::Done as u32,
+        kind: CommandKind::Done.into(),
         ..Default::default()
     };
     if let Some(link) = &link {
         link.send(
             AgentCommand {
                 slot,
-                kind: CommandKind::Ready as u32,
+                kind: CommandKind::Ready.into(),
                 ..Default::default()
             },
             &[],
@@ -185,7 +185,7 @@ pub fn measure(exe: &Path, kind: FloorKind, n: usize, ticks: u64) -> anyhow::Res
                 let answered = |link: &WorldLink, tick: Option<u64>| -> anyhow::Result<usize> {
                     let mut count = 0;
                     link.drain(|_, c, _| {
-                        if tick.is_none_or(|t| c.tick == t && c.kind == CommandKind::Done as u32) {
+                        if tick.is_none_or(|t| c.tick == t && c.kind() == Ok(CommandKind::Done)) {
                             count += 1;
                         }
                     })?;
@@ -205,7 +205,7 @@ pub fn measure(exe: &Path, kind: FloorKind, n: usize, ticks: u64) -> anyhow::Res
                     let header = StateHeader {
                         tick,
                         sim_time_s: protocol::sim_time_s(tick),
-                        phase: RunPhase::Running as u32,
+                        phase: RunPhase::Running.into(),
                         body_count: n as u32,
                         ..Default::default()
                     };

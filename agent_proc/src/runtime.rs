@@ -22,7 +22,7 @@ use protocol::lockstep::{AgentLink, StateSample};
 use protocol::mission::{AgentLaunch, AgentRole, AgentSpec};
 use protocol::radio_link::InboxReader;
 use protocol::rng::Rng;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader, state_flags};
+use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader};
 use protocol::{TICK_S, ipc, signals};
 use std::process::ExitCode;
 
@@ -442,7 +442,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
     fn send_ready(&self) -> Result<(), AgentError> {
         let ready = AgentCommand {
             slot: self.env.launch.slot,
-            kind: CommandKind::Ready as u32,
+            kind: CommandKind::Ready.into(),
             ..Default::default()
         };
         self.link.send(ready, &[])?;
@@ -472,7 +472,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             return Ok(Next::Skip);
         };
         let header = *sample.user_header();
-        match RunPhase::from_wire(header.phase) {
+        match header.phase().ok() {
             Some(RunPhase::Running) => {}
             // The world waits for a resume; so does the agent.
             Some(RunPhase::Paused) => return Ok(Next::Skip),
@@ -525,7 +525,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
                 })
             }
             AgentRole::BaseStation => {
-                let status = AgentStatus::from_wire(sample.user_header().base_station as u8);
+                let status = sample.user_header().base_station_status();
                 let at_rest = Truth::from(&VehicleState::at_rest(self.env.position_m(), 0.0));
                 (status == Some(AgentStatus::Alive)).then_some((at_rest, (0, [0.0; 4])))
             }
@@ -538,7 +538,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
     fn receive(&mut self, header: &StateHeader, due: bool) -> Result<(), AgentError> {
         let radio = &mut self.env.radio;
         match &self.inbox {
-            Some(reader) if header.flags & state_flags::INBOX != 0 => {
+            Some(reader) if header.has_inbox() => {
                 let frames = radio.inbox_buffer();
                 if reader
                     .take(header.tick, self.env.launch.slot, frames)?
@@ -622,7 +622,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         let failed = AgentCommand {
             tick,
             slot: self.env.launch.slot,
-            kind: CommandKind::Failed as u32,
+            kind: CommandKind::Failed.into(),
             ..Default::default()
         };
         self.link.send(failed, &text.as_bytes()[..end])?;

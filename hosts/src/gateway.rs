@@ -253,8 +253,9 @@ impl Gateway {
             let Some((tick, phase)) = self.forward_state(woken)? else {
                 continue;
             };
-            if phase != RunPhase::Running as u32 {
-                if link::ends_the_run(phase) {
+            let phase = RunPhase::try_from(phase);
+            if phase != Ok(RunPhase::Running) {
+                if phase.is_ok_and(RunPhase::is_over) {
                     self.ended = true;
                     return Ok(());
                 }
@@ -274,7 +275,7 @@ impl Gateway {
         };
         let header = *state.user_header();
         let key = (header.tick, header.phase);
-        if self.forwarded == Some(key) || (header.phase == RunPhase::Running as u32 && !woken) {
+        if self.forwarded == Some(key) || (header.phase() == Ok(RunPhase::Running) && !woken) {
             return Ok(None);
         }
         let scratch = &mut self.scratch;
@@ -285,7 +286,7 @@ impl Gateway {
             Down::encode_state(&header, state.payload(), None, scratch);
         }
         self.forwarded = Some(key);
-        let running = header.phase == RunPhase::Running as u32;
+        let running = header.phase() == Ok(RunPhase::Running);
         for host in &mut self.hosts {
             if host.failed.is_some() {
                 continue;
@@ -577,7 +578,7 @@ impl Gateway {
 fn body_alive(bodies: &[protocol::wire::BodyState], slot: usize) -> bool {
     bodies
         .get(slot)
-        .is_some_and(|b| b.status == AgentStatus::Alive as u8)
+        .is_some_and(|b| b.status() == AgentStatus::Alive)
 }
 
 /// Compares two keys in time that does not depend on where they differ.

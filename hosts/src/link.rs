@@ -128,13 +128,6 @@ impl HostKeys {
     }
 }
 
-/// True for the phase of a state that ends the run (finished or aborted), as the wire
-/// carries it.
-pub fn ends_the_run(phase: u32) -> bool {
-    phase == protocol::wire::RunPhase::Finished as u32
-        || phase == protocol::wire::RunPhase::Aborted as u32
-}
-
 /// The gateway's liveliness token in run `run`: gone when the gateway (or its world) is.
 pub fn gateway_token(run: &str) -> String {
     format!("uavsim/run/{run}/gateway")

@@ -74,7 +74,7 @@ pub fn left(tick: u64, slot: u32, cause: LeftCause, text: &str) -> (AgentCommand
         AgentCommand {
             tick,
             slot,
-            kind: CommandKind::Left as u32,
+            kind: CommandKind::Left.into(),
             ..Default::default()
         },
         payload,

@@ -426,7 +426,7 @@ impl Relay {
                 bodies,
                 inbox,
             }) = Down::decode(&bytes)
-                && link::ends_the_run(header.phase)
+                && header.phase().is_ok_and(RunPhase::is_over)
             {
                 return Ok(self.on_state(header, bodies, inbox)?.unwrap_or(End2::Over));
             }
@@ -449,8 +449,8 @@ impl Relay {
             publisher.publish(*h, payload)?;
         }
         self.world.publish(header, &bodies)?;
-        let running = header.phase == RunPhase::Running as u32;
-        let over = link::ends_the_run(header.phase);
+        let running = header.phase() == Ok(RunPhase::Running);
+        let over = header.phase().is_ok_and(RunPhase::is_over);
         self.last = Some((header, bodies));
         if !running {
             self.world.wake_agents(self.live_count())?;
@@ -471,7 +471,7 @@ impl Relay {
         for a in &mut self.agents {
             let dead_there = bodies
                 .get(a.slot as usize)
-                .is_some_and(|b| b.status != AgentStatus::Alive as u8);
+                .is_some_and(|b| b.status() != AgentStatus::Alive);
             if a.alive && dead_there {
                 a.alive = false;
                 self.supervisor.kill(a.proc);
@@ -526,7 +526,7 @@ impl Relay {
             let Some(a) = agents.iter_mut().find(|a| a.slot == c.slot) else {
                 return;
             };
-            if c.kind == CommandKind::Ready as u32
+            if c.kind() == Ok(CommandKind::Ready)
                 && a.publisher.is_none()
                 && !taken
                 && tick.is_none()
@@ -536,15 +536,15 @@ impl Relay {
             if a.publisher != Some(origin) || !a.alive {
                 return;
             }
-            if c.kind == CommandKind::Left as u32 {
+            if c.kind() == Ok(CommandKind::Left) {
                 // Only the gateway may say that an agent left; an agent that does broke the
                 // protocol, as it would beside the world.
                 impostors.push(a.slot);
                 return;
             }
             let wanted = match tick {
-                None => c.kind == CommandKind::Ready as u32,
-                Some(t) => c.tick == t && !a.answered && c.kind != CommandKind::Ready as u32,
+                None => c.kind() == Ok(CommandKind::Ready),
+                Some(t) => c.tick == t && !a.answered && c.kind() != Ok(CommandKind::Ready),
             };
             if wanted {
                 a.answered = true;
@@ -566,7 +566,7 @@ impl Relay {
         a.answered = true;
         self.supervisor.kill(a.proc);
         let text = format!(
-            "sent a host's report (command kind 5) in tick {tick}, which only the gateway of an agent on another host may"
+            "sent a host's report (a Left command) in tick {tick}, which only the gateway of an agent on another host may"
         );
         self.batch
             .push(left(tick, slot, LeftCause::Protocol, &text));
@@ -625,7 +625,7 @@ impl Relay {
     fn finish(&mut self, outcome: &Result<End2, RelayError>) {
         let over = matches!(outcome, Ok(End2::Over));
         if !over && let Some((mut header, bodies)) = self.last.take() {
-            header.phase = RunPhase::Aborted as u32;
+            header.phase = RunPhase::Aborted.into();
             let _ = self.world.publish(header, &bodies);
             let _ = self.world.wake_agents(self.live_count());
         }

@@ -98,27 +98,25 @@ pub enum ControlRequest {
     },
 }
 
-/// How a UAV flown by hand takes its axes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[repr(u8)]
-pub enum ManualMode {
-    /// Back to its behaviour.
-    Release = 0,
-    /// The paper's manual mode: throttle and torques straight to the mixer.
-    Manual = 1,
-    /// Roll and pitch angles (±30° at full stick), a yaw rate and collective thrust.
-    Attitude = 2,
+crate::wire_enum::wire_enum! {
+    /// How a UAV flown by hand takes its axes.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum ManualMode: u8 {
+        /// Back to its behaviour.
+        Release = 0,
+        /// The paper's manual mode: throttle and torques straight to the mixer.
+        Manual = 1,
+        /// Roll and pitch angles (±30° at full stick), a yaw rate and collective thrust.
+        Attitude = 2,
+    }
 }
 
 impl ManualMode {
-    /// The mode of a [`crate::wire::BodyState::manual_mode`] byte; unknown reads as release.
+    /// The mode of a [`crate::wire::BodyState::manual_mode`] byte; unknown reads as release
+    /// (a UAV is never flown by hand on a value this version does not know).
     pub fn from_wire(value: u8) -> Self {
-        match value {
-            1 => Self::Manual,
-            2 => Self::Attitude,
-            _ => Self::Release,
-        }
+        Self::try_from(value).unwrap_or(Self::Release)
     }
 }
 

@@ -1,6 +1,7 @@
 //! What every uavsim process must agree on.
 //!
-//! - [`wire`]: the `#[repr(C)]` payloads that travel through shared memory;
+//! - [`wire`]: the `#[repr(C)]` payloads that travel through shared memory, and
+//!   [`wire_enum`]: their enums' conversions from and to the integers that carry them;
 //! - [`services`]: the run namespace and the name and size of every service;
 //! - [`ipc`]: the iceoryx2 configuration (prefix) and dead-node cleanup;
 //! - [`lockstep`]: the world's and the agents' ends of the tick barrier;
@@ -31,6 +32,7 @@ pub mod services;
 pub mod signals;
 pub mod wind;
 pub mod wire;
+pub mod wire_enum;
 
 /// The fixed physics and control period: 2.5 ms, the sampling time of multirotor flight
 /// controllers (the paper's footnote 2).

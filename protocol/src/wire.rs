@@ -4,61 +4,48 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Phase of a run, carried in every [`StateHeader`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum RunPhase {
-    /// Ticks are being stepped; agents answer every tick.
-    Running = 1,
-    /// The mission reached its duration; agents must exit.
-    Finished = 2,
-    /// The world stops early (interrupted or failed); agents must exit.
-    Aborted = 3,
-    /// Paused before this tick: nothing is computed until a resume or step. Agents wait.
-    Paused = 4,
+use crate::wire_enum::{UnknownValue, wire_enum};
+
+wire_enum! {
+    /// Phase of a run, carried in every [`StateHeader`].
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum RunPhase: u32 {
+        /// Ticks are being stepped; agents answer every tick.
+        Running = 1,
+        /// The mission reached its duration; agents must exit.
+        Finished = 2,
+        /// The world stops early (interrupted or failed); agents must exit.
+        Aborted = 3,
+        /// Paused before this tick: nothing is computed until a resume or step. Agents wait.
+        Paused = 4,
+    }
 }
 
 impl RunPhase {
-    /// Decodes the wire value; `None` for a value this version does not know.
-    pub fn from_wire(value: u32) -> Option<Self> {
-        match value {
-            1 => Some(Self::Running),
-            2 => Some(Self::Finished),
-            3 => Some(Self::Aborted),
-            4 => Some(Self::Paused),
-            _ => None,
-        }
+    /// Whether the run is over (finished or aborted): agents exit.
+    pub fn is_over(self) -> bool {
+        matches!(self, Self::Finished | Self::Aborted)
     }
 }
 
-/// Status of one UAV, as published by the world.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-#[repr(u8)]
-pub enum AgentStatus {
-    /// Flying (or standing) and answering every tick.
-    Alive = 0,
-    /// The agent process exited or was killed; it left the barrier.
-    Crashed = 1,
-    /// The agent missed the watchdog; the world killed it.
-    Hung = 2,
-    /// The UAV died in the world (collision, terrain, a fault, a manual kill); its body is
-    /// gone and its process exits.
-    Dead = 3,
+wire_enum! {
+    /// Status of one UAV, as published by the world.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum AgentStatus: u8 {
+        /// Flying (or standing) and answering every tick.
+        Alive = 0,
+        /// The agent process exited or was killed; it left the barrier.
+        Crashed = 1,
+        /// The agent missed the watchdog; the world killed it.
+        Hung = 2,
+        /// The UAV died in the world (collision, terrain, a fault, a manual kill); its body is
+        /// gone and its process exits.
+        Dead = 3,
+    }
 }
 
 impl AgentStatus {
-    /// Decodes the wire value; `None` for a value this version does not know.
-    pub fn from_wire(value: u8) -> Option<Self> {
-        match value {
-            0 => Some(Self::Alive),
-            1 => Some(Self::Crashed),
-            2 => Some(Self::Hung),
-            3 => Some(Self::Dead),
-            _ => None,
-        }
-    }
-
     /// The name used in results files.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -90,6 +77,26 @@ pub struct StateHeader {
     pub base_station: u32,
     /// [`state_flags`] bits (zero in uavsim before the flags were defined).
     pub flags: u32,
+}
+
+impl StateHeader {
+    /// The run's phase, decoded.
+    pub fn phase(&self) -> Result<RunPhase, UnknownValue> {
+        RunPhase::try_from(self.phase)
+    }
+
+    /// The base station's status; `None` without a base station (or for a value this
+    /// version does not know).
+    pub fn base_station_status(&self) -> Option<AgentStatus> {
+        u8::try_from(self.base_station)
+            .ok()
+            .and_then(|status| AgentStatus::try_from(status).ok())
+    }
+
+    /// Whether the radio fills inboxes this tick ([`state_flags::INBOX`]).
+    pub fn has_inbox(&self) -> bool {
+        self.flags & state_flags::INBOX != 0
+    }
 }
 
 /// Bits of [`StateHeader::flags`].
@@ -144,56 +151,45 @@ pub struct BodyState {
 impl BodyState {
     /// The decoded status; an unknown value reads as crashed (never as alive).
     pub fn status(&self) -> AgentStatus {
-        AgentStatus::from_wire(self.status).unwrap_or(AgentStatus::Crashed)
+        AgentStatus::try_from(self.status).unwrap_or(AgentStatus::Crashed)
     }
 }
 
-/// What an agent's [`AgentCommand`] is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum CommandKind {
-    /// The agent has opened every port and waits for tick 0.
-    Ready = 1,
-    /// Motor commands for the tick named in the sample.
-    Motors = 2,
-    /// The tick is done, without motors (the base station).
-    Done = 3,
-    /// The agent's behaviour failed (a Python exception, a behaviour's error) and the agent
-    /// exits: the payload is what failed, UTF-8, at most [`MAX_FAILURE_BYTES`]. The world
-    /// marks it `crashed` with cause `software` and the text as its detail.
-    Failed = 4,
-    /// The agent left the run on another host (see [`LeftCause`]): only a host gateway
-    /// sends it, for a slot its host flies. The payload is the [`LeftCause`] byte, then what
-    /// happened, UTF-8, at most [`MAX_FAILURE_BYTES`] in all; `uplink` is 0.
-    Left = 5,
+wire_enum! {
+    /// What an agent's [`AgentCommand`] is.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum CommandKind: u32 {
+        /// The agent has opened every port and waits for tick 0.
+        Ready = 1,
+        /// Motor commands for the tick named in the sample.
+        Motors = 2,
+        /// The tick is done, without motors (the base station).
+        Done = 3,
+        /// The agent's behaviour failed (a Python exception, a behaviour's error) and the agent
+        /// exits: the payload is what failed, UTF-8, at most [`MAX_FAILURE_BYTES`]. The world
+        /// marks it `crashed` with cause `software` and the text as its detail.
+        Failed = 4,
+        /// The agent left the run on another host (see [`LeftCause`]): only a host gateway
+        /// sends it, for a slot its host flies. The payload is the [`LeftCause`] byte, then what
+        /// happened, UTF-8, at most [`MAX_FAILURE_BYTES`] in all; `uplink` is 0.
+        Left = 5,
+    }
 }
 
-/// Why an agent on another host left the run: the first byte of a [`CommandKind::Left`]
-/// command's payload.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum LeftCause {
-    /// Its process ended (the text says how): the world marks it `crashed`.
-    Exited = 1,
-    /// It missed the watchdog and its relay killed it: `hung`.
-    Hung = 2,
-    /// Its host failed (the relay died, hung or lost the link): `crashed`, cause `host`.
-    Host = 3,
-    /// It broke the protocol on its host (it sent a host's report itself) and its relay
-    /// killed it: `crashed`, cause `protocol`.
-    Protocol = 4,
-}
-
-impl LeftCause {
-    /// The cause a payload's first byte names, if any.
-    pub fn from_byte(byte: u8) -> Option<Self> {
-        match byte {
-            1 => Some(Self::Exited),
-            2 => Some(Self::Hung),
-            3 => Some(Self::Host),
-            4 => Some(Self::Protocol),
-            _ => None,
-        }
+wire_enum! {
+    /// Why an agent on another host left the run: the first byte of a [`CommandKind::Left`]
+    /// command's payload.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum LeftCause: u8 {
+        /// Its process ended (the text says how): the world marks it `crashed`.
+        Exited = 1,
+        /// It missed the watchdog and its relay killed it: `hung`.
+        Hung = 2,
+        /// Its host failed (the relay died, hung or lost the link): `crashed`, cause `host`.
+        Host = 3,
+        /// It broke the protocol on its host (it sent a host's report itself) and its relay
+        /// killed it: `crashed`, cause `protocol`.
+        Protocol = 4,
     }
 }
 
@@ -242,6 +238,16 @@ pub struct AgentCommand {
 }
 
 impl AgentCommand {
+    /// What this command is, decoded.
+    pub fn kind(&self) -> Result<CommandKind, UnknownValue> {
+        CommandKind::try_from(self.kind)
+    }
+
+    /// Whether it carries an uplink (frames, or changed counters) for the radio.
+    pub fn has_uplink(&self) -> bool {
+        self.uplink != 0
+    }
+
     /// The estimated position this command carries, when it does and it is finite (a
     /// user's executable may send anything).
     pub fn estimate_m(&self) -> Option<[f64; 3]> {
@@ -251,7 +257,7 @@ impl AgentCommand {
 
     /// The uplink this command carries, when it does.
     pub fn uplink_header(&self) -> Option<crate::radio::UplinkHeader> {
-        (self.uplink != 0).then_some(crate::radio::UplinkHeader {
+        self.has_uplink().then_some(crate::radio::UplinkHeader {
             tick: self.tick,
             slot: self.slot,
             frame_count: self.frame_count,

@@ -467,7 +467,7 @@ proptest! {
         status in any::<u8>(),
         mode in any::<u8>(),
     ) {
-        let _ = RunPhase::from_wire(phase);
+        let _ = RunPhase::try_from(phase);
         let body = BodyState { status, manual_mode: mode, ..Default::default() };
         // An unknown status never reads as alive.
         prop_assert_eq!(body.status() == AgentStatus::Alive, status == 0);

@@ -131,7 +131,7 @@ impl Observer {
             return Ok(None);
         };
         let header = *sample.user_header();
-        let phase = RunPhase::from_wire(header.phase);
+        let phase = header.phase().ok();
         let ended = matches!(phase, Some(RunPhase::Finished | RunPhase::Aborted));
         let fresh = self
             .last_tick

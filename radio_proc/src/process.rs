@@ -6,7 +6,7 @@ use crate::router::{Router, Uplink, WorldView};
 use core::time::Duration;
 use protocol::mission::RadioLaunch;
 use protocol::radio_link::RadioLink;
-use protocol::wire::{AgentStatus, NO_BASE_STATION, RunPhase};
+use protocol::wire::{AgentStatus, RunPhase};
 use protocol::{ipc, signals};
 use std::process::ExitCode;
 
@@ -105,9 +105,7 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
                     view.positions_m.push(body.position_m);
                     view.alive.push(body.status() == AgentStatus::Alive);
                 }
-                view.base_alive = header.base_station != NO_BASE_STATION
-                    && AgentStatus::from_wire(header.base_station as u8)
-                        == Some(AgentStatus::Alive);
+                view.base_alive = header.base_station_status() == Some(AgentStatus::Alive);
                 drop(sample);
                 // The buffers of earlier ticks' uplinks are filled again, not reallocated.
                 let mut count = 0;
@@ -133,7 +131,7 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
         // Wakes merge: the one that ended the run may have come with the last route.
         if let Some(sample) = link.latest_state()?
             && !matches!(
-                RunPhase::from_wire(sample.user_header().phase),
+                sample.user_header().phase().ok(),
                 Some(RunPhase::Running | RunPhase::Paused)
             )
         {

@@ -69,7 +69,7 @@ pub struct Snapshot {
 impl Snapshot {
     /// The run's phase.
     pub fn phase(&self) -> Option<RunPhase> {
-        RunPhase::from_wire(self.header.phase)
+        self.header.phase().ok()
     }
 }
 

@@ -599,7 +599,7 @@ mod tests {
         assert_eq!(c.take_picture(0, 400, 3, &high), None);
         assert_eq!(c.take_picture(0, 400, 2, &body([0.0, 0.0, 1.0])), None);
         let dead = BodyState {
-            status: AgentStatus::Dead as u8,
+            status: AgentStatus::Dead.into(),
             ..high
         };
         assert_eq!(c.take_picture(0, 400, 2, &dead), None);

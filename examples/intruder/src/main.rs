@@ -182,7 +182,7 @@ fn motors(slot: u32, tick: u64, motors: [f32; 4]) -> AgentCommand {
     AgentCommand {
         tick,
         slot,
-        kind: CommandKind::Motors as u32,
+        kind: CommandKind::Motors.into(),
         motors,
         ..Default::default()
     }
@@ -192,7 +192,7 @@ fn motors(slot: u32, tick: u64, motors: [f32; 4]) -> AgentCommand {
 fn ready(slot: u32) -> AgentCommand {
     AgentCommand {
         slot,
-        kind: CommandKind::Ready as u32,
+        kind: CommandKind::Ready.into(),
         ..Default::default()
     }
 }
@@ -263,7 +263,7 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
             continue;
         };
         let header = *sample.user_header();
-        match RunPhase::from_wire(header.phase) {
+        match header.phase().ok() {
             Some(RunPhase::Running) => {}
             Some(RunPhase::Paused) => continue,
             _ => return Ok(()),

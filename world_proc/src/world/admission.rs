@@ -57,8 +57,8 @@ impl World<'_> {
         // One publisher speaks for one slot: a second `ready` of it claims another's.
         // A remote agent that dies before it is ready is reported by its host: the report
         // binds too (the gateway's publisher of that slot sends both).
-        let binds = c.kind == CommandKind::Ready as u32
-            || (c.kind == CommandKind::Left as u32 && self.slots[slot].host.is_some());
+        let binds = c.kind() == Ok(CommandKind::Ready)
+            || (c.kind() == Ok(CommandKind::Left) && self.slots[slot].host.is_some());
         if binding == Binding::Open
             && binds
             && self.slots[slot].publisher.is_none()
@@ -81,13 +81,13 @@ impl World<'_> {
             return false;
         }
         let frames = &self.inbox_bytes[r.frames.clone()];
-        if c.kind == CommandKind::Left as u32 {
+        if c.kind() == Ok(CommandKind::Left) {
             if s.host.is_some() {
                 let payload = frames.to_vec();
                 self.host_reported_left(slot, &payload, tick);
             } else {
                 let detail = format!(
-                    "sent a host's report (command kind 5) in tick {tick}, which only the gateway of an agent on another host may"
+                    "sent a host's report (a Left command) in tick {tick}, which only the gateway of an agent on another host may"
                 );
                 self.kill_and_mark(
                     slot,
@@ -100,7 +100,7 @@ impl World<'_> {
             return false;
         }
         // The behaviour failed (a Python exception, say) and the agent is on its way out.
-        if c.kind == CommandKind::Failed as u32 {
+        if c.kind() == Ok(CommandKind::Failed) {
             let detail = failure_text(frames);
             self.kill_and_mark(
                 slot,

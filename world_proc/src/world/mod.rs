@@ -1250,7 +1250,7 @@ impl World<'_> {
         self.drain_commands()?;
         self.admit_commands(0, admission::Binding::Open);
         for c in self.inbox.iter().map(|r| &r.command) {
-            if c.kind == CommandKind::Ready as u32
+            if c.kind() == Ok(CommandKind::Ready)
                 && let Some(r) = ready.get_mut(c.slot as usize)
             {
                 *r = true;
@@ -1465,8 +1465,8 @@ impl World<'_> {
             {
                 radio.add_uplink(&uplink, &self.inbox_bytes[frames.clone()]);
             }
-            match (s.role, c.kind) {
-                (AgentRole::Uav, k) if k == CommandKind::Motors as u32 => {
+            match (s.role, c.kind()) {
+                (AgentRole::Uav, Ok(CommandKind::Motors)) => {
                     s.answered = true;
                     s.last_command = Some(LastCommand {
                         mode: c.mode,
@@ -1487,7 +1487,7 @@ impl World<'_> {
                         scoring.coverage.take_picture(slot, tick, c.picture, body);
                     }
                 }
-                (AgentRole::BaseStation, k) if k == CommandKind::Done as u32 => s.answered = true,
+                (AgentRole::BaseStation, Ok(CommandKind::Done)) => s.answered = true,
                 _ => {}
             }
         }
@@ -1532,7 +1532,7 @@ impl World<'_> {
             let header = StateHeader {
                 tick,
                 sim_time_s: sim_time_s(tick),
-                phase: RunPhase::Running as u32,
+                phase: RunPhase::Running.into(),
                 body_count: self.bodies.len() as u32,
                 base_station,
                 flags: 0,
