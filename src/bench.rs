@@ -274,32 +274,12 @@ pub fn paired_share(a: &[f64], b: &[f64]) -> PairedShare {
     let mean_pct = shares.iter().sum::<f64>() / n.max(1) as f64;
     let half_interval_pct = (n >= 2).then(|| {
         let var = shares.iter().map(|s| (s - mean_pct).powi(2)).sum::<f64>() / (n - 1) as f64;
-        student_t_975(n - 1) * (var / n as f64).sqrt()
+        sweep::stats::t_975(n - 1) * (var / n as f64).sqrt()
     });
     PairedShare {
         mean_pct,
         half_interval_pct,
         pairs: n,
-    }
-}
-
-/// The 97.5 % quantile of Student's t with `dof` degrees of freedom (infinite for none):
-/// the table to 30, then the series in 1/dof of Abramowitz and Stegun 26.7.5 (error below
-/// 0.001 from 30 on).
-fn student_t_975(dof: usize) -> f64 {
-    const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    match dof {
-        0 => f64::INFINITY,
-        1..=30 => TABLE[dof - 1],
-        _ => {
-            let (z, v) = (1.959_964, dof as f64);
-            let (z3, z5) = (z * z * z, z * z * z * z * z);
-            z + (z3 + z) / (4.0 * v) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v)
-        }
     }
 }
 
@@ -588,7 +568,7 @@ mod tests {
         let share = paired_share(&[100.0, 200.0, 400.0], &[101.0, 204.0, 412.0]);
         assert!((share.mean_pct - 2.0).abs() < 1e-9, "{share:?}");
         let half = share.half_interval_pct.unwrap();
-        assert!((half - 4.303 / 3f64.sqrt()).abs() < 1e-9, "{share:?}");
+        assert!((half - 4.3027 / 3f64.sqrt()).abs() < 1e-9, "{share:?}");
         assert_eq!(share.pairs, 3);
         assert_eq!(share.to_string(), "+2.0 % (95 % interval -0.5 to +4.5 %)");
         // The same share in every pair: no uncertainty.
@@ -598,17 +578,5 @@ mod tests {
         let one = paired_share(&[10.0], &[9.0]);
         assert_eq!(one.half_interval_pct, None);
         assert_eq!(one.to_string(), "-10.0 % (one pair: no interval)");
-    }
-
-    #[test]
-    fn the_t_quantile_meets_the_normal_one_from_its_table() {
-        assert_eq!(student_t_975(1), 12.706);
-        assert_eq!(student_t_975(30), 2.042);
-        // 40 and 120 degrees of freedom: 2.021 and 1.980 in the tables.
-        assert!((student_t_975(40) - 2.021).abs() < 1e-3);
-        assert!((student_t_975(120) - 1.980).abs() < 1e-3);
-        assert!(student_t_975(31) < student_t_975(30));
-        assert!((student_t_975(1_000_000) - 1.96).abs() < 1e-3);
-        assert_eq!(student_t_975(0), f64::INFINITY);
     }
 }
