@@ -678,7 +678,11 @@ impl Sensors {
     fn __repr__(&self) -> String {
         format!(
             "Sensors(gyro_rad_s={:?}, accel_m_s2={:?}, fix_position_m={:?}, baro_altitude_m={:?}, yaw_rad={:?})",
-            self.gyro_rad_s, self.accel_m_s2, self.fix_position_m, self.baro_altitude_m, self.yaw_rad
+            self.gyro_rad_s,
+            self.accel_m_s2,
+            self.fix_position_m,
+            self.baro_altitude_m,
+            self.yaw_rad
         )
     }
 }
