@@ -272,8 +272,22 @@ fn main() -> ExitCode {
 }
 
 fn fail(e: &anyhow::Error) -> ExitCode {
-    eprintln!("uavsim: error: {e:#}");
+    eprintln!("uavsim: error: {}", error_text(e));
     ExitCode::FAILURE
+}
+
+/// An error and its causes on one line, each cause once: many of the libraries' errors
+/// print their source in their own message as well as giving it as their source.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.ends_with(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 fn bad_input(message: &str) -> ExitCode {
@@ -756,5 +770,24 @@ fn ctl(sim: &str, action: CtlAction) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => fail(&e.into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_text;
+
+    #[test]
+    fn an_error_names_each_cause_once() {
+        let full = world_proc::results::ResultsError::Write {
+            path: "/r/trajectories.csv".into(),
+            source: std::io::Error::from_raw_os_error(libc::ENOSPC),
+        };
+        assert_eq!(
+            error_text(&anyhow::Error::new(full)),
+            "cannot write /r/trajectories.csv: No space left on device (os error 28)"
+        );
+        let chained = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_text(&chained), "outer: inner");
     }
 }

@@ -8,6 +8,9 @@
 //! summary and CI read it the same way; a positional argument filters by name and `--list`
 //! lists, as with libtest.
 
+// Each test binary that includes this runner uses some of its needs.
+#![allow(dead_code)]
+
 use std::panic::AssertUnwindSafe;
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -24,6 +27,9 @@ pub enum Need {
     Adapter,
     /// `xvfb-run`, for a real window under a virtual X server.
     Xvfb,
+    /// Mounting a small tmpfs (root, outside a container that forbids it): results on a
+    /// full disk.
+    Tmpfs,
 }
 
 impl Need {
@@ -33,6 +39,7 @@ impl Need {
             Need::ViewerExe => "the viewer's executable (screenshots, windows)",
             Need::Adapter => "offscreen drawing (screenshots of known states)",
             Need::Xvfb => "the viewer's window (opened under a virtual X server, then SIGKILLed)",
+            Need::Tmpfs => "results on a full disk (a small tmpfs the test mounts)",
         }
     }
 
@@ -45,6 +52,7 @@ impl Need {
                 &["mesa-vulkan-drivers", "libvulkan1"],
             ),
             Need::Xvfb => ("apt-get install xvfb xauth", &["xvfb", "xauth"]),
+            Need::Tmpfs => ("run the tests as root, where mount(2) is allowed", &[]),
         }
     }
 
@@ -53,6 +61,7 @@ impl Need {
         static VIEWER: OnceLock<Option<String>> = OnceLock::new();
         static ADAPTER: OnceLock<Option<String>> = OnceLock::new();
         static XVFB: OnceLock<Option<String>> = OnceLock::new();
+        static TMPFS: OnceLock<Option<String>> = OnceLock::new();
         match self {
             Need::ViewerExe => VIEWER
                 .get_or_init(|| {
@@ -70,8 +79,65 @@ impl Need {
             Need::Xvfb => XVFB
                 .get_or_init(|| (!on_path("xvfb-run")).then(|| "no xvfb-run on PATH".to_string()))
                 .clone(),
+            Need::Tmpfs => TMPFS.get_or_init(|| tmpfs_refused().err()).clone(),
         }
     }
+}
+
+/// A small tmpfs mounted at a folder of its own; unmounted (and the folder removed) when
+/// dropped.
+pub struct Tmpfs {
+    /// Where it is mounted.
+    pub dir: std::path::PathBuf,
+}
+
+impl Tmpfs {
+    /// Mounts a tmpfs of `bytes` at `dir` (created).
+    pub fn mount(dir: &std::path::Path, bytes: usize) -> Result<Self, String> {
+        use std::ffi::CString;
+        use std::os::unix::ffi::OsStrExt as _;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        let target = CString::new(dir.as_os_str().as_bytes()).map_err(|e| e.to_string())?;
+        let options = CString::new(format!("size={bytes},mode=0755")).map_err(|e| e.to_string())?;
+        // SAFETY: every pointer is a NUL-terminated string that outlives the call.
+        let rc = unsafe {
+            libc::mount(
+                c"tmpfs".as_ptr(),
+                target.as_ptr(),
+                c"tmpfs".as_ptr(),
+                0,
+                options.as_ptr().cast(),
+            )
+        };
+        if rc != 0 {
+            let _ = std::fs::remove_dir(dir);
+            return Err(format!(
+                "mount(2) of a tmpfs refused: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+        })
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        use std::os::unix::ffi::OsStrExt as _;
+        if let Ok(target) = std::ffi::CString::new(self.dir.as_os_str().as_bytes()) {
+            // SAFETY: a NUL-terminated path that outlives the call.
+            unsafe { libc::umount2(target.as_ptr(), libc::MNT_DETACH) };
+        }
+        let _ = std::fs::remove_dir(&self.dir);
+    }
+}
+
+/// Whether this machine lets the tests mount a tmpfs: mounts and unmounts one.
+fn tmpfs_refused() -> Result<(), String> {
+    let dir = std::env::temp_dir().join(format!("uavsim-tmpfs-probe-{}", std::process::id()));
+    Tmpfs::mount(&dir, 64 * 1024).map(drop)
 }
 
 /// `uavsim-viewer`, where cargo builds it: beside `uavsim`.

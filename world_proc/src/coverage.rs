@@ -438,15 +438,21 @@ impl Coverage {
             .collect())
     }
 
-    /// Flushes and closes `coverage.csv`; the first error of the run, if any.
+    /// The first write of the run that failed, once.
+    pub fn take_error(&mut self) -> Option<ResultsError> {
+        let csv = self.csv.as_mut().and_then(CsvStream::take_error);
+        csv.or_else(|| self.samples.as_mut().and_then(Spool::take_error))
+    }
+
+    /// Flushes and closes `coverage.csv`; the first error of the run not yet taken, if any.
     pub(crate) fn finish_files(&mut self) -> Result<(), ResultsError> {
         if let Some(csv) = self.csv.take() {
             csv.finish()?;
         }
-        match self.samples.as_mut() {
-            Some(samples) => samples.check(),
-            None => Ok(()),
-        }
+        self.samples
+            .as_mut()
+            .and_then(Spool::take_error)
+            .map_or(Ok(()), Err)
     }
 
     /// The indexes.

@@ -519,7 +519,14 @@ impl Recorder {
         Ok(xy.chunks_exact(2).map(|p| (p[0], p[1])).collect())
     }
 
-    /// Flushes and closes the CSV files; the first error of the run, if any.
+    /// The first write of the run that failed, once: the world ends the run at once.
+    pub fn take_error(&mut self) -> Option<ResultsError> {
+        let csv = self.csv.as_mut().and_then(CsvStream::take_error);
+        csv.or_else(|| self.traffic.as_mut().and_then(|t| t.csv.take_error()))
+            .or_else(|| self.tracks.as_mut().and_then(Spool::take_error))
+    }
+
+    /// Flushes and closes the CSV files; the first error of the run not yet taken, if any.
     fn finish_files(&mut self) -> Result<(), ResultsError> {
         if let Some(csv) = self.csv.take() {
             csv.finish()?;
@@ -527,10 +534,10 @@ impl Recorder {
         if let Some(traffic) = self.traffic.take() {
             traffic.csv.finish()?;
         }
-        match self.tracks.as_mut() {
-            Some(tracks) => tracks.check(),
-            None => Ok(()),
-        }
+        self.tracks
+            .as_mut()
+            .and_then(Spool::take_error)
+            .map_or(Ok(()), Err)
     }
 }
 
@@ -607,6 +614,24 @@ pub struct Records {
     pub recorder: Recorder,
     /// Coverage, for a mission with areas and a base station.
     pub coverage: Option<Coverage>,
+}
+
+impl Records {
+    /// The first write of the run that failed, once ([`Recorder::take_error`], and coverage's).
+    pub fn take_error(&mut self) -> Option<ResultsError> {
+        self.recorder
+            .take_error()
+            .or_else(|| self.coverage.as_mut().and_then(Coverage::take_error))
+    }
+
+    /// Closes the CSV files of a run whose writes failed: each ends at its last complete row.
+    /// Errors are not reported: the first is, already.
+    pub fn close_after_failure(mut self) {
+        let _ = self.recorder.finish_files();
+        if let Some(coverage) = self.coverage.as_mut() {
+            let _ = coverage.finish_files();
+        }
+    }
 }
 
 /// Finishes the CSV files the run streamed into `dir` (`trajectories.csv`,

@@ -22,11 +22,17 @@ const SPOOL_BLOCK_RECORDS: usize = 512;
 
 /// A CSV file written row by row: each row goes to the buffer whole, and the buffer goes to
 /// the file when full and at least every [`FLUSH_INTERVAL_S`] simulated, so the file only
-/// ever ends between rows (but for a kill in the middle of a write).
+/// ever ends between rows (but for a kill in the middle of a write). A write that fails (a
+/// full disk) cuts the file back to its last complete row and keeps the error for the world,
+/// which ends the run at once ([`CsvStream::take_error`]).
 pub(crate) struct CsvStream {
     path: PathBuf,
-    /// `None` after a failed write: the rest is dropped and the error reported at the end.
+    /// `None` after a failed write: the rest is dropped.
     out: Option<BufWriter<File>>,
+    /// Bytes handed to the buffer so far, header included.
+    accepted: u64,
+    /// Bytes known to be in the file, ending between two rows.
+    on_disk: u64,
     /// The row being formatted: written to the buffer in one piece.
     line: String,
     flush_every_ticks: u64,
@@ -49,9 +55,12 @@ impl CsvStream {
             source,
         })?;
         let flush_every_ticks = protocol::ticks_in(FLUSH_INTERVAL_S).max(1);
+        let header_bytes = header.len() as u64;
         Ok(Self {
             path,
             out: Some(out),
+            accepted: header_bytes,
+            on_disk: header_bytes,
             line: String::new(),
             flush_every_ticks,
             next_flush_tick: flush_every_ticks,
@@ -66,8 +75,13 @@ impl CsvStream {
         };
         self.line.clear();
         format(&mut self.line);
-        if let Err(e) = out.write_all(self.line.as_bytes()) {
-            self.fail(e);
+        match out.write_all(self.line.as_bytes()) {
+            Ok(()) => {
+                self.accepted += self.line.len() as u64;
+                // The buffer holds whole rows and goes out whole: the rest is in the file.
+                self.on_disk = self.accepted - out.buffer().len() as u64;
+            }
+            Err(e) => self.fail(e),
         }
     }
 
@@ -77,29 +91,40 @@ impl CsvStream {
             return;
         }
         self.next_flush_tick = (tick / self.flush_every_ticks + 1) * self.flush_every_ticks;
-        if let Some(Err(e)) = self.out.as_mut().map(BufWriter::flush) {
-            self.fail(e);
+        self.flush();
+    }
+
+    /// Writes the buffer to the file.
+    fn flush(&mut self) {
+        match self.out.as_mut().map(BufWriter::flush) {
+            Some(Ok(())) => self.on_disk = self.accepted,
+            Some(Err(e)) => self.fail(e),
+            None => {}
         }
     }
 
-    /// Flushes what is left; the first error of the run, if any.
+    /// The first failed write of the run, once: the file ends at its last complete row and
+    /// takes no more rows.
+    pub(crate) fn take_error(&mut self) -> Option<ResultsError> {
+        self.error.take().map(|source| ResultsError::Write {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// Flushes what is left; the first error of the run not yet taken, if any.
     pub(crate) fn finish(mut self) -> Result<(), ResultsError> {
-        if let Some(Err(e)) = self.out.as_mut().map(BufWriter::flush) {
-            self.fail(e);
-        }
-        match self.error {
-            Some(source) => Err(ResultsError::Write {
-                path: self.path,
-                source,
-            }),
-            None => Ok(()),
-        }
+        self.flush();
+        self.take_error().map_or(Ok(()), Err)
     }
 
     fn fail(&mut self, e: std::io::Error) {
-        // The buffer is dropped with it: what it holds may end in the middle of a row.
+        // The buffer is dropped (what it holds may end in the middle of a row), and the file
+        // cut back to its last complete row: a failed write may have put part of one there.
+        // Cutting frees space, so it works on a full disk too.
         if let Some(out) = self.out.take() {
-            let _ = out.into_parts();
+            let (file, _) = out.into_parts();
+            let _ = file.set_len(self.on_disk);
         }
         self.error.get_or_insert(e);
     }
@@ -206,15 +231,12 @@ impl Spool {
         }
     }
 
-    /// The first error of the run, if any.
-    pub(crate) fn check(&mut self) -> Result<(), ResultsError> {
-        match self.error.take() {
-            Some(source) => Err(ResultsError::Write {
-                path: self.path.clone(),
-                source,
-            }),
-            None => Ok(()),
-        }
+    /// The first error of the run not yet taken, if any.
+    pub(crate) fn take_error(&mut self) -> Option<ResultsError> {
+        self.error.take().map(|source| ResultsError::Write {
+            path: self.path.clone(),
+            source,
+        })
     }
 
     /// Every number of `key`, record after record, in the order they came.
@@ -282,7 +304,7 @@ mod tests {
                 }
             }
         }
-        spool.check().unwrap();
+        assert!(spool.take_error().is_none());
         for key in 0..3 {
             let expected: Vec<f64> = (0..n)
                 .filter(|i| key < 2 || i % 2 == 0)

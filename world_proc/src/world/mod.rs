@@ -130,6 +130,17 @@ pub enum WorldError {
     /// Results could not be written.
     #[error(transparent)]
     Results(#[from] ResultsError),
+    /// A write of the results failed while the run flew (a full disk): the run stopped at
+    /// once, every file ends at its last complete row, and no summary was written.
+    #[error(
+        "{error}; the run stopped at tick {tick}, its files end at their last complete row, and it wrote no summary"
+    )]
+    WriteFailed {
+        /// The tick the run stopped at.
+        tick: u64,
+        /// The write that failed.
+        error: ResultsError,
+    },
     /// The mission places agents on other hosts (named here), and the run was not given a
     /// link for their relays.
     #[error(
@@ -247,6 +258,8 @@ enum StopReason {
     Interrupted,
     /// The radio failed: why.
     Failed(String),
+    /// Writing the results failed (the error is in [`Flight::write_error`]).
+    WriteFailed,
 }
 
 /// The wall time and tick the pace counts from.
@@ -386,6 +399,8 @@ struct Flight {
     end: RunEnd,
     /// Why the run failed, when it did.
     failure: Option<String>,
+    /// The write that failed and stopped the run, when one did: the run writes nothing more.
+    write_error: Option<ResultsError>,
     /// Ticks stepped.
     ticks: u64,
     /// Wall time from the start of [`run`] to the first tick, s.
@@ -495,10 +510,15 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     // Whatever happened, every process goes and what they left is cleaned.
     world.supervisor.stop_all(EXIT_GRACE);
     ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
-    let flight = outcome?;
-    let results = world.report(flight);
+    let mut flight = outcome?;
+    let write_error = flight.write_error.take();
+    let (ticks, results) = (flight.ticks, world.report(flight));
     drop(world);
     drop(node);
+    if let Some(error) = write_error {
+        results.records.close_after_failure();
+        return Err(WorldError::WriteFailed { tick: ticks, error });
+    }
     // A second Ctrl-C: the user will not wait for the results to be written.
     let results_complete = !signals::stop_at_once();
     if let Some(dir) = opts.out_dir.as_ref().filter(|_| results_complete) {
@@ -816,6 +836,7 @@ impl World<'_> {
         self.supervisor.mark_cpu_start();
         let loop_started = Instant::now();
         let mut tick = 0u64;
+        let mut write_error = None;
         let stop = match ready {
             Next::Stop(why) => Some(why),
             Next::GoOn => loop {
@@ -837,6 +858,10 @@ impl World<'_> {
                 tick += 1;
                 self.ticks_flown = tick;
                 self.after_tick(tick);
+                if let Some(error) = self.results_error() {
+                    write_error = Some(error);
+                    break Some(StopReason::WriteFailed);
+                }
                 progress.update(tick, self.alive_uavs(), self.uav_count);
                 if let Next::Stop(why) = self.keep_pace(tick)? {
                     break Some(why);
@@ -861,10 +886,13 @@ impl World<'_> {
                 eprintln!("uavsim: error: {why}; the run stops at tick {tick}");
                 (RunEnd::Failed, Some(why))
             }
+            // Named once, by the caller, with the tick.
+            Some(StopReason::WriteFailed) => (RunEnd::Failed, None),
         };
         Ok(Flight {
             end,
             failure,
+            write_error,
             ticks: tick,
             startup_s: (loop_started - started).as_secs_f64(),
             wall_s,
@@ -884,6 +912,7 @@ impl World<'_> {
         Flight {
             end: RunEnd::Failed,
             failure: Some(why),
+            write_error: None,
             ticks,
             startup_s: 0.0,
             wall_s: started.elapsed().as_secs_f64(),

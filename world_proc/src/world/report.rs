@@ -39,6 +39,12 @@ impl World<'_> {
         Ok(())
     }
 
+    /// The first write of the results that failed (a full disk), once: the run ends at once.
+    pub(super) fn results_error(&mut self) -> Option<ResultsError> {
+        let trajectories = self.recorder.take_error();
+        trajectories.or_else(|| self.scoring.as_mut().and_then(|s| s.coverage.take_error()))
+    }
+
     /// Builds the results of the run; the recorders are handed over for writing.
     pub(super) fn report(&mut self, flight: Flight) -> RunResults {
         let summary = self.summary(&flight);
