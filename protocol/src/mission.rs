@@ -183,6 +183,30 @@ pub struct RadioParams {
     pub max_frame_bytes: u32,
     /// Most frames one agent may send in one tick.
     pub max_frames_per_tick: u32,
+    /// How frames travel between a sender and a receiver. Left out of `mission.json` when it
+    /// is the default, so that a mission that does not choose one writes the same bytes as
+    /// before there was a choice.
+    #[serde(default, skip_serializing_if = "PropagationModel::is_default")]
+    pub propagation: PropagationModel,
+}
+
+/// The radio's propagation model: can a frame from here reach there, and with what chance is
+/// it lost (the radio process's `propagation` module implements each).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum PropagationModel {
+    /// A disk: on the short-range channel a frame reaches every receiver within
+    /// `short_range_m` (3D distance), on the long-range channel every receiver at any
+    /// distance; each delivery is lost with its channel's fixed loss chance.
+    #[default]
+    Disk,
+}
+
+impl PropagationModel {
+    /// True for the default model (kept out of `mission.json`).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 impl Default for RadioParams {
@@ -198,6 +222,7 @@ impl Default for RadioParams {
             long_loss: 0.0,
             max_frame_bytes: 256,
             max_frames_per_tick: 4,
+            propagation: PropagationModel::Disk,
         }
     }
 }

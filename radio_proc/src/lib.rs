@@ -3,9 +3,12 @@
 //! the base station (long range, any distance), with each channel's latency and loss.
 //!
 //! - [`router`]: the channel model, deterministic and apart from any process;
+//! - [`propagation`]: who a frame can reach and its chance of loss, behind one trait the
+//!   router asks at every pick;
 //! - [`process`]: the radio's tick loop (`uavsim radio`).
 
 pub mod process;
+pub mod propagation;
 pub mod router;
 
 pub use process::run;

@@ -9,6 +9,7 @@
 //! when that is `now`, and filed under its due tick otherwise. A receiver gets its frames in
 //! that order: filed ones, then those routed now.
 
+use crate::propagation::{Model, Propagation as _, Reach};
 use protocol::mission::RadioParams;
 use protocol::radio::{
     Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkFrame, UplinkHeader,
@@ -91,17 +92,11 @@ struct Sender {
     base: bool,
 }
 
-/// What a channel does to a frame.
-#[derive(Debug, Clone, Copy)]
-struct Link {
-    /// Probability that a frame to one receiver is lost.
-    loss: f64,
-    latency_ticks: u64,
-}
-
 /// The channel model of a run.
 pub struct Router {
     params: RadioParams,
+    /// Who a frame can reach, and its chance of loss.
+    model: Model,
     short_latency_ticks: u64,
     long_latency_ticks: u64,
     uav_ids: Vec<u32>,
@@ -147,11 +142,6 @@ enum GridState {
     Unused,
 }
 
-/// Squared distance, m²: compared with the squared range, no square root per pair.
-fn distance2_m2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
-}
-
 /// A loss draw. A probability of exactly 0 or 1 needs no draw; the stream then stays
 /// untouched, which is as deterministic since the probability is fixed for the run.
 fn lost(rng: &mut Rng, p: f64) -> bool {
@@ -182,6 +172,7 @@ impl Router {
         Self {
             short_latency_ticks: RadioParams::latency_ticks(params.short_latency_s),
             long_latency_ticks: RadioParams::latency_ticks(params.long_latency_s),
+            model: Model::new(&params),
             params,
             uav_ids,
             slot_of_id,
@@ -413,13 +404,14 @@ impl Router {
         } else {
             frame.destination.channel()
         };
-        let link = self.link(channel);
         receivers.clear();
         match frame.destination {
-            Destination::Uav(id) => self.pick_uav(world, sender, id, link.loss, receivers),
-            Destination::Broadcast => self.pick_neighbours(world, sender, link.loss, receivers),
-            Destination::AllUavs => self.pick_all_uavs(world, sender, link.loss, receivers),
-            Destination::BaseStation => self.pick_base_station(world, sender, link.loss, receivers),
+            Destination::Uav(id) => self.pick_uav(world, sender, id, channel, receivers),
+            Destination::Broadcast => self.pick_neighbours(world, sender, channel, receivers),
+            Destination::AllUavs => self.pick_all_uavs(world, sender, channel, receivers),
+            Destination::BaseStation => {
+                self.pick_base_station(sender, channel, world.base_alive, receivers)
+            }
         }
         if receivers.is_empty() {
             return;
@@ -440,7 +432,7 @@ impl Router {
         };
         // Due now (a one-tick latency): straight into the inbox, after the filed ones.
         // Saturating: a latency beyond the clock (`1e300` s) is never due.
-        let due = sent_tick.saturating_add(link.latency_ticks);
+        let due = sent_tick.saturating_add(self.latency_ticks(channel));
         if due <= now {
             self.hand_out(&stored, frame.bytes, receivers, 0);
         } else {
@@ -462,49 +454,51 @@ impl Router {
         }
     }
 
-    /// The loss and latency of `channel`.
-    fn link(&self, channel: Channel) -> Link {
+    /// The latency of `channel`, whole ticks.
+    fn latency_ticks(&self, channel: Channel) -> u64 {
         match channel {
-            Channel::ShortRange => Link {
-                loss: self.params.short_loss,
-                latency_ticks: self.short_latency_ticks,
-            },
-            Channel::LongRange => Link {
-                loss: self.params.long_loss,
-                latency_ticks: self.long_latency_ticks,
-            },
+            Channel::ShortRange => self.short_latency_ticks,
+            Channel::LongRange => self.long_latency_ticks,
         }
     }
 
-    /// To the UAV with `id`: lost when it is unknown or dead, out of range (the base
-    /// station reaches any distance), or in the loss draw.
+    /// Whether a frame on `channel` from `sender` reaches the UAV in `slot` of `world`; a
+    /// view without the receiver's position has it out of reach.
+    fn reach_uav(
+        &self,
+        world: &WorldView,
+        sender: &Sender,
+        channel: Channel,
+        slot: usize,
+    ) -> Reach {
+        world.positions_m.get(slot).map_or(Reach::OutOfRange, |at| {
+            self.model.reach(channel, sender.position_m, *at)
+        })
+    }
+
+    /// To the UAV with `id`: lost when it is unknown or dead, out of reach, or in the loss
+    /// draw.
     fn pick_uav(
         &mut self,
         world: &WorldView,
         sender: &Sender,
         id: u32,
-        loss: f64,
+        channel: Channel,
         receivers: &mut Vec<u32>,
     ) {
-        let counters = &mut self.counters[sender.slot];
-        match self.slot_of_id.get(&id).copied() {
-            Some(to) if world.alive.get(to).copied().unwrap_or(false) => {
-                let range2 = self.params.short_range_m * self.params.short_range_m;
-                // A view without the receiver's position has it out of range.
-                let in_range = sender.base
-                    || world
-                        .positions_m
-                        .get(to)
-                        .is_some_and(|at| distance2_m2(sender.position_m, *at) <= range2);
-                if !in_range {
-                    counters.lost_out_of_range += 1;
-                } else if lost(&mut self.rng, loss) {
-                    counters.lost_loss_draw += 1;
-                } else {
-                    receivers.push(to as u32);
-                }
+        let to = match self.slot_of_id.get(&id).copied() {
+            Some(to) if world.alive.get(to).copied().unwrap_or(false) => to,
+            _ => {
+                self.counters[sender.slot].lost_receiver_dead += 1;
+                return;
             }
-            _ => counters.lost_receiver_dead += 1,
+        };
+        let reach = self.reach_uav(world, sender, channel, to);
+        let counters = &mut self.counters[sender.slot];
+        match reach {
+            Reach::OutOfRange => counters.lost_out_of_range += 1,
+            Reach::Within { loss } if lost(&mut self.rng, loss) => counters.lost_loss_draw += 1,
+            Reach::Within { .. } => receivers.push(to as u32),
         }
     }
 
@@ -516,14 +510,15 @@ impl Router {
         &mut self,
         world: &WorldView,
         sender: &Sender,
-        loss: f64,
+        channel: Channel,
         receivers: &mut Vec<u32>,
     ) {
         let mut near = std::mem::take(&mut self.near);
         near.clear();
         if self.grid_state == GridState::Stale {
             let large = self.uav_ids.len() >= self.grid_from_uavs;
-            let range_m = self.params.short_range_m;
+            // No receiver beyond the model's farthest reach: the grid's cells are that wide.
+            let range_m = self.model.max_range_m(channel);
             let built = large
                 && grid::spreads_beyond_a_window(range_m, &world.positions_m, &world.alive)
                 && self.grid.build(range_m, &world.positions_m, &world.alive)
@@ -534,83 +529,88 @@ impl Router {
                 GridState::Unused
             };
         }
-        let range2 = self.params.short_range_m * self.params.short_range_m;
         let narrowed = self.grid_state == GridState::Built
             && self.grid.candidates(sender.position_m, &mut near);
         if narrowed {
             // A view longer than the swarm has no UAVs past its slots.
             let uavs = self.uav_ids.len();
             for to in near.iter().map(|to| *to as usize).filter(|to| *to < uavs) {
-                self.offer_neighbour(world, sender, to, range2, loss, receivers);
+                self.offer_neighbour(world, sender, channel, to, receivers);
             }
         } else {
             for to in 0..self.uav_ids.len() {
-                self.offer_neighbour(world, sender, to, range2, loss, receivers);
+                self.offer_neighbour(world, sender, channel, to, receivers);
             }
         }
         self.near = near;
     }
 
     /// Adds UAV `to` to a broadcast's `receivers` when it is alive, not the sender, within
-    /// range (its square `range2`, m²), and not lost in its loss draw.
+    /// reach, and not lost in its loss draw.
     fn offer_neighbour(
         &mut self,
         world: &WorldView,
         sender: &Sender,
+        channel: Channel,
         to: usize,
-        range2: f64,
-        loss: f64,
         receivers: &mut Vec<u32>,
     ) {
-        // A UAV the view does not have is neither alive nor in range.
-        let (Some(true), Some(at)) = (world.alive.get(to).copied(), world.positions_m.get(to))
-        else {
-            return;
-        };
-        if to == sender.slot || distance2_m2(sender.position_m, *at) > range2 {
+        if to == sender.slot || !world.alive.get(to).copied().unwrap_or(false) {
             return;
         }
-        if lost(&mut self.rng, loss) {
-            self.counters[sender.slot].lost_loss_draw += 1;
-        } else {
-            receivers.push(to as u32);
+        // A broadcast has no addressee: one out of reach is not counted as lost.
+        if let Reach::Within { loss } = self.reach_uav(world, sender, channel, to) {
+            self.keep_or_lose(sender, to as u32, loss, receivers);
         }
     }
 
-    /// From the base station to every live UAV, by slot, a loss draw each.
+    /// From the base station to every live UAV within reach, by slot, a loss draw each.
     fn pick_all_uavs(
         &mut self,
         world: &WorldView,
         sender: &Sender,
-        loss: f64,
+        channel: Channel,
         receivers: &mut Vec<u32>,
     ) {
-        for (to, alive) in world.alive.iter().take(self.uav_ids.len()).enumerate() {
-            if !*alive {
+        for to in 0..world.alive.len().min(self.uav_ids.len()) {
+            if !world.alive[to] {
                 continue;
             }
-            if lost(&mut self.rng, loss) {
-                self.counters[sender.slot].lost_loss_draw += 1;
-            } else {
-                receivers.push(to as u32);
+            if let Reach::Within { loss } = self.reach_uav(world, sender, channel, to) {
+                self.keep_or_lose(sender, to as u32, loss, receivers);
             }
         }
     }
 
-    /// To the base station: lost when there is none or it is dead, or in the loss draw.
+    /// To the base station (`base_alive` in the view): lost when there is none or it is
+    /// dead, out of reach, or in the loss draw.
     fn pick_base_station(
         &mut self,
-        world: &WorldView,
         sender: &Sender,
-        loss: f64,
+        channel: Channel,
+        base_alive: bool,
         receivers: &mut Vec<u32>,
     ) {
-        if self.base.is_none() || !world.base_alive {
+        let Some((_, base_m)) = self.base.filter(|_| base_alive) else {
             self.counters[sender.slot].lost_receiver_dead += 1;
-        } else if lost(&mut self.rng, loss) {
+            return;
+        };
+        match self.model.reach(channel, sender.position_m, base_m) {
+            Reach::OutOfRange => self.counters[sender.slot].lost_out_of_range += 1,
+            Reach::Within { loss } => {
+                let base_slot = self.base_slot() as u32;
+                self.keep_or_lose(sender, base_slot, loss, receivers);
+            }
+        }
+    }
+
+    /// The loss draw of a delivery from `sender` to slot `to`: kept in `receivers`, or
+    /// counted as lost.
+    fn keep_or_lose(&mut self, sender: &Sender, to: u32, loss: f64, receivers: &mut Vec<u32>) {
+        if lost(&mut self.rng, loss) {
             self.counters[sender.slot].lost_loss_draw += 1;
         } else {
-            receivers.push(self.base_slot() as u32);
+            receivers.push(to);
         }
     }
 

@@ -138,6 +138,7 @@ fn params() -> impl Strategy<Value = RadioParams> {
                 long_loss,
                 max_frame_bytes: size,
                 max_frames_per_tick: rate,
+                propagation: Default::default(),
             },
         )
 }

@@ -33,6 +33,7 @@ pub fn radio_params(ctx: &Ctx, global: &Keys) -> Result<RadioParams, MissionErro
         long_loss: probability("longLoss", defaults.long_loss)?,
         max_frame_bytes,
         max_frames_per_tick,
+        propagation: defaults.propagation,
     })
 }
 

@@ -182,7 +182,9 @@ mod tests {
             .iter()
             .zip(alive)
             .enumerate()
-            .filter(|(_, (p, a))| **a && not_beyond(super::super::distance2_m2(at, **p), range2))
+            .filter(|(_, (p, a))| {
+                **a && not_beyond(crate::propagation::distance2_m2(at, **p), range2)
+            })
             .map(|(slot, _)| slot as u32)
             .collect()
     }
@@ -209,7 +211,7 @@ mod tests {
                 .into_iter()
                 .filter(|s| {
                     not_beyond(
-                        super::super::distance2_m2(at, positions[*s as usize]),
+                        crate::propagation::distance2_m2(at, positions[*s as usize]),
                         range2,
                     )
                 })
