@@ -589,36 +589,73 @@ impl Radio {
     }
 }
 
-/// Everything a UAV's behaviour may look at during one step.
-#[pyclass(frozen, module = "uavsim")]
-pub struct Context {
+/// What every behaviour's context holds, a UAV's ([`Context`]) and the base station's
+/// ([`StationContext`]) alike: their common base class, so that each accessor is written once.
+#[pyclass(subclass, frozen, module = "uavsim")]
+pub struct AgentContext {
     /// The tick being computed.
     #[pyo3(get)]
     tick: u64,
     /// Simulated time of the tick, s.
     #[pyo3(get)]
     time_s: f64,
-    /// This UAV's agent id.
+    /// This agent's id.
     #[pyo3(get)]
     agent_id: u32,
-    /// The UAV's own state.
-    #[pyo3(get)]
-    state: Py<State>,
     /// Its mission parameters (`[Behaviour]` and its own keys).
     #[pyo3(get)]
     params: Py<PyDict>,
     /// The mission's areas to explore.
     #[pyo3(get)]
     areas: Py<PyList>,
-    /// The downward camera.
+    /// The UAVs' downward camera (for the base station: for its footprint).
     #[pyo3(get)]
     camera: Py<Camera>,
-    /// The radio.
+    /// The radio (the base station's: long range).
     #[pyo3(get)]
     radio: Py<Radio>,
     /// The random stream, seeded from (mission seed, agent id).
     #[pyo3(get)]
     rng: Py<Random>,
+}
+
+impl AgentContext {
+    /// The common part of a step's context at `tick`.
+    fn new(py: Python<'_>, fixed: &Fixed, areas: Py<PyList>, tick: u64, time_s: f64) -> Self {
+        Self {
+            tick,
+            time_s,
+            agent_id: fixed.agent_id,
+            params: fixed.params.clone_ref(py),
+            areas,
+            camera: fixed.camera.clone_ref(py),
+            radio: fixed.radio.clone_ref(py),
+            rng: fixed.rng.clone_ref(py),
+        }
+    }
+}
+
+#[pymethods]
+impl AgentContext {
+    fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
+        let c = slf.get();
+        Ok(format!(
+            "{}(tick={}, time_s={}, agent_id={})",
+            slf.get_type().name()?,
+            c.tick,
+            c.time_s,
+            c.agent_id
+        ))
+    }
+}
+
+/// Everything a UAV's behaviour may look at during one step: [`AgentContext`]'s, its state
+/// and its sensors.
+#[pyclass(extends = AgentContext, frozen, module = "uavsim")]
+pub struct Context {
+    /// The UAV's own state.
+    #[pyo3(get)]
+    state: Py<State>,
     /// This tick's raw sensor readings; `None` with `ideal` sensors (then `state` is exact).
     #[pyo3(get)]
     sensors: Option<Py<Sensors>>,
@@ -727,66 +764,31 @@ impl Fixed {
 }
 
 impl Context {
-    pub fn new(py: Python<'_>, fixed: &mut Fixed, ctx: &agent_proc::Context<'_>) -> PyResult<Self> {
+    pub fn new(
+        py: Python<'_>,
+        fixed: &mut Fixed,
+        ctx: &agent_proc::Context<'_>,
+    ) -> PyResult<Py<Self>> {
         let areas = fixed.settle(py, ctx.areas, ctx.camera.spec())?;
-        Ok(Self {
-            tick: ctx.tick,
-            time_s: ctx.sim_time_s,
-            agent_id: fixed.agent_id,
+        let common = AgentContext::new(py, fixed, areas, ctx.tick, ctx.sim_time_s);
+        let own = Self {
             state: Py::new(py, State::of(ctx.state))?,
-            params: fixed.params.clone_ref(py),
-            areas,
-            camera: fixed.camera.clone_ref(py),
-            radio: fixed.radio.clone_ref(py),
-            rng: fixed.rng.clone_ref(py),
             sensors: ctx
                 .sensors
                 .map(|r| Py::new(py, Sensors::of(r)))
                 .transpose()?,
-        })
+        };
+        Py::new(py, PyClassInitializer::from(common).add_subclass(own))
     }
 }
 
-#[pymethods]
-impl Context {
-    fn __repr__(&self) -> String {
-        format!(
-            "Context(tick={}, time_s={}, agent_id={})",
-            self.tick, self.time_s, self.agent_id
-        )
-    }
-}
-
-/// Everything the base station's behaviour may look at during one step.
-#[pyclass(frozen, module = "uavsim")]
+/// Everything the base station's behaviour may look at during one step: [`AgentContext`]'s
+/// and where it stands.
+#[pyclass(extends = AgentContext, frozen, module = "uavsim")]
 pub struct StationContext {
-    /// The tick being computed.
-    #[pyo3(get)]
-    tick: u64,
-    /// Simulated time of the tick, s.
-    #[pyo3(get)]
-    time_s: f64,
-    /// The base station's agent id.
-    #[pyo3(get)]
-    agent_id: u32,
     /// Where it stands, m.
     #[pyo3(get)]
     position_m: (f64, f64, f64),
-    /// Its mission parameters.
-    #[pyo3(get)]
-    params: Py<PyDict>,
-    /// The mission's areas to explore.
-    #[pyo3(get)]
-    areas: Py<PyList>,
-    /// The UAVs' camera (for its footprint).
-    #[pyo3(get)]
-    camera: Py<Camera>,
-    /// The radio (long range).
-    #[pyo3(get)]
-    radio: Py<Radio>,
-    /// The random stream, seeded from (mission seed, agent id).
-    #[pyo3(get)]
-    rng: Py<Random>,
 }
 
 impl StationContext {
@@ -794,28 +796,12 @@ impl StationContext {
         py: Python<'_>,
         fixed: &mut Fixed,
         ctx: &agent_proc::StationContext<'_>,
-    ) -> PyResult<Self> {
+    ) -> PyResult<Py<Self>> {
         let areas = fixed.settle(py, ctx.areas, &ctx.camera)?;
-        Ok(Self {
-            tick: ctx.tick,
-            time_s: ctx.sim_time_s,
-            agent_id: fixed.agent_id,
+        let common = AgentContext::new(py, fixed, areas, ctx.tick, ctx.sim_time_s);
+        let own = Self {
             position_m: tuple3(ctx.position_m),
-            params: fixed.params.clone_ref(py),
-            areas,
-            camera: fixed.camera.clone_ref(py),
-            radio: fixed.radio.clone_ref(py),
-            rng: fixed.rng.clone_ref(py),
-        })
-    }
-}
-
-#[pymethods]
-impl StationContext {
-    fn __repr__(&self) -> String {
-        format!(
-            "StationContext(tick={}, time_s={}, agent_id={})",
-            self.tick, self.time_s, self.agent_id
-        )
+        };
+        Py::new(py, PyClassInitializer::from(common).add_subclass(own))
     }
 }

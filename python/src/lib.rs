@@ -62,11 +62,8 @@ fn _uavsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(observe::observe, m)?)?;
     m.add("RadioError", m.py().get_type::<RadioError>())?;
     m.add("CameraError", m.py().get_type::<CameraError>())?;
-    m.add_class::<setpoint::Manual>()?;
-    m.add_class::<setpoint::Attitude>()?;
-    m.add_class::<setpoint::GroundSpeedAndVertSpeed>()?;
-    m.add_class::<setpoint::GroundSpeedAndAltitude>()?;
-    m.add_class::<setpoint::GroundSpeedAltitudeAndHeading>()?;
+    setpoint::add_classes(m)?;
+    m.add_class::<context::AgentContext>()?;
     m.add_class::<context::Context>()?;
     m.add_class::<context::StationContext>()?;
     m.add_class::<context::State>()?;

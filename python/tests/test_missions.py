@@ -314,3 +314,37 @@ def test_python_behaviours_fly_on_another_host_with_the_same_bytes(exe, prefix, 
     assert "trajectories.csv" in files
     match, mismatch, errors = filecmp.cmpfiles(one.out, two, files, shallow=False)
     assert (mismatch, errors) == ([], [])
+
+
+STATION = """
+import uavsim
+class Watch(uavsim.Station):
+    def init(self, ctx):
+        assert isinstance(ctx, uavsim.AgentContext) and type(ctx) is uavsim.StationContext
+        assert ctx.agent_id == 100 and ctx.position_m[:2] == (0.0, -30.0), ctx.position_m
+        assert repr(ctx).startswith("StationContext(tick="), repr(ctx)
+        self.last = -1
+    def step(self, ctx):
+        assert ctx.tick > self.last and abs(ctx.time_s - ctx.tick / 400) < 1e-12, ctx.time_s
+        self.last = ctx.tick
+"""
+
+SEEN = HOVER.replace(
+    "    def step(self, ctx):\n",
+    "    def step(self, ctx):\n"
+    "        assert isinstance(ctx, uavsim.AgentContext) and type(ctx) is uavsim.Context\n"
+    "        assert ctx.agent_id == 1 and ctx.state is not None and repr(ctx).startswith('Context(')\n",
+)
+
+
+def test_a_uav_and_a_station_see_their_own_contexts_over_one_base(exe, prefix, mission):
+    text = (
+        "[Global]\nbehaviour=seen.py\nduration=1\n[Behaviour]\naltitude=1.0\n\n"
+        + uavs(1)
+        + "\n[BaseStation]\nagentId=100\nposition=@Point(0 -30)\nbehaviour=station.py\n"
+    )
+    path = mission(text, **{"seen.py": SEEN, "station.py": STATION})
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    uav, station = run.summary["agents"][0], run.summary["base_station"]
+    assert (uav["id"], uav["status"]) == (1, "alive"), uav
+    assert (station["id"], station["status"]) == (100, "alive"), station

@@ -45,3 +45,28 @@ def test_headings_and_yaws():
     assert uavsim.yaw_from_heading_deg(0.0) == pytest.approx(math.pi / 2)
     assert uavsim.yaw_from_heading_deg(90.0) == pytest.approx(0.0)
     assert uavsim.heading_deg_from_yaw(math.pi) == pytest.approx(270.0)
+
+
+def test_every_mode_has_a_repr_of_its_fields_in_order():
+    assert repr(uavsim.Manual(0.5, yaw=0.25)) == "Manual(throttle=0.5, roll=0, pitch=0, yaw=0.25)"
+    assert (
+        repr(uavsim.GroundSpeedAltitudeAndHeading(1.0, altitude_m=2.0, yaw_rad=0.5))
+        == "GroundSpeedAltitudeAndHeading(vx_m_s=1, vy_m_s=0, altitude_m=2, yaw_rad=0.5)"
+    )
+
+
+def test_the_tilt_bound_is_a_quarter_turn_and_inclusive():
+    edge = math.pi / 2
+    assert uavsim.Attitude(edge, -edge, 0.0, 1.0).roll_rad == edge
+    with pytest.raises(ValueError, match="pitch_rad"):
+        uavsim.Attitude(0.0, math.nextafter(edge, 2.0), 0.0, 1.0)
+
+
+def test_both_contexts_share_their_base_class():
+    assert issubclass(uavsim.Context, uavsim.AgentContext)
+    assert issubclass(uavsim.StationContext, uavsim.AgentContext)
+    for name in ("tick", "time_s", "agent_id", "params", "areas", "camera", "radio", "rng"):
+        assert hasattr(uavsim.AgentContext, name), name
+    assert hasattr(uavsim.Context, "state") and hasattr(uavsim.Context, "sensors")
+    assert hasattr(uavsim.StationContext, "position_m")
+    assert not hasattr(uavsim.StationContext, "state")

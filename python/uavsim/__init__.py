@@ -18,6 +18,7 @@ extension module (lockstep, flight controller, radio, camera, watchdog) calls th
 """
 
 from ._uavsim import (
+    AgentContext,
     Area,
     Attitude,
     Camera,
@@ -52,6 +53,7 @@ from ._behaviour import Behaviour, Station  # noqa: E402
 from ._run import RunError, RunResult, run_mission  # noqa: E402
 
 __all__ = [
+    "AgentContext",
     "Area",
     "Attitude",
     "Behaviour",

@@ -118,17 +118,20 @@ class Radio:
     def report_to_base(self, ids: List[PictureId], note: Any = None) -> None: ...
     def reports(self) -> List[Report]: ...
 
-class Context:
-    """Everything a UAV's behaviour may look at during one step."""
+class AgentContext:
+    """What every behaviour's context holds, a UAV's and the base station's alike."""
     tick: int
     time_s: float
     agent_id: int
-    state: State
     params: dict
     areas: List[Area]
     camera: Camera
     radio: Radio
     rng: Random
+
+class Context(AgentContext):
+    """Everything a UAV's behaviour may look at during one step."""
+    state: State
     sensors: Optional["Sensors"]
     """This tick's raw sensor readings; None with ideal sensors (``state`` is then exact)."""
 
@@ -154,17 +157,9 @@ class Sensors:
         """The heading reading as degrees clockwise from north."""
         ...
 
-class StationContext:
+class StationContext(AgentContext):
     """Everything the base station's behaviour may look at during one step."""
-    tick: int
-    time_s: float
-    agent_id: int
     position_m: Vec3
-    params: dict
-    areas: List[Area]
-    camera: Camera
-    radio: Radio
-    rng: Random
 
 class Observer(Iterator[dict]):
     """The states of a running simulation, one dict per new state seen."""
