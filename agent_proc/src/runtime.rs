@@ -36,22 +36,15 @@ const PARENT_SETTLE: Duration = Duration::from_millis(100);
 /// Why an agent process stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum AgentError {
-    /// Standard input did not hold a launch description (the world starts agents).
+    /// Its launch, joining the run, the world's services or a transfer failed.
     #[error(transparent)]
-    Launch(#[from] protocol::mission::LaunchError),
-    /// Signal handling, the iceoryx2 node or the run name failed.
-    #[error(transparent)]
-    Join(#[from] ipc::JoinError),
-    /// The world's services could not be opened.
-    #[error(transparent)]
-    Open(#[from] protocol::lockstep::OpenError),
-    /// Sending or receiving failed.
-    #[error(transparent)]
-    Transfer(#[from] protocol::lockstep::TransferError),
+    Attach(#[from] protocol::attach::AttachError),
     /// The behaviour refused to start.
     #[error("behaviour: {0}")]
     Behaviour(#[from] BehaviourError),
 }
+
+protocol::attach_error_conversions!(AgentError);
 
 /// Where the UAV of `launch` stands at the start, as it knows from the mission: its
 /// estimator starts there (the frame's bottom on flat ground; a terrain's height the

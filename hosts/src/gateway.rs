@@ -31,18 +31,10 @@ const BYE_WAIT: Duration = Duration::from_secs(2);
 /// Why the gateway stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum GatewayError {
-    /// The launch description could not be read.
+    /// Its launch, its place in the world's run, the world's services or publishing into
+    /// the world failed.
     #[error(transparent)]
-    Launch(#[from] protocol::mission::LaunchError),
-    /// Its place in the world's run could not be taken.
-    #[error(transparent)]
-    Join(#[from] ipc::JoinError),
-    /// The world's services could not be opened.
-    #[error(transparent)]
-    Open(#[from] protocol::lockstep::OpenError),
-    /// Publishing into the world failed.
-    #[error(transparent)]
-    Transfer(#[from] protocol::lockstep::TransferError),
+    Attach(#[from] protocol::attach::AttachError),
     /// The Zenoh link could not be set up.
     #[error(transparent)]
     Link(#[from] link::LinkError),
@@ -55,6 +47,8 @@ pub enum GatewayError {
         detail: String,
     },
 }
+
+protocol::attach_error_conversions!(GatewayError);
 
 /// What reaches the gateway's loop from Zenoh's threads.
 enum Event {

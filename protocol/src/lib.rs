@@ -9,11 +9,13 @@
 //! - [`mission`] and [`airframe`]: the resolved mission that the world hands to each agent;
 //! - [`coverage`] and [`camera`]: the areas' grids, the camera the world simulates, and the
 //!   picture report by which any behaviour's pictures are scored;
+//! - [`attach`]: what every process that attaches to a run can fail at;
 //! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
 //!
 //! The tick protocol itself is written down in `docs/protocol.md`.
 
 pub mod airframe;
+pub mod attach;
 pub mod barrier;
 pub mod camera;
 pub mod control;

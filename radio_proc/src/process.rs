@@ -16,22 +16,15 @@ const WAIT_SLICE: Duration = Duration::from_millis(100);
 /// Why the radio process stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum RadioError {
-    /// Standard input did not hold a launch description.
+    /// Its launch, joining the run, the world's radio services or a transfer failed.
     #[error(transparent)]
-    Launch(#[from] protocol::mission::LaunchError),
-    /// Signal handling, the iceoryx2 node or the run name failed.
-    #[error(transparent)]
-    Join(#[from] ipc::JoinError),
-    /// The world's radio services could not be opened.
-    #[error(transparent)]
-    Open(#[from] protocol::lockstep::OpenError),
-    /// Sending or receiving failed.
-    #[error(transparent)]
-    Transfer(#[from] protocol::lockstep::TransferError),
+    Attach(#[from] protocol::attach::AttachError),
     /// The world's batch of uplinks could not be read (the world writes it: a bug).
     #[error("the uplink batch of tick {0} is torn: {1}")]
     Batch(u64, protocol::radio::WireError),
 }
+
+protocol::attach_error_conversions!(RadioError);
 
 /// `uavsim radio`: runs until the world ends the run; returns the exit code.
 pub fn run() -> ExitCode {
