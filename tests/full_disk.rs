@@ -56,12 +56,7 @@ fn a_full_disk_ends_the_run_at_its_first_failed_write() {
     );
 
     // Only the streamed files, each the start of the run with room, ending between rows.
-    let mut names: Vec<String> = std::fs::read_dir(&disk.dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = names_in(&disk.dir);
     assert_eq!(names, ["radio_traffic.csv", "trajectories.csv"]);
     let stop_time = format!("{:.4},", protocol::sim_time_s(tick));
     for name in &names {

@@ -85,13 +85,10 @@ fn a_killed_world_leaves_every_row_up_to_its_last_flush() {
     assert!(traffic.ends_with('\n'));
     assert!(finished("radio_traffic.csv").starts_with(&traffic));
     // Nothing but the streamed files: no summary (the world never finished), no spool.
-    let mut names: Vec<String> = std::fs::read_dir(sb.out("killed"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    assert_eq!(names, ["radio_traffic.csv", "trajectories.csv"]);
+    assert_eq!(
+        names_in(&sb.out("killed")),
+        ["radio_traffic.csv", "trajectories.csv"]
+    );
 
     // The orphaned agents remove what the dead world left, then exit.
     let killed = Instant::now();

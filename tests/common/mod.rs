@@ -268,6 +268,17 @@ pub fn trajectory(dir: &Path) -> Vec<(f64, u32, String, f64, f64, f64)> {
         .collect()
 }
 
+/// The names of the files in `dir`, sorted.
+pub fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// Every results file of `dir` but `timing.json` (wall-clock figures), sorted by name.
 pub fn files_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
