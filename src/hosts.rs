@@ -25,7 +25,12 @@ fn host_exe() -> Result<PathBuf, String> {
 /// What the world's gateway needs for `mission` with the flags of `args`: `None` when every
 /// agent flies here. A flag the mission cannot use, a bad endpoint, an unreadable key or
 /// a missing executable is refused (exit 2) before anything starts.
-pub fn options(args: &RunArgs, mission: &Mission) -> Result<Option<HostsOptions>, ExitCode> {
+/// `digest` is that of the mission file's bytes, as read for `mission`.
+pub fn options(
+    args: &RunArgs,
+    mission: &Mission,
+    digest: String,
+) -> Result<Option<HostsOptions>, ExitCode> {
     let hosts = mission.hosts();
     let file = args.file.display();
     let Some(listen) = &args.listen else {
@@ -66,14 +71,12 @@ pub fn options(args: &RunArgs, mission: &Mission) -> Result<Option<HostsOptions>
         )));
     }
     let exe = host_exe().map_err(|e| bad_input(&format!("--listen: {e}")))?;
-    let bytes =
-        std::fs::read(&args.file).map_err(|e| bad_input(&format!("cannot read {file}: {e}")))?;
     Ok(Some(HostsOptions {
         listen: listen.clone(),
         exe,
         zenoh_config: args.zenoh_config.clone(),
         key,
-        mission_digest: protocol::mission::digest_hex(&bytes),
+        mission_digest: digest,
     }))
 }
 

@@ -90,9 +90,6 @@ enum Command {
         #[command(subcommand)]
         action: CtlAction,
     },
-    /// The world process (what `uavsim run` becomes).
-    #[command(hide = true)]
-    World(RunArgs),
     /// The radio process, started by the world with its launch description on stdin.
     #[command(hide = true)]
     Radio {
@@ -243,9 +240,9 @@ fn main() -> ExitCode {
             Err(e) => fail(&e),
         },
         Command::Radio { .. } => radio_proc::run(),
-        Command::Check { file, set } => match load_mission(&file, &set).and_then(|m| {
-            check_python(&m)?;
-            Ok(m)
+        Command::Check { file, set } => match load_mission(&file, &set).and_then(|loaded| {
+            check_python(&loaded.mission)?;
+            Ok(loaded.mission)
         }) {
             Ok(mission) => match serde_json::to_string_pretty(&mission) {
                 Ok(json) => {
@@ -257,7 +254,6 @@ fn main() -> ExitCode {
             Err(code) => code,
         },
         Command::Run(args) => run(args),
-        Command::World(args) => world(args),
         Command::Sweep(args) => sweep(args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
@@ -297,11 +293,8 @@ fn bad_input(message: &str) -> ExitCode {
 
 /// Reads and resolves a mission file with the command line's `--set` values; a refusal is
 /// printed and becomes exit code 2.
-fn load_mission(
-    file: &Path,
-    set: &[mission::Override],
-) -> Result<protocol::mission::Mission, ExitCode> {
-    mission::load_with(file, &agent_proc::behaviours::Catalog, set).map_err(|e| {
+fn load_mission(file: &Path, set: &[mission::Override]) -> Result<mission::Loaded, ExitCode> {
+    mission::load_source(file, &agent_proc::behaviours::Catalog, set).map_err(|e| {
         if set.is_empty() {
             bad_input(&e.to_string())
         } else {
@@ -312,8 +305,9 @@ fn load_mission(
 }
 
 /// The mission with the command line's overrides, or the reason they are refused.
-fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
-    let mut mission = load_mission(&args.file, &args.set)?;
+fn resolved(args: &RunArgs) -> Result<mission::Loaded, ExitCode> {
+    let mut loaded = load_mission(&args.file, &args.set)?;
+    let mission = &mut loaded.mission;
     if let Some(duration) = args.duration {
         let range = mission::bounds::DURATION_S;
         if !range.contains(duration) {
@@ -334,7 +328,7 @@ fn resolved(args: &RunArgs) -> Result<protocol::mission::Mission, ExitCode> {
     {
         return Err(bad_input(&format!("--pace: {e}")));
     }
-    Ok(mission)
+    Ok(loaded)
 }
 
 /// A run name from the mission file's stem and a suffix no other running run has.
@@ -368,19 +362,20 @@ fn check_python(mission: &protocol::mission::Mission) -> Result<(), ExitCode> {
     world_proc::python::check_behaviours(mission).map_err(|e| bad_input(&e.to_string()))
 }
 
-/// `uavsim run`: checks everything, then becomes the world process.
-fn run(mut args: RunArgs) -> ExitCode {
-    match resolved(&args) {
-        Ok(mission) => {
-            if let Err(code) = check_python(&mission) {
-                return code;
-            }
-            if let Err(code) = hosts::options(&args, &mission) {
-                return code;
-            }
-        }
+/// `uavsim run`: reads and resolves the mission once, checks everything, then flies it in
+/// this process (the world's: its pid is the run's).
+fn run(args: RunArgs) -> ExitCode {
+    let mission::Loaded { mission, digest } = match resolved(&args) {
+        Ok(loaded) => loaded,
         Err(code) => return code,
+    };
+    if let Err(code) = check_python(&mission) {
+        return code;
     }
+    let hosts = match hosts::options(&args, &mission, digest) {
+        Ok(hosts) => hosts,
+        Err(code) => return code,
+    };
     let name = args
         .name
         .clone()
@@ -388,10 +383,9 @@ fn run(mut args: RunArgs) -> ExitCode {
     if let Err(e) = protocol::services::RunNamespace::new(&name) {
         return bad_input(&format!("--name: {e}"));
     }
-    args.name = Some(name.clone());
-    let exe = match std::env::current_exe() {
+    let uavsim_exe = match std::env::current_exe().context("cannot find the uavsim executable") {
         Ok(exe) => exe,
-        Err(e) => return fail(&anyhow::Error::new(e).context("cannot find the uavsim executable")),
+        Err(e) => return fail(&e),
     };
     if args.viewer {
         // Its own process: it waits for the world to come up, and the run never waits for it.
@@ -402,7 +396,7 @@ fn run(mut args: RunArgs) -> ExitCode {
                 return ExitCode::FAILURE;
             }
         };
-        let startup_s = resolved(&args).map_or(30.0, |m| m.startup_timeout_s + 5.0);
+        let startup_s = mission.startup_timeout_s + 5.0;
         if let Err(e) = std::process::Command::new(&viewer)
             .args([name.as_str(), "--wait", &startup_s.min(3600.0).to_string()])
             .spawn()
@@ -410,75 +404,10 @@ fn run(mut args: RunArgs) -> ExitCode {
             return fail(&anyhow::Error::new(e).context("cannot start the viewer"));
         }
     }
-    let mut world = std::process::Command::new(exe);
-    world.arg("world").args(world_args(&args));
-    // exec only returns on failure; on success this process is the world.
-    let e = world.exec();
-    fail(&anyhow::Error::new(e).context("cannot start the world process"))
-}
-
-fn world_args(args: &RunArgs) -> Vec<String> {
-    let mut out = vec![args.file.display().to_string()];
-    let mut flag = |name: &str, value: Option<String>| {
-        if let Some(v) = value {
-            out.push(format!("--{name}"));
-            out.push(v);
-        }
-    };
-    flag("out", args.out.as_ref().map(|p| p.display().to_string()));
-    flag("duration", args.duration.map(|d| d.to_string()));
-    flag("seed", args.seed.map(|s| s.to_string()));
-    for o in &args.set {
-        flag("set", Some(o.to_string()));
-    }
-    flag("pace", args.pace.map(|p| p.to_string()));
-    flag("name", args.name.clone());
-    flag("listen", args.listen.clone());
-    flag(
-        "key-file",
-        args.key_file.as_ref().map(|p| p.display().to_string()),
-    );
-    flag(
-        "zenoh-config",
-        args.zenoh_config.as_ref().map(|p| p.display().to_string()),
-    );
-    if args.quiet {
-        out.push("--quiet".into());
-    }
-    if args.start {
-        out.push("--start".into());
-    }
-    if args.bare {
-        out.push("--bare".into());
-    }
-    out
-}
-
-/// `uavsim world`: flies the mission.
-fn world(args: RunArgs) -> ExitCode {
-    let mission = match resolved(&args) {
-        Ok(m) => m,
-        Err(code) => return code,
-    };
-    let name = args
-        .name
-        .clone()
-        .unwrap_or_else(|| default_run_name(&args.file));
-    if let Err(e) = protocol::services::RunNamespace::new(&name) {
-        return bad_input(&format!("--name: {e}"));
-    }
     let out_dir = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&name));
-    let uavsim_exe = match std::env::current_exe().context("cannot find the uavsim executable") {
-        Ok(exe) => exe,
-        Err(e) => return fail(&e),
-    };
-    let hosts = match hosts::options(&args, &mission) {
-        Ok(hosts) => hosts,
-        Err(code) => return code,
-    };
     let options = world_proc::WorldOptions {
         hosts,
         run_name: name.clone(),
@@ -493,13 +422,23 @@ fn world(args: RunArgs) -> ExitCode {
             world_proc::ProgressMode::Auto
         },
     };
+    fly(&mission, &options, &out_dir)
+}
+
+/// Flies `mission` as the world and says how the run ended.
+fn fly(
+    mission: &protocol::mission::Mission,
+    options: &world_proc::WorldOptions,
+    out_dir: &Path,
+) -> ExitCode {
+    let name = &options.run_name;
     println!(
         "uavsim: run {name}: {} UAV(s), {} s simulated, results in {}",
         mission.agents.len(),
         mission.duration_s,
         out_dir.display()
     );
-    match world_proc::run(&mission, &options) {
+    match world_proc::run(mission, options) {
         Ok(report) if !report.results_complete => {
             eprintln!(
                 "uavsim: {name} stopped at once by a second interrupt at {:.1} s simulated: the results in {} are incomplete",

@@ -241,6 +241,43 @@ fn overrides_change_duration_and_seed() {
     sb.assert_nothing_left();
 }
 
+/// `uavsim run` reads its mission file once: from a named pipe, which gives its bytes to
+/// one reader only, the run flies with `--duration` and `--seed` applied, and the mission it
+/// wrote is the one the pipe held.
+#[test]
+fn run_reads_its_mission_file_once() {
+    let sb = Sandbox::new("read-once");
+    let text = hover_mission(1, 1.0, 30.0, "");
+    let fifo = sb.dir.join("once.ini");
+    let path = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a NUL-terminated path that outlives the call.
+    assert_eq!(unsafe { libc::mkfifo(path.as_ptr(), 0o600) }, 0);
+    // One writer, once: opening blocks until uavsim opens the pipe to read it.
+    let writer = {
+        let (fifo, text) = (fifo.clone(), text.clone());
+        std::thread::spawn(move || std::fs::write(&fifo, text).unwrap())
+    };
+    let run = sb.spawn_run(
+        &fifo,
+        "r",
+        "read-once",
+        &["--duration", "0.5", "--seed", "5"],
+    );
+    // A second read would wait for a second writer for ever.
+    let out = wait_output(run, 60);
+    writer.join().unwrap();
+    assert_success(&out);
+    let s = sb.summary("r");
+    assert_eq!(
+        (s["ticks"].as_u64(), s["seed"].as_u64()),
+        (Some(200), Some(5))
+    );
+    let written = std::fs::read_to_string(sb.out("r").join("mission.json")).unwrap();
+    let mission: serde_json::Value = serde_json::from_str(&written).unwrap();
+    assert_eq!(mission["agents"].as_array().map(Vec::len), Some(1));
+    sb.assert_nothing_left();
+}
+
 #[test]
 fn set_gives_mission_values_as_if_the_file_said_so() {
     let sb = Sandbox::new("set");

@@ -49,6 +49,25 @@ pub fn load_with(
     catalog: &dyn BehaviourCatalog,
     overrides: &[Override],
 ) -> Result<Mission, MissionError> {
+    load_source(path, catalog, overrides).map(|loaded| loaded.mission)
+}
+
+/// A mission resolved from its file, and the digest of the bytes it was read from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    /// The resolved mission.
+    pub mission: Mission,
+    /// [`protocol::mission::digest_hex`] of the file's bytes as read: a relay that names
+    /// another mission is refused.
+    pub digest: String,
+}
+
+/// [`load_with`], and the digest of the very bytes it resolved: the file is read once.
+pub fn load_source(
+    path: &Path,
+    catalog: &dyn BehaviourCatalog,
+    overrides: &[Override],
+) -> Result<Loaded, MissionError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| MissionError::Read {
         file: file.clone(),
@@ -59,7 +78,10 @@ pub fn load_with(
     for o in overrides {
         document.apply(o);
     }
-    resolve::resolve(&document, base_dir, catalog)
+    Ok(Loaded {
+        mission: resolve::resolve(&document, base_dir, catalog)?,
+        digest: protocol::mission::digest_hex(text.as_bytes()),
+    })
 }
 
 /// Resolves mission text; `file` names it in errors and `base_dir` anchors relative paths.
