@@ -30,6 +30,24 @@ const EXIT_INTERRUPTED: u8 = 130;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Say more: -v debug (and iceoryx2's warnings), -vv trace. RUST_LOG, when set, decides
+    /// instead (`warn`, `debug`, `iceoryx2=warn`).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    /// Say less: warnings and errors only.
+    #[arg(short = 'q', global = true, conflicts_with = "verbose")]
+    terse: bool,
+}
+
+impl Cli {
+    /// -1 with -q, else the number of -v.
+    fn verbosity(&self) -> i8 {
+        if self.terse {
+            -1
+        } else {
+            i8::try_from(self.verbose).unwrap_or(i8::MAX)
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -228,6 +246,14 @@ struct SweepArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Agents and the radio name themselves when they start.
+    if !matches!(cli.command, Command::Agent { .. } | Command::Radio { .. }) {
+        let program = match cli.command {
+            Command::Sweep(_) => "uavsim sweep",
+            _ => "uavsim",
+        };
+        protocol::logging::init(program, cli.verbosity());
+    }
     match cli.command {
         Command::Agent { .. } => agent_proc::run_builtin(),
         Command::FloorAgent {

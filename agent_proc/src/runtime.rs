@@ -124,17 +124,20 @@ where
     FU: FnOnce(&AgentSpec) -> Result<B, BehaviourError>,
     FS: FnOnce(&AgentSpec) -> Result<S, BehaviourError>,
 {
+    // The world hands its levels down as RUST_LOG; a user's executable starts here too.
+    protocol::logging::init("uavsim agent", 0);
     let launch: AgentLaunch = match protocol::mission::read_launch() {
         Ok(launch) => launch,
         Err(e) => {
-            eprintln!("uavsim agent: error: {e}");
+            log::error!("{e}");
             return 2;
         }
     };
+    protocol::logging::set_program(&format!("uavsim agent {}", launch.agent.id));
     match run_launch(&launch, make_uav, make_station) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("uavsim agent {}: error: {e}", launch.agent.id);
+            log::error!("{e}");
             1
         }
     }

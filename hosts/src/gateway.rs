@@ -210,8 +210,8 @@ impl Gateway {
                 owes: None,
             });
         }
-        eprintln!(
-            "uavsim: run {} waits for relays of host(s) {} on {}",
+        log::info!(
+            "run {} waits for relays of host(s) {} on {}",
             launch.run_name,
             hosts
                 .iter()
@@ -410,7 +410,7 @@ impl Gateway {
         if host.failed.is_some() {
             return;
         }
-        eprintln!("uavsim: host {}: {why}", host.plan.name);
+        log::info!("host {}: {why}", host.plan.name);
         if let Some(down) = &host.down {
             let _ = down.put(Down::Expelled(why.clone()).encode()).wait();
         }
@@ -450,7 +450,7 @@ impl Gateway {
             None => JoinReply::Refused("the request to join is not uavsim's".to_string()),
         };
         if let JoinReply::Refused(why) = &reply {
-            eprintln!("uavsim: refused a relay: {why}");
+            log::info!("refused a relay: {why}");
         }
         let bytes = serde_json::to_vec(&reply).unwrap_or_default();
         let _ = query.reply(link::JOIN, bytes).wait();
@@ -527,8 +527,8 @@ impl Gateway {
             Err(e) => return JoinReply::Refused(format!("the gateway cannot serve it: {e}")),
         };
         self.hosts[h].down = Some(down);
-        eprintln!(
-            "uavsim: host {} joined run {} with {} agent(s)",
+        log::info!(
+            "host {} joined run {} with {} agent(s)",
             join.name,
             launch.run_name,
             self.hosts[h].plan.agents.len()

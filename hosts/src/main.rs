@@ -90,6 +90,8 @@ struct RelayArgs {
 }
 
 fn main() -> ExitCode {
+    // Levels from RUST_LOG (the world hands its own to the gateway).
+    protocol::logging::init("uavsim", 0);
     match Cli::parse().command {
         Role::Gateway { .. } => match gateway::run() {
             Ok(()) => ExitCode::SUCCESS,

@@ -318,8 +318,8 @@ impl Relay {
                 answered: false,
             });
         }
-        eprintln!(
-            "uavsim: host {} flies {} agent(s) of run {}",
+        log::info!(
+            "host {} flies {} agent(s) of run {}",
             opts.name,
             agents.len(),
             accepted.run_name
@@ -630,7 +630,7 @@ impl Relay {
             let _ = self.world.wake_agents(self.live_count());
         }
         if let Ok(End2::Lost(why)) = outcome {
-            eprintln!("uavsim: run {}: {why}; its agents here stop", self.run);
+            log::info!("run {}: {why}; its agents here stop", self.run);
         }
         self.supervisor.stop_all(EXIT_GRACE);
         // A partial answer would count as the host's: the goodbye alone tells the gateway,

@@ -10,6 +10,7 @@
 //! - [`coverage`] and [`camera`]: the areas' grids, the camera the world simulates, and the
 //!   picture report by which any behaviour's pictures are scored;
 //! - [`attach`]: what every process that attaches to a run can fail at;
+//! - [`logging`]: the one logger of every process, iceoryx2's log routed through it;
 //! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
 //!
 //! The tick protocol itself is written down in `docs/protocol.md`.
@@ -25,6 +26,7 @@ pub mod gateway_link;
 pub mod hosts;
 pub mod ipc;
 pub mod lockstep;
+pub mod logging;
 pub mod mission;
 pub mod radio;
 pub mod radio_link;

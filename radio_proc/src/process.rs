@@ -28,18 +28,20 @@ protocol::attach_error_conversions!(RadioError);
 
 /// `uavsim radio`: runs until the world ends the run; returns the exit code.
 pub fn run() -> ExitCode {
+    // The world hands its levels down as RUST_LOG.
+    protocol::logging::init("uavsim radio", 0);
     let launch: Result<RadioLaunch, _> = protocol::mission::read_launch();
     let launch = match launch {
         Ok(l) => l,
         Err(e) => {
-            eprintln!("uavsim radio: error: {e}");
+            log::error!("{e}");
             return ExitCode::from(2);
         }
     };
     match run_launch(&launch) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("uavsim radio: error: {e}");
+            log::error!("{e}");
             ExitCode::FAILURE
         }
     }

@@ -147,8 +147,8 @@ pub fn run(options: &SweepOptions<'_>) -> Result<SweepReport, SweepError> {
         .filter(|&i| !runner::is_finished(out, &plan.runs[i]))
         .collect();
     let already_done = plan.runs.len() - todo.len();
-    eprintln!(
-        "uavsim sweep: {} run(s) ({} combination(s) × {} seed(s)), {already_done} done before, {} to run, {} at a time; results in {}",
+    log::info!(
+        "{} run(s) ({} combination(s) × {} seed(s)), {already_done} done before, {} to run, {} at a time; results in {}",
         plan.runs.len(),
         plan.combinations.len(),
         seeds.len(),

@@ -65,8 +65,8 @@ impl Progress {
             }
             None => {
                 let run = &plan.runs[index];
-                eprintln!(
-                    "uavsim sweep: {}/{} done ({}, seed {}: {}), {}",
+                log::info!(
+                    "{}/{} done ({}, seed {}: {}), {}",
                     self.done,
                     self.total,
                     plan.describe(run.combination),

@@ -77,10 +77,7 @@ pub fn remove_partials(out: &Path) -> usize {
             if entry.file_name().to_string_lossy().contains(".partial-") {
                 match std::fs::remove_dir_all(&path) {
                     Ok(()) => removed += 1,
-                    Err(e) => eprintln!(
-                        "uavsim sweep: warning: cannot remove {}: {e}",
-                        path.display()
-                    ),
+                    Err(e) => log::warn!("cannot remove {}: {e}", path.display()),
                 }
             } else {
                 stack.push(path);

@@ -71,7 +71,7 @@ impl Progress {
             bar.set_message(message);
         } else if now - self.last_line >= LINE_EVERY {
             self.last_line = now;
-            eprintln!("uavsim: {message}");
+            log::info!("{message}");
         }
     }
 

@@ -203,6 +203,10 @@ impl Supervisor {
             .args(args)
             .stdin(Stdio::from(handover))
             .process_group(0);
+        // A child says as much as its parent.
+        if let Some(spec) = protocol::logging::spec() {
+            command.env("RUST_LOG", spec);
+        }
         // A behaviour's println! lands on the world's stderr, not in its stdout.
         if let Ok(stderr) = std::io::stderr().as_fd().try_clone_to_owned() {
             command.stdout(Stdio::from(stderr));

@@ -46,8 +46,8 @@ impl World<'_> {
         let slot = c.slot as usize;
         if slot >= self.slots.len() {
             if self.admission.unclaimed == 0 {
-                eprintln!(
-                    "uavsim: dropped a command in the name of slot {}, which the run does not have",
+                log::info!(
+                    "dropped a command in the name of slot {}, which the run does not have",
                     c.slot
                 );
             }
@@ -69,8 +69,8 @@ impl World<'_> {
         let s = &mut self.slots[slot];
         if s.publisher != Some(r.origin) {
             if s.foreign_commands == 0 {
-                eprintln!(
-                    "uavsim: dropped a command in the name of agent {} from a publisher other than its own",
+                log::info!(
+                    "dropped a command in the name of agent {} from a publisher other than its own",
                     s.id
                 );
             }

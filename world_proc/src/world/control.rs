@@ -29,7 +29,7 @@ impl World<'_> {
         let served = control.serve(|bytes| self.handle_request(bytes, tick));
         self.control = Some(control);
         for e in served.errors {
-            eprintln!("uavsim: warning: control channel at tick {tick}: {e}; the run goes on");
+            log::warn!("control channel at tick {tick}: {e}; the run goes on");
         }
     }
 

@@ -52,8 +52,8 @@ impl World<'_> {
             AgentRole::Uav => "agent",
             AgentRole::BaseStation => "base station",
         };
-        eprintln!(
-            "uavsim: {what} {} {} at tick {tick}: {detail}",
+        log::info!(
+            "{what} {} {} at tick {tick}: {detail}",
             s.id,
             status.as_str()
         );
@@ -315,8 +315,8 @@ impl World<'_> {
             motor,
             origin,
         });
-        eprintln!(
-            "uavsim: fault {}{} injected into agent {} at tick {tick} ({origin})",
+        log::info!(
+            "fault {}{} injected into agent {} at tick {tick} ({origin})",
             kind.as_str(),
             motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
             self.slots[slot].id

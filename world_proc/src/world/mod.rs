@@ -465,7 +465,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     // A large swarm needs more descriptors than the usual soft limit; without the raise the
     // run still goes as far as the limit allows, and says why it stops.
     if let Err(e) = crate::supervisor::raise_open_file_limit() {
-        eprintln!("uavsim: warning: cannot raise the open file limit: {e}");
+        log::warn!("cannot raise the open file limit: {e}");
     }
     let geometry = geometry(mission)?;
     let ipc::Joined { config, node, ns } = ipc::join_run(
@@ -613,15 +613,15 @@ fn random_fault_times_s(agent: &AgentSpec, rng: &mut Rng) -> [f64; 3] {
 
 fn report_stale(stale: &CleanupReport) {
     if !stale.removed.is_empty() {
-        eprintln!(
-            "uavsim: removed what {} dead process(es) of earlier runs left in shared memory: {}",
+        log::info!(
+            "removed what {} dead process(es) of earlier runs left in shared memory: {}",
             stale.removed.len(),
             stale.removed.join(", ")
         );
     }
     if !stale.failed.is_empty() {
-        eprintln!(
-            "uavsim: could not clean up after dead process(es): {}",
+        log::info!(
+            "could not clean up after dead process(es): {}",
             stale.failed.join(", ")
         );
     }
@@ -883,7 +883,7 @@ impl World<'_> {
             None => (RunEnd::Completed, None),
             Some(StopReason::Interrupted) => (RunEnd::Interrupted, None),
             Some(StopReason::Failed(why)) => {
-                eprintln!("uavsim: error: {why}; the run stops at tick {tick}");
+                log::error!("{why}; the run stops at tick {tick}");
                 (RunEnd::Failed, Some(why))
             }
             // Named once, by the caller, with the tick.
@@ -905,7 +905,7 @@ impl World<'_> {
     fn after_panic(&mut self, started: Instant, message: String) -> Flight {
         let ticks = self.ticks_flown;
         let why = format!("the world panicked: {message}");
-        eprintln!("uavsim: error: {why}; the run stops at tick {ticks}");
+        log::error!("{why}; the run stops at tick {ticks}");
         let _ = std::panic::catch_unwind(AssertUnwindSafe(|| {
             self.publish_last_state(ticks, RunPhase::Aborted)
         }));
@@ -924,9 +924,10 @@ impl World<'_> {
     /// Says, for a run that starts paused, how to start it.
     fn announce_paused_start(&self) {
         if self.clock.paused {
-            eprintln!(
-                "uavsim: run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
-                self.opts.run_name, self.opts.run_name
+            log::info!(
+                "run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
+                self.opts.run_name,
+                self.opts.run_name
             );
         }
     }
