@@ -199,6 +199,10 @@ struct RunArgs {
     /// No progress output.
     #[arg(long)]
     quiet: bool,
+    /// Start even when the machine's limits (open files, /dev/shm, processes, memory maps)
+    /// look too small for the mission.
+    #[arg(long)]
+    ignore_limits: bool,
     /// Open a viewer on the run (a process of its own; closing it leaves the run going).
     #[arg(long)]
     viewer: bool,
@@ -397,6 +401,12 @@ fn run(args: RunArgs) -> ExitCode {
     };
     if let Err(code) = check_python(&mission) {
         return code;
+    }
+    let needs = world_proc::limits::Needs::of(&mission);
+    match world_proc::limits::Limits::of_this_machine().check(&needs) {
+        Err(short) if !args.ignore_limits => return bad_input(&short.to_string()),
+        Err(short) => log::warn!("{short} (ignored: --ignore-limits)"),
+        Ok(()) => {}
     }
     let hosts = match hosts::options(&args, &mission, digest) {
         Ok(hosts) => hosts,

@@ -3,12 +3,13 @@
 //! and writes the results.
 //!
 //! - [`physics`], [`quadrotor`] and [`wind`]: the plant and the air it flies in;
-//! - [`supervisor`]: the agent processes;
+//! - [`supervisor`]: the agent processes, and [`limits`]: what a run needs of the machine;
 //! - [`world`]: the tick loop, in the step order of `docs/protocol.md`;
 //! - [`results`] and [`plot`]: what a run leaves behind;
 //! - [`progress`]: what a person sees while it runs.
 
 pub mod coverage;
+pub mod limits;
 pub mod physics;
 pub mod plot;
 pub mod progress;

@@ -1,0 +1,98 @@
+//! A run that the machine's limits cannot hold is refused before anything starts: exit 2 in
+//! well under a second, one line with what it needs, the limit and how to raise it, and
+//! nothing in /dev/shm; the need is tight: at the need the run flies, one below it is
+//! refused, and `--ignore-limits` starts it anyway with a warning.
+
+mod common;
+
+use common::*;
+use std::os::unix::process::CommandExt as _;
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+/// `uavsim run` of `mission` with an open-file limit of `hard` (soft and hard).
+fn run_with_open_files(
+    sb: &Sandbox,
+    mission: &std::path::Path,
+    out: &str,
+    hard: u64,
+    extra: &[&str],
+) -> Output {
+    let mut command = sb.uavsim();
+    command
+        .arg("run")
+        .arg(mission)
+        .arg("--out")
+        .arg(sb.out(out))
+        .args(["--name", &format!("limits-{out}"), "--quiet"])
+        .args(extra);
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        command.pre_exec(move || {
+            let limit = libc::rlimit {
+                rlim_cur: hard,
+                rlim_max: hard,
+            };
+            if libc::setrlimit(libc::RLIMIT_NOFILE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    command.output().unwrap()
+}
+
+/// The world's need of open files that a refusal names.
+fn need_in(stderr: &str) -> u64 {
+    let at = stderr
+        .find("the run needs ")
+        .unwrap_or_else(|| panic!("no need named: {stderr}"));
+    stderr[at + "the run needs ".len()..]
+        .split(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no number: {stderr}"))
+}
+
+#[test]
+fn a_run_the_open_file_limit_cannot_hold_is_refused_before_it_starts() {
+    let sb = Sandbox::new("limits");
+    let mission = sb.mission("h.ini", &hover_mission(3, 1.0, 0.5, ""));
+
+    let started = Instant::now();
+    let out = run_with_open_files(&sb, &mission, "low", 48, &[]);
+    let took = started.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(exit_code(out.status), Some(2), "{stderr}");
+    assert!(took < Duration::from_secs(1), "refused after {took:?}");
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    for part in [
+        "open files in its world process",
+        "3 agents",
+        "the hard limit is 48",
+        "ulimit -Hn",
+        "--ignore-limits",
+    ] {
+        assert!(stderr.contains(part), "{part:?} in {stderr}");
+    }
+    assert!(!sb.out("low").exists(), "a results folder was made");
+    sb.assert_nothing_left();
+
+    // At the need it flies; one below, refused; forced, it flies and says so.
+    let need = need_in(&stderr);
+    let at_need = run_with_open_files(&sb, &mission, "at", need, &[]);
+    assert_success(&at_need);
+    assert_eq!(sb.summary("at")["end"], "completed");
+    let below = run_with_open_files(&sb, &mission, "below", need - 1, &[]);
+    assert_eq!(exit_code(below.status), Some(2));
+    assert_eq!(need_in(&String::from_utf8_lossy(&below.stderr)), need);
+    let forced = run_with_open_files(&sb, &mission, "forced", need - 1, &["--ignore-limits"]);
+    assert_success(&forced);
+    let warned = String::from_utf8_lossy(&forced.stderr);
+    assert!(
+        warned.contains("uavsim: warning: the run needs"),
+        "{warned}"
+    );
+    assert!(warned.contains("(ignored: --ignore-limits)"), "{warned}");
+    sb.assert_nothing_left();
+}
