@@ -96,3 +96,18 @@ fn a_run_the_open_file_limit_cannot_hold_is_refused_before_it_starts() {
     assert!(warned.contains("(ignored: --ignore-limits)"), "{warned}");
     sb.assert_nothing_left();
 }
+
+/// Forced past the check, a run that runs out of descriptors while it starts ends failed with
+/// every child stopped and nothing of it in /dev/shm: the world cleans once its own ports are
+/// closed (before, 40 files were left).
+#[test]
+fn a_forced_start_short_of_descriptors_fails_and_leaves_nothing() {
+    let sb = Sandbox::new("limits-forced");
+    let mission = sb.mission("h.ini", &hover_mission(12, 1.0, 1.0, "startupTimeout=3"));
+    let out = run_with_open_files(&sb, &mission, "short", 64, &["--ignore-limits"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(exit_code(out.status), Some(1), "{stderr}");
+    assert!(stderr.contains("uavsim: error: "), "{stderr}");
+    assert!(processes_with(&["--run limits-short "]).is_empty());
+    sb.assert_nothing_left();
+}

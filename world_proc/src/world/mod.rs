@@ -507,14 +507,18 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         Ok(outcome) => outcome,
         Err(payload) => Ok(world.after_panic(started, panic_message(payload.as_ref()))),
     };
-    // Whatever happened, every process goes and what they left is cleaned.
+    // Whatever happened, every process goes and what they left is cleaned, once the world's
+    // own ports are closed: a run short of descriptors cannot clean while it holds them.
     world.supervisor.stop_all(EXIT_GRACE);
-    ipc::cleanup_dead_nodes(&world.config, ipc::NODE_NAME_PREFIX);
-    let mut flight = outcome?;
-    let write_error = flight.write_error.take();
-    let (ticks, results) = (flight.ticks, world.report(flight));
+    let config = world.config.clone();
+    let outcome = outcome.map(|mut flight| {
+        let write_error = flight.write_error.take();
+        (flight.ticks, write_error, world.report(flight))
+    });
     drop(world);
     drop(node);
+    clean_after_children(&config);
+    let (ticks, write_error, results) = outcome?;
     if let Some(error) = write_error {
         results.records.close_after_failure();
         return Err(WorldError::WriteFailed { tick: ticks, error });
@@ -535,6 +539,18 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         timing: results.timing,
         results_complete,
     })
+}
+
+/// Removes what the run's processes left in shared memory; says what it could not remove.
+fn clean_after_children(config: &iceoryx2::config::Config) {
+    let report = ipc::cleanup_dead_nodes(config, ipc::NODE_NAME_PREFIX);
+    if !report.failed.is_empty() {
+        log::warn!(
+            "could not remove what {} dead process(es) left in shared memory ({}): `uavsim clean` removes it",
+            report.failed.len(),
+            report.failed.join(", ")
+        );
+    }
 }
 
 /// Coverage scoring, for a mission with areas and a base station: the world reads the base

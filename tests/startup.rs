@@ -1,0 +1,88 @@
+//! A start-up that fails at any stage ends the run with the cause named, every child stopped
+//! and nothing of the run left in /dev/shm: an agent that exits before it is ready, a radio
+//! killed while the agents start, an executable that cannot be started.
+
+mod common;
+
+use common::*;
+use std::os::unix::fs::PermissionsExt as _;
+use std::time::Duration;
+
+/// An agent executable that takes `delay_s` before it becomes uavsim's own agent.
+fn slow_agent(sb: &Sandbox, delay_s: f64) -> std::path::PathBuf {
+    let path = sb.dir.join("slow-agent.sh");
+    let script = format!(
+        "#!/bin/sh\nsleep {delay_s}\nexec {} agent \"$@\"\n",
+        env!("CARGO_BIN_EXE_uavsim")
+    );
+    std::fs::write(&path, script).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+/// Waits until no process of run `run` is left.
+fn assert_children_gone(run: &str) {
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while !processes_with(&[&format!("--run {run} ")]).is_empty() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "children of {run} outlived it"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn an_agent_that_exits_before_it_is_ready_leaves_nothing() {
+    let sb = Sandbox::new("startup-early-exit");
+    let text = hover_mission(3, 1.0, 1.0, "startupTimeout=20") + "2\\behaviour=/bin/false\n";
+    let mission = sb.mission("m.ini", &text);
+    let out = sb.run(&mission, "out", "startup-early-exit", 60);
+    assert_success(&out);
+    let summary = sb.summary("out");
+    let a = agent(&summary, 2);
+    assert_eq!(a["status"], "crashed", "{a}");
+    assert_children_gone("startup-early-exit");
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn a_radio_killed_while_the_agents_start_ends_the_run_and_leaves_nothing() {
+    let sb = Sandbox::new("startup-radio");
+    let slow = slow_agent(&sb, 1.5);
+    let text = hover_mission(
+        2,
+        1.0,
+        1.0,
+        &format!("startupTimeout=20\nbehaviour={}", slow.display()),
+    );
+    let mission = sb.mission("m.ini", &text);
+    let run = sb.spawn_run(&mission, "out", "startup-radio", &[]);
+    // The agents are still asleep in their script: nobody is ready yet.
+    signal(radio_pid("startup-radio"), libc::SIGKILL);
+    let out = wait_output(run, 60);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(exit_code(out.status), Some(1), "{stderr}");
+    assert!(stderr.contains("uavsim: error: the radio"), "{stderr}");
+    assert_children_gone("startup-radio");
+    sb.assert_nothing_left();
+}
+
+#[test]
+fn an_agent_executable_that_cannot_start_is_refused_and_leaves_nothing() {
+    let sb = Sandbox::new("startup-noexec");
+    let script = sb.dir.join("not-executable.sh");
+    std::fs::write(&script, "#!/bin/sh\nexit 0\n").unwrap();
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let text = hover_mission(2, 1.0, 1.0, &format!("behaviour={}", script.display()));
+    let mission = sb.mission("m.ini", &text);
+    let out = sb.run(&mission, "out", "startup-noexec", 60);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(exit_code(out.status), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("not-executable.sh"),
+        "the executable is named: {stderr}"
+    );
+    assert_children_gone("startup-noexec");
+    sb.assert_nothing_left();
+}
