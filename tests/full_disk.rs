@@ -1,4 +1,5 @@
-//! A results folder that fills up mid-run: the first failed write ends the run at once,
+//! A results folder that fills up mid-run: warned of before the first tick, the first failed
+//! write ends the run at once,
 //! every file ends at its last complete row (the start of what a run with room writes), no
 //! summary claims anything, the exit code is 1 and the cause is named once; nothing of the
 //! run is left in /dev/shm or in the process table.
@@ -25,7 +26,10 @@ fn a_full_disk_ends_the_run_at_its_first_failed_write() {
     let sb = Sandbox::new("full-disk");
     let mission = sb.mission("h.ini", &hover_mission(UAVS, 1.0, DURATION_S, ""));
     // The same mission with room: what the full disk's files must be the start of.
-    assert_success(&sb.run(&mission, "room", "full-disk-room", 120));
+    let room = sb.run(&mission, "room", "full-disk-room", 120);
+    assert_success(&room);
+    let warned = String::from_utf8_lossy(&room.stderr);
+    assert!(!warned.contains("will take about"), "{warned}");
     let with_room = |name: &str| std::fs::read(sb.out("room").join(name)).unwrap();
     assert!(with_room("trajectories.csv").len() > 3 * ROOM_BYTES);
 
@@ -34,6 +38,11 @@ fn a_full_disk_ends_the_run_at_its_first_failed_write() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(exit_code(out.status), Some(1), "stderr: {stderr}");
 
+    // Warned before the first tick, with the estimate and the room.
+    assert!(
+        stderr.contains("uavsim: warning: the results will take about"),
+        "{stderr}"
+    );
     // The cause, once, with the file and the tick the run stopped at.
     let cause = "No space left on device (os error 28)";
     assert_eq!(stderr.matches(cause).count(), 1, "stderr: {stderr}");

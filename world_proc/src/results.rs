@@ -608,6 +608,36 @@ fn json(value: &impl Serialize) -> Vec<u8> {
     bytes
 }
 
+/// Bytes a run of `mission` writes in its results, roughly: the rows of `trajectories.csv`
+/// (about 100 bytes, 130 with estimates), of `radio_traffic.csv` and `coverage.csv`, and the
+/// plots and JSON files. For a warning before the first tick, not a bound.
+pub fn estimated_bytes(mission: &Mission) -> u64 {
+    let samples = (mission.duration_s / mission.sample_interval_s.max(protocol::TICK_S)).ceil();
+    let samples = if samples.is_finite() {
+        samples as u64 + 1
+    } else {
+        u64::MAX
+    };
+    let estimates = mission.agents.iter().any(|a| a.sensors.is_some());
+    let row_bytes = if estimates { 130 } else { 100 };
+    let trajectories = samples.saturating_mul(mission.agents.len() as u64 * row_bytes);
+    let traffic = if mission.radio.enabled {
+        samples.saturating_mul(60)
+    } else {
+        0
+    };
+    let coverage = if mission.areas.is_empty() {
+        0
+    } else {
+        samples.saturating_mul(80)
+    };
+    let plots_and_json = 1_000_000;
+    trajectories
+        .saturating_add(traffic)
+        .saturating_add(coverage)
+        .saturating_add(plots_and_json)
+}
+
 /// What was recorded while the run flew, handed over for writing.
 pub struct Records {
     /// Trajectories, radio totals and distances.

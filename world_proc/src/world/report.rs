@@ -26,6 +26,30 @@ pub(super) struct RunResults {
     pub(super) records: Records,
 }
 
+/// Warns when `dir`'s filesystem has less room than the results are estimated to take: the
+/// run still goes (the estimate is rough), and ends at its first failed write.
+fn warn_if_results_will_not_fit(dir: &std::path::Path, estimate_bytes: u64) {
+    use std::os::unix::ffi::OsStrExt as _;
+    let Ok(path) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+        return;
+    };
+    // SAFETY: statvfs fills the zeroed struct; the path is NUL-terminated.
+    let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(path.as_ptr(), &mut stat) } != 0 {
+        return;
+    }
+    let free_bytes = stat.f_bavail * stat.f_frsize;
+    if free_bytes < estimate_bytes {
+        const MB: f64 = 1e6;
+        log::warn!(
+            "the results will take about {:.1} MB and {} has {:.1} MB free: the run stops at its first write that fails",
+            estimate_bytes as f64 / MB,
+            dir.display(),
+            free_bytes as f64 / MB
+        );
+    }
+}
+
 impl World<'_> {
     /// Starts the files written as the run flies in the results folder, when there is one.
     pub(super) fn open_results(&mut self) -> Result<(), ResultsError> {
@@ -36,6 +60,7 @@ impl World<'_> {
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.open(dir)?;
         }
+        warn_if_results_will_not_fit(dir, results::estimated_bytes(self.mission));
         Ok(())
     }
 
