@@ -111,3 +111,37 @@ fn a_forced_start_short_of_descriptors_fails_and_leaves_nothing() {
     assert!(processes_with(&["--run limits-short "]).is_empty());
     sb.assert_nothing_left();
 }
+
+/// Under memory pressure the kernel kills an agent first: every agent's `oom_score_adj` is
+/// the highest, the radio's is the world's. A SIGKILL that uavsim did not send is named as such.
+#[test]
+fn agents_go_first_under_memory_pressure_and_an_outside_sigkill_is_named() {
+    let sb = Sandbox::new("limits-oom");
+    let mission = sb.mission("h.ini", &hover_mission(2, 1.0, 30.0, ""));
+    let run = sb.spawn_run(&mission, "out", "limits-oom", &["--pace", "1"]);
+    let score = |pid: u32| {
+        std::fs::read_to_string(format!("/proc/{pid}/oom_score_adj"))
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    let (first, radio) = (agent_pid("limits-oom", 1), radio_pid("limits-oom"));
+    assert_eq!(score(first), "1000");
+    assert_eq!(score(agent_pid("limits-oom", 2)), "1000");
+    assert_eq!(score(radio), score(run.id()));
+    signal(first, libc::SIGKILL);
+    std::thread::sleep(Duration::from_millis(500));
+    signal(run.id(), libc::SIGINT);
+    let out = wait_output(run, 30);
+    assert_eq!(exit_code(out.status), Some(130));
+    let summary = sb.summary("out");
+    let a = agent(&summary, 1);
+    assert_eq!(a["status"], "crashed", "{a}");
+    let detail = a["cause_detail"].as_str().unwrap();
+    assert!(
+        detail.contains("SIGKILL (9), which uavsim did not send"),
+        "{detail}"
+    );
+    assert_eq!(agent(&summary, 2)["status"], "alive");
+    sb.assert_nothing_left();
+}

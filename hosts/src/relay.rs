@@ -309,7 +309,7 @@ impl Relay {
                 launch.agent.id,
             );
             let who = format!("agent {}", launch.agent.id);
-            let proc = supervisor.spawn(&who, &exe, &args, &launch)?;
+            let proc = supervisor.spawn(&who, &exe, &args, &launch, true)?;
             agents.push(Agent {
                 slot: launch.slot,
                 proc,

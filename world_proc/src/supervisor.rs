@@ -149,9 +149,22 @@ pub struct Supervisor {
 }
 
 /// How an agent process ended, in words for the results.
+///
+/// Every status described here is one uavsim did not cause (a process it kills it waits for
+/// itself): a SIGKILL is said to come from elsewhere, and from the kernel's out-of-memory
+/// killer when this cgroup's `memory.events` has counted one.
 pub fn describe_exit(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {
         (Some(code), _) => format!("process exited with code {code}"),
+        (None, Some(libc::SIGKILL)) => {
+            let oom = match oom_kills_in_this_cgroup() {
+                Some(n) if n > 0 => format!(
+                    "; this cgroup's memory.events counts {n} kill(s) by the kernel's out-of-memory killer"
+                ),
+                _ => String::new(),
+            };
+            format!("process killed by signal SIGKILL (9), which uavsim did not send{oom}")
+        }
         (None, Some(signal)) => format!(
             "process killed by signal {} ({signal})",
             signal_name(signal)
@@ -159,6 +172,22 @@ pub fn describe_exit(status: ExitStatus) -> String {
         _ => "process ended".to_string(),
     }
 }
+
+/// The `oom_kill` count of this process's cgroup (cgroup v2), if it can be read.
+fn oom_kills_in_this_cgroup() -> Option<u64> {
+    let cgroup = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let path = cgroup.lines().find_map(|l| l.strip_prefix("0::"))?;
+    let events =
+        std::fs::read_to_string(format!("/sys/fs/cgroup{}/memory.events", path.trim())).ok()?;
+    events
+        .lines()
+        .find_map(|l| l.strip_prefix("oom_kill "))
+        .and_then(|n| n.trim().parse().ok())
+}
+
+/// What an agent process's `oom_score_adj` is set to: under memory pressure the kernel kills
+/// an agent (which loses one UAV) before the world or the radio (which would lose the run).
+pub const AGENT_OOM_SCORE_ADJ: &[u8] = b"1000";
 
 fn signal_name(signal: i32) -> &'static str {
     match signal {
@@ -186,13 +215,15 @@ impl Supervisor {
 
     /// Starts one child (`who` names it in errors): `exe` with `args`, `launch` as JSON on its
     /// standard input, in its own process group (a Ctrl-C in the terminal reaches the world,
-    /// which stops the run). Returns its index.
+    /// which stops the run). An `agent` is the kernel's first choice under memory pressure
+    /// ([`AGENT_OOM_SCORE_ADJ`]). Returns its index.
     pub fn spawn(
         &mut self,
         who: &str,
         exe: &Path,
         args: &[String],
         launch: &impl serde::Serialize,
+        agent: bool,
     ) -> Result<usize, SpawnError> {
         let handover = launch_file(launch).map_err(|source| SpawnError::Handover {
             who: who.to_string(),
@@ -203,6 +234,24 @@ impl Supervisor {
             .args(args)
             .stdin(Stdio::from(handover))
             .process_group(0);
+        if agent {
+            // SAFETY: open, write and close are async-signal-safe; the path and the value
+            // are static. Raising one's own score needs no privilege; a failure leaves it.
+            unsafe {
+                command.pre_exec(|| {
+                    let fd = libc::open(c"/proc/self/oom_score_adj".as_ptr(), libc::O_WRONLY);
+                    if fd >= 0 {
+                        let _ = libc::write(
+                            fd,
+                            AGENT_OOM_SCORE_ADJ.as_ptr().cast(),
+                            AGENT_OOM_SCORE_ADJ.len(),
+                        );
+                        libc::close(fd);
+                    }
+                    Ok(())
+                });
+            }
+        }
         // A child says as much as its parent.
         if let Some(spec) = protocol::logging::spec() {
             command.env("RUST_LOG", spec);

@@ -824,7 +824,8 @@ impl World<'_> {
         launch: &impl serde::Serialize,
         child: Child,
     ) -> Result<usize, WorldError> {
-        let proc = self.supervisor.spawn(who, exe, args, launch)?;
+        let agent = matches!(child, Child::Agent(_));
+        let proc = self.supervisor.spawn(who, exe, args, launch, agent)?;
         debug_assert_eq!(proc, self.children.len());
         self.children.push(child);
         Ok(proc)
