@@ -636,7 +636,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
         let mut command = AgentCommand {
             tick: tick.number,
             slot: launch.slot,
-            kind: kind as u32,
+            kind: kind.into(),
             // The world takes the picture from the true pose of this tick.
             picture: self.env.camera.end_tick(),
             ..Default::default()
@@ -659,7 +659,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
             .map_or(TICK_S, |t| (tick.number - t) as f64 * TICK_S);
         let out = self.controller.update(&tick.state, &setpoint, dt_s);
         command.motors = out.motors.map(|m| m as f32);
-        command.mode = out.mode as u32;
+        command.mode = out.mode.into();
         command.setpoint = setpoint.values().map(|v| v as f32);
         command
     }

@@ -15,7 +15,8 @@ pub struct UnknownValue {
 }
 
 /// Declares a `#[repr(u8/u16/u32)]` enum with explicit discriminants, and its conversions
-/// from and to the integer that carries it.
+/// from and to the integer that carries it (for the wire enums of every crate).
+#[macro_export]
 macro_rules! wire_enum {
     (
         $(#[$meta:meta])*
@@ -51,7 +52,7 @@ macro_rules! wire_enum {
     };
 }
 
-pub(crate) use wire_enum;
+pub use crate::wire_enum;
 
 #[cfg(test)]
 mod tests {

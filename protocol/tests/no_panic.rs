@@ -164,7 +164,7 @@ fn check_accepted(request: &ControlRequest) {
         ControlRequest::Step { ticks } => assert!(*ticks >= 1),
         ControlRequest::Manual { axes, mode, .. } => {
             assert!(axes.iter().all(|a| a.is_finite()));
-            assert_eq!(ManualMode::from_wire(*mode as u8), *mode);
+            assert_eq!(ManualMode::from_wire(u8::from(*mode)), *mode);
         }
         _ => {}
     }

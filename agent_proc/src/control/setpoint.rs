@@ -59,20 +59,21 @@ pub enum Setpoint {
     },
 }
 
-/// The mode of a [`Setpoint`], as carried on the wire (`AgentCommand::mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum ControlMode {
-    /// [`Setpoint::Manual`].
-    Manual = 0,
-    /// [`Setpoint::Attitude`].
-    Attitude = 1,
-    /// [`Setpoint::GroundSpeedAndVertSpeed`].
-    GroundSpeedAndVertSpeed = 2,
-    /// [`Setpoint::GroundSpeedAndAltitude`].
-    GroundSpeedAndAltitude = 3,
-    /// [`Setpoint::GroundSpeedAltitudeAndHeading`].
-    GroundSpeedAltitudeAndHeading = 4,
+protocol::wire_enum! {
+    /// The mode of a [`Setpoint`], as carried on the wire (`AgentCommand::mode`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum ControlMode: u32 {
+        /// [`Setpoint::Manual`].
+        Manual = 0,
+        /// [`Setpoint::Attitude`].
+        Attitude = 1,
+        /// [`Setpoint::GroundSpeedAndVertSpeed`].
+        GroundSpeedAndVertSpeed = 2,
+        /// [`Setpoint::GroundSpeedAndAltitude`].
+        GroundSpeedAndAltitude = 3,
+        /// [`Setpoint::GroundSpeedAltitudeAndHeading`].
+        GroundSpeedAltitudeAndHeading = 4,
+    }
 }
 
 /// Roll and pitch at full stick in attitude mode when flown by hand, rad (30°).

@@ -115,7 +115,7 @@ impl World<'_> {
         };
         self.physics.kill_motors_after(slot, hold_ticks);
         self.slots[slot].rest_ticks = 0;
-        self.bodies[slot].status = status as u8;
+        self.bodies[slot].status = status.into();
         if let Some(scoring) = &mut self.scoring {
             let alive: Vec<bool> = self.slots[..self.uav_count]
                 .iter()

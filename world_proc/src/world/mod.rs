@@ -1058,14 +1058,14 @@ impl World<'_> {
         self.slots
             .iter()
             .find(|s| s.role == AgentRole::BaseStation)
-            .map_or(NO_BASE_STATION, |s| s.status as u32)
+            .map_or(NO_BASE_STATION, |s| u32::from(u8::from(s.status)))
     }
 
     fn publish(&self, tick: u64, phase: RunPhase) -> Result<(), WorldError> {
         let header = StateHeader {
             tick,
             sim_time_s: sim_time_s(tick),
-            phase: phase as u32,
+            phase: phase.into(),
             body_count: self.bodies.len() as u32,
             base_station: self.base_station_status(),
             flags: if self
@@ -1095,12 +1095,12 @@ impl World<'_> {
             }) {
                 s.manual = None;
             }
-            let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |m| (m.mode as u8, m.axes));
+            let (mode, axes) = s.manual.map_or((0, [0.0; 4]), |m| (m.mode.into(), m.axes));
             body.manual_mode = mode;
             body.manual_axes = axes;
             let status = s.status;
             body.agent_id = s.id;
-            body.status = status as u8;
+            body.status = status.into();
             if let Some(s) = self.physics.uav_state(slot) {
                 write_body(body, &s);
                 // Distance flown: a fall is not flight.
