@@ -248,6 +248,11 @@ struct SweepArgs {
     start: bool,
 }
 
+// Agents run in this executable: an allocation over their memory limit ends one with the
+// exit code that says so, not an abort.
+#[global_allocator]
+static ALLOCATOR: protocol::attach::ExitWhenOutOfMemory = protocol::attach::ExitWhenOutOfMemory;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // Agents and the radio name themselves when they start.

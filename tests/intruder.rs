@@ -174,3 +174,50 @@ fn an_agent_that_breaks_the_protocol_is_killed_and_the_radio_never_sees_it() {
     assert_eq!(summary["radio_totals"]["rejected_malformed_uplink"], 0);
     assert!(summary.get("foreign_commands").is_none());
 }
+
+/// An agent that allocates past `[Global] agentMemoryLimit` (RLIMIT_DATA) ends `crashed`
+/// with cause `memory`, its detail naming the limit, soon after it starts to allocate; the
+/// hovering UAVs fly on exactly as beside an agent that allocates nothing.
+#[test]
+fn an_agent_over_its_memory_limit_is_crashed_of_memory_and_the_others_fly_on() {
+    let sb = Sandbox::new("intruder-memory");
+    let limit = "agentMemoryLimit=64\n";
+    let honest = sb.mission(
+        "honest.ini",
+        &mission(&sb, &[""]).replacen("[Behaviour]", &format!("{limit}[Behaviour]"), 1),
+    );
+    let hog = sb.mission(
+        "hog.ini",
+        &mission(&sb, &["attack=hog;fromTick=40"]).replacen(
+            "[Behaviour]",
+            &format!("{limit}[Behaviour]"),
+            1,
+        ),
+    );
+    assert_success(&sb.run(&honest, "honest", "mem-honest", 60));
+    let out = sb.run(&hog, "hog", "mem-hog", 60);
+    assert_success(&out);
+    let summary = sb.summary("hog");
+    let a = agent(&summary, 11);
+    assert_eq!(
+        (a["status"].as_str(), a["cause"].as_str()),
+        (Some("crashed"), Some("memory")),
+        "{a}"
+    );
+    let detail = a["cause_detail"].as_str().unwrap();
+    assert!(
+        detail.contains("memory limit of 64 MiB ([Global] agentMemoryLimit)"),
+        "{detail}"
+    );
+    // 16 MiB a tick from tick 40: over 64 MiB within a few ticks.
+    let tick = a["death_tick"].as_u64().unwrap();
+    assert!((40..60).contains(&tick), "died at tick {tick}");
+    for id in 1..=3 {
+        assert_eq!(agent(&summary, id)["status"], "alive");
+    }
+    assert_eq!(
+        rows_of(&sb.out("hog"), &[1, 2, 3]),
+        rows_of(&sb.out("honest"), &[1, 2, 3])
+    );
+    sb.assert_nothing_left();
+}

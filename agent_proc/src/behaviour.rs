@@ -76,6 +76,11 @@ pub enum BehaviourError {
     /// Anything else the behaviour reports.
     #[error("{0}")]
     Failed(String),
+    /// The behaviour could not allocate memory (a Python `MemoryError`): the agent exits
+    /// with [`protocol::attach::EXIT_OUT_OF_MEMORY`] and the world marks it `crashed` with
+    /// cause `memory`.
+    #[error("out of memory: {0}")]
+    OutOfMemory(String),
 }
 
 /// A UAV behaviour, in the manner of ARGoS controllers: `init` once, `step` every tick,

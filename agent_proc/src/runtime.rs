@@ -138,7 +138,12 @@ where
         Ok(()) => 0,
         Err(e) => {
             log::error!("{e}");
-            1
+            match e {
+                AgentError::Behaviour(BehaviourError::OutOfMemory(_)) => {
+                    protocol::attach::EXIT_OUT_OF_MEMORY
+                }
+                _ => 1,
+            }
         }
     }
 }
@@ -571,7 +576,10 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
                 Ok(setpoint)
             }
             Err(e) => {
-                self.report_failure(tick.number, &e)?;
+                // Out of memory, the exit code says so: a report would make it `software`.
+                if !matches!(e, BehaviourError::OutOfMemory(_)) {
+                    self.report_failure(tick.number, &e)?;
+                }
                 Err(e.into())
             }
         }

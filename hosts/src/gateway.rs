@@ -539,6 +539,7 @@ impl Gateway {
             uav_count: launch.uav_count,
             watchdog_s: launch.watchdog_s,
             python: launch.python.clone(),
+            agent_memory_limit_mb: launch.agent_memory_limit_mb,
             agents: self.hosts[h].plan.agents.clone(),
         })
     }

@@ -61,13 +61,16 @@ pub struct Accepted {
     pub watchdog_s: f64,
     /// `[Global] python`, as written.
     pub python: Option<String>,
+    /// `[Global] agentMemoryLimit`, MB.
+    #[serde(default = "protocol::mission::default_agent_memory_limit_mb")]
+    pub agent_memory_limit_mb: u64,
     /// The launch description of each of its agents.
     pub agents: Vec<AgentLaunch>,
 }
 
 /// A `left` command (see [`CommandKind::Left`]): the agent in `slot` is gone at `tick`, for `cause`, as `text` says.
 pub fn left(tick: u64, slot: u32, cause: LeftCause, text: &str) -> (AgentCommand, Vec<u8>) {
-    let mut payload = vec![cause as u8];
+    let mut payload = vec![u8::from(cause)];
     payload.extend_from_slice(text.as_bytes());
     payload.truncate(protocol::wire::MAX_FAILURE_BYTES);
     (

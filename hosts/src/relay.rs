@@ -21,7 +21,7 @@ use protocol::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use world_proc::supervisor::{Supervisor, agent_command, describe_exit};
+use world_proc::supervisor::{AgentBounds, Supervisor, agent_command, describe_exit};
 use zenoh::Wait as _;
 
 /// How long agents have to exit on their own once the run is over.
@@ -309,7 +309,8 @@ impl Relay {
                 launch.agent.id,
             );
             let who = format!("agent {}", launch.agent.id);
-            let proc = supervisor.spawn(&who, &exe, &args, &launch, true)?;
+            let bounds = AgentBounds::of_limit_mb(accepted.agent_memory_limit_mb);
+            let proc = supervisor.spawn(&who, &exe, &args, &launch, Some(bounds))?;
             agents.push(Agent {
                 slot: launch.slot,
                 proc,
@@ -580,8 +581,14 @@ impl Relay {
                 a.alive = false;
                 a.answered = true;
                 let text = describe_exit(status);
-                self.batch
-                    .push(left(tick, a.slot, LeftCause::Exited, &text));
+                let out_of_memory =
+                    status.code() == Some(i32::from(protocol::attach::EXIT_OUT_OF_MEMORY));
+                let cause = if out_of_memory {
+                    LeftCause::Memory
+                } else {
+                    LeftCause::Exited
+                };
+                self.batch.push(left(tick, a.slot, cause, &text));
             }
         }
     }

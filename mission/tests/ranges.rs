@@ -172,6 +172,14 @@ fn cases() -> Vec<Case> {
             WALL,
         ),
         case(
+            g("agentMemoryLimit"),
+            "Global",
+            "agentMemoryLimit",
+            &["16", "1048576"],
+            &["15", "1048577", "0", "-1", "64.5", "1e3"],
+            "from 16 to 1048576",
+        ),
+        case(
             g("sampleInterval"),
             "Global",
             "sampleInterval",

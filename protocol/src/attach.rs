@@ -7,6 +7,7 @@
 use crate::ipc::JoinError;
 use crate::lockstep::{OpenError, TransferError};
 use crate::mission::LaunchError;
+use std::alloc::{GlobalAlloc, Layout, System};
 
 /// Why a process could not attach to a run, or lost it.
 #[derive(Debug, thiserror::Error)]
@@ -42,4 +43,67 @@ macro_rules! attach_error_conversions {
             }
         }
     };
+}
+
+/// The exit code of an agent that could not allocate memory (over its `[Global]
+/// agentMemoryLimit`): the world marks it `crashed` with cause `memory`.
+pub const EXIT_OUT_OF_MEMORY: u8 = 86;
+
+/// The allocator of agent processes: the system's, but an allocation that fails ends the
+/// process at once with [`EXIT_OUT_OF_MEMORY`] (after one line on standard error, written
+/// without allocating) instead of an abort, so that the world can tell a memory death from
+/// a crash. uavsim's own executable installs it; a user's agent executable in Rust does with
+///
+/// ```ignore
+/// #[global_allocator]
+/// static ALLOCATOR: protocol::attach::ExitWhenOutOfMemory = protocol::attach::ExitWhenOutOfMemory;
+/// ```
+pub struct ExitWhenOutOfMemory;
+
+impl ExitWhenOutOfMemory {
+    #[cold]
+    fn exit(&self) -> ! {
+        const LINE: &[u8] = b"uavsim: error: an allocation failed: over the agent's memory limit ([Global] agentMemoryLimit)\n";
+        // SAFETY: write and _exit need no allocation and are safe from any state.
+        unsafe {
+            libc::write(2, LINE.as_ptr().cast(), LINE.len());
+            libc::_exit(i32::from(EXIT_OUT_OF_MEMORY))
+        }
+    }
+}
+
+// SAFETY: every call is the system allocator's, with the same layout; a null result ends the
+// process instead of returning.
+unsafe impl GlobalAlloc for ExitWhenOutOfMemory {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.alloc(layout) };
+        if p.is_null() {
+            self.exit();
+        }
+        p
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if p.is_null() {
+            self.exit();
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if p.is_null() {
+            self.exit();
+        }
+        p
+    }
 }

@@ -33,6 +33,9 @@ pub struct RadioLaunch {
 pub struct GatewayLaunch {
     /// The run, which names its services.
     pub run_name: String,
+    /// `[Global] agentMemoryLimit`, MB: what each agent process on a relay may allocate.
+    #[serde(default = "default_agent_memory_limit_mb")]
+    pub agent_memory_limit_mb: u64,
     /// The iceoryx2 prefix of the run on the world's host.
     pub ipc_prefix: String,
     /// The Zenoh endpoint relays connect to (`tcp/127.0.0.1:7447`).
@@ -84,6 +87,21 @@ pub fn digest_hex(bytes: &[u8]) -> String {
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
+/// `[Global] agentMemoryLimit` when a mission gives none, MB: a hundred times what the
+/// largest example's agent allocates (a Python agent's `VmData` is 10.8 MB, a Rust agent's
+/// 1.6 MB), so that a behaviour may load numpy and more, while one that runs away is stopped
+/// long before it can take a machine of 24 GB with it.
+pub const DEFAULT_AGENT_MEMORY_LIMIT_MB: u64 = 1024;
+
+/// [`DEFAULT_AGENT_MEMORY_LIMIT_MB`], for serde defaults.
+pub fn default_agent_memory_limit_mb() -> u64 {
+    DEFAULT_AGENT_MEMORY_LIMIT_MB
+}
+
+fn is_default_agent_memory_limit(mb: &u64) -> bool {
+    *mb == DEFAULT_AGENT_MEMORY_LIMIT_MB
+}
+
 /// A whole mission, every default filled in. Values are in the mission file's units
 /// (headings in degrees clockwise from north).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,6 +122,14 @@ pub struct Mission {
     pub startup_timeout_s: f64,
     /// Simulated interval between rows of the results time series, s.
     pub sample_interval_s: f64,
+    /// What each agent process (a UAV's or the base station's) may allocate, MB: its private
+    /// virtual memory (`VmData`, RLIMIT_DATA), not the shared memory it maps. Left out of
+    /// `mission.json` at the default, [`DEFAULT_AGENT_MEMORY_LIMIT_MB`].
+    #[serde(
+        default = "default_agent_memory_limit_mb",
+        skip_serializing_if = "is_default_agent_memory_limit"
+    )]
+    pub agent_memory_limit_mb: u64,
     /// Gravity, m/s² (down the world z axis).
     pub gravity_m_s2: f64,
     /// The radio channels.

@@ -190,6 +190,9 @@ wire_enum! {
         /// It broke the protocol on its host (it sent a host's report itself) and its relay
         /// killed it: `crashed`, cause `protocol`.
         Protocol = 4,
+        /// It could not allocate memory (over `[Global] agentMemoryLimit`): `crashed`, cause
+        /// `memory`.
+        Memory = 5,
     }
 }
 

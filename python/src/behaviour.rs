@@ -27,7 +27,12 @@ fn failure(py: Python<'_>, during: &str, e: PyErr) -> BehaviourError {
     agent_proc::behaviour::log_line(text.trim_end());
     let all: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     let last = all[all.len().saturating_sub(TRACEBACK_LINES)..].join("\n");
-    BehaviourError::Failed(format!("Python exception in {during}:\n{last}"))
+    let text = format!("Python exception in {during}:\n{last}");
+    if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+        BehaviourError::OutOfMemory(text)
+    } else {
+        BehaviourError::Failed(text)
+    }
 }
 
 /// An instance of the class, or the failure to make one.

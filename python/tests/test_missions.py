@@ -348,3 +348,25 @@ def test_a_uav_and_a_station_see_their_own_contexts_over_one_base(exe, prefix, m
     uav, station = run.summary["agents"][0], run.summary["base_station"]
     assert (uav["id"], uav["status"]) == (1, "alive"), uav
     assert (station["id"], station["status"]) == (100, "alive"), station
+
+
+HOG = HOVER.replace(
+    "    def step(self, ctx):\n",
+    "    def step(self, ctx):\n"
+    "        if ctx.time_s >= 0.5 and not hasattr(self, 'hoard'):\n"
+    "            self.hoard = bytearray(512 * 2**20)\n",
+)
+
+
+def test_a_python_agent_over_its_memory_limit_is_crashed_of_memory(exe, prefix, mission):
+    path = mission(
+        hover_mission(2, 2, extra_global="agentMemoryLimit=128", extra={2: ["2\\behaviour=hog.py"]}),
+        **{"hover.py": HOVER, "hog.py": HOG},
+    )
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    agents = {a["id"]: a for a in run.summary["agents"]}
+    assert run.summary["end"] == "completed"
+    assert (agents[2]["status"], agents[2]["cause"]) == ("crashed", "memory"), agents[2]
+    assert "memory limit of 128 MiB" in agents[2]["cause_detail"], agents[2]
+    assert 0.5 <= agents[2]["death_time_s"] < 0.6, agents[2]
+    assert agents[1]["status"] == "alive"

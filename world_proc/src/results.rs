@@ -121,11 +121,13 @@ pub enum DeathCause {
     Protocol,
     /// The host it flew on failed: its relay died, hung or lost the link to the world.
     Host,
+    /// It could not allocate memory: over `[Global] agentMemoryLimit`.
+    Memory,
 }
 
 impl DeathCause {
     /// Every cause, in the order tables list them.
-    pub const ALL: [DeathCause; 10] = [
+    pub const ALL: [DeathCause; 11] = [
         DeathCause::Collision,
         DeathCause::Terrain,
         DeathCause::Propeller,
@@ -136,6 +138,7 @@ impl DeathCause {
         DeathCause::Manual,
         DeathCause::Protocol,
         DeathCause::Host,
+        DeathCause::Memory,
     ];
 }
 
@@ -152,6 +155,7 @@ pub fn cause_name(cause: DeathCause) -> &'static str {
         DeathCause::Manual => "manual",
         DeathCause::Protocol => "protocol",
         DeathCause::Host => "host",
+        DeathCause::Memory => "memory",
     }
 }
 

@@ -185,6 +185,23 @@ fn oom_kills_in_this_cgroup() -> Option<u64> {
         .and_then(|n| n.trim().parse().ok())
 }
 
+/// How an agent process is bounded: what it may allocate, and first to go under memory
+/// pressure ([`AGENT_OOM_SCORE_ADJ`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AgentBounds {
+    /// Its RLIMIT_DATA: private virtual memory (`VmData`), bytes.
+    pub memory_limit_bytes: u64,
+}
+
+impl AgentBounds {
+    /// The bounds of `[Global] agentMemoryLimit` = `mb` (MiB).
+    pub fn of_limit_mb(mb: u64) -> Self {
+        Self {
+            memory_limit_bytes: mb.saturating_mul(1 << 20),
+        }
+    }
+}
+
 /// What an agent process's `oom_score_adj` is set to: under memory pressure the kernel kills
 /// an agent (which loses one UAV) before the world or the radio (which would lose the run).
 pub const AGENT_OOM_SCORE_ADJ: &[u8] = b"1000";
@@ -215,15 +232,14 @@ impl Supervisor {
 
     /// Starts one child (`who` names it in errors): `exe` with `args`, `launch` as JSON on its
     /// standard input, in its own process group (a Ctrl-C in the terminal reaches the world,
-    /// which stops the run). An `agent` is the kernel's first choice under memory pressure
-    /// ([`AGENT_OOM_SCORE_ADJ`]). Returns its index.
+    /// which stops the run). An agent gets its [`AgentBounds`]. Returns its index.
     pub fn spawn(
         &mut self,
         who: &str,
         exe: &Path,
         args: &[String],
         launch: &impl serde::Serialize,
-        agent: bool,
+        agent: Option<AgentBounds>,
     ) -> Result<usize, SpawnError> {
         let handover = launch_file(launch).map_err(|source| SpawnError::Handover {
             who: who.to_string(),
@@ -234,11 +250,25 @@ impl Supervisor {
             .args(args)
             .stdin(Stdio::from(handover))
             .process_group(0);
-        if agent {
-            // SAFETY: open, write and close are async-signal-safe; the path and the value
-            // are static. Raising one's own score needs no privilege; a failure leaves it.
+        if let Some(bounds) = agent {
+            // SAFETY: setrlimit, open, write and close are async-signal-safe; the path and
+            // the value are static. Raising one's own score needs no privilege; a failure
+            // leaves it. Lowering a limit needs none either.
             unsafe {
-                command.pre_exec(|| {
+                command.pre_exec(move || {
+                    // Never above a hard limit the world was given (ulimit -d).
+                    let mut data = libc::rlimit {
+                        rlim_cur: 0,
+                        rlim_max: 0,
+                    };
+                    if libc::getrlimit(libc::RLIMIT_DATA, &mut data) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    data.rlim_max = data.rlim_max.min(bounds.memory_limit_bytes);
+                    data.rlim_cur = data.rlim_max;
+                    if libc::setrlimit(libc::RLIMIT_DATA, &data) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
                     let fd = libc::open(c"/proc/self/oom_score_adj".as_ptr(), libc::O_WRONLY);
                     if fd >= 0 {
                         let _ = libc::write(

@@ -13,6 +13,7 @@
 //! | `short_payload` | ... announces 3 frames and carries 1 |
 //! | `trailing` | ... announces 1 frame and carries 2 |
 //! | `unflagged` | ... carries a frame without the uplink flag |
+//! | `hog` | from `fromTick` on, allocates and touches 16 MiB more every tick, until an allocation fails (its memory limit) |
 //!
 //! Parameters: `attack`, `fromTick` (default 10), `toTick` (default `fromTick + 100`),
 //! `victim` (a slot, default 0), `log` (a file for JSON lines on what it did).
@@ -25,6 +26,10 @@ use protocol::{ipc, signals};
 use std::io::Write as _;
 use std::process::ExitCode;
 use std::time::Duration;
+
+// As uavsim's own agents: an allocation over the memory limit exits with the code that says so.
+#[global_allocator]
+static ALLOCATOR: protocol::attach::ExitWhenOutOfMemory = protocol::attach::ExitWhenOutOfMemory;
 
 /// How long one wait for a tick lasts before the loop looks at signals and its parent.
 const WAIT_SLICE: Duration = Duration::from_millis(100);
@@ -76,6 +81,7 @@ enum Attack {
     ShortPayload,
     Trailing,
     Unflagged,
+    Hog,
 }
 
 /// The intruder's parameters.
@@ -101,6 +107,7 @@ impl Plan {
                 "short_payload" => Attack::ShortPayload,
                 "trailing" => Attack::Trailing,
                 "unflagged" => Attack::Unflagged,
+                "hog" => Attack::Hog,
                 other => return Err(param("attack", format!("unknown attack '{other}'"))),
             },
             Some(_) => return Err(param("attack", "expected a name".into())),
@@ -159,7 +166,7 @@ fn broken_command(
     };
     let limit = limits.max_frames_per_tick as usize;
     let (frame_count, payload) = match attack {
-        Attack::None | Attack::Foreign => return None,
+        Attack::None | Attack::Foreign | Attack::Hog => return None,
         Attack::FramesMax => (u32::MAX, frames(1, 8)),
         Attack::OverRate => (
             limits.max_frames_per_tick.saturating_add(1),
@@ -254,6 +261,7 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
         link.send(ready(plan.victim), &[])?;
     }
     let mut last_tick = None;
+    let mut hoard: Vec<Vec<u8>> = Vec::new();
     loop {
         let woken = link.wait(WAIT_SLICE)?;
         if signals::termination_signal().is_some() || (!woken && signals::parent_pid() != parent) {
@@ -281,6 +289,10 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
             continue;
         }
         last_tick = Some(tick);
+        if plan.attack == Attack::Hog && tick >= plan.from_tick {
+            // Touched, so that the pages are really there (vec! of zeros may map lazily).
+            hoard.push(vec![1u8; 16 << 20]);
+        }
         if plan.attack == Attack::Foreign && (plan.from_tick..plan.to_tick).contains(&tick) {
             // At most three samples a tick with its own: the world's queue of each
             // publisher holds four, and an overflow would lose one uncounted.

@@ -88,6 +88,9 @@ pub const DURATION_S: Range = Range::above(0.0, 1e6);
 pub const INTERVAL_S: Range = Range::closed(protocol::TICK_S, 1e6);
 /// The time of a scheduled fault: within the longest run.
 pub const FAULT_AT_S: Range = Range::closed(0.0, 1e6);
+/// `agentMemoryLimit`, MB: from what the smallest agent needs to start (a Rust agent
+/// allocates 1.6 MB, a Python one 10.8 MB) to a terabyte.
+pub const AGENT_MEMORY_MB: std::ops::RangeInclusive<u64> = 16..=1_048_576;
 /// Wall-clock limits (`watchdog`, `startupTimeout`): an hour; the world makes a `Duration`
 /// of them.
 pub const WALL_CLOCK_S: Range = Range::above(0.0, 3600.0);

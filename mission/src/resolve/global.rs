@@ -11,7 +11,7 @@ use protocol::coverage::CameraSpec;
 use protocol::mission::{EVERY_TICK, FaultParams, STANDARD_GRAVITY_M_S2};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 31] = [
+pub const KEYS: [&str; 32] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -33,6 +33,7 @@ pub const KEYS: [&str; 31] = [
     "model",
     "watchdog",
     "startupTimeout",
+    "agentMemoryLimit",
     "sampleInterval",
     "gravity",
     "radio",
@@ -61,6 +62,8 @@ pub struct RunParams {
     pub startup_timeout_s: f64,
     /// Simulated time between trajectory rows, s (at least one tick).
     pub sample_interval_s: f64,
+    /// What each agent process may allocate, MB.
+    pub agent_memory_limit_mb: u64,
     /// m/s².
     pub gravity_m_s2: f64,
     /// `behaviourRate` as ticks between steps: what agents that set none get (by default
@@ -90,6 +93,11 @@ pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
         watchdog_s: global.read("watchdog", 2.0, wall_clock)?,
         startup_timeout_s: global.read("startupTimeout", 30.0, wall_clock)?,
         sample_interval_s: global.read("sampleInterval", 0.1, |at, v| interval(ctx, at, v))?,
+        agent_memory_limit_mb: global.read(
+            "agentMemoryLimit",
+            protocol::mission::DEFAULT_AGENT_MEMORY_LIMIT_MB,
+            |at, v| ctx.whole_in(at, v, bounds::AGENT_MEMORY_MB, "a whole number of MB"),
+        )?,
         gravity_m_s2: global.read("gravity", STANDARD_GRAVITY_M_S2, |at, v| {
             ctx.in_range(at, v, bounds::GRAVITY_M_S2, "an acceleration in m/s²")
         })?,

@@ -104,6 +104,7 @@ pub fn resolve(
         watchdog_s: run.watchdog_s,
         startup_timeout_s: run.startup_timeout_s,
         sample_interval_s: run.sample_interval_s,
+        agent_memory_limit_mb: run.agent_memory_limit_mb,
         gravity_m_s2: run.gravity_m_s2,
         radio,
         world,

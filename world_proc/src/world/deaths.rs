@@ -111,7 +111,8 @@ impl World<'_> {
             | DeathCause::Hung
             | DeathCause::Manual
             | DeathCause::Protocol
-            | DeathCause::Host => ticks_in(self.mission.faults.failsafe_delay_s),
+            | DeathCause::Host
+            | DeathCause::Memory => ticks_in(self.mission.faults.failsafe_delay_s),
         };
         self.physics.kill_motors_after(slot, hold_ticks);
         self.slots[slot].rest_ticks = 0;

@@ -51,6 +51,7 @@ impl World<'_> {
         let mission = self.mission;
         let launch = GatewayLaunch {
             run_name: self.opts.run_name.clone(),
+            agent_memory_limit_mb: mission.agent_memory_limit_mb,
             ipc_prefix: self.opts.ipc_prefix.clone(),
             listen: opts.listen.clone(),
             zenoh_config: opts.zenoh_config.as_ref().map(|p| p.display().to_string()),
@@ -99,6 +100,7 @@ impl World<'_> {
             Some(LeftCause::Exited) => (AgentStatus::Crashed, DeathCause::Crashed),
             Some(LeftCause::Hung) => (AgentStatus::Hung, DeathCause::Hung),
             Some(LeftCause::Protocol) => (AgentStatus::Crashed, DeathCause::Protocol),
+            Some(LeftCause::Memory) => (AgentStatus::Crashed, DeathCause::Memory),
             Some(LeftCause::Host) | None => (AgentStatus::Crashed, DeathCause::Host),
         };
         let detail = format!("on host {host}: {text}");

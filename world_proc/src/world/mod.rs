@@ -21,7 +21,7 @@ use crate::progress::{Progress, ProgressMode};
 use crate::results::{
     DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
 };
-use crate::supervisor::{SpawnError, Supervisor, agent_command, describe_exit};
+use crate::supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, describe_exit};
 use core::time::Duration;
 use protocol::control::{ControlServer, ManualMode};
 use protocol::frames::yaw_from_heading_deg;
@@ -824,7 +824,8 @@ impl World<'_> {
         launch: &impl serde::Serialize,
         child: Child,
     ) -> Result<usize, WorldError> {
-        let agent = matches!(child, Child::Agent(_));
+        let agent = matches!(child, Child::Agent(_))
+            .then(|| AgentBounds::of_limit_mb(self.mission.agent_memory_limit_mb));
         let proc = self.supervisor.spawn(who, exe, args, launch, agent)?;
         debug_assert_eq!(proc, self.children.len());
         self.children.push(child);
@@ -1638,15 +1639,19 @@ impl World<'_> {
                 continue;
             }
             self.slots[slot].answered = true;
-            let detail = format!("{context}{}", describe_exit(status));
-            self.mark_dead(
-                slot,
-                AgentStatus::Crashed,
-                DeathCause::Crashed,
-                detail,
-                tick,
-                None,
-            );
+            let (cause, detail) = if out_of_memory(status) {
+                let limit = self.mission.agent_memory_limit_mb;
+                let detail = format!(
+                    "{context}over its memory limit of {limit} MiB ([Global] agentMemoryLimit): an allocation failed"
+                );
+                (DeathCause::Memory, detail)
+            } else {
+                (
+                    DeathCause::Crashed,
+                    format!("{context}{}", describe_exit(status)),
+                )
+            };
+            self.mark_dead(slot, AgentStatus::Crashed, cause, detail, tick, None);
         }
         failure
     }
@@ -1747,6 +1752,11 @@ mod injected {
             panic!("injected by {PANIC_AT_TICK_ENV} before tick {tick}");
         }
     }
+}
+
+/// True for the exit of an agent that could not allocate memory.
+fn out_of_memory(status: ExitStatus) -> bool {
+    status.code() == Some(i32::from(protocol::attach::EXIT_OUT_OF_MEMORY))
 }
 
 fn radio_died(tick: u64, status: ExitStatus) -> String {
