@@ -1,5 +1,5 @@
 //! `uavsim`: the command line of the simulator. Every process of a run is this one binary:
-//! `uavsim run` becomes the world (`uavsim world`), which starts one `uavsim agent` per UAV.
+//! `uavsim run` is the world, which starts one `uavsim agent` per UAV and a `uavsim radio`.
 
 mod bench;
 mod bench_hosts;

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use std::os::unix::fs::OpenOptionsExt as _;
 use std::path::Path;
 
 fn repo(path: &str) -> std::path::PathBuf {
@@ -265,6 +266,11 @@ fn run_reads_its_mission_file_once() {
     );
     // A second read would wait for a second writer for ever.
     let out = wait_output(run, 60);
+    // Had uavsim never opened the pipe, this open (which never blocks) frees the writer.
+    let _unblock = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(&fifo);
     writer.join().unwrap();
     assert_success(&out);
     let s = sb.summary("r");

@@ -67,10 +67,10 @@ fn a_run_the_open_file_limit_cannot_hold_is_refused_before_it_starts() {
     assert!(took < Duration::from_secs(1), "refused after {took:?}");
     assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
     for part in [
-        "open files in its world process",
+        "open files in its radio process",
         "3 agents",
         "the hard limit is 48",
-        "ulimit -Hn",
+        "--nofile=",
         "--ignore-limits",
     ] {
         assert!(stderr.contains(part), "{part:?} in {stderr}");

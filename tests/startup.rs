@@ -69,18 +69,21 @@ fn a_radio_killed_while_the_agents_start_ends_the_run_and_leaves_nothing() {
 }
 
 #[test]
-fn an_agent_executable_that_cannot_start_is_refused_and_leaves_nothing() {
+fn an_agent_executable_that_cannot_start_ends_the_run_and_leaves_nothing() {
     let sb = Sandbox::new("startup-noexec");
-    let script = sb.dir.join("not-executable.sh");
-    std::fs::write(&script, "#!/bin/sh\nexit 0\n").unwrap();
-    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o644)).unwrap();
-    let text = hover_mission(2, 1.0, 1.0, &format!("behaviour={}", script.display()));
+    // Executable, so the mission check lets it through; its interpreter does not exist, so
+    // exec fails when the world starts it.
+    let script = sb.dir.join("no-interpreter.sh");
+    std::fs::write(&script, "#!/nonexistent/interpreter\nexit 0\n").unwrap();
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    // The first agent and the radio are started before the second fails to.
+    let text = hover_mission(3, 1.0, 1.0, "") + &format!("2\\behaviour={}\n", script.display());
     let mission = sb.mission("m.ini", &text);
     let out = sb.run(&mission, "out", "startup-noexec", 60);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_ne!(exit_code(out.status), Some(0), "{stderr}");
+    assert_eq!(exit_code(out.status), Some(1), "{stderr}");
     assert!(
-        stderr.contains("not-executable.sh"),
+        stderr.contains("no-interpreter.sh"),
         "the executable is named: {stderr}"
     );
     assert_children_gone("startup-noexec");

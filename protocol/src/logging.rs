@@ -3,9 +3,11 @@
 //!
 //! - A record is one line on standard error, `PROGRAM: LEVEL: message`: `uavsim: warning:
 //!   ...`, `uavsim agent 3: error: ...`; information goes without a level.
-//! - What is shown: `RUST_LOG` when it is set (`warn`, `debug`, `iceoryx2=warn,info`: a level
-//!   for every target, or for the targets that start with a name), else the command line's
-//!   verbosity: `-q` warnings and errors, by default information too, `-v` debug, `-vv` trace.
+//! - What is shown: the command line's verbosity (`-q` warnings and errors, by default
+//!   information too, `-v` debug, `-vv` trace) for uavsim's own crates ([`OURS`]), a step
+//!   less for the libraries beneath (rapier, zenoh: their warnings by default), and over it
+//!   `RUST_LOG` when set (`warn`, `debug`, `iceoryx2=warn,info`: a level for every target, or
+//!   for a target and the modules below it).
 //! - iceoryx2's own log comes through under the target [`ICEORYX2_TARGET`], its message only
 //!   (it names its origin with a dump of its internals) on one line: its errors by default,
 //!   its warnings from `-v`, so that a failure's real cause still reaches the user.
@@ -17,6 +19,23 @@ use std::sync::{OnceLock, RwLock};
 
 /// The target of the records that come from iceoryx2.
 pub const ICEORYX2_TARGET: &str = "iceoryx2";
+
+/// uavsim's own crates and executables, whose records the verbosity is about.
+pub const OURS: [&str; 13] = [
+    "uavsim",
+    "protocol",
+    "mission",
+    "sweep",
+    "world_proc",
+    "agent_proc",
+    "radio_proc",
+    "viewer_proc",
+    "radio_probe",
+    "uavsim_host",
+    "_uavsim",
+    "intruder",
+    "spiral_agent",
+];
 
 /// A `RUST_LOG` directive that is not `[TARGET=]LEVEL`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -38,20 +57,24 @@ pub struct Filter {
 impl Filter {
     /// The filter of a command line's verbosity: -1 (`-q`), 0, 1 (`-v`), 2 (`-vv`) or more.
     pub fn of_verbosity(verbosity: i8) -> Self {
-        let (default, iceoryx2) = match verbosity {
-            i8::MIN..=-1 => (LevelFilter::Warn, LevelFilter::Error),
-            0 => (LevelFilter::Info, LevelFilter::Error),
-            1 => (LevelFilter::Debug, LevelFilter::Warn),
-            _ => (LevelFilter::Trace, LevelFilter::Info),
+        let (ours, others, iceoryx2) = match verbosity {
+            i8::MIN..=-1 => (LevelFilter::Warn, LevelFilter::Error, LevelFilter::Error),
+            0 => (LevelFilter::Info, LevelFilter::Warn, LevelFilter::Error),
+            1 => (LevelFilter::Debug, LevelFilter::Info, LevelFilter::Warn),
+            _ => (LevelFilter::Trace, LevelFilter::Debug, LevelFilter::Info),
         };
+        let mut targets: Vec<(String, LevelFilter)> =
+            OURS.iter().map(|t| (t.to_string(), ours)).collect();
+        targets.push((ICEORYX2_TARGET.to_string(), iceoryx2));
         Self {
-            default,
-            targets: vec![(ICEORYX2_TARGET.to_string(), iceoryx2)],
+            default: others,
+            targets,
         }
     }
 
-    /// Reads `RUST_LOG`-style directives, comma-separated, over `base` (a directive without
-    /// a target sets the default; iceoryx2 keeps its own level unless one names it).
+    /// Reads `RUST_LOG`-style directives, comma-separated, over `base`: a directive without
+    /// a target sets every target's level but iceoryx2's, which keeps its own unless a
+    /// directive names it.
     pub fn parse(spec: &str, base: Filter) -> Result<Self, FilterError> {
         let mut filter = base;
         for directive in spec.split(',').map(str::trim).filter(|d| !d.is_empty()) {
@@ -63,7 +86,10 @@ impl Filter {
                 .parse()
                 .map_err(|_| FilterError(directive.to_string()))?;
             match target {
-                None => filter.default = level,
+                None => {
+                    filter.default = level;
+                    filter.targets.retain(|(t, _)| t == ICEORYX2_TARGET);
+                }
                 Some("") => return Err(FilterError(directive.to_string())),
                 Some(target) => {
                     filter.targets.retain(|(t, _)| t != target);
@@ -131,7 +157,10 @@ impl Log for Logger {
             Level::Trace => "trace: ",
         };
         let program = self.program.read().map(|p| p.clone()).unwrap_or_default();
-        eprintln!("{program}: {level}{}", record.args());
+        // One write a line, so that the lines of processes sharing the terminal never
+        // interleave; a closed standard error loses the line, never panics.
+        let line = format!("{program}: {level}{}\n", record.args());
+        let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), line.as_bytes());
     }
 
     fn flush(&self) {}
@@ -234,11 +263,22 @@ mod tests {
         assert_eq!(quiet.level_of("iceoryx2"), LevelFilter::Error);
         let normal = Filter::of_verbosity(0);
         assert_eq!(normal.level_of("uavsim"), LevelFilter::Info);
+        assert_eq!(
+            normal.level_of("world_proc::world::deaths"),
+            LevelFilter::Info
+        );
+        // The libraries beneath say their warnings.
+        assert_eq!(normal.level_of("rapier3d::pipeline"), LevelFilter::Warn);
+        assert_eq!(normal.level_of("zenoh::net"), LevelFilter::Warn);
         assert_eq!(normal.level_of("iceoryx2"), LevelFilter::Error);
         let verbose = Filter::of_verbosity(1);
         assert_eq!(verbose.level_of("hosts::relay"), LevelFilter::Debug);
+        assert_eq!(verbose.level_of("rapier3d"), LevelFilter::Info);
         assert_eq!(verbose.level_of("iceoryx2"), LevelFilter::Warn);
-        assert_eq!(Filter::of_verbosity(5).level_of("x"), LevelFilter::Trace);
+        assert_eq!(
+            Filter::of_verbosity(5).level_of("sweep"),
+            LevelFilter::Trace
+        );
     }
 
     #[test]
@@ -256,9 +296,13 @@ mod tests {
         assert_eq!(f.level_of("iceoryx2"), LevelFilter::Off);
         // Read back from its spec, the same filter.
         assert_eq!(Filter::parse(&f.to_spec(), Filter::of_verbosity(0)), Ok(f));
-        // A bare level leaves iceoryx2 at its own.
+        // A bare level sets every target but iceoryx2, ours included.
         let bare = Filter::parse("trace", Filter::of_verbosity(0)).unwrap();
         assert_eq!(bare.level_of("iceoryx2"), LevelFilter::Error);
+        assert_eq!(bare.level_of("world_proc"), LevelFilter::Trace);
+        assert_eq!(bare.level_of("rapier3d"), LevelFilter::Trace);
+        let quiet_ours = Filter::parse("off", Filter::of_verbosity(1)).unwrap();
+        assert_eq!(quiet_ours.level_of("agent_proc::runtime"), LevelFilter::Off);
         assert_eq!(
             Filter::parse("", Filter::of_verbosity(-1)),
             Ok(Filter::of_verbosity(-1))

@@ -132,7 +132,7 @@ impl Observer {
         };
         let header = *sample.user_header();
         let phase = header.phase().ok();
-        let ended = matches!(phase, Some(RunPhase::Finished | RunPhase::Aborted));
+        let ended = phase.is_some_and(RunPhase::is_over);
         let fresh = self
             .last_tick
             .is_none_or(|t| header.tick >= t + self.every_ticks);

@@ -26,7 +26,7 @@ pub enum Reach {
 /// A propagation model.
 pub trait Propagation {
     /// The link on `channel` from a sender at `from_m` to a receiver at `to_m` (world frame,
-    /// m). A position that is not a number reaches nothing and is reached by nothing.
+    /// m). Where distance matters, a position that is not a number is out of reach.
     fn reach(&self, channel: Channel, from_m: [f64; 3], to_m: [f64; 3]) -> Reach;
 
     /// The farthest a frame on `channel` can arrive, m (infinite when distance does not

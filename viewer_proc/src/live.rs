@@ -167,7 +167,7 @@ impl Live {
                     self.rtf = Some((t1 - t0) / wall);
                 }
             }
-            if matches!(s.phase(), Some(RunPhase::Finished | RunPhase::Aborted)) {
+            if s.phase().is_some_and(RunPhase::is_over) {
                 self.ended = true;
             }
             self.snapshot = Some(s);

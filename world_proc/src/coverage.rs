@@ -446,13 +446,9 @@ impl Coverage {
 
     /// Flushes and closes `coverage.csv`; the first error of the run not yet taken, if any.
     pub(crate) fn finish_files(&mut self) -> Result<(), ResultsError> {
-        if let Some(csv) = self.csv.take() {
-            csv.finish()?;
-        }
-        self.samples
-            .as_mut()
-            .and_then(Spool::take_error)
-            .map_or(Ok(()), Err)
+        let csv = self.csv.take().map_or(Ok(()), CsvStream::finish);
+        let samples = self.samples.as_mut().and_then(Spool::take_error);
+        csv.and(samples.map_or(Ok(()), Err))
     }
 
     /// The indexes.

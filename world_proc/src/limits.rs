@@ -3,9 +3,10 @@
 //! needs, the limit, and how to raise it, instead of failing half-started.
 //!
 //! The figures per agent (a UAV or the base station) were measured on hover and flocking
-//! missions of 1 to 100 UAVs (docs/design.md, "What a run needs"), and carry a margin of
-//! about a tenth: the world holds 54 + 3.3 descriptors per agent, the radio 70 + 1.1, an
-//! agent 49 + 0.2; the run's shared memory is 12.5 MB and 171 KB per agent at full size.
+//! missions of 1 to 100 UAVs (docs/design.md, "What a run needs"): the world holds 54 + 3.3
+//! descriptors per agent, the radio 70 + 1.1, an agent 49 + 0.2; the run's shared memory is
+//! 12.5 MB and 171 KB per agent at full size. The check asks for a margin over them: a
+//! tenth or so at 100 agents, more at a few.
 
 use protocol::mission::Mission;
 
@@ -14,7 +15,7 @@ use protocol::mission::Mission;
 pub struct Needs {
     /// Agents: UAVs and the base station.
     pub agents: u64,
-    /// Open files of the world process (the largest of any process of the run).
+    /// Open files of the world process.
     pub world_fds: u64,
     /// Open files of the radio process.
     pub radio_fds: u64,
@@ -29,6 +30,15 @@ pub struct Needs {
     pub processes: u64,
 }
 
+/// Open files of the world: a base and tenths per agent; likewise the radio's, an agent's,
+/// and the world's memory maps.
+const WORLD_FDS: (u64, u64) = (72, 35);
+const RADIO_FDS: (u64, u64) = (80, 13);
+const AGENT_FDS: (u64, u64) = (56, 3);
+const WORLD_MAPS: (u64, u64) = (80, 40);
+/// Shared memory: a base and a part per agent, bytes.
+const SHM_BYTES: (u64, u64) = (14 << 20, 192 << 10);
+
 impl Needs {
     /// What a run of `mission` needs.
     pub fn of(mission: &Mission) -> Self {
@@ -37,17 +47,33 @@ impl Needs {
 
     /// What a run of `agents` agents needs.
     pub fn of_agents(agents: u64) -> Self {
-        let per =
-            |base: u64, tenths_per_agent: u64| base + (tenths_per_agent * agents).div_ceil(10);
+        let per = |(base, tenths_per_agent): (u64, u64)| {
+            base.saturating_add(tenths_per_agent.saturating_mul(agents).div_ceil(10))
+        };
         Self {
             agents,
-            world_fds: per(72, 35),
-            radio_fds: per(80, 13),
-            agent_fds: per(56, 3),
-            world_maps: per(80, 40),
-            shm_bytes: 14 * 1024 * 1024 + 192 * 1024 * agents,
-            processes: agents + 2,
+            world_fds: per(WORLD_FDS),
+            radio_fds: per(RADIO_FDS),
+            agent_fds: per(AGENT_FDS),
+            world_maps: per(WORLD_MAPS),
+            shm_bytes: SHM_BYTES
+                .0
+                .saturating_add(SHM_BYTES.1.saturating_mul(agents)),
+            processes: agents.saturating_add(2),
         }
+    }
+
+    /// Open files of the run's most demanding process (the world's, but for a few agents
+    /// the radio's), and which it is.
+    pub fn open_files(&self) -> (u64, &'static str) {
+        [
+            (self.world_fds, "world"),
+            (self.radio_fds, "radio"),
+            (self.agent_fds, "agent"),
+        ]
+        .into_iter()
+        .max_by_key(|(n, _)| *n)
+        .unwrap_or((self.world_fds, "world"))
     }
 }
 
@@ -55,13 +81,15 @@ impl Needs {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Shortfall {
     /// The hard limit of open files (every process of the run raises its soft limit to it)
-    /// is below what the world process needs.
+    /// is below what the run's most demanding process needs.
     #[error(
-        "the run needs {need} open files in its world process (72 + 3.5 per agent, {agents} agents); the hard limit is {hard}: raise it (`ulimit -Hn {need}` as root, then `ulimit -n {need}`; in a container its nofile limit), or run with --ignore-limits"
+        "the run needs {need} open files in its {process} process ({agents} agents); the hard limit is {hard}: raise it (`prlimit --pid $$ --nofile={need}:{need}` as root, a nofile line in /etc/security/limits.conf, or the container's nofile ulimit), or run with --ignore-limits"
     )]
     FileDescriptors {
-        /// What the world needs.
+        /// What that process needs.
         need: u64,
+        /// Which process needs the most: `world`, `radio` or `agent`.
+        process: &'static str,
         /// The hard limit.
         hard: u64,
         /// The run's agents.
@@ -69,7 +97,7 @@ pub enum Shortfall {
     },
     /// `/dev/shm` has less room than the run's segments at their full size.
     #[error(
-        "the run needs {need_mib} MiB of /dev/shm (14 MiB + 192 KiB per agent, {agents} agents); {free_mib} MiB are free: make it larger (`mount -o remount,size=1G /dev/shm` as root; in Docker --shm-size), remove what dead runs left (`uavsim clean`), or run with --ignore-limits"
+        "the run needs {need_mib} MiB of /dev/shm ({agents} agents); {free_mib} MiB are free: make it larger (`mount -o remount,size=1G /dev/shm` as root; in Docker --shm-size), remove what dead runs left (`uavsim clean`), or run with --ignore-limits"
     )]
     SharedMemory {
         /// MiB needed (rounded up).
@@ -82,7 +110,7 @@ pub enum Shortfall {
     /// The user may start fewer processes (threads included) than the run adds.
     #[error(
         "the run starts {need} processes and this user may start {room} more (RLIMIT_NPROC {limit}): raise it (`ulimit -u {}`), or run with --ignore-limits",
-        limit + (need - room)
+        limit.saturating_add(need.saturating_sub(*room))
     )]
     Processes {
         /// Processes the run starts.
@@ -123,7 +151,7 @@ impl Limits {
     pub fn of_this_machine() -> Self {
         Self {
             open_files_hard: hard_limit(libc::RLIMIT_NOFILE),
-            shm_free_bytes: shm_free_bytes(),
+            shm_free_bytes: free_bytes(std::path::Path::new("/dev/shm")),
             processes: processes_limit(),
             max_maps: std::fs::read_to_string("/proc/sys/vm/max_map_count")
                 .ok()
@@ -133,11 +161,13 @@ impl Limits {
 
     /// The first limit `needs` does not fit, if any.
     pub fn check(&self, needs: &Needs) -> Result<(), Shortfall> {
+        let (need, process) = needs.open_files();
         if let Some(hard) = self.open_files_hard
-            && hard < needs.world_fds
+            && hard < need
         {
             return Err(Shortfall::FileDescriptors {
-                need: needs.world_fds,
+                need,
+                process,
                 hard,
                 agents: needs.agents,
             });
@@ -174,23 +204,32 @@ impl Limits {
     }
 }
 
-/// The hard limit of `resource`; `None` when unlimited or unreadable.
-fn hard_limit(resource: libc::__rlimit_resource_t) -> Option<u64> {
+/// The limit of `resource`, soft or hard; `None` when unlimited or unreadable.
+fn limit_of(resource: libc::__rlimit_resource_t, soft: bool) -> Option<u64> {
     let mut limit = libc::rlimit {
         rlim_cur: 0,
         rlim_max: 0,
     };
     // SAFETY: getrlimit with a valid rlimit struct.
     let rc = unsafe { libc::getrlimit(resource, &mut limit) };
-    (rc == 0 && limit.rlim_max != libc::RLIM_INFINITY).then_some(limit.rlim_max)
+    let value = if soft { limit.rlim_cur } else { limit.rlim_max };
+    (rc == 0 && value != libc::RLIM_INFINITY).then_some(value)
 }
 
-/// Free bytes of /dev/shm.
-fn shm_free_bytes() -> Option<u64> {
+/// The hard limit of `resource` (every process of a run raises its soft open-file limit to
+/// it).
+fn hard_limit(resource: libc::__rlimit_resource_t) -> Option<u64> {
+    limit_of(resource, false)
+}
+
+/// Free bytes of the filesystem that holds `path`, for an unprivileged user.
+pub fn free_bytes(path: &std::path::Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt as _;
+    let path = std::ffi::CString::new(path.as_os_str().as_bytes()).ok()?;
+    // SAFETY: statvfs fills the zeroed struct; the path is NUL-terminated.
     let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
-    // SAFETY: a NUL-terminated path and a valid statvfs struct.
-    let rc = unsafe { libc::statvfs(c"/dev/shm".as_ptr(), &mut stat) };
-    (rc == 0).then(|| stat.f_bavail * stat.f_frsize)
+    let rc = unsafe { libc::statvfs(path.as_ptr(), &mut stat) };
+    (rc == 0).then(|| stat.f_bavail.saturating_mul(stat.f_frsize))
 }
 
 /// RLIMIT_NPROC and this user's tasks now; `None` for root (not enforced) or no limit.
@@ -200,7 +239,8 @@ fn processes_limit() -> Option<(u64, u64)> {
     if uid == 0 {
         return None;
     }
-    let limit = hard_limit(libc::RLIMIT_NPROC)?;
+    // The kernel enforces the soft limit, which nothing of uavsim raises.
+    let limit = limit_of(libc::RLIMIT_NPROC, true)?;
     Some((limit, tasks_of(uid)))
 }
 
@@ -271,6 +311,12 @@ mod tests {
     }
 
     #[test]
+    fn for_a_few_agents_the_radio_needs_the_most_open_files() {
+        assert_eq!(needs(1).open_files(), (needs(1).radio_fds, "radio"));
+        assert_eq!(needs(100).open_files(), (needs(100).world_fds, "world"));
+    }
+
+    #[test]
     fn each_limit_refuses_just_below_the_need_and_passes_at_it() {
         let n = needs(100);
         let fds = |hard| Limits {
@@ -282,6 +328,7 @@ mod tests {
             fds(n.world_fds - 1).check(&n),
             Err(Shortfall::FileDescriptors {
                 need: n.world_fds,
+                process: "world",
                 hard: n.world_fds - 1,
                 agents: 100
             })
@@ -323,6 +370,7 @@ mod tests {
     fn a_refusal_names_the_need_the_limit_and_the_command() {
         let e = Shortfall::FileDescriptors {
             need: 422,
+            process: "world",
             hard: 256,
             agents: 100,
         };
@@ -330,7 +378,8 @@ mod tests {
         for part in [
             "422 open files",
             "the hard limit is 256",
-            "ulimit -Hn 422",
+            "--nofile=422:422",
+            "in its world process",
             "--ignore-limits",
         ] {
             assert!(text.contains(part), "{text}");

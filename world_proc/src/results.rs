@@ -530,18 +530,13 @@ impl Recorder {
             .or_else(|| self.tracks.as_mut().and_then(Spool::take_error))
     }
 
-    /// Flushes and closes the CSV files; the first error of the run not yet taken, if any.
+    /// Flushes and closes every CSV file (each one, whatever another's fate); the first
+    /// error of the run not yet taken, if any.
     fn finish_files(&mut self) -> Result<(), ResultsError> {
-        if let Some(csv) = self.csv.take() {
-            csv.finish()?;
-        }
-        if let Some(traffic) = self.traffic.take() {
-            traffic.csv.finish()?;
-        }
-        self.tracks
-            .as_mut()
-            .and_then(Spool::take_error)
-            .map_or(Ok(()), Err)
+        let csv = self.csv.take().map_or(Ok(()), CsvStream::finish);
+        let traffic = self.traffic.take().map_or(Ok(()), |t| t.csv.finish());
+        let tracks = self.tracks.as_mut().and_then(Spool::take_error);
+        csv.and(traffic).and(tracks.map_or(Ok(()), Err))
     }
 }
 

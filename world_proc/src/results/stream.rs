@@ -130,6 +130,14 @@ impl CsvStream {
     }
 }
 
+impl Drop for CsvStream {
+    /// A stream dropped unfinished (a run that ends on an error) flushes what it holds, and
+    /// is cut back to its last complete row if that fails: no path leaves half a row.
+    fn drop(&mut self) {
+        self.flush();
+    }
+}
+
 /// Records of `width` exact numbers per key (a UAV, a series), appended while the run flies
 /// and read back per key at the end, for the plots: they draw the numbers the run computed,
 /// not the rounded ones the CSV files print.

@@ -500,12 +500,14 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     // Before any process starts: the CSV files are written as the run flies.
     world.open_results()?;
     world.refresh_bodies();
-    world.spawn(radio_link)?;
     // A panic is a bug, but still a clean end: children stopped, results up to the last
-    // complete tick, shared memory removed.
-    let outcome = match std::panic::catch_unwind(AssertUnwindSafe(|| world.fly(started))) {
-        Ok(outcome) => outcome,
-        Err(payload) => Ok(world.after_panic(started, panic_message(payload.as_ref()))),
+    // complete tick, shared memory removed. So is a child that cannot be started.
+    let outcome = match world.spawn(radio_link) {
+        Err(e) => Err(e),
+        Ok(()) => match std::panic::catch_unwind(AssertUnwindSafe(|| world.fly(started))) {
+            Ok(outcome) => outcome,
+            Err(payload) => Ok(world.after_panic(started, panic_message(payload.as_ref()))),
+        },
     };
     // Whatever happened, every process goes and what they left is cleaned, once the world's
     // own ports are closed: a run short of descriptors cannot clean while it holds them.

@@ -29,16 +29,9 @@ pub(super) struct RunResults {
 /// Warns when `dir`'s filesystem has less room than the results are estimated to take: the
 /// run still goes (the estimate is rough), and ends at its first failed write.
 fn warn_if_results_will_not_fit(dir: &std::path::Path, estimate_bytes: u64) {
-    use std::os::unix::ffi::OsStrExt as _;
-    let Ok(path) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+    let Some(free_bytes) = crate::limits::free_bytes(dir) else {
         return;
     };
-    // SAFETY: statvfs fills the zeroed struct; the path is NUL-terminated.
-    let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
-    if unsafe { libc::statvfs(path.as_ptr(), &mut stat) } != 0 {
-        return;
-    }
-    let free_bytes = stat.f_bavail * stat.f_frsize;
     if free_bytes < estimate_bytes {
         const MB: f64 = 1e6;
         log::warn!(
