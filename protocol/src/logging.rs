@@ -272,7 +272,7 @@ mod tests {
         assert_eq!(normal.level_of("zenoh::net"), LevelFilter::Warn);
         assert_eq!(normal.level_of("iceoryx2"), LevelFilter::Error);
         let verbose = Filter::of_verbosity(1);
-        assert_eq!(verbose.level_of("hosts::relay"), LevelFilter::Debug);
+        assert_eq!(verbose.level_of("uavsim_host::relay"), LevelFilter::Debug);
         assert_eq!(verbose.level_of("rapier3d"), LevelFilter::Info);
         assert_eq!(verbose.level_of("iceoryx2"), LevelFilter::Warn);
         assert_eq!(
