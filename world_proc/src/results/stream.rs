@@ -106,10 +106,7 @@ impl CsvStream {
     /// The first failed write of the run, once: the file ends at its last complete row and
     /// takes no more rows.
     pub(crate) fn take_error(&mut self) -> Option<ResultsError> {
-        self.error.take().map(|source| ResultsError::Write {
-            path: self.path.clone(),
-            source,
-        })
+        take_write_error(&mut self.error, &self.path)
     }
 
     /// Flushes what is left; the first error of the run not yet taken, if any.
@@ -136,6 +133,14 @@ impl Drop for CsvStream {
     fn drop(&mut self) {
         self.flush();
     }
+}
+
+/// The first failed write of a file kept in `error`, once, as the error that names `path`.
+fn take_write_error(error: &mut Option<std::io::Error>, path: &Path) -> Option<ResultsError> {
+    error.take().map(|source| ResultsError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Records of `width` exact numbers per key (a UAV, a series), appended while the run flies
@@ -241,10 +246,7 @@ impl Spool {
 
     /// The first error of the run not yet taken, if any.
     pub(crate) fn take_error(&mut self) -> Option<ResultsError> {
-        self.error.take().map(|source| ResultsError::Write {
-            path: self.path.clone(),
-            source,
-        })
+        take_write_error(&mut self.error, &self.path)
     }
 
     /// Every number of `key`, record after record, in the order they came.
