@@ -127,7 +127,7 @@ enum Event {
 }
 
 /// How the relay's run ended.
-enum End2 {
+enum RelayEnd {
     /// The world finished or stopped the run (the final state came).
     Over,
     /// The link or the gateway went: why.
@@ -174,8 +174,8 @@ pub fn run(opts: &RelayOptions) -> Result<(), RelayError> {
     drop(relay);
     ipc::cleanup_dead_nodes(&joined.config, ipc::NODE_NAME_PREFIX);
     match outcome? {
-        End2::Over | End2::Interrupted => Ok(()),
-        End2::Lost(why) => Err(RelayError::Lost { run, why }),
+        RelayEnd::Over | RelayEnd::Interrupted => Ok(()),
+        RelayEnd::Lost(why) => Err(RelayError::Lost { run, why }),
     }
 }
 
@@ -343,10 +343,10 @@ impl Relay {
     }
 
     /// Start-up and the ticks, until the run ends for this host.
-    fn fly(&mut self) -> Result<End2, RelayError> {
+    fn fly(&mut self) -> Result<RelayEnd, RelayError> {
         loop {
             if signals::termination_signal().is_some() {
-                return Ok(End2::Interrupted);
+                return Ok(RelayEnd::Interrupted);
             }
             // Before the first state: `ready` commands go up as they come.
             self.take_commands(None);
@@ -358,7 +358,7 @@ impl Relay {
                 Ok(event) => event,
                 Err(mpsc::RecvTimeoutError::Timeout) => continue,
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    return Ok(End2::Lost("the link closed".to_string()));
+                    return Ok(RelayEnd::Lost("the link closed".to_string()));
                 }
             };
             match self.on_event(event)? {
@@ -369,10 +369,10 @@ impl Relay {
     }
 
     /// The ticks, after the first state came.
-    fn ticks(&mut self) -> Result<End2, RelayError> {
+    fn ticks(&mut self) -> Result<RelayEnd, RelayError> {
         loop {
             if signals::termination_signal().is_some() {
-                return Ok(End2::Interrupted);
+                return Ok(RelayEnd::Interrupted);
             }
             let event = match self.events.recv_timeout(Duration::from_millis(100)) {
                 Ok(event) => event,
@@ -381,7 +381,7 @@ impl Relay {
                     continue;
                 }
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    return Ok(End2::Lost("the link closed".to_string()));
+                    return Ok(RelayEnd::Lost("the link closed".to_string()));
                 }
             };
             if let Some(end) = self.on_event(event)? {
@@ -391,16 +391,16 @@ impl Relay {
     }
 
     /// One message of the gateway; `Some` when it ends the run here.
-    fn on_event(&mut self, event: Event) -> Result<Option<End2>, RelayError> {
+    fn on_event(&mut self, event: Event) -> Result<Option<RelayEnd>, RelayError> {
         let bytes = match event {
             Event::Gone => return self.after_gateway_gone().map(Some),
             Event::Down(bytes) => bytes,
         };
         match Down::decode(&bytes) {
-            Err(e) => Ok(Some(End2::Lost(format!(
+            Err(e) => Ok(Some(RelayEnd::Lost(format!(
                 "the gateway sent a message the relay cannot read: {e}"
             )))),
-            Ok(Down::Expelled(why)) => Ok(Some(End2::Lost(format!(
+            Ok(Down::Expelled(why)) => Ok(Some(RelayEnd::Lost(format!(
                 "the world's gateway gave up on this host: {why}"
             )))),
             Ok(Down::State {
@@ -413,7 +413,7 @@ impl Relay {
 
     /// The gateway's token went: the run ended well if the world's final state still comes
     /// within [`GONE_GRACE`]; else the link or the world is lost.
-    fn after_gateway_gone(&mut self) -> Result<End2, RelayError> {
+    fn after_gateway_gone(&mut self) -> Result<RelayEnd, RelayError> {
         let deadline = Instant::now() + GONE_GRACE;
         while let Some(left) = deadline.checked_duration_since(Instant::now()) {
             let Ok(event) = self.events.recv_timeout(left) else {
@@ -429,10 +429,12 @@ impl Relay {
             }) = Down::decode(&bytes)
                 && header.phase().is_ok_and(RunPhase::is_over)
             {
-                return Ok(self.on_state(header, bodies, inbox)?.unwrap_or(End2::Over));
+                return Ok(self
+                    .on_state(header, bodies, inbox)?
+                    .unwrap_or(RelayEnd::Over));
             }
         }
-        Ok(End2::Lost(
+        Ok(RelayEnd::Lost(
             "the world's gateway went away (the world ended or the link broke)".to_string(),
         ))
     }
@@ -444,7 +446,7 @@ impl Relay {
         header: StateHeader,
         bodies: Vec<protocol::wire::BodyState>,
         inbox: Option<(protocol::radio::InboxHeader, Vec<u8>)>,
-    ) -> Result<Option<End2>, RelayError> {
+    ) -> Result<Option<RelayEnd>, RelayError> {
         self.end_dead_agents(&bodies);
         if let (Some(publisher), Some((h, payload))) = (&self.inbox, &inbox) {
             publisher.publish(*h, payload)?;
@@ -455,12 +457,12 @@ impl Relay {
         self.last = Some((header, bodies));
         if !running {
             self.world.wake_agents(self.live_count())?;
-            return Ok(over.then_some(End2::Over));
+            return Ok(over.then_some(RelayEnd::Over));
         }
         self.collect(header.tick)?;
         if signals::termination_signal().is_some() {
             // Stopped mid-tick: no partial answer; the goodbye tells the gateway.
-            return Ok(Some(End2::Interrupted));
+            return Ok(Some(RelayEnd::Interrupted));
         }
         self.send_batch(Some(header.tick));
         Ok(None)
@@ -629,14 +631,14 @@ impl Relay {
     /// The end: the agents learn that the run is over (with the world's last state, or an
     /// aborted one when the world is gone), get two seconds to exit, and the gateway a
     /// goodbye.
-    fn finish(&mut self, outcome: &Result<End2, RelayError>) {
-        let over = matches!(outcome, Ok(End2::Over));
+    fn finish(&mut self, outcome: &Result<RelayEnd, RelayError>) {
+        let over = matches!(outcome, Ok(RelayEnd::Over));
         if !over && let Some((mut header, bodies)) = self.last.take() {
             header.phase = RunPhase::Aborted.into();
             let _ = self.world.publish(header, &bodies);
             let _ = self.world.wake_agents(self.live_count());
         }
-        if let Ok(End2::Lost(why)) = outcome {
+        if let Ok(RelayEnd::Lost(why)) = outcome {
             log::info!("run {}: {why}; its agents here stop", self.run);
         }
         self.supervisor.stop_all(EXIT_GRACE);
