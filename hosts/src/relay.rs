@@ -21,7 +21,9 @@ use protocol::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use world_proc::supervisor::{AgentBounds, Supervisor, agent_command, describe_exit};
+use world_proc::supervisor::{
+    AgentBounds, Supervisor, agent_command, describe_exit, out_of_memory,
+};
 use zenoh::Wait as _;
 
 /// How long agents have to exit on their own once the run is over.
@@ -583,9 +585,7 @@ impl Relay {
                 a.alive = false;
                 a.answered = true;
                 let text = describe_exit(status);
-                let out_of_memory =
-                    status.code() == Some(i32::from(protocol::attach::EXIT_OUT_OF_MEMORY));
-                let cause = if out_of_memory {
+                let cause = if out_of_memory(status) {
                     LeftCause::Memory
                 } else {
                     LeftCause::Exited

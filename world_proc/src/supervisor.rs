@@ -173,6 +173,12 @@ pub fn describe_exit(status: ExitStatus) -> String {
     }
 }
 
+/// True for the exit of an agent that could not allocate memory
+/// ([`protocol::attach::EXIT_OUT_OF_MEMORY`]).
+pub fn out_of_memory(status: ExitStatus) -> bool {
+    status.code() == Some(i32::from(protocol::attach::EXIT_OUT_OF_MEMORY))
+}
+
 /// The `oom_kill` count of this process's cgroup (cgroup v2), if it can be read.
 fn oom_kills_in_this_cgroup() -> Option<u64> {
     let cgroup = std::fs::read_to_string("/proc/self/cgroup").ok()?;

@@ -21,7 +21,9 @@ use crate::progress::{Progress, ProgressMode};
 use crate::results::{
     DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
 };
-use crate::supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, describe_exit};
+use crate::supervisor::{
+    AgentBounds, SpawnError, Supervisor, agent_command, describe_exit, out_of_memory,
+};
 use core::time::Duration;
 use protocol::control::{ControlServer, ManualMode};
 use protocol::frames::yaw_from_heading_deg;
@@ -1754,11 +1756,6 @@ mod injected {
             panic!("injected by {PANIC_AT_TICK_ENV} before tick {tick}");
         }
     }
-}
-
-/// True for the exit of an agent that could not allocate memory.
-fn out_of_memory(status: ExitStatus) -> bool {
-    status.code() == Some(i32::from(protocol::attach::EXIT_OUT_OF_MEMORY))
 }
 
 fn radio_died(tick: u64, status: ExitStatus) -> String {
