@@ -231,6 +231,10 @@ class Soak:
         between = max((s[2] for s in idle), default=0)
         print(f"{'/dev/shm files between runs':>22}: at most {between}")
         left = shm_files(self.prefix)
+        # iceoryx2 keeps one file per prefix for good (docs/design.md, "Namespaces"); the
+        # soak's prefix is its own, so its file goes with it, as the tests' do.
+        for path in Path("/dev/shm").glob(f"{self.prefix}*global_mgmt"):
+            path.unlink(missing_ok=True)
         print(f"runs with incomplete results: {len(incomplete)} {incomplete[:5]}; "
               f"files of the soak left in /dev/shm: {left}")
         return 0 if not incomplete and left == 0 else 1

@@ -303,7 +303,10 @@ fn main() -> ExitCode {
 }
 
 fn fail(e: &anyhow::Error) -> ExitCode {
-    eprintln!("uavsim: error: {}", error_text(e));
+    let text = error_text(e);
+    // A child of a run (a floor agent, the gateway) leaves it for the world to name.
+    protocol::last_words::say(&text);
+    eprintln!("uavsim: error: {text}");
     ExitCode::FAILURE
 }
 
@@ -322,6 +325,7 @@ fn error_text(e: &anyhow::Error) -> String {
 }
 
 fn bad_input(message: &str) -> ExitCode {
+    protocol::last_words::say(message);
     eprintln!("uavsim: error: {message}");
     ExitCode::from(EXIT_BAD_INPUT)
 }

@@ -98,18 +98,34 @@ fn a_run_the_open_file_limit_cannot_hold_is_refused_before_it_starts() {
 }
 
 /// Forced past the check, a run that runs out of descriptors while it starts ends failed with
-/// every child stopped and nothing of it in /dev/shm: the world cleans once its own ports are
-/// closed (before, 40 files were left).
+/// the cause named, every child stopped and nothing of it in /dev/shm: the world cleans once
+/// its own ports are closed (before, 40 files were left). Short by more or less, it fails at
+/// another stage (an agent or the radio cannot be started, the radio cannot open a port, it
+/// never connects, it never answers): each time the error says that descriptors ran out.
 #[test]
-fn a_forced_start_short_of_descriptors_fails_and_leaves_nothing() {
+fn a_forced_start_short_of_descriptors_fails_names_why_and_leaves_nothing() {
     let sb = Sandbox::new("limits-forced");
-    let mission = sb.mission("h.ini", &hover_mission(12, 1.0, 1.0, "startupTimeout=3"));
-    let out = run_with_open_files(&sb, &mission, "short", 64, &["--ignore-limits"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(exit_code(out.status), Some(1), "{stderr}");
-    assert!(stderr.contains("uavsim: error: "), "{stderr}");
-    assert!(processes_with(&["--run limits-short "]).is_empty());
-    sb.assert_nothing_left();
+    let mission = sb.mission(
+        "h.ini",
+        &hover_mission(12, 1.0, 1.0, "startupTimeout=3\nwatchdog=2"),
+    );
+    for hard in [64, 72, 80, 88, 96] {
+        let name = format!("short{hard}");
+        let out = run_with_open_files(&sb, &mission, &name, hard, &["--ignore-limits"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(exit_code(out.status), Some(1), "{hard}: {stderr}");
+        let error = stderr
+            .lines()
+            .find(|l| l.starts_with("uavsim: error: "))
+            .unwrap_or_else(|| panic!("{hard}: no error: {stderr}"));
+        assert!(
+            error.contains("Too many open files")
+                || error.contains(&format!("files open of its limit of {hard}")),
+            "{hard}: the cause is named: {error}"
+        );
+        assert!(processes_with(&[&format!("--run limits-{name} ")]).is_empty());
+        sb.assert_nothing_left();
+    }
 }
 
 /// Under memory pressure the kernel kills an agent first: every agent's `oom_score_adj` is

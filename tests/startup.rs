@@ -1,6 +1,7 @@
 //! A start-up that fails at any stage ends the run with the cause named, every child stopped
 //! and nothing of the run left in /dev/shm: an agent that exits before it is ready, a radio
-//! killed while the agents start, an executable that cannot be started.
+//! killed while the agents start, an executable that cannot be started; an agent of uavsim's
+//! runtime that fails is named with the error it exits with.
 
 mod common;
 
@@ -43,6 +44,37 @@ fn an_agent_that_exits_before_it_is_ready_leaves_nothing() {
     let a = agent(&summary, 2);
     assert_eq!(a["status"], "crashed", "{a}");
     assert_children_gone("startup-early-exit");
+    sb.assert_nothing_left();
+}
+
+/// An agent of uavsim's own runtime that fails as it starts (here its launch description
+/// never reaches it) is named in the results with the error it exited with, not only its
+/// exit code.
+#[test]
+fn an_agent_that_fails_as_it_starts_is_named_with_its_error() {
+    let sb = Sandbox::new("startup-last-words");
+    let path = sb.dir.join("no-launch.sh");
+    let script = format!(
+        "#!/bin/sh\nexec {} agent \"$@\" < /dev/null\n",
+        env!("CARGO_BIN_EXE_uavsim")
+    );
+    std::fs::write(&path, script).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let text = hover_mission(2, 1.0, 0.5, "") + &format!("2\\behaviour={}\n", path.display());
+    let mission = sb.mission("m.ini", &text);
+    let out = sb.run(&mission, "out", "startup-last-words", 60);
+    assert_success(&out);
+    let summary = sb.summary("out");
+    let a = agent(&summary, 2);
+    assert_eq!(a["status"], "crashed", "{a}");
+    let detail = a["cause_detail"].as_str().unwrap();
+    assert!(
+        detail.starts_with(
+            "during start-up: process exited with code 2: cannot read the launch description"
+        ),
+        "{detail}"
+    );
+    assert_eq!(agent(&summary, 1)["status"], "alive");
     sb.assert_nothing_left();
 }
 

@@ -21,9 +21,7 @@ use protocol::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use world_proc::supervisor::{
-    AgentBounds, Supervisor, agent_command, describe_exit, out_of_memory,
-};
+use world_proc::supervisor::{AgentBounds, Supervisor, agent_command, out_of_memory};
 use zenoh::Wait as _;
 
 /// How long agents have to exit on their own once the run is over.
@@ -584,7 +582,7 @@ impl Relay {
             if let Some(a) = self.agents.iter_mut().find(|a| a.proc == proc && a.alive) {
                 a.alive = false;
                 a.answered = true;
-                let text = describe_exit(status);
+                let text = self.supervisor.describe_end(proc, status);
                 let cause = if out_of_memory(status) {
                     LeftCause::Memory
                 } else {

@@ -10,7 +10,8 @@
 //! - [`coverage`] and [`camera`]: the areas' grids, the camera the world simulates, and the
 //!   picture report by which any behaviour's pictures are scored;
 //! - [`attach`]: what every process that attaches to a run can fail at;
-//! - [`logging`]: the one logger of every process, iceoryx2's log routed through it;
+//! - [`logging`]: the one logger of every process, iceoryx2's log routed through it, and
+//!   [`last_words`]: the error a child exits with, kept for the world to name;
 //! - [`frames`], [`rng`], [`signals`]: conventions every process shares.
 //!
 //! The tick protocol itself is written down in `docs/protocol.md`.
@@ -25,6 +26,7 @@ pub mod frames;
 pub mod gateway_link;
 pub mod hosts;
 pub mod ipc;
+pub mod last_words;
 pub mod lockstep;
 pub mod logging;
 pub mod mission;

@@ -146,6 +146,11 @@ impl Log for Logger {
     }
 
     fn log(&self, record: &Record) {
+        // The process's own errors, shown or not, are its last words for the world; iceoryx2's
+        // come back inside ours as their causes.
+        if record.level() == Level::Error && record.target() != ICEORYX2_TARGET {
+            crate::last_words::say(&record.args().to_string());
+        }
         if !self.enabled(record.metadata()) {
             return;
         }

@@ -41,6 +41,13 @@ fn run_agent(py: Python<'_>, uav_class: Option<Py<PyAny>>, station_class: Option
     })
 }
 
+/// Leaves `text` as this agent's last words, the error the world names when it exits
+/// ([`protocol::last_words`]): for the errors Python meets before the Rust runtime runs.
+#[pyfunction]
+fn _say_last_words(text: &str) {
+    protocol::last_words::say(text);
+}
+
 /// The yaw (radians counter-clockwise from east) of a compass heading (degrees clockwise
 /// from north), as setpoints take it.
 #[pyfunction]
@@ -57,6 +64,7 @@ fn heading_deg_from_yaw(yaw_rad: f64) -> f64 {
 #[pymodule]
 fn _uavsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_agent, m)?)?;
+    m.add_function(wrap_pyfunction!(_say_last_words, m)?)?;
     m.add_function(wrap_pyfunction!(yaw_from_heading_deg, m)?)?;
     m.add_function(wrap_pyfunction!(heading_deg_from_yaw, m)?)?;
     m.add_function(wrap_pyfunction!(observe::observe, m)?)?;

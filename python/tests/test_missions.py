@@ -358,6 +358,30 @@ HOG = HOVER.replace(
 )
 
 
+# Loads in the mission check, fails in its agent: a module that is missing where agents run.
+FAILS_IN_ITS_AGENT = HOVER + """
+import os
+if "UAVSIM_LAST_WORDS_FD" in os.environ:
+    raise ImportError("no camera driver in this process")
+"""
+
+
+def test_a_python_agent_that_fails_as_it_loads_is_named_with_its_error(exe, prefix, mission):
+    path = mission(
+        hover_mission(2, 1, extra={2: ["2\\behaviour=late.py"]}),
+        **{"hover.py": HOVER, "late.py": FAILS_IN_ITS_AGENT},
+    )
+    run = uavsim.run_mission(path, out=path.parent / "r")
+    agents = {a["id"]: a for a in run.summary["agents"]}
+    assert run.summary["end"] == "completed"
+    late = agents[2]
+    assert (late["status"], late["cause"]) == ("crashed", "crashed"), late
+    detail = late["cause_detail"]
+    assert detail.startswith("during start-up: process exited with code 1: "), detail
+    assert detail.endswith("late.py: raises when imported: ImportError: no camera driver in this process"), detail
+    assert agents[1]["status"] == "alive"
+
+
 def test_a_python_agent_over_its_memory_limit_is_crashed_of_memory(exe, prefix, mission):
     path = mission(
         hover_mission(2, 2, extra_global="agentMemoryLimit=128", extra={2: ["2\\behaviour=hog.py"]}),

@@ -2,9 +2,10 @@
 by the world with its launch description on standard input."""
 
 import sys
+import traceback
 
 from ._behaviour import BehaviourFileError, load_classes
-from ._uavsim import run_agent
+from ._uavsim import _say_last_words, run_agent
 
 
 def main() -> int:
@@ -15,7 +16,16 @@ def main() -> int:
     try:
         uav, station = load_classes(path)
     except BehaviourFileError as e:
-        print(f"uavsim agent: error: {path}: {e}", file=sys.stderr)
+        message = f"{path}: {e}"
+        _say_last_words(message)
+        print(f"uavsim agent: error: {message}", file=sys.stderr)
+        return 1
+    except Exception as e:  # the file's own code raised as it loaded: its traceback, then why
+        traceback.print_exc()
+        last = traceback.format_exception_only(type(e), e)[-1].strip()
+        message = f"{path}: raises when imported: {last}"
+        _say_last_words(message)
+        print(f"uavsim agent: error: {message}", file=sys.stderr)
         return 1
     return run_agent(uav, station)
 

@@ -3,8 +3,8 @@
 //! needs, the limit, and how to raise it, instead of failing half-started.
 //!
 //! The figures per agent (a UAV or the base station) were measured on hover and flocking
-//! missions of 1 to 100 UAVs (docs/design.md, "What a run needs"): the world holds 54 + 3.3
-//! descriptors per agent, the radio 70 + 1.1, an agent 49 + 0.2; the run's shared memory is
+//! missions of 1 to 100 UAVs (docs/design.md, "What a run needs"): the world holds 55 + 4.3
+//! descriptors per agent (a child's last-words file among them), the radio 70 + 1.1, an agent 49 + 0.2; the run's shared memory is
 //! 12.5 MB and 171 KB per agent at full size. The check asks for a margin over them: a
 //! tenth or so at 100 agents, more at a few.
 
@@ -32,7 +32,7 @@ pub struct Needs {
 
 /// Open files of the world: a base and tenths per agent; likewise the radio's, an agent's,
 /// and the world's memory maps.
-const WORLD_FDS: (u64, u64) = (72, 35);
+const WORLD_FDS: (u64, u64) = (64, 46);
 const RADIO_FDS: (u64, u64) = (80, 13);
 const AGENT_FDS: (u64, u64) = (56, 3);
 const WORLD_MAPS: (u64, u64) = (80, 40);
@@ -222,6 +222,34 @@ fn hard_limit(resource: libc::__rlimit_resource_t) -> Option<u64> {
     limit_of(resource, false)
 }
 
+/// How close to its open-file limit a process is taken to have run out: iceoryx2 opens a
+/// few descriptors for each connection it tries, and gives up on the one that fails.
+const OPEN_FILES_SLACK: u64 = 8;
+
+/// The open files of the live process `pid` and its soft limit, when it has (all but
+/// [`OPEN_FILES_SLACK`]) none left: the mark of a start-up that stalled for want of them
+/// (a run started with `--ignore-limits`).
+pub fn out_of_open_files(pid: u32) -> Option<(u64, u64)> {
+    let open = match std::fs::read_dir(format!("/proc/{pid}/fd")) {
+        Ok(fds) => fds.count() as u64,
+        // This process cannot open even the listing: it is out of them itself.
+        Err(e) if e.raw_os_error() == Some(libc::EMFILE) && pid == std::process::id() => {
+            let soft = limit_of(libc::RLIMIT_NOFILE, true)?;
+            return Some((soft, soft));
+        }
+        Err(_) => return None,
+    };
+    let limits = std::fs::read_to_string(format!("/proc/{pid}/limits")).ok()?;
+    let soft = limits
+        .lines()
+        .find_map(|l| l.strip_prefix("Max open files"))?
+        .split_whitespace()
+        .next()?
+        .parse::<u64>()
+        .ok()?;
+    (open + OPEN_FILES_SLACK >= soft).then_some((open, soft))
+}
+
 /// Free bytes of the filesystem that holds `path`, for an unprivileged user.
 pub fn free_bytes(path: &std::path::Path) -> Option<u64> {
     use std::os::unix::ffi::OsStrExt as _;
@@ -292,10 +320,10 @@ mod tests {
         // hovering, and for flocking.ini (10 UAVs and a base station).
         for (agents, world, radio, agent, maps) in [
             (1, 60, 72, 49, 65),
-            (10, 87, 81, 49, 92),
-            (20, 120, 93, 51, 124),
-            (40, 186, 117, 55, 186),
-            (100, 384, 182, 67, 372),
+            (10, 97, 81, 49, 92),
+            (20, 139, 93, 51, 124),
+            (40, 227, 117, 55, 187),
+            (100, 483, 187, 67, 372),
             (11, 105, 88, 56, 106),
         ] {
             let n = needs(agents);
@@ -308,6 +336,13 @@ mod tests {
         }
         // The measured shared memory at full size: 12.5 MB and 171 KB an agent.
         assert!(needs(100).shm_bytes >= 29_450 * 1024);
+    }
+
+    #[test]
+    fn a_process_is_out_of_open_files_only_near_its_limit() {
+        let me = std::process::id();
+        assert_eq!(out_of_open_files(me), None, "the tests run far below it");
+        assert_eq!(out_of_open_files(u32::MAX), None, "no such process");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The agent processes: spawning, noticing deaths, killing, and reaping.
 
 use std::io::Write;
-use std::os::fd::AsFd;
+use std::os::fd::{AsFd, AsRawFd as _};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -28,6 +28,14 @@ pub enum SpawnError {
         /// The reason.
         source: std::io::Error,
     },
+    /// The file for its last words could not be made.
+    #[error("cannot make the file for the last words of {who}: {source}")]
+    LastWords {
+        /// Which process.
+        who: String,
+        /// The reason.
+        source: std::io::Error,
+    },
 }
 
 /// One child process. It is reaped with wait4(2) rather than through `Child`, for its
@@ -41,6 +49,8 @@ struct AgentProcess {
     sampled: bool,
     /// Its CPU time when the tick loop began ([`Supervisor::mark_cpu_start`]), ns.
     cpu_at_start_ns: Option<u64>,
+    /// The file where it leaves the error it exits with ([`protocol::last_words`]).
+    last_words: std::fs::File,
 }
 
 impl AgentProcess {
@@ -251,11 +261,25 @@ impl Supervisor {
             who: who.to_string(),
             source,
         })?;
+        let last_words =
+            protocol::last_words::create().map_err(|source| SpawnError::LastWords {
+                who: who.to_string(),
+                source,
+            })?;
         let mut command = Command::new(exe);
         command
             .args(args)
             .stdin(Stdio::from(handover))
-            .process_group(0);
+            .process_group(0)
+            .env(
+                protocol::last_words::ENV,
+                protocol::last_words::FD.to_string(),
+            );
+        let last_words_fd = last_words.as_raw_fd();
+        // SAFETY: give_to_child calls only dup2 and fcntl, between fork and exec.
+        unsafe {
+            command.pre_exec(move || protocol::last_words::give_to_child(last_words_fd));
+        }
         if let Some(bounds) = agent {
             // SAFETY: setrlimit, open, write and close are async-signal-safe; the path and
             // the value are static. Raising one's own score needs no privilege; a failure
@@ -308,6 +332,7 @@ impl Supervisor {
             peak_rss_bytes: 0,
             sampled: false,
             cpu_at_start_ns: None,
+            last_words,
         });
         Ok(slot)
     }
@@ -338,6 +363,21 @@ impl Supervisor {
                 p.exit = Some(status);
                 p.keep_rss(rss);
             }
+        }
+    }
+
+    /// How the child `slot` ended ([`describe_exit`]), with the error it said it exits with
+    /// when it exited with a failing code and said one ([`protocol::last_words`]).
+    pub fn describe_end(&self, slot: usize, status: ExitStatus) -> String {
+        let how = describe_exit(status);
+        let words = self
+            .procs
+            .get(slot)
+            .filter(|_| status.code().is_some_and(|code| code != 0))
+            .and_then(|p| protocol::last_words::read(&p.last_words));
+        match words {
+            Some(words) => format!("{how}: {words}"),
+            None => how,
         }
     }
 

@@ -7,11 +7,9 @@
 
 use super::{Child, World, WorldError};
 use crate::results::DeathCause;
-use crate::supervisor::describe_exit;
 use core::time::Duration;
 use protocol::mission::{GatewayLaunch, HostPlan};
 use protocol::wire::{AgentStatus, LeftCause};
-use std::process::ExitStatus;
 
 /// What the world waits for a host beyond the watchdog before it gives up on the gateway:
 /// the relay's watchdog fires first (it reports its hung agents), then the gateway's on the
@@ -117,8 +115,7 @@ impl World<'_> {
 
     /// The gateway exited: every agent it spoke for is gone with cause `host`. During
     /// start-up that fails the run (it could not listen, say: its message is above).
-    pub(super) fn gateway_exited(&mut self, tick: u64, status: ExitStatus) -> Option<String> {
-        let how = describe_exit(status);
+    pub(super) fn gateway_exited(&mut self, tick: u64, how: &str) -> Option<String> {
         if self.starting {
             return Some(format!("the host gateway exited during start-up ({how})"));
         }

@@ -21,9 +21,7 @@ use crate::progress::{Progress, ProgressMode};
 use crate::results::{
     DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
 };
-use crate::supervisor::{
-    AgentBounds, SpawnError, Supervisor, agent_command, describe_exit, out_of_memory,
-};
+use crate::supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, out_of_memory};
 use core::time::Duration;
 use protocol::control::{ControlServer, ManualMode};
 use protocol::frames::yaw_from_heading_deg;
@@ -43,7 +41,6 @@ use protocol::wire::{
 use protocol::{signals, sim_time_s, ticks_in};
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
-use std::process::ExitStatus;
 use std::time::Instant;
 
 /// How long the world waits on agents before it looks for exited processes.
@@ -904,7 +901,9 @@ impl World<'_> {
         let (end, failure) = match stop {
             None => (RunEnd::Completed, None),
             Some(StopReason::Interrupted) => (RunEnd::Interrupted, None),
-            Some(StopReason::Failed(why)) => {
+            Some(StopReason::Failed(mut why)) => {
+                // Often the real cause, in a run started with --ignore-limits.
+                why.push_str(&self.starved_of_open_files().unwrap_or_default());
                 log::error!("{why}; the run stops at tick {tick}");
                 (RunEnd::Failed, Some(why))
             }
@@ -1330,11 +1329,42 @@ impl World<'_> {
                 "the radio did not connect within the start-up timeout of {timeout} s"
             )));
         }
-        let cause = format!("did not connect within the start-up timeout of {timeout} s");
+        let why = self.starved_of_open_files().unwrap_or_default();
+        let cause = format!("did not connect within the start-up timeout of {timeout} s{why}");
         for &slot in waiting {
             self.kill_and_mark(slot, AgentStatus::Hung, DeathCause::Hung, cause.clone(), 0);
         }
         Next::GoOn
+    }
+
+    /// Why the run failed or an agent did not connect, when the world or the radio has run out
+    /// of open files (a run started with `--ignore-limits`): which, how many, and what the
+    /// mission needs.
+    fn starved_of_open_files(&self) -> Option<String> {
+        let radio = self
+            .radio
+            .as_ref()
+            .and_then(|r| self.supervisor.pid(r.proc));
+        let starved: Vec<String> = [
+            ("the world", Some(std::process::id())),
+            ("the radio", radio),
+        ]
+        .into_iter()
+        .filter_map(|(who, pid)| {
+            let (open, limit) = crate::limits::out_of_open_files(pid?)?;
+            Some(format!(
+                "{who} has {open} files open of its limit of {limit}"
+            ))
+        })
+        .collect();
+        if starved.is_empty() {
+            return None;
+        }
+        let (need, who) = crate::limits::Needs::of(self.mission).open_files();
+        Some(format!(
+            ": {}; the mission needs {need} in the {who} process (`ulimit -n {need}`)",
+            starved.join(" and ")
+        ))
     }
 
     /// Step 2: waits until the radio has filled the inboxes of `tick`, when it was handed
@@ -1629,11 +1659,15 @@ impl World<'_> {
             let slot = match self.children[proc] {
                 Child::Agent(slot) => slot,
                 Child::Radio => {
-                    failure = Some(radio_died(tick, status));
+                    failure = Some(format!(
+                        "the radio process stopped at tick {tick} ({})",
+                        self.supervisor.describe_end(proc, status)
+                    ));
                     continue;
                 }
                 Child::Gateway => {
-                    if let Some(why) = self.gateway_exited(tick, status) {
+                    let how = self.supervisor.describe_end(proc, status);
+                    if let Some(why) = self.gateway_exited(tick, &how) {
                         failure = Some(why);
                     }
                     continue;
@@ -1652,7 +1686,7 @@ impl World<'_> {
             } else {
                 (
                     DeathCause::Crashed,
-                    format!("{context}{}", describe_exit(status)),
+                    format!("{context}{}", self.supervisor.describe_end(proc, status)),
                 )
             };
             self.mark_dead(slot, AgentStatus::Crashed, cause, detail, tick, None);
@@ -1756,13 +1790,6 @@ mod injected {
             panic!("injected by {PANIC_AT_TICK_ENV} before tick {tick}");
         }
     }
-}
-
-fn radio_died(tick: u64, status: ExitStatus) -> String {
-    format!(
-        "the radio process stopped at tick {tick} ({})",
-        describe_exit(status)
-    )
 }
 
 fn write_body(body: &mut BodyState, s: &UavState) {
