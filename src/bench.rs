@@ -371,7 +371,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     for &n in &args.agents {
         let hover = mission(n, seconds, "hover", true, control);
         // The floors take a barrier per control period; their figures per physics tick.
-        let barriers = (protocol::ticks_in(seconds) / period).max(1);
+        let barriers = (model::ticks_in(seconds) / period).max(1);
         let floors = (|| {
             let mut futex = Vec::with_capacity(repeat);
             let mut data = Vec::with_capacity(repeat);

@@ -111,7 +111,7 @@ pub fn run(
         bail!("--hosts: expected at least 2 UAVs (half of them fly on the relay)");
     }
     let text = mission(n, seconds, "hover", true, control);
-    let ticks = protocol::ticks_in(seconds).max(1) as f64;
+    let ticks = model::ticks_in(seconds).max(1) as f64;
     println!(
         "hosts: {n} UAVs here, against {} here and {} on a relay under another iceoryx2 prefix,\n\
          linked over Zenoh on 127.0.0.1 (TCP); relay and gateway: their own CPU time\n",

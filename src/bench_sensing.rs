@@ -9,9 +9,9 @@ use agent_proc::control::Truth;
 use agent_proc::estimator::{Estimator, EstimatorParams};
 use agent_proc::sensors::SensorSuite;
 use glam::DVec3;
-use protocol::mission::STANDARD_GRAVITY_M_S2;
-use protocol::rng::Rng;
-use protocol::sensors::SensorSpec;
+use model::STANDARD_GRAVITY_M_S2;
+use model::rng::Rng;
+use model::sensors::SensorSpec;
 use std::time::{Duration, Instant};
 
 /// Bytes written between two cold ticks: more than the first two cache levels hold (a
@@ -56,9 +56,7 @@ impl Hover {
     /// One tick: readings from the truth, then the estimate.
     fn step(&mut self) {
         let readings = self.suite.update(self.tick, &self.truth);
-        let estimate = self
-            .estimator
-            .update(&readings, protocol::TICK_S, &self.truth);
+        let estimate = self.estimator.update(&readings, model::TICK_S, &self.truth);
         self.tick += 1;
         std::hint::black_box(estimate);
     }

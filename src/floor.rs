@@ -7,11 +7,11 @@
 //! This process is the world; its agents are `uavsim floor-agent` children.
 
 use anyhow::{Context as _, bail};
+use model::wire::{AgentCommand, BodyState, CommandKind, RunPhase, StateHeader};
 use protocol::barrier::{AgentBarrier, WorldBarrier};
 use protocol::ipc;
 use protocol::lockstep::{AgentLink, WorldLink};
 use protocol::services::ServiceSizes;
-use protocol::wire::{AgentCommand, BodyState, CommandKind, RunPhase, StateHeader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -204,7 +204,7 @@ pub fn measure(exe: &Path, kind: FloorKind, n: usize, ticks: u64) -> anyhow::Res
                 for tick in 0..ticks {
                     let header = StateHeader {
                         tick,
-                        sim_time_s: protocol::sim_time_s(tick),
+                        sim_time_s: model::sim_time_s(tick),
                         phase: RunPhase::Running.into(),
                         body_count: n as u32,
                         ..Default::default()

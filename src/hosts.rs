@@ -2,7 +2,7 @@
 //! world's gateway will need, and `uavsim host` becomes the relay (`uavsim-host relay`).
 
 use crate::{RunArgs, bad_input, companion_exe, fail};
-use protocol::mission::Mission;
+use model::mission::Mission;
 use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -55,11 +55,11 @@ pub fn options(
             "--listen: {file} places no agent on another host ([Global] hosts or N\\host)"
         )));
     }
-    protocol::hosts::check_endpoint(listen).map_err(|e| bad_input(&format!("--listen: {e}")))?;
+    model::hosts::check_endpoint(listen).map_err(|e| bad_input(&format!("--listen: {e}")))?;
     let key = match &args.key_file {
-        Some(path) => Some(
-            protocol::hosts::read_key(path).map_err(|e| bad_input(&format!("--key-file: {e}")))?,
-        ),
+        Some(path) => {
+            Some(model::hosts::read_key(path).map_err(|e| bad_input(&format!("--key-file: {e}")))?)
+        }
         None => None,
     };
     if let Some(path) = &args.zenoh_config

@@ -397,7 +397,7 @@ fn default_run_name(file: &Path) -> String {
 
 /// Loads the mission's Python behaviours as their agents will; a refusal is printed and
 /// becomes exit code 2.
-fn check_python(mission: &protocol::mission::Mission) -> Result<(), ExitCode> {
+fn check_python(mission: &model::mission::Mission) -> Result<(), ExitCode> {
     world_proc::python::check_behaviours(mission).map_err(|e| bad_input(&e.to_string()))
 }
 
@@ -472,7 +472,7 @@ fn run(args: RunArgs) -> ExitCode {
 
 /// Flies `mission` as the world and says how the run ended.
 fn fly(
-    mission: &protocol::mission::Mission,
+    mission: &model::mission::Mission,
     options: &world_proc::WorldOptions,
     out_dir: &Path,
 ) -> ExitCode {
@@ -577,7 +577,7 @@ fn clean() -> ExitCode {
     };
     let mut report = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
     // Tick barriers whose world is gone (a world SIGKILLed before its agents noticed).
-    let (removed, failed) = protocol::barrier::remove_stale(&config, &prefix);
+    let (removed, failed) = protocol::ipc::remove_stale_barriers(&config, &prefix);
     report.removed.extend(
         removed
             .iter()
@@ -617,7 +617,7 @@ fn control_client(
     match protocol::control::ControlClient::open(&node, &ns) {
         Ok(client) => Ok((node, client)),
         Err(_) => {
-            let names = protocol::control::running_simulations(&config);
+            let names = protocol::ipc::running_simulations(&config);
             Err(if names.is_empty() {
                 format!("no simulation named '{sim}' is running (none is)")
             } else {
@@ -693,7 +693,7 @@ fn list() -> ExitCode {
         Ok(c) => c,
         Err(e) => return bad_input(&e.to_string()),
     };
-    for name in protocol::control::running_simulations(&config) {
+    for name in protocol::ipc::running_simulations(&config) {
         let line = match control_client(&name) {
             Ok((_node, client)) => match client.request(
                 &protocol::control::ControlRequest::Status,

@@ -7,8 +7,8 @@
 mod common;
 
 use common::*;
-use protocol::coverage::{AreaGrid, CameraSpec, footprint};
-use protocol::mission::Area;
+use model::coverage::Area;
+use model::coverage::{AreaGrid, CameraSpec, footprint};
 use serde_json::Value;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

@@ -163,7 +163,7 @@ fn bad_missions_are_refused_with_file_line_and_exit_code_2_and_nothing_is_starte
     // Nothing was started: no results, nothing in shared memory.
     assert!(!sb.out("never").exists());
     sb.assert_nothing_left();
-    assert!(protocol::ipc::shm_files(&sb.prefix).is_empty());
+    assert!(protocol::shm::shm_files(&sb.prefix).is_empty());
     let global_mgmt = std::fs::read_dir("/dev/shm")
         .unwrap()
         .flatten()

@@ -165,12 +165,12 @@ fn ctrl_c_ends_the_run_cleanly_with_results_and_exit_code_130() {
     let summary = sb.summary("r");
     assert_eq!(summary["end"], "interrupted");
     let ticks = summary["ticks"].as_u64().unwrap();
-    assert!(ticks > 0 && ticks < protocol::ticks_in(LONG_S), "{ticks}");
+    assert!(ticks > 0 && ticks < model::ticks_in(LONG_S), "{ticks}");
     assert_eq!(summary["agents_alive"], 3);
     // The time series covers the run up to the interruption.
     let rows = trajectory(&sb.out("r"));
     let last = rows.iter().map(|r| r.0).fold(0.0, f64::max);
-    assert!((last - protocol::sim_time_s(ticks)).abs() < 1e-9, "{last}");
+    assert!((last - model::sim_time_s(ticks)).abs() < 1e-9, "{last}");
     assert!(processes_with(&["int-a"]).is_empty());
     sb.assert_nothing_left();
 }

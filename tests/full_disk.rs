@@ -60,14 +60,14 @@ fn a_full_disk_ends_the_run_at_its_first_failed_write() {
         .unwrap_or_else(|| panic!("no tick in {line}"));
     // At once: long before the end (the files hold under a third of the run).
     assert!(
-        tick < protocol::ticks_in(DURATION_S) / 2,
+        tick < model::ticks_in(DURATION_S) / 2,
         "stopped at tick {tick}"
     );
 
     // Only the streamed files, each the start of the run with room, ending between rows.
     let names = names_in(&disk.dir);
     assert_eq!(names, ["radio_traffic.csv", "trajectories.csv"]);
-    let stop_time = format!("{:.4},", protocol::sim_time_s(tick));
+    let stop_time = format!("{:.4},", model::sim_time_s(tick));
     for name in &names {
         let text = std::fs::read_to_string(disk.dir.join(name)).unwrap();
         assert!(text.ends_with('\n'), "{name} ends inside a row");

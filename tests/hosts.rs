@@ -58,16 +58,16 @@ impl Host {
     }
 
     fn leftovers(&self) -> Vec<PathBuf> {
-        protocol::ipc::shm_files(&self.prefix)
+        protocol::shm::shm_files(&self.prefix)
     }
 }
 
 impl Drop for Host {
     fn drop(&mut self) {
-        for file in protocol::ipc::shm_files(&self.prefix) {
+        for file in protocol::shm::shm_files(&self.prefix) {
             let _ = std::fs::remove_file(file);
         }
-        if let Ok(entries) = std::fs::read_dir(protocol::ipc::SHM_DIR) {
+        if let Ok(entries) = std::fs::read_dir(protocol::shm::SHM_DIR) {
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
                 if name.starts_with(&self.prefix) && name.ends_with("global_mgmt") {

@@ -340,7 +340,7 @@ fn a_killed_radio_stops_the_run_cleanly_with_results_and_an_error() {
     assert_eq!(summary["end"], "failed");
     assert!(summary["failure"].as_str().unwrap().contains("SIGKILL"));
     let ticks = summary["ticks"].as_u64().unwrap();
-    assert!(ticks > 0 && ticks < protocol::ticks_in(120.0));
+    assert!(ticks > 0 && ticks < model::ticks_in(120.0));
     assert!(sb.out("r").join("trajectories.csv").exists());
     assert!(
         processes_with(&["killradio"]).is_empty(),

@@ -13,9 +13,10 @@ use crate::camera::Camera;
 use crate::control::{Setpoint, VehicleState};
 use crate::radio::Radio;
 use glam::DVec3;
-use protocol::coverage::CameraSpec;
-use protocol::mission::{AgentSpec, Area};
-use protocol::rng::Rng;
+use model::coverage::Area;
+use model::coverage::CameraSpec;
+use model::mission::AgentSpec;
+use model::rng::Rng;
 
 /// Everything a UAV's behaviour may look at during one tick.
 pub struct Context<'a> {

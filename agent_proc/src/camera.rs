@@ -3,8 +3,8 @@
 //! picture from the UAV's true pose and scores it by the id returned here, once a picture
 //! report carrying it ([`crate::Radio::report_to_base`]) reaches the base station.
 
-use protocol::camera::{CameraError, PictureId, check};
-use protocol::coverage::CameraSpec;
+use model::camera::{CameraError, PictureId, check};
+use model::coverage::CameraSpec;
 
 /// One UAV's camera.
 #[derive(Debug, Clone)]

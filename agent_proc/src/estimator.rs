@@ -15,8 +15,8 @@
 use crate::control::{Truth, VehicleState, euler_zyx};
 use crate::sensors::{PositionFix, SensorReadings};
 use glam::{DMat3, DQuat, DVec3};
-use protocol::frames::wrap_pi;
-use protocol::sensors::SensorSpec;
+use model::frames::wrap_pi;
+use model::sensors::SensorSpec;
 use std::collections::VecDeque;
 
 /// The estimator's gains.
@@ -293,11 +293,11 @@ impl History {
         if age_ticks == 0 {
             return None;
         }
-        let then_s = self.t_s - age_ticks as f64 * protocol::TICK_S;
+        let then_s = self.t_s - age_ticks as f64 * model::TICK_S;
         // Half a tick of slack: the times are sums of steps, not exact.
         self.past
             .iter()
-            .find(|past| past.t_s <= then_s + 0.5 * protocol::TICK_S)
+            .find(|past| past.t_s <= then_s + 0.5 * model::TICK_S)
             .or(self.past.back())
     }
 }
@@ -334,7 +334,7 @@ impl Estimator {
         // filter then trusts a fix a little more than it should); a floor keeps a perfect
         // sensor from making the filter singular.
         let floor = 1e-4;
-        let depth = protocol::ticks_in(pos.latency_s) as usize;
+        let depth = model::ticks_in(pos.latency_s) as usize;
         // A barometer's offset walks: its variance over a minute joins its noise.
         let baro_var = spec.baro.noise_m.powi(2) + spec.baro.drift_m_sqrt_s.powi(2) * 60.0;
         let start_sigma = DVec3::new(1.0, 1.0, 1.0);
@@ -463,7 +463,7 @@ impl Estimator {
 mod tests {
     use super::*;
 
-    const DT: f64 = protocol::TICK_S;
+    const DT: f64 = model::TICK_S;
     const G: f64 = 9.80665;
 
     /// Exact readings of a UAV at rest at `position_m`, level, facing `yaw`, plus `gyro_bias`.
@@ -487,7 +487,7 @@ mod tests {
 
     #[test]
     fn a_turn_is_the_rotation_by_its_axis_and_angle() {
-        let mut rng = protocol::rng::Rng::for_stream(3, 3);
+        let mut rng = model::rng::Rng::for_stream(3, 3);
         // Every magnitude from a gyro's noise to beyond the series' limit, every direction.
         for i in 0..20_000 {
             let angle = 10f64.powf(-9.0 + 9.5 * (i as f64 / 20_000.0));

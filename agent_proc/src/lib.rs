@@ -42,6 +42,6 @@ pub mod sensors;
 pub use behaviour::{Behaviour, BehaviourError, Context, Station, StationContext};
 pub use camera::Camera;
 pub use control::{ControlMode, Setpoint, VehicleState};
-pub use protocol::camera::{CameraError, PictureId, PictureReport};
+pub use model::camera::{CameraError, PictureId, PictureReport};
 pub use radio::{DecodeError, Message, Radio, Report, SendError};
 pub use runtime::{run, run_builtin, run_either, run_station};

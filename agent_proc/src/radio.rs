@@ -11,13 +11,13 @@
 //! Python behaviours speak: a frame is the message's JSON text, UTF-8, so that Rust and
 //! Python agents of one mission understand each other (`docs/protocol.md`).
 //!
-//! Picture reports ([`protocol::camera`]) are frames of their own kind: sent with
+//! Picture reports ([`model::camera`]) are frames of their own kind: sent with
 //! [`Radio::report_to_base`] and its siblings, read with [`Radio::reports`], and never among
 //! the messages [`Radio::inbox`] decodes.
 
-use protocol::camera::{PictureId, PictureReport, decode_report, encode_report, is_report};
-use protocol::mission::{AgentRole, RadioParams};
-use protocol::radio::{Channel, Destination, InFrame, OutFrame, UplinkHeader, encode_uplink};
+use model::camera::{PictureId, PictureReport, decode_report, encode_report, is_report};
+use model::mission::{AgentRole, RadioParams};
+use model::radio::{Channel, Destination, InFrame, OutFrame, UplinkHeader, encode_uplink};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -51,7 +51,7 @@ pub enum SendError {
     #[error("cannot encode the message: {0}")]
     Encode(String),
     /// The message's encoding starts with the picture report tag, which only reports may
-    /// (`protocol::camera::REPORT_TAG`); send pictures with the report methods.
+    /// (`model::camera::REPORT_TAG`); send pictures with the report methods.
     #[error(
         "the message's encoding starts with the picture report tag; send reports with report_to_base"
     )]
@@ -422,7 +422,7 @@ impl Radio {
                         ids: report.ids,
                         note,
                     })
-                    .map_err(|e| protocol::camera::ReportError::Malformed(e.to_string()))
+                    .map_err(|e| model::camera::ReportError::Malformed(e.to_string()))
             })
         })
     }
@@ -490,7 +490,7 @@ impl Radio {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::radio::decode_uplink;
+    use model::radio::decode_uplink;
 
     fn radio(role: AgentRole, base: Option<u32>) -> Radio {
         Radio::new(

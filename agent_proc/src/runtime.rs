@@ -18,12 +18,13 @@ use crate::radio::Radio;
 use crate::sensors::{SensorReadings, SensorSuite};
 use core::time::Duration;
 use glam::DVec3;
+use model::TICK_S;
+use model::mission::{AgentLaunch, AgentRole, AgentSpec};
+use model::rng::Rng;
+use model::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader};
 use protocol::lockstep::{AgentLink, StateSample};
-use protocol::mission::{AgentLaunch, AgentRole, AgentSpec};
 use protocol::radio_link::InboxReader;
-use protocol::rng::Rng;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase, StateHeader};
-use protocol::{TICK_S, ipc, signals};
+use protocol::{ipc, signals};
 use std::process::ExitCode;
 
 /// How long one wait for a tick lasts before the loop checks for termination requests and
@@ -54,7 +55,7 @@ fn start_state(launch: &AgentLaunch) -> VehicleState {
     let hz = launch.agent.airframe.frame_half_extents_m[2];
     VehicleState::at_rest(
         DVec3::new(x, y, z + hz),
-        protocol::frames::yaw_from_heading_deg(launch.agent.initial_heading_deg),
+        model::frames::yaw_from_heading_deg(launch.agent.initial_heading_deg),
     )
 }
 
@@ -126,7 +127,7 @@ where
 {
     // The world hands its levels down as RUST_LOG; a user's executable starts here too.
     protocol::logging::init("uavsim agent", 0);
-    let launch: AgentLaunch = match protocol::mission::read_launch() {
+    let launch: AgentLaunch = match model::mission::read_launch() {
         Ok(launch) => launch,
         Err(e) => {
             log::error!("{e}");
@@ -340,7 +341,7 @@ struct AgentLoop<'a, B, S> {
     /// The behaviour's last setpoint, flown at the ticks it does not step.
     setpoint: Option<Setpoint>,
     /// Frames delivered at ticks the behaviour did not step: its next step reads them.
-    carried: Vec<protocol::radio::InFrame>,
+    carried: Vec<model::radio::InFrame>,
     /// A UAV's sensors and estimator, unless its sensors are ideal.
     senses: Option<Senses>,
 }
@@ -359,12 +360,12 @@ impl Senses {
         if launch.role != AgentRole::Uav || launch.bare {
             return None;
         }
-        let rng = Rng::for_stream(launch.seed, protocol::rng::stream::sensors(launch.agent.id));
+        let rng = Rng::for_stream(launch.seed, model::rng::stream::sensors(launch.agent.id));
         let params = EstimatorParams::default();
         let mut suite = SensorSuite::new(spec, launch.gravity_m_s2, rng);
         let mut estimator = Estimator::new(spec, params, launch.gravity_m_s2, start);
         // Power-on at rest, before tick 0.
-        let samples = protocol::ticks_in(params.rest_calibration_s);
+        let samples = model::ticks_in(params.rest_calibration_s);
         if samples > 0 {
             estimator.calibrate_gyro(suite.gyro_mean_at_rest(start.world_from_body, samples));
         }
@@ -619,7 +620,7 @@ impl<'a, B: Behaviour, S: Station> AgentLoop<'a, B, S> {
     /// cause `software`, with `error` as the detail), instead of a command for the tick.
     fn report_failure(&self, tick: u64, error: &BehaviourError) -> Result<(), AgentError> {
         let text = error.to_string();
-        let mut end = text.len().min(protocol::wire::MAX_FAILURE_BYTES);
+        let mut end = text.len().min(model::wire::MAX_FAILURE_BYTES);
         while !text.is_char_boundary(end) {
             end -= 1;
         }

@@ -1,5 +1,5 @@
 //! The UAV's sensors, simulated every tick from the true state the world publishes, with
-//! noise from the agent's sensor stream of the seed ([`protocol::rng::stream::sensors`]):
+//! noise from the agent's sensor stream of the seed ([`model::rng::stream::sensors`]):
 //! an IMU, position fixes (GPS or motion capture), a barometer and a heading sensor. Their
 //! figures are a [`SensorSpec`]; the estimator ([`crate::estimator`]) fuses the readings.
 //!
@@ -8,9 +8,9 @@
 
 use crate::control::Truth;
 use glam::{DQuat, DVec3};
-use protocol::TICK_S;
-use protocol::rng::Rng;
-use protocol::sensors::{BaroSpec, HeadingSpec, ImuSpec, PositionSpec, SensorSpec};
+use model::TICK_S;
+use model::rng::Rng;
+use model::sensors::{BaroSpec, HeadingSpec, ImuSpec, PositionSpec, SensorSpec};
 use std::collections::VecDeque;
 
 /// What the sensors read at one tick: the IMU every tick, the others when a reading arrived
@@ -207,7 +207,7 @@ impl PositionSensor {
             error_m: DVec3::ZERO,
             queue: VecDeque::new(),
             schedule: Schedule::new(period_ticks(spec.rate_hz).unwrap_or(u64::MAX)),
-            latency: protocol::ticks_in(spec.latency_s),
+            latency: model::ticks_in(spec.latency_s),
         };
         s.reset(rng);
         s
@@ -342,7 +342,7 @@ impl HeadingSensor {
     pub fn update(&mut self, tick: u64, world_from_body: DQuat, rng: &mut Rng) -> Option<f64> {
         self.schedule.as_mut()?.due(tick)?;
         let (yaw_rad, _, _) = world_from_body.to_euler(glam::EulerRot::ZYX);
-        Some(protocol::frames::wrap_pi(
+        Some(model::frames::wrap_pi(
             yaw_rad + rng.normal() * self.spec.noise_rad,
         ))
     }
@@ -496,7 +496,7 @@ mod tests {
             &[(0, 12), (16, 16), (24, 8), (40, 16), (48, 8)]
         );
     }
-    use protocol::sensors::SensorSpec;
+    use model::sensors::SensorSpec;
 
     fn mean_and_var(xs: &[f64]) -> (f64, f64) {
         let n = xs.len() as f64;

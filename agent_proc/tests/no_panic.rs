@@ -7,11 +7,11 @@
 //! `PROPTEST_CASES` overrides the number of cases.
 
 use agent_proc::radio::{Radio, SendError};
-use proptest::prelude::*;
-use protocol::mission::{AgentRole, RadioParams};
-use protocol::radio::{
+use model::mission::{AgentRole, RadioParams};
+use model::radio::{
     Channel, Destination, InFrame, InboxBuilder, InboxHeader, decode_uplink_into, inbox_frames_into,
 };
+use proptest::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

@@ -11,11 +11,11 @@
 
 use crate::link::{self, End, HostKeys};
 use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up, left};
+use model::mission::{GatewayLaunch, HostPlan};
+use model::wire::{AgentStatus, LeftCause, RunPhase};
 use protocol::gateway_link::GatewayLink;
 use protocol::ipc;
-use protocol::mission::{GatewayLaunch, HostPlan};
 use protocol::signals;
-use protocol::wire::{AgentStatus, LeftCause, RunPhase};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::Wait as _;
@@ -84,7 +84,7 @@ impl Host {
 
 /// The gateway process: reads its launch description and serves the run to its end.
 pub fn run() -> Result<(), GatewayError> {
-    let launch: GatewayLaunch = protocol::mission::read_launch()?;
+    let launch: GatewayLaunch = model::mission::read_launch()?;
     let parent = signals::parent_pid();
     let joined = ipc::join_run(
         &launch.ipc_prefix,
@@ -570,7 +570,7 @@ impl Gateway {
 }
 
 /// True when the body of `slot` is alive in `bodies`.
-fn body_alive(bodies: &[protocol::wire::BodyState], slot: usize) -> bool {
+fn body_alive(bodies: &[model::wire::BodyState], slot: usize) -> bool {
     bodies
         .get(slot)
         .is_some_and(|b| b.status() == AgentStatus::Alive)

@@ -146,7 +146,7 @@ fn bad_input(message: &str) -> ExitCode {
 
 /// `uavsim host`: checks its flags, then joins and flies.
 fn relay(args: RelayArgs) -> ExitCode {
-    if let Err(e) = protocol::hosts::check_endpoint(&args.connect) {
+    if let Err(e) = model::hosts::check_endpoint(&args.connect) {
         return bad_input(&format!("--connect: {e}"));
     }
     if let Err(e) = check_host_name(&args.name) {
@@ -160,7 +160,7 @@ fn relay(args: RelayArgs) -> ExitCode {
     let key = match args
         .key_file
         .as_deref()
-        .map(protocol::hosts::read_key)
+        .map(model::hosts::read_key)
         .transpose()
     {
         Ok(key) => key,
@@ -168,7 +168,7 @@ fn relay(args: RelayArgs) -> ExitCode {
     };
     let mission_digest = match &args.mission {
         Some(path) => match std::fs::read(path) {
-            Ok(bytes) => Some(protocol::mission::digest_hex(&bytes)),
+            Ok(bytes) => Some(model::mission::digest_hex(&bytes)),
             Err(e) => return bad_input(&format!("--mission: cannot read {}: {e}", path.display())),
         },
         None => None,
@@ -211,12 +211,12 @@ fn relay(args: RelayArgs) -> ExitCode {
 
 /// A host name: 1 to 32 letters, digits, `-` or `_`, and not `world` (the world's own).
 fn check_host_name(name: &str) -> Result<(), String> {
-    if !protocol::hosts::is_host_name(name) {
+    if !model::hosts::is_host_name(name) {
         return Err(format!(
             "expected 1 to 32 letters, digits, '-' or '_', found {name:?}"
         ));
     }
-    if name == protocol::hosts::WORLD_HOST {
+    if name == model::hosts::WORLD_HOST {
         return Err("'world' is the world's own host; a relay has another name".to_string());
     }
     Ok(())

@@ -13,9 +13,9 @@
 //!   host is in it.
 //! - [`Up::Bye`]: the relay's agents are gone and it leaves.
 
-use protocol::mission::AgentLaunch;
-use protocol::radio::InboxHeader;
-use protocol::wire::{AgentCommand, BodyState, CommandKind, LeftCause, StateHeader};
+use model::mission::AgentLaunch;
+use model::radio::InboxHeader;
+use model::wire::{AgentCommand, BodyState, CommandKind, LeftCause, StateHeader};
 use serde::{Deserialize, Serialize};
 
 /// The version of this exchange; a relay of another version is refused.
@@ -62,7 +62,7 @@ pub struct Accepted {
     /// `[Global] python`, as written.
     pub python: Option<String>,
     /// `[Global] agentMemoryLimit`, MB.
-    #[serde(default = "protocol::mission::default_agent_memory_limit_mb")]
+    #[serde(default = "model::mission::default_agent_memory_limit_mb")]
     pub agent_memory_limit_mb: u64,
     /// The launch description of each of its agents.
     pub agents: Vec<AgentLaunch>,
@@ -72,7 +72,7 @@ pub struct Accepted {
 pub fn left(tick: u64, slot: u32, cause: LeftCause, text: &str) -> (AgentCommand, Vec<u8>) {
     let mut payload = vec![u8::from(cause)];
     payload.extend_from_slice(text.as_bytes());
-    payload.truncate(protocol::wire::MAX_FAILURE_BYTES);
+    payload.truncate(model::wire::MAX_FAILURE_BYTES);
     (
         AgentCommand {
             tick,

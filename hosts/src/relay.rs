@@ -12,16 +12,16 @@
 
 use crate::link::{self, End, HostKeys};
 use crate::message::{Accepted, Down, Join, JoinReply, LINK_VERSION, Up, left};
+use model::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase, StateHeader};
 use protocol::ipc;
 use protocol::lockstep::{CommandOrigin, WorldLink};
 use protocol::radio_link::InboxPublisher;
 use protocol::services::ServiceSizes;
 use protocol::signals;
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, LeftCause, RunPhase, StateHeader};
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use world_proc::supervisor::{AgentBounds, Supervisor, agent_command, out_of_memory};
+use supervisor::{AgentBounds, Supervisor, agent_command, out_of_memory};
 use zenoh::Wait as _;
 
 /// How long agents have to exit on their own once the run is over.
@@ -93,7 +93,7 @@ pub enum RelayError {
     Transfer(#[from] protocol::lockstep::TransferError),
     /// An agent could not be started.
     #[error(transparent)]
-    Spawn(#[from] world_proc::supervisor::SpawnError),
+    Spawn(#[from] supervisor::SpawnError),
     /// The run went on without this host.
     #[error("run {run}: {why}")]
     Lost {
@@ -248,7 +248,7 @@ struct Relay {
     /// The commands of the batch being built, with their payloads.
     batch: Vec<(AgentCommand, Vec<u8>)>,
     /// The last state published, for the final one.
-    last: Option<(StateHeader, Vec<protocol::wire::BodyState>)>,
+    last: Option<(StateHeader, Vec<model::wire::BodyState>)>,
 }
 
 impl Relay {
@@ -296,7 +296,7 @@ impl Relay {
             .express(true)
             .wait()
             .map_err(|e| declare_error(&keys.up, e))?;
-        let python = world_proc::python::interpreter_from(accepted.python.as_deref());
+        let python = supervisor::interpreter_from(accepted.python.as_deref());
         let mut supervisor = Supervisor::new();
         let mut agents = Vec::new();
         for mut launch in accepted.agents {
@@ -444,8 +444,8 @@ impl Relay {
     fn on_state(
         &mut self,
         header: StateHeader,
-        bodies: Vec<protocol::wire::BodyState>,
-        inbox: Option<(protocol::radio::InboxHeader, Vec<u8>)>,
+        bodies: Vec<model::wire::BodyState>,
+        inbox: Option<(model::radio::InboxHeader, Vec<u8>)>,
     ) -> Result<Option<RelayEnd>, RelayError> {
         self.end_dead_agents(&bodies);
         if let (Some(publisher), Some((h, payload))) = (&self.inbox, &inbox) {
@@ -469,7 +469,7 @@ impl Relay {
     }
 
     /// Kills the agents the world no longer counts alive (it killed them, or they died).
-    fn end_dead_agents(&mut self, bodies: &[protocol::wire::BodyState]) {
+    fn end_dead_agents(&mut self, bodies: &[model::wire::BodyState]) {
         let mut killed = false;
         for a in &mut self.agents {
             let dead_there = bodies

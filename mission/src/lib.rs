@@ -14,7 +14,7 @@
 //! ```
 //!
 //! [`load`] reads a file and resolves it against a [`BehaviourCatalog`] into a
-//! [`protocol::mission::Mission`] with every default filled in. Every error names the file,
+//! [`model::mission::Mission`] with every default filled in. Every error names the file,
 //! the line where there is one, and what was expected. The keys are listed in
 //! `docs/mission-files.md`.
 
@@ -32,8 +32,8 @@ pub use resolve::bounds;
 mod values;
 
 pub use error::MissionError;
+use model::mission::{BehaviourCatalog, Mission};
 pub use overrides::{Override, OverrideError};
-use protocol::mission::{BehaviourCatalog, Mission};
 use std::path::Path;
 
 /// Reads and resolves the mission file at `path`.
@@ -57,7 +57,7 @@ pub fn load_with(
 pub struct Loaded {
     /// The resolved mission.
     pub mission: Mission,
-    /// [`protocol::mission::digest_hex`] of the file's bytes as read: a relay that names
+    /// [`model::mission::digest_hex`] of the file's bytes as read: a relay that names
     /// another mission is refused.
     pub digest: String,
 }
@@ -80,7 +80,7 @@ pub fn load_source(
     }
     Ok(Loaded {
         mission: resolve::resolve(&document, base_dir, catalog)?,
-        digest: protocol::mission::digest_hex(text.as_bytes()),
+        digest: model::mission::digest_hex(text.as_bytes()),
     })
 }
 

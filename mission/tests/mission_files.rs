@@ -3,7 +3,7 @@
 #![allow(clippy::result_large_err)]
 
 use mission::MissionError;
-use protocol::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue};
+use model::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, ParamValue};
 use std::path::Path;
 
 /// A catalog like the real one (agent_proc's), plus the paper's behaviour by name, so that
@@ -333,7 +333,7 @@ fn broken_ini_is_refused_with_its_line() {
 #[test]
 fn radio_keys_and_their_defaults() {
     let m = parse(&with_global("")).unwrap();
-    assert_eq!(m.radio, protocol::mission::RadioParams::default());
+    assert_eq!(m.radio, model::mission::RadioParams::default());
     assert!(m.radio.enabled);
     let m = parse(&with_global(
         "radio=false\nshortRange=12.5\nshortLatency=0.02\nshortLoss=0.1\nlongLatency=0.2\nlongLoss=1\nmaxFrameSize=64\nmaxFramesPerTick=2",
@@ -354,8 +354,8 @@ fn radio_keys_and_their_defaults() {
         ),
         (0.2, 1.0, 64, 2)
     );
-    assert_eq!(protocol::mission::RadioParams::latency_ticks(0.02), 8);
-    assert_eq!(protocol::mission::RadioParams::latency_ticks(0.0), 1);
+    assert_eq!(model::mission::RadioParams::latency_ticks(0.02), 8);
+    assert_eq!(model::mission::RadioParams::latency_ticks(0.0), 1);
     assert_eq!(
         refusal(&with_global("shortLoss=1.5")),
         "m.ini:3: [Global] shortLoss: expected a probability, found '1.5' (range: from 0 to 1)"
@@ -383,7 +383,7 @@ fn the_base_station_section() {
         (b.id, b.position_m, b.behaviour.as_str()),
         (100, [-5.0, 3.0, 2.0], "hover")
     );
-    assert_eq!(b.as_agent().model, protocol::mission::BASE_STATION_MODEL);
+    assert_eq!(b.as_agent().model, model::mission::BASE_STATION_MODEL);
     assert!(parse(&with_global("")).unwrap().base_station.is_none());
     assert_eq!(
         refusal(&format!(
@@ -417,10 +417,10 @@ impl BehaviourCatalog for RoleCatalog {
     fn names(&self) -> Vec<&'static str> {
         vec!["hover", "logger"]
     }
-    fn runs_on(&self, name: &str) -> protocol::mission::RunsOn {
+    fn runs_on(&self, name: &str) -> model::mission::RunsOn {
         match name {
-            "logger" => protocol::mission::RunsOn::BaseStation,
-            _ => protocol::mission::RunsOn::Uav,
+            "logger" => model::mission::RunsOn::BaseStation,
+            _ => model::mission::RunsOn::Uav,
         }
     }
 }
@@ -496,7 +496,7 @@ fn assets() -> std::path::PathBuf {
 #[test]
 fn world_obstacles_and_their_refusals() {
     let m = parse(&with_global("")).unwrap();
-    assert_eq!(m.world, protocol::mission::WorldSpec::default());
+    assert_eq!(m.world, model::mission::WorldSpec::default());
     let text = format!(
         "{}\n[World]\nterrain={a}/terrain.obj\ncrashSpeed=3\ncrashTilt=45\nuavModel={a}/quad.obj\n\n[Obstacles]\nsize=2\n1\\model={a}/tower.obj\n\
          1\\position=@Point(10 5)\n2\\model={a}/wall.obj\n2\\position=@Point(0 -3)\n2\\heading=90\n2\\scale=0.5\n2\\elevation=1\n",
@@ -565,7 +565,7 @@ fn world_obstacles_and_their_refusals() {
 
 #[test]
 fn fault_rates_and_schedules() {
-    use protocol::mission::{FaultKind, ScheduledFault};
+    use model::mission::{FaultKind, ScheduledFault};
     let text = format!(
         "[Global]\nmissionType=uav/hover\nfaultPropeller=0.5\nfaultSoftware=2\nbatteryDrainFactor=20\n{AGENTS}\
          1\\faultPropeller=4\n1\\faults=propeller:2@12.5, battery@30, software@0\n"
@@ -683,7 +683,7 @@ fn python_behaviours_are_files_and_the_interpreter_a_key() {
 
 #[test]
 fn the_wind_section_and_its_refusals() {
-    use protocol::wind::{Gust, Shear, Turbulence};
+    use model::wind::{Gust, Shear, Turbulence};
     let wind = |lines: &str| {
         format!("[Global]\nmissionType=uav/hover\nduration=60\n{AGENTS}\n[Wind]\n{lines}\n")
     };
@@ -768,7 +768,7 @@ fn the_wind_section_and_its_refusals() {
 
 #[test]
 fn the_sensors_section_presets_figures_and_per_uav_presets() {
-    use protocol::sensors::SensorSpec;
+    use model::sensors::SensorSpec;
     let text = |sensors: &str, uav: &str| {
         format!(
             "[Global]\nmissionType=uav/hover\n[UavAgents]\nsize=2\n1\\agentId=1\n1\\initialPos=@Point(0 0)\n{uav}\

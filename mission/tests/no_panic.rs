@@ -9,9 +9,9 @@
 #![allow(clippy::result_large_err)]
 
 use mission::MissionError;
+use model::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, RunsOn};
 use proptest::prelude::*;
 use proptest::sample::select;
-use protocol::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec, RunsOn};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 

@@ -5,7 +5,7 @@
 #![allow(clippy::result_large_err)]
 
 use mission::MissionError;
-use protocol::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec};
+use model::mission::{BehaviourCatalog, Mission, ParamKind, ParamSpec};
 use std::path::Path;
 use std::time::{Duration, Instant};
 

@@ -6,7 +6,8 @@
 
 use crate::ipc::JoinError;
 use crate::lockstep::{OpenError, TransferError};
-use crate::mission::LaunchError;
+// Named here for the macro, whose users need not depend on the model crate.
+pub use model::mission::LaunchError;
 use std::alloc::{GlobalAlloc, Layout, System};
 
 /// Why a process could not attach to a run, or lost it.
@@ -31,7 +32,7 @@ pub enum AttachError {
 #[macro_export]
 macro_rules! attach_error_conversions {
     ($error:ty) => {
-        $crate::attach_error_conversions!(@one $error, $crate::mission::LaunchError);
+        $crate::attach_error_conversions!(@one $error, $crate::attach::LaunchError);
         $crate::attach_error_conversions!(@one $error, $crate::ipc::JoinError);
         $crate::attach_error_conversions!(@one $error, $crate::lockstep::OpenError);
         $crate::attach_error_conversions!(@one $error, $crate::lockstep::TransferError);

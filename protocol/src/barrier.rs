@@ -61,13 +61,13 @@ pub enum BarrierError {
 
 /// The barrier's file of run `run_name` under the iceoryx2 prefix `prefix`.
 pub fn path(prefix: &str, run_name: &str) -> PathBuf {
-    Path::new(crate::ipc::SHM_DIR).join(format!("{prefix}barrier_{run_name}.uavsim"))
+    Path::new(crate::shm::SHM_DIR).join(format!("{prefix}barrier_{run_name}.uavsim"))
 }
 
 /// The run names of the barrier files under `prefix` (for `uavsim clean`).
 pub fn runs_with_files(prefix: &str) -> Vec<(String, PathBuf)> {
     let start = format!("{prefix}barrier_");
-    crate::ipc::shm_files(prefix)
+    crate::shm::shm_files(prefix)
         .into_iter()
         .filter_map(|p| {
             let name = p.file_name()?.to_str()?.to_string();
@@ -78,24 +78,6 @@ pub fn runs_with_files(prefix: &str) -> Vec<(String, PathBuf)> {
             Some((run, p))
         })
         .collect()
-}
-
-/// Removes the barrier files under `prefix` of runs no live world holds (worlds killed before
-/// their agents could clean up after them); returns the removed files' runs, and what could
-/// not be removed.
-pub fn remove_stale(config: &iceoryx2::config::Config, prefix: &str) -> (Vec<String>, Vec<String>) {
-    let running = crate::control::running_simulations(config);
-    let (mut removed, mut failed) = (Vec::new(), Vec::new());
-    for (run, path) in runs_with_files(prefix) {
-        if running.contains(&run) {
-            continue;
-        }
-        match std::fs::remove_file(&path) {
-            Ok(()) => removed.push(run),
-            Err(e) => failed.push(format!("{}: {e}", path.display())),
-        }
-    }
-    (removed, failed)
 }
 
 /// A mapped barrier file.

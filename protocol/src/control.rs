@@ -16,7 +16,6 @@
 use crate::lockstep::{
     CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
 };
-use crate::mission::Mission;
 use crate::services::RunNamespace;
 use core::time::Duration;
 use iceoryx2::active_request::ActiveRequest;
@@ -30,6 +29,7 @@ use iceoryx2::service::builder::request_response::RequestResponseOpenError;
 use iceoryx2::service::header::payload_header::PayloadHeader;
 use iceoryx2::service::port_factory::client::ClientCreateError;
 use iceoryx2::service::port_factory::{event, request_response};
+use model::mission::Mission;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -98,7 +98,7 @@ pub enum ControlRequest {
     },
 }
 
-crate::wire_enum::wire_enum! {
+model::wire_enum::wire_enum! {
     /// How a UAV flown by hand takes its axes.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
     #[serde(rename_all = "snake_case")]
@@ -113,7 +113,7 @@ crate::wire_enum::wire_enum! {
 }
 
 impl ManualMode {
-    /// The mode of a [`crate::wire::BodyState::manual_mode`] byte; unknown reads as release
+    /// The mode of a [`model::wire::BodyState::manual_mode`] byte; unknown reads as release
     /// (a UAV is never flown by hand on a value this version does not know).
     pub fn from_wire(value: u8) -> Self {
         Self::try_from(value).unwrap_or(Self::Release)
@@ -129,7 +129,7 @@ pub struct CoverageCells {
     pub areas: Vec<AreaCells>,
 }
 
-/// One area's cells, as bit sets in cell order (`u` index first; see `protocol::coverage`).
+/// One area's cells, as bit sets in cell order (`u` index first; see `model::coverage`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AreaCells {
     /// `areaId`.
@@ -176,7 +176,7 @@ pub struct AgentStatusEntry {
     pub setpoint: Option<[f32; 4]>,
     /// Its radio counters, with a radio.
     #[serde(default)]
-    pub radio: Option<crate::radio::RadioCounters>,
+    pub radio: Option<model::radio::RadioCounters>,
     /// True while flown by hand.
     #[serde(default)]
     pub manual: bool,
@@ -456,24 +456,6 @@ fn send_reply(
     let response = request.loan_slice_uninit(bytes.len())?;
     response.write_from_slice(&bytes).send()?;
     Ok(())
-}
-
-/// Names of the simulations running under `config`'s prefix (their world nodes are alive).
-pub fn running_simulations(config: &iceoryx2::config::Config) -> Vec<String> {
-    use iceoryx2::node::{NodeState, NodeView};
-    let world = crate::ipc::world_node_name("");
-    let mut names = Vec::new();
-    let _ = Node::<ipc::Service>::list(config, |state| {
-        if let NodeState::Alive(view) = state
-            && let Some(details) = view.details()
-            && let Some(run) = details.name().as_str().strip_prefix(&world)
-        {
-            names.push(run.to_string());
-        }
-        CallbackProgression::Continue
-    });
-    names.sort();
-    names
 }
 
 /// Errors of [`ControlClient::request`].

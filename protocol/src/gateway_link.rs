@@ -10,14 +10,14 @@ use crate::lockstep::{
     CommandService, OpenError, StateSample, TransferError, command_publisher, newest_state,
     open_commands, subscribe_state,
 };
-use crate::radio::InboxHeader;
 use crate::radio_link::InboxReader;
 use crate::services::{RunNamespace, group_of};
-use crate::wire::{AgentCommand, BodyState, StateHeader};
 use core::time::Duration;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use model::radio::InboxHeader;
+use model::wire::{AgentCommand, BodyState, StateHeader};
 use std::collections::BTreeMap;
 
 /// The gateway's ports in the world's run.

@@ -11,7 +11,6 @@
 use iceoryx2::config::Config;
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
-use std::path::{Path, PathBuf};
 
 /// The iceoryx2 prefix used when [`PREFIX_ENV`] is not set.
 pub const DEFAULT_PREFIX: &str = "uavsim_";
@@ -36,9 +35,6 @@ pub fn agent_node_name(id: u32) -> String {
 
 /// Environment variable that overrides the prefix (tests give each run its own).
 pub const PREFIX_ENV: &str = "UAVSIM_IPC_PREFIX";
-
-/// Where iceoryx2 keeps shared memory on Linux.
-pub const SHM_DIR: &str = "/dev/shm";
 
 /// Errors of [`config`].
 #[derive(Debug, thiserror::Error)]
@@ -148,6 +144,41 @@ pub fn cleanup_after_world(config: &Config, prefix: &str, run_name: &str) {
     let _ = std::fs::remove_file(crate::barrier::path(prefix, run_name));
 }
 
+/// The run names of the live worlds under `config`'s prefix, sorted.
+pub fn running_simulations(config: &Config) -> Vec<String> {
+    let world = world_node_name("");
+    let mut names = Vec::new();
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = state
+            && let Some(details) = view.details()
+            && let Some(run) = details.name().as_str().strip_prefix(&world)
+        {
+            names.push(run.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    names.sort();
+    names
+}
+
+/// Removes the barrier files under `prefix` of runs no live world holds (worlds killed before
+/// their agents could clean up after them); returns the removed files' runs, and what could
+/// not be removed.
+pub fn remove_stale_barriers(config: &Config, prefix: &str) -> (Vec<String>, Vec<String>) {
+    let running = running_simulations(config);
+    let (mut removed, mut failed) = (Vec::new(), Vec::new());
+    for (run, path) in crate::barrier::runs_with_files(prefix) {
+        if running.contains(&run) {
+            continue;
+        }
+        match std::fs::remove_file(&path) {
+            Ok(()) => removed.push(run),
+            Err(e) => failed.push(format!("{}: {e}", path.display())),
+        }
+    }
+    (removed, failed)
+}
+
 /// What [`cleanup_dead_nodes`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct CleanupReport {
@@ -193,29 +224,6 @@ pub fn cleanup_dead_nodes(config: &Config, only_names_starting_with: &str) -> Cl
     report
 }
 
-/// Files in `/dev/shm` that belong to `prefix`, iceoryx2's one `global_mgmt` file aside.
-/// Tests use it to show that a run left nothing behind.
-pub fn shm_files(prefix: &str) -> Vec<PathBuf> {
-    shm_files_in(Path::new(SHM_DIR), prefix)
-}
-
-fn shm_files_in(dir: &Path, prefix: &str) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Vec::new();
-    };
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok())
-        .filter(|e| {
-            let name = e.file_name();
-            let name = name.to_string_lossy();
-            name.starts_with(prefix) && !name.ends_with("global_mgmt")
-        })
-        .map(|e| e.path())
-        .collect();
-    files.sort();
-    files
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,17 +246,5 @@ mod tests {
         assert_eq!(c.global.prefix.as_bytes(), b"x_");
         assert!(!c.global.node.cleanup_dead_nodes_on_creation);
         assert!(!c.global.service.cleanup_dead_nodes_on_open);
-    }
-
-    #[test]
-    fn shm_listing_skips_global_mgmt_and_other_prefixes() {
-        let dir = std::env::temp_dir().join(format!("uavsim-shm-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        for f in ["p_a.data", "p_node.global_mgmt", "q_b.data"] {
-            std::fs::write(dir.join(f), b"").unwrap();
-        }
-        let found = shm_files_in(&dir, "p_");
-        std::fs::remove_dir_all(&dir).unwrap();
-        assert_eq!(found, vec![dir.join("p_a.data")]);
     }
 }

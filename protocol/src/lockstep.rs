@@ -12,7 +12,6 @@
 
 use crate::barrier::{AgentBarrier, BarrierError, WorldBarrier};
 use crate::services::{RunNamespace, ServiceSizes};
-use crate::wire::{AgentCommand, BodyState, StateHeader};
 use core::time::Duration;
 use iceoryx2::identifiers::UniquePublisherId;
 use iceoryx2::port::listener::Listener;
@@ -23,6 +22,7 @@ use iceoryx2::prelude::FileDescriptorBased;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use model::wire::{AgentCommand, BodyState, StateHeader};
 
 pub(crate) type StateService =
     publish_subscribe::PortFactory<ipc::Service, [BodyState], StateHeader>;
@@ -478,7 +478,7 @@ pub(crate) fn open_commands(
 }
 
 /// A publisher of one agent's commands on `service`, whose frames of one tick take at most
-/// `max_uplink_bytes` (its failure report, at most [`crate::wire::MAX_FAILURE_BYTES`], fits
+/// `max_uplink_bytes` (its failure report, at most [`model::wire::MAX_FAILURE_BYTES`], fits
 /// too).
 pub(crate) fn command_publisher(
     service: &CommandService,
@@ -486,7 +486,7 @@ pub(crate) fn command_publisher(
 ) -> Result<Publisher<ipc::Service, [u8], AgentCommand>, OpenError> {
     service
         .publisher_builder()
-        .initial_max_slice_len(max_uplink_bytes.max(crate::wire::MAX_FAILURE_BYTES))
+        .initial_max_slice_len(max_uplink_bytes.max(model::wire::MAX_FAILURE_BYTES))
         .max_loaned_samples(1)
         .create()
         .map_err(|e| OpenError::Port {
@@ -506,7 +506,7 @@ pub struct AgentLink {
 impl AgentLink {
     /// Opens the services of a running world for the agent in `slot`, whose frames of one
     /// tick take at most `max_uplink_bytes` (its failure report, at most
-    /// [`crate::wire::MAX_FAILURE_BYTES`], fits too), and joins its tick barrier (under the
+    /// [`model::wire::MAX_FAILURE_BYTES`], fits too), and joins its tick barrier (under the
     /// iceoryx2 `prefix`).
     pub fn open(
         node: &Node<ipc::Service>,

@@ -13,12 +13,7 @@
 use crate::lockstep::{
     CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
 };
-use crate::radio::{
-    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkBatchHeader, UplinkHeader,
-    WireError, inbox_frames_into, uplinks_in,
-};
 use crate::services::{RunNamespace, ServiceSizes};
-use crate::wire::{BodyState, StateHeader};
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -27,6 +22,11 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use model::radio::{
+    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkBatchHeader, UplinkHeader,
+    WireError, inbox_frames_into, uplinks_in,
+};
+use model::wire::{BodyState, StateHeader};
 
 type BytesService<H> = publish_subscribe::PortFactory<ipc::Service, [u8], H>;
 type StatsService = publish_subscribe::PortFactory<ipc::Service, [RadioCounters], RadioStatsHeader>;
@@ -269,7 +269,7 @@ impl WorldRadioLink {
     }
 
     /// Hands `state(n)` and the `count` uplinks of tick n (`batch`, see
-    /// [`crate::radio::put_uplink`]) to the radio and wakes it: it routes the frames sent at n
+    /// [`model::radio::put_uplink`]) to the radio and wakes it: it routes the frames sent at n
     /// with that state and fills the inboxes of n + 1.
     pub fn route(
         &self,
@@ -534,7 +534,7 @@ impl InboxReader {
     }
 
     /// Hands the whole inbox of `tick`, every receiver's row, to `f` (header and payload, see
-    /// [`crate::radio::InboxRow`]) when there is one; older inboxes are dropped. The world
+    /// [`model::radio::InboxRow`]) when there is one; older inboxes are dropped. The world
     /// reads it so to follow picture reports to every receiver.
     pub fn read<R>(
         &self,

@@ -5,15 +5,15 @@
 //! `PROPTEST_CASES` overrides the number of cases of every property (for a quick run, or a
 //! long one).
 
-use proptest::prelude::*;
-use protocol::control::{ControlRequest, MAX_PACE, MIN_PACE, ManualMode, parse_request};
-use protocol::radio::{
+use model::radio::{
     Channel, Destination, INBOX_FRAME_RECORD, InboxBuilder, InboxHeader, InboxRow, OutFrame,
     UPLINK_FRAME_HEAD, UPLINK_RECORD_HEAD, UplinkHeader, WireError, check_frame_count,
     decode_uplink, decode_uplink_into, encode_uplink, inbox_frames_for, inbox_frames_into,
     put_uplink, uplinks_in,
 };
-use protocol::wire::{AgentCommand, AgentStatus, BodyState, RunPhase};
+use model::wire::{AgentCommand, AgentStatus, BodyState, RunPhase};
+use proptest::prelude::*;
+use protocol::control::{ControlRequest, MAX_PACE, MIN_PACE, ManualMode, parse_request};
 use serde_json::{Value, json};
 
 #[path = "support/tracking_alloc.rs"]

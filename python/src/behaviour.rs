@@ -5,7 +5,7 @@
 use crate::context::{Context, Fixed, Scope, StationContext};
 use crate::setpoint;
 use agent_proc::{BehaviourError, Setpoint};
-use protocol::mission::AgentSpec;
+use model::mission::AgentSpec;
 use pyo3::prelude::*;
 
 /// How many lines of a traceback reach `cause_detail` (the whole one goes to stderr).

@@ -7,9 +7,9 @@
 
 use crate::{CameraError, RadioError};
 use agent_proc::VehicleState;
-use protocol::mission::{AgentSpec, ParamValue};
-use protocol::radio::Channel;
-use protocol::rng::Rng;
+use model::mission::{AgentSpec, ParamValue};
+use model::radio::Channel;
+use model::rng::Rng;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
@@ -134,7 +134,7 @@ impl State {
             roll_rad: s.roll_rad,
             pitch_rad: s.pitch_rad,
             yaw_rad: s.yaw_rad,
-            heading_deg: protocol::frames::heading_deg_from_yaw(s.yaw_rad),
+            heading_deg: model::frames::heading_deg_from_yaw(s.yaw_rad),
             body_rates_rad_s: tuple3(s.rate_in_body_rad_s),
             battery: s.battery_fraction,
         }
@@ -187,7 +187,7 @@ impl Area {
 }
 
 /// The areas of a mission, as Python sees them.
-pub fn areas(py: Python<'_>, areas: &[protocol::mission::Area]) -> PyResult<Py<PyList>> {
+pub fn areas(py: Python<'_>, areas: &[model::coverage::Area]) -> PyResult<Py<PyList>> {
     let list = PyList::empty(py);
     for a in areas {
         list.append(Area {
@@ -245,7 +245,7 @@ impl PictureId {
     }
 }
 
-impl From<PictureId> for protocol::camera::PictureId {
+impl From<PictureId> for model::camera::PictureId {
     fn from(p: PictureId) -> Self {
         Self {
             agent: p.agent,
@@ -273,7 +273,7 @@ pub struct Camera {
 }
 
 impl Camera {
-    pub fn of(spec: &protocol::coverage::CameraSpec) -> Self {
+    pub fn of(spec: &model::coverage::CameraSpec) -> Self {
         Self {
             fov_deg: spec.fov_deg,
             cell_size_m: spec.cell_size_m,
@@ -299,7 +299,7 @@ impl Camera {
 
     /// Half the side of the square of ground a picture from `altitude_m` shows, m.
     fn half_footprint_m(&self, altitude_m: f64) -> f64 {
-        protocol::coverage::CameraSpec {
+        model::coverage::CameraSpec {
             fov_deg: self.fov_deg,
             cell_size_m: self.cell_size_m,
             interval_s: self.interval_s,
@@ -504,10 +504,10 @@ impl Radio {
             Some(n) => json_dumps(py, n)?,
             None => Vec::new(),
         };
-        let report = protocol::camera::PictureReport {
+        let report = model::camera::PictureReport {
             ids: ids.into_iter().map(Into::into).collect(),
         };
-        let frame = protocol::camera::encode_report_with_note_bytes(&report, &note)
+        let frame = model::camera::encode_report_with_note_bytes(&report, &note)
             .map_err(|e| RadioError::new_err(e.to_string()))?;
         sent(with_radio(|r| {
             r.base_destination()
@@ -522,7 +522,7 @@ impl Radio {
         let frames: Vec<_> = with_radio(|r| {
             r.frames()
                 .iter()
-                .filter(|f| !protocol::camera::is_report(&f.bytes))
+                .filter(|f| !model::camera::is_report(&f.bytes))
                 .map(|f| (f.from, f.channel, f.broadcast, f.sent_tick, f.bytes.clone()))
                 .collect()
         })?;
@@ -545,12 +545,12 @@ impl Radio {
         let frames: Vec<_> = with_radio(|r| {
             r.frames()
                 .iter()
-                .filter(|f| protocol::camera::is_report(&f.bytes))
+                .filter(|f| model::camera::is_report(&f.bytes))
                 .map(|f| (f.from, f.sent_tick, f.bytes.clone()))
                 .collect()
         })?;
         for (sender, sent_tick, bytes) in frames {
-            let Ok((report, note)) = protocol::camera::decode_report(&bytes) else {
+            let Ok((report, note)) = model::camera::decode_report(&bytes) else {
                 with_radio(|r| r.count_malformed())?;
                 continue;
             };
@@ -697,7 +697,7 @@ impl Sensors {
             accel_m_s2: tuple3(r.accel_m_s2),
             fix_position_m: r.fix.map(|f| tuple3(f.position_m)),
             fix_velocity_m_s: r.fix.and_then(|f| f.vel_m_s).map(tuple3),
-            fix_age_s: r.fix.map(|f| f.age_ticks as f64 * protocol::TICK_S),
+            fix_age_s: r.fix.map(|f| f.age_ticks as f64 * model::TICK_S),
             baro_altitude_m: r.baro_altitude_m,
             yaw_rad: r.yaw_rad,
         }
@@ -709,7 +709,7 @@ impl Sensors {
     /// The heading sensor's reading as a compass heading, degrees clockwise from north.
     #[getter]
     fn heading_deg(&self) -> Option<f64> {
-        self.yaw_rad.map(protocol::frames::heading_deg_from_yaw)
+        self.yaw_rad.map(model::frames::heading_deg_from_yaw)
     }
 
     fn __repr__(&self) -> String {
@@ -740,7 +740,7 @@ impl Fixed {
             agent_id: agent.id,
             params: params(py, agent)?,
             areas: None,
-            camera: Py::new(py, Camera::of(&protocol::coverage::CameraSpec::default()))?,
+            camera: Py::new(py, Camera::of(&model::coverage::CameraSpec::default()))?,
             radio: Py::new(py, Radio)?,
             rng: Py::new(py, Random)?,
         })
@@ -750,8 +750,8 @@ impl Fixed {
     pub fn settle(
         &mut self,
         py: Python<'_>,
-        areas_of_mission: &[protocol::mission::Area],
-        camera: &protocol::coverage::CameraSpec,
+        areas_of_mission: &[model::coverage::Area],
+        camera: &model::coverage::CameraSpec,
     ) -> PyResult<Py<PyList>> {
         if let Some(a) = &self.areas {
             return Ok(a.clone_ref(py));

@@ -52,13 +52,13 @@ fn _say_last_words(text: &str) {
 /// from north), as setpoints take it.
 #[pyfunction]
 fn yaw_from_heading_deg(heading_deg: f64) -> f64 {
-    protocol::frames::yaw_from_heading_deg(heading_deg)
+    model::frames::yaw_from_heading_deg(heading_deg)
 }
 
 /// The compass heading (degrees clockwise from north, 0..360) of a yaw.
 #[pyfunction]
 fn heading_deg_from_yaw(yaw_rad: f64) -> f64 {
-    protocol::frames::heading_deg_from_yaw(yaw_rad)
+    model::frames::heading_deg_from_yaw(yaw_rad)
 }
 
 #[pymodule]

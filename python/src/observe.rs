@@ -1,8 +1,8 @@
 //! `uavsim.observe(run_name)`: the live state of a running simulation, as a read-only
 //! observer of its state service (`docs/protocol.md`), never part of its barrier.
 
+use model::wire::{AgentStatus, RunPhase};
 use protocol::lockstep::StateObserver;
-use protocol::wire::{AgentStatus, RunPhase};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -68,7 +68,7 @@ pub fn observe(run_name: &str, every_s: f64) -> PyResult<Observer> {
     )
     .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let observer = StateObserver::open(&node, &ns).map_err(|_| {
-        let running = protocol::control::running_simulations(&config);
+        let running = protocol::ipc::running_simulations(&config);
         PyValueError::new_err(if running.is_empty() {
             format!("no simulation named '{run_name}' is running (none is)")
         } else {
@@ -84,7 +84,7 @@ pub fn observe(run_name: &str, every_s: f64) -> PyResult<Observer> {
         observer,
         _node: node,
         last_tick: None,
-        every_ticks: protocol::ticks_in(every_s).max(1),
+        every_ticks: model::ticks_in(every_s).max(1),
         done: false,
     })
 }
@@ -109,7 +109,7 @@ impl Observer {
                 return Ok(None);
             }
             if quiet_since.elapsed() >= QUIET {
-                if !protocol::control::running_simulations(&self.config).contains(&self.run_name) {
+                if !protocol::ipc::running_simulations(&self.config).contains(&self.run_name) {
                     self.done = true;
                     return Ok(None);
                 }

@@ -6,8 +6,8 @@
 //! Prints, for each N, the mean wall time of `Router::step` (routing and building the inbox)
 //! over 4000 ticks, and per delivery.
 
-use protocol::mission::RadioParams;
-use protocol::radio::{Destination, OutFrame, UplinkHeader, encode_uplink};
+use model::mission::RadioParams;
+use model::radio::{Destination, OutFrame, UplinkHeader, encode_uplink};
 use radio_proc::router::{Router, Uplink, WorldView};
 use std::time::Instant;
 

@@ -4,9 +4,9 @@
 
 use crate::router::{Router, Uplink, WorldView};
 use core::time::Duration;
-use protocol::mission::RadioLaunch;
+use model::mission::RadioLaunch;
+use model::wire::{AgentStatus, RunPhase};
 use protocol::radio_link::RadioLink;
-use protocol::wire::{AgentStatus, RunPhase};
 use protocol::{ipc, signals};
 use std::process::ExitCode;
 
@@ -21,7 +21,7 @@ pub enum RadioError {
     Attach(#[from] protocol::attach::AttachError),
     /// The world's batch of uplinks could not be read (the world writes it: a bug).
     #[error("the uplink batch of tick {0} is torn: {1}")]
-    Batch(u64, protocol::radio::WireError),
+    Batch(u64, model::radio::WireError),
 }
 
 protocol::attach_error_conversions!(RadioError);
@@ -30,7 +30,7 @@ protocol::attach_error_conversions!(RadioError);
 pub fn run() -> ExitCode {
     // The world hands its levels down as RUST_LOG.
     protocol::logging::init("uavsim radio", 0);
-    let launch: Result<RadioLaunch, _> = protocol::mission::read_launch();
+    let launch: Result<RadioLaunch, _> = model::mission::read_launch();
     let launch = match launch {
         Ok(l) => l,
         Err(e) => {

@@ -7,8 +7,8 @@
 //! Each model is a small struct built from the mission's [`RadioParams`]; [`Model`] is the
 //! one the mission chose ([`PropagationModel`]), dispatched without a virtual call.
 
-use protocol::mission::{PropagationModel, RadioParams};
-use protocol::radio::Channel;
+use model::mission::{PropagationModel, RadioParams};
+use model::radio::Channel;
 
 /// What a model says of one link.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,12 +10,12 @@
 //! that order: filed ones, then those routed now.
 
 use crate::propagation::{Model, Propagation as _, Reach};
-use protocol::mission::RadioParams;
-use protocol::radio::{
+use model::mission::RadioParams;
+use model::radio::{
     Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkFrame, UplinkHeader,
     UplinkSpan, check_frame_count, decode_uplink_into,
 };
-use protocol::rng::Rng;
+use model::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
 
 mod grid;
@@ -177,7 +177,7 @@ impl Router {
             uav_ids,
             slot_of_id,
             base,
-            rng: Rng::for_stream(seed, protocol::rng::stream::RADIO),
+            rng: Rng::for_stream(seed, model::rng::stream::RADIO),
             counters: vec![RadioCounters::default(); agents],
             due: BTreeMap::new(),
             spare: Vec::new(),

@@ -7,12 +7,12 @@
 //!
 //! `PROPTEST_CASES` overrides the number of cases.
 
-use proptest::prelude::*;
-use protocol::mission::RadioParams;
-use protocol::radio::{
+use model::mission::RadioParams;
+use model::radio::{
     Destination, OutFrame, encode_uplink, inbox_frames_for, put_uplink, uplinks_in,
 };
-use protocol::wire::AgentCommand;
+use model::wire::AgentCommand;
+use proptest::prelude::*;
 use radio_proc::router::{Router, Uplink, WorldView};
 
 #[path = "../../protocol/tests/support/tracking_alloc.rs"]
@@ -259,7 +259,7 @@ fn a_lying_frame_count_sizes_nothing_and_is_counted_malformed() {
     }]);
     for lie in [u32::MAX, 5, 2] {
         let mut uplinks = vec![Uplink {
-            header: protocol::radio::UplinkHeader {
+            header: model::radio::UplinkHeader {
                 tick: 1,
                 slot: 0,
                 frame_count: lie,
@@ -281,7 +281,7 @@ fn a_lying_frame_count_sizes_nothing_and_is_counted_malformed() {
 #[test]
 fn a_short_view_and_an_endless_latency_deliver_nothing() {
     let broadcast = || Uplink {
-        header: protocol::radio::UplinkHeader {
+        header: model::radio::UplinkHeader {
             tick: 1,
             slot: 0,
             frame_count: 1,

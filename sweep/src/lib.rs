@@ -21,8 +21,8 @@ pub mod stats;
 pub mod table;
 
 use mission::MissionError;
+use model::mission::BehaviourCatalog;
 use plan::Plan;
-use protocol::mission::BehaviourCatalog;
 use std::os::fd::AsRawFd as _;
 use std::path::{Path, PathBuf};
 

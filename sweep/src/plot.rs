@@ -4,10 +4,10 @@
 
 use crate::plan::Plan;
 use crate::table::{Row, SweepSummary, metric_names};
+use charts::{draw_legend, draw_png, register_font};
 use plotters::data::Quartiles;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-use world_proc::plot::{draw_legend, draw_png, register_font};
 
 /// The indexes plotted against each key, with their axis labels, where runs have them.
 const INDEXES: [(&str, &str); 5] = [

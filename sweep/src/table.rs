@@ -4,11 +4,11 @@
 
 use crate::plan::Plan;
 use crate::stats::Stats;
+use model::outcome::{DeathCause, cause_name};
 use serde::Serialize;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
-use world_proc::results::{DeathCause, cause_name};
 
 /// How a run ended, as `summary.json` says, or that it left none.
 #[derive(Debug, Clone, PartialEq)]
@@ -423,7 +423,7 @@ mod tests {
 
     #[test]
     fn the_radio_columns_are_every_counter() {
-        let counters = serde_json::to_value(protocol::radio::RadioCounters::default()).unwrap();
+        let counters = serde_json::to_value(model::radio::RadioCounters::default()).unwrap();
         let mut fields: Vec<&str> = counters
             .as_object()
             .unwrap()

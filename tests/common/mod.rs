@@ -76,7 +76,7 @@ impl Sandbox {
 
     /// Files of this prefix left in /dev/shm (iceoryx2's one global_mgmt file aside).
     pub fn shm_leftovers(&self) -> Vec<PathBuf> {
-        protocol::ipc::shm_files(&self.prefix)
+        protocol::shm::shm_files(&self.prefix)
     }
 
     pub fn assert_nothing_left(&self) {
@@ -88,7 +88,7 @@ impl Sandbox {
 impl Drop for Sandbox {
     fn drop(&mut self) {
         // The one file iceoryx2 keeps per prefix for good: a test prefix is used once.
-        if let Ok(entries) = std::fs::read_dir(protocol::ipc::SHM_DIR) {
+        if let Ok(entries) = std::fs::read_dir(protocol::shm::SHM_DIR) {
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
                 if name.starts_with(&self.prefix) && name.ends_with("global_mgmt") {

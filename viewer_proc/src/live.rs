@@ -5,8 +5,8 @@
 use crate::joystick::{Gamepads, Sticks};
 use crate::scene::Scene;
 use crate::session::{Session, Snapshot};
+use model::wire::RunPhase;
 use protocol::control::{AgentStatusEntry, CoverageCells, ManualMode, RunStatus};
-use protocol::wire::RunPhase;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
@@ -141,7 +141,7 @@ impl Live {
             }
             for (slot, b) in s.bodies.iter().enumerate() {
                 if slot < self.trails.len()
-                    && b.status() == protocol::wire::AgentStatus::Alive
+                    && b.status() == model::wire::AgentStatus::Alive
                     && t - self.last_trail_time[slot] >= TRAIL_STEP_S
                 {
                     let trail = &mut self.trails[slot];

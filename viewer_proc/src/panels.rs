@@ -9,8 +9,8 @@ use crate::render::{DEAD_COLOR, Target, uav_color};
 use crate::views::View;
 use egui::{Color32, RichText, Sense, Ui};
 use glam::{DMat4, DQuat, DVec3};
+use model::wire::{AgentStatus, BodyState, RunPhase};
 use protocol::control::{AgentStatusEntry, ManualMode};
-use protocol::wire::{AgentStatus, BodyState, RunPhase};
 
 /// One view in the window, with the texture it is drawn into.
 pub struct Pane {
@@ -367,7 +367,7 @@ fn pose_rows(ui: &mut Ui, b: &BodyState) {
 
 /// The heading of `yaw_rad`, as shown to one decimal: 359.97 reads as 0.0, not 360.0.
 fn shown_heading_deg(yaw_rad: f64) -> f64 {
-    let heading_deg = protocol::frames::heading_deg_from_yaw(yaw_rad);
+    let heading_deg = model::frames::heading_deg_from_yaw(yaw_rad);
     if heading_deg >= 359.95 {
         0.0
     } else {
@@ -409,9 +409,9 @@ fn power_rows(ui: &mut Ui, b: &BodyState) {
     }
 }
 
-/// The faults set in `faults` ([`protocol::wire::fault_bits`]), in words.
+/// The faults set in `faults` ([`model::wire::fault_bits`]), in words.
 fn fault_names(faults: u32) -> Vec<&'static str> {
-    use protocol::wire::fault_bits;
+    use model::wire::fault_bits;
     [
         (fault_bits::PROPELLER, "motor failed"),
         (fault_bits::BATTERY_DRAIN, "battery drain"),
@@ -704,7 +704,7 @@ fn label_uavs(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::wire::fault_bits;
+    use model::wire::fault_bits;
 
     #[test]
     fn faults_are_named_in_bit_order() {

@@ -7,8 +7,8 @@
 
 use crate::scene::{MeshData, Scene, Vertex};
 use glam::{DMat4, DQuat, DVec3, Vec3};
+use model::wire::{AgentStatus, BodyState};
 use protocol::control::{CoverageCells, bit};
-use protocol::wire::{AgentStatus, BodyState};
 use wgpu::util::DeviceExt;
 
 /// The colour format of every target.

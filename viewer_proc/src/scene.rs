@@ -3,8 +3,8 @@
 //! model, and the scene's bounds. Per frame only the UAVs' poses and the coverage change.
 
 use glam::{DMat4, DQuat, DVec3, Vec3};
-use protocol::coverage::AreaGrid;
-use protocol::mission::Mission;
+use model::coverage::AreaGrid;
+use model::mission::Mission;
 use std::path::{Path, PathBuf};
 
 /// The X quadrotor drawn for every UAV, arm length 1, body frame FLU.
@@ -97,7 +97,7 @@ pub struct Scene {
     /// Models that could not be loaded (drawn as nothing), with why.
     pub warnings: Vec<String>,
     /// The mission's `[Wind]`, drawn as an arrow; `None` in calm air.
-    pub wind: Option<protocol::wind::WindSpec>,
+    pub wind: Option<model::wind::WindSpec>,
     terrain: Option<mission::obj::Mesh>,
 }
 

@@ -4,14 +4,14 @@
 
 use core::time::Duration;
 use iceoryx2::prelude::{Node, ipc};
+use model::mission::Mission;
+use model::wire::{BodyState, RunPhase, StateHeader};
 use protocol::control::{
     ControlClient, ControlReply, ControlRequest, CoverageCells, ManualMode, RunStatus,
-    running_simulations,
 };
+use protocol::ipc::running_simulations;
 use protocol::lockstep::StateObserver;
-use protocol::mission::Mission;
 use protocol::services::RunNamespace;
-use protocol::wire::{BodyState, RunPhase, StateHeader};
 
 /// How long the viewer waits for the world to answer a request.
 const REPLY_TIMEOUT: Duration = Duration::from_secs(3);

@@ -4,7 +4,7 @@ use crate::camera::{OrbitCamera, TopCamera, ViewKind, chase_clip_from_world};
 use crate::render::SKY_COLOR;
 use crate::scene::Scene;
 use glam::{DMat4, DQuat, DVec3};
-use protocol::wire::BodyState;
+use model::wire::BodyState;
 
 /// One view.
 #[derive(Debug, Clone, Copy, PartialEq)]

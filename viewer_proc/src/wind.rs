@@ -3,7 +3,7 @@
 //! is not published), as an arrow in a corner of the scene and a line of text.
 
 use glam::{DVec2, DVec3};
-use protocol::wind::{Shear, Turbulence, WindSpec, downwind};
+use model::wind::{Shear, Turbulence, WindSpec, downwind};
 
 /// Metres of arrow per m/s of wind, at least; a large scene gets a fiftieth of its side.
 const ARROW_M_PER_M_S: f64 = 2.0;
@@ -77,7 +77,7 @@ pub fn describe(spec: &WindSpec, t_s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::wind::Gust;
+    use model::wind::Gust;
 
     fn west(speed_m_s: f64) -> WindSpec {
         WindSpec {

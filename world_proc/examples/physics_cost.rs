@@ -1,5 +1,5 @@
 //! Prints the wall cost of one physics step for N hovering UAVs (no processes).
-use protocol::airframe::Airframe;
+use model::airframe::Airframe;
 use std::time::Instant;
 use world_proc::physics::{Geometry, Physics, PhysicsParams};
 

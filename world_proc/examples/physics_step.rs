@@ -5,7 +5,7 @@
 //!
 //! Prints, for each N, the mean wall time of `Physics::step` over 4000 steps (10 s simulated).
 
-use protocol::airframe::Airframe;
+use model::airframe::Airframe;
 use std::time::Instant;
 use world_proc::physics::{Geometry, Physics, PhysicsParams};
 

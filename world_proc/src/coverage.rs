@@ -3,7 +3,7 @@
 //!
 //! The camera is a sensor the world simulates: a UAV asks for a picture in its command, and
 //! the world takes it from the UAV's true pose at that tick ([`Coverage::take_picture`]) and
-//! issues its id. A picture counts once a report carrying its id ([`protocol::camera`])
+//! issues its id. A picture counts once a report carrying its id ([`model::camera`])
 //! reaches the base station from a UAV that held the id when it sent the report: the taker,
 //! or a UAV a valid report carrying it had reached before ([`Coverage::observe_inbox`]
 //! follows reports to every receiver). Any other id at the base station is *forged*: it
@@ -12,11 +12,12 @@
 //! receives later, from a UAV sent back for them, are *recovered*.
 
 use crate::results::{CsvStream, ResultsError, Spool};
-use protocol::camera::{PictureId, decode_report, is_report};
-use protocol::coverage::{AreaGrid, CameraSpec, footprint};
-use protocol::mission::{Area, Mission};
-use protocol::radio::{InboxHeader, InboxRow};
-use protocol::wire::{AgentStatus, BodyState};
+use model::camera::{PictureId, decode_report, is_report};
+use model::coverage::Area;
+use model::coverage::{AreaGrid, CameraSpec, footprint};
+use model::mission::Mission;
+use model::radio::{InboxHeader, InboxRow};
+use model::wire::{AgentStatus, BodyState};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -231,7 +232,7 @@ impl Coverage {
     }
 
     /// The UAV in `slot`, whose true state at `tick` is `body`, asked for its picture number
-    /// `seq`: the world takes it when the camera allows ([`protocol::camera::check`], the
+    /// `seq`: the world takes it when the camera allows ([`model::camera::check`], the
     /// rule the agent applied) and `seq` is the next number, and returns its id.
     pub fn take_picture(
         &mut self,
@@ -244,8 +245,7 @@ impl Coverage {
         let log = self.cameras.get_mut(slot)?;
         if body.status() != AgentStatus::Alive
             || Some(seq) != log.taken.checked_add(1)
-            || protocol::camera::check(&self.camera, tick, body.position_m[2], log.last_tick)
-                .is_err()
+            || model::camera::check(&self.camera, tick, body.position_m[2], log.last_tick).is_err()
         {
             return None;
         }
@@ -383,7 +383,7 @@ impl Coverage {
         }
         let cell = self.cell_area();
         let sample = Sample {
-            time_s: protocol::sim_time_s(tick),
+            time_s: model::sim_time_s(tick),
             area_fractions: self
                 .received
                 .iter()
@@ -472,9 +472,9 @@ impl Coverage {
                 })
                 .collect(),
             total_fraction: micro(self.fraction()),
-            time_to_90_s: self.reached[0].map(protocol::sim_time_s),
-            time_to_99_s: self.reached[1].map(protocol::sim_time_s),
-            time_to_100_s: self.reached[2].map(protocol::sim_time_s),
+            time_to_90_s: self.reached[0].map(model::sim_time_s),
+            time_to_99_s: self.reached[1].map(model::sim_time_s),
+            time_to_100_s: self.reached[2].map(model::sim_time_s),
             lost_area_m2: micro(self.lost_cells as f64 * cell),
             recovered_area_m2: micro(self.recovered_cells as f64 * cell),
             pictures_taken: self.pictures.len() as u64,
@@ -538,8 +538,8 @@ impl Coverage {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::camera::{PictureReport, encode_report};
-    use protocol::radio::{Channel, InboxBuilder};
+    use model::camera::{PictureReport, encode_report};
+    use model::radio::{Channel, InboxBuilder};
 
     /// UAVs 1, 2 and 3 (slots 0 to 2) and the base station 100 (slot 3) over a 40 m square.
     fn coverage() -> Coverage {

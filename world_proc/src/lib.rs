@@ -3,7 +3,8 @@
 //! and writes the results.
 //!
 //! - [`physics`], [`quadrotor`] and [`wind`]: the plant and the air it flies in;
-//! - [`supervisor`]: the agent processes, and [`limits`]: what a run needs of the machine;
+//! - [`limits`]: what a run needs of the machine (its child processes are the `supervisor`
+//!   crate's);
 //! - [`world`]: the tick loop, in the step order of `docs/protocol.md`;
 //! - [`results`] and [`plot`]: what a run leaves behind;
 //! - [`progress`]: what a person sees while it runs.
@@ -16,7 +17,6 @@ pub mod progress;
 pub mod python;
 pub mod quadrotor;
 pub mod results;
-pub mod supervisor;
 pub mod wind;
 pub mod world;
 

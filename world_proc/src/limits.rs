@@ -8,7 +8,7 @@
 //! 12.5 MB and 171 KB per agent at full size. The check asks for a margin over them: a
 //! tenth or so at 100 agents, more at a few.
 
-use protocol::mission::Mission;
+use model::mission::Mission;
 
 /// What a run of a mission needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

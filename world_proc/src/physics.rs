@@ -6,8 +6,8 @@ use crate::quadrotor::{Motors, body_wrench};
 use crate::wind::Wind;
 use glam::{DQuat, DVec3};
 use mission::obj::Mesh;
-use protocol::airframe::Airframe;
-use protocol::wire::fault_bits;
+use model::airframe::Airframe;
+use model::wire::fault_bits;
 use rapier3d_f64::prelude::*;
 use std::sync::Mutex;
 
@@ -31,8 +31,8 @@ pub struct PhysicsParams {
 impl Default for PhysicsParams {
     fn default() -> Self {
         Self {
-            dt_s: protocol::TICK_S,
-            gravity_m_s2: protocol::mission::STANDARD_GRAVITY_M_S2,
+            dt_s: model::TICK_S,
+            gravity_m_s2: model::STANDARD_GRAVITY_M_S2,
             friction: 0.8,
         }
     }

@@ -59,11 +59,11 @@ impl Progress {
             return;
         }
         self.last_update = now;
-        let sim = protocol::sim_time_s(tick);
+        let sim = model::sim_time_s(tick);
         let wall = (now - self.started).as_secs_f64().max(1e-9);
         let message = format!(
             "sim {sim:.1}/{:.1} s, RTF {:.1}, {alive}/{agents} alive",
-            protocol::sim_time_s(self.total_ticks),
+            model::sim_time_s(self.total_ticks),
             sim / wall
         );
         if let Some(bar) = &self.bar {

@@ -6,17 +6,13 @@
 //! module runs the agent runtime (lockstep, flight controller, radio) and calls the
 //! behaviour class the file defines.
 
-use protocol::mission::{AgentRole, Mission};
+use model::mission::{AgentRole, Mission};
 use std::io::Read as _;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use supervisor::{PYTHON_ENV, interpreter_from};
 
-/// Names the interpreter when the mission's `[Global] python` does not.
-pub const PYTHON_ENV: &str = "UAVSIM_PYTHON";
-/// The interpreter when neither says: `python3` on `PATH` (an active virtual
-/// environment's).
-pub const DEFAULT_PYTHON: &str = "python3";
 /// How long the check of a mission's Python behaviours may take (it imports them).
 const CHECK_TIMEOUT: Duration = Duration::from_secs(60);
 
@@ -64,16 +60,6 @@ pub enum PythonError {
 /// The interpreter of `mission`'s Python behaviours.
 pub fn interpreter(mission: &Mission) -> PathBuf {
     interpreter_from(mission.python.as_deref())
-}
-
-/// The interpreter named by a mission's `[Global] python` (as written), else by
-/// `UAVSIM_PYTHON`, else `python3`: a relay on another host finds its own so.
-pub fn interpreter_from(python: Option<&str>) -> PathBuf {
-    python
-        .map(str::to_string)
-        .or_else(|| std::env::var(PYTHON_ENV).ok().filter(|p| !p.is_empty()))
-        .unwrap_or_else(|| DEFAULT_PYTHON.to_string())
-        .into()
 }
 
 /// Every Python behaviour of `mission` with its role, once each.

@@ -2,7 +2,7 @@
 //! force and torque they put on the frame.
 
 use glam::DVec3;
-use protocol::airframe::{Airframe, MOTOR_SPIN};
+use model::airframe::{Airframe, MOTOR_SPIN};
 
 /// Four motors whose thrust follows the command with a first-order lag.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -14,10 +14,11 @@ pub(crate) use stream::{CsvStream, Spool};
 use crate::coverage::{Coverage, CoverageSummary};
 use crate::physics::UavState;
 use glam::DVec3;
-use protocol::frames::heading_deg_from_yaw;
-use protocol::mission::Mission;
-use protocol::radio::RadioCounters;
-use protocol::wire::AgentStatus;
+use model::frames::heading_deg_from_yaw;
+use model::mission::Mission;
+use model::outcome::DeathCause;
+use model::radio::RadioCounters;
+use model::wire::AgentStatus;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -96,74 +97,11 @@ pub struct AgentRecord {
     pub wind: Option<WindMet>,
 }
 
-/// Why an agent left the run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum DeathCause {
-    /// It touched another UAV (both die).
-    Collision,
-    /// It hit the terrain or an obstacle too fast or too tilted.
-    Terrain,
-    /// A failed motor brought it down.
-    Propeller,
-    /// Its battery ran out.
-    Battery,
-    /// An injected software fault killed its process.
-    Software,
-    /// Its process exited or was killed.
-    Crashed,
-    /// It missed the watchdog and was killed.
-    Hung,
-    /// A kill request on the control channel.
-    Manual,
-    /// It sent a command whose frames break the mission's limits or disagree with the
-    /// command's header; the world killed it.
-    Protocol,
-    /// The host it flew on failed: its relay died, hung or lost the link to the world.
-    Host,
-    /// It could not allocate memory: over `[Global] agentMemoryLimit`.
-    Memory,
-}
-
-impl DeathCause {
-    /// Every cause, in the order tables list them.
-    pub const ALL: [DeathCause; 11] = [
-        DeathCause::Collision,
-        DeathCause::Terrain,
-        DeathCause::Propeller,
-        DeathCause::Battery,
-        DeathCause::Software,
-        DeathCause::Crashed,
-        DeathCause::Hung,
-        DeathCause::Manual,
-        DeathCause::Protocol,
-        DeathCause::Host,
-        DeathCause::Memory,
-    ];
-}
-
-/// The name of a cause in results and replies.
-pub fn cause_name(cause: DeathCause) -> &'static str {
-    match cause {
-        DeathCause::Collision => "collision",
-        DeathCause::Terrain => "terrain",
-        DeathCause::Propeller => "propeller",
-        DeathCause::Battery => "battery",
-        DeathCause::Software => "software",
-        DeathCause::Crashed => "crashed",
-        DeathCause::Hung => "hung",
-        DeathCause::Manual => "manual",
-        DeathCause::Protocol => "protocol",
-        DeathCause::Host => "host",
-        DeathCause::Memory => "memory",
-    }
-}
-
 /// A fault injected into an agent.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultRecord {
     /// What failed.
-    pub kind: protocol::mission::FaultKind,
+    pub kind: model::mission::FaultKind,
     /// When.
     pub tick: u64,
     /// When, s.
@@ -464,7 +402,7 @@ impl Recorder {
             let _ = write!(
                 line,
                 "{},{id},{},{},{},{},",
-                fixed(protocol::sim_time_s(tick), 4),
+                fixed(model::sim_time_s(tick), 4),
                 status.as_str(),
                 fixed(p.x, 4),
                 fixed(p.y, 4),
@@ -562,7 +500,7 @@ impl TrafficRecorder {
             let _ = writeln!(
                 line,
                 "{},{},{},{},{},{},{},{},{},{},{}",
-                fixed(protocol::sim_time_s(tick), 4),
+                fixed(model::sim_time_s(tick), 4),
                 t.sent,
                 t.delivered,
                 t.lost_out_of_range,
@@ -611,7 +549,7 @@ fn json(value: &impl Serialize) -> Vec<u8> {
 /// (about 100 bytes, 130 with estimates), of `radio_traffic.csv` and `coverage.csv`, and the
 /// plots and JSON files. For a warning before the first tick, not a bound.
 pub fn estimated_bytes(mission: &Mission) -> u64 {
-    let samples = (mission.duration_s / mission.sample_interval_s.max(protocol::TICK_S)).ceil();
+    let samples = (mission.duration_s / mission.sample_interval_s.max(model::TICK_S)).ceil();
     let samples = if samples.is_finite() {
         samples as u64 + 1
     } else {
@@ -769,7 +707,7 @@ mod tests {
             }
         }
         // Every magnitude a result meets, and each side of the fast path's bound.
-        let mut rng = protocol::rng::Rng::for_stream(7, 1);
+        let mut rng = model::rng::Rng::for_stream(7, 1);
         for _ in 0..200_000 {
             let exponent = rng.uniform_in(-8.0, 17.0);
             let sign = if rng.chance(0.5) { -1.0 } else { 1.0 };

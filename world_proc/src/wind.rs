@@ -7,8 +7,8 @@
 //! next (a climbing or accelerating UAV) without a jump in the state.
 
 use glam::DVec3;
-use protocol::rng::{Rng, stream};
-use protocol::wind::{Shear, Turbulence, WindSpec, downwind};
+use model::rng::{Rng, stream};
+use model::wind::{Shear, Turbulence, WindSpec, downwind};
 
 /// One foot, m.
 const FOOT_M: f64 = 0.3048;
@@ -276,7 +276,7 @@ impl Wind {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::wind::Gust;
+    use model::wind::Gust;
 
     /// Variance and the normalised autocorrelation at `lags` of a long unit-variance run of
     /// `step`, sampled every step.
@@ -357,7 +357,7 @@ mod tests {
             "{}",
             s.length_uv_m / FOOT_M
         );
-        let sigma_w = 0.1 * 30.0 * protocol::wind::KNOT_M_S;
+        let sigma_w = 0.1 * 30.0 * model::wind::KNOT_M_S;
         assert!((s.sigma_w_m_s - sigma_w).abs() < 1e-9);
         assert!((s.sigma_uv_m_s / s.sigma_w_m_s - 1.716).abs() < 0.002);
         // Below 10 ft the 10 ft figures; a σ in m/s on all three axes.

@@ -8,7 +8,7 @@ use crate::behaviour::{
 };
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
+use model::mission::{AgentSpec, ParamKind, ParamSpec};
 use serde::{Deserialize, Serialize};
 
 pub(super) const BUILTIN: Builtin = Builtin {
@@ -184,7 +184,7 @@ impl Chatter {
                 .map(|p| p.iter().map(|w| DVec3::from_array(*w)).collect())
                 .unwrap_or_default(),
             speed_m_s: number_param(agent, "speed")?,
-            period_ticks: protocol::ticks_in(number_param(agent, "period")?).max(1),
+            period_ticks: model::ticks_in(number_param(agent, "period")?).max(1),
             report_every: every(agent, "reportEvery")?,
             next: 0,
             hold: None,

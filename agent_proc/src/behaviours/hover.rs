@@ -4,7 +4,7 @@ use super::{Builtin, Create, velocity_towards};
 use crate::behaviour::{Behaviour, BehaviourError, Context, number_param};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
+use model::mission::{AgentSpec, ParamKind, ParamSpec};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "hover",

@@ -69,8 +69,8 @@ impl Station for Logger {
                 "\n  agent {id}: {} frames, {} bytes, {:.3} s to {:.3} s",
                 h.frames,
                 h.bytes,
-                protocol::sim_time_s(h.first_tick),
-                protocol::sim_time_s(h.last_tick)
+                model::sim_time_s(h.first_tick),
+                model::sim_time_s(h.last_tick)
             );
         }
         // One write, so that the table stays in one piece beside other agents' logs.

@@ -8,7 +8,7 @@ mod waypoints;
 
 use crate::behaviour::{Behaviour, BehaviourError, Station};
 use glam::{DVec2, DVec3};
-use protocol::mission::{AgentSpec, BehaviourCatalog, ParamSpec, RunsOn};
+use model::mission::{AgentSpec, BehaviourCatalog, ParamSpec, RunsOn};
 
 pub use chatter::{Chatter, ChatterMessage, ChatterStation};
 pub use hover::Hover;
@@ -204,13 +204,13 @@ mod tests {
 
     #[test]
     fn each_role_gets_the_builtins_that_run_on_it() {
-        let agent = protocol::mission::BaseStationSpec {
+        let agent = model::mission::BaseStationSpec {
             id: 9,
             position_m: [0.0; 3],
             behaviour: "logger".into(),
             executable: None,
             params: Default::default(),
-            behaviour_period_ticks: protocol::mission::EVERY_TICK,
+            behaviour_period_ticks: model::mission::EVERY_TICK,
         }
         .as_agent();
         assert!(create_station("logger", &agent).is_ok());

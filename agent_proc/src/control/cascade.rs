@@ -9,7 +9,7 @@ use super::setpoint::{ControlMode, Setpoint};
 use super::state::VehicleState;
 use super::velocity::{VelocityController, VelocityParams};
 use glam::DVec3;
-use protocol::airframe::Airframe;
+use model::airframe::Airframe;
 
 /// Parameters of every loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

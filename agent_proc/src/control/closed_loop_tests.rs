@@ -4,8 +4,8 @@
 
 use super::*;
 use glam::DVec3;
-use protocol::TICK_S;
-use protocol::airframe::Airframe;
+use model::TICK_S;
+use model::airframe::Airframe;
 use world_proc::physics::{Geometry, Physics, PhysicsParams};
 
 /// Physics ticks between two controller updates: 400, 200, 100 and 50 Hz.
@@ -196,7 +196,7 @@ fn heading_change_turns_without_drifting() {
         };
         f.fly(&turn, 4.0);
         let s = f.state();
-        assert!(protocol::frames::wrap_pi(s.yaw_rad - yaw_sp).abs() < 1f64.to_radians());
+        assert!(model::frames::wrap_pi(s.yaw_rad - yaw_sp).abs() < 1f64.to_radians());
         let drift = (s.position_m - start).truncate().length();
         assert!(
             drift < 0.05,

@@ -1,6 +1,6 @@
 //! Heading loop: yaw error (wrapped) to a yaw rate.
 
-use protocol::frames::wrap_pi;
+use model::frames::wrap_pi;
 
 /// Gains and limits of the heading loop.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,12 +1,12 @@
 //! The mixer: collective thrust and body torques to four motor commands.
 //!
-//! For the quad-X of [`protocol::airframe`] the allocation matrix has orthogonal rows, so its
+//! For the quad-X of [`model::airframe`] the allocation matrix has orthogonal rows, so its
 //! inverse is its transpose scaled row by row. When the request does not fit in 0..max
 //! thrust, roll and pitch win over collective thrust, and yaw gets what is left, the way
 //! PX4's mixer desaturates: a UAV that keeps its attitude can recover, one that keeps its
 //! yaw cannot.
 
-use protocol::airframe::{Airframe, MOTOR_SPIN};
+use model::airframe::{Airframe, MOTOR_SPIN};
 
 /// Mixes thrust and torques for one airframe.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,7 +2,7 @@
 
 /// A setpoint, sent every tick. Horizontal speeds are in the yaw-aligned body frame
 /// (x forward along the current heading, y left); yaw is radians counter-clockwise from east
-/// (use [`protocol::frames::yaw_from_heading_deg`] for a compass heading).
+/// (use [`model::frames::yaw_from_heading_deg`] for a compass heading).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Setpoint {
     /// Straight to the mixer: `throttle` 0..1 of full thrust; `roll`, `pitch`, `yaw` -1..1
@@ -59,7 +59,7 @@ pub enum Setpoint {
     },
 }
 
-protocol::wire_enum! {
+model::wire_enum! {
     /// The mode of a [`Setpoint`], as carried on the wire (`AgentCommand::mode`).
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub enum ControlMode: u32 {

@@ -1,7 +1,7 @@
 //! What the controller measures: the UAV's own body state.
 
 use glam::{DMat3, DQuat, DVec3};
-use protocol::wire::BodyState;
+use model::wire::BodyState;
 
 /// The UAV's own state as its sensors give it, SI units, world ENU and body FLU.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,7 +22,7 @@ pub struct VehicleState {
     pub yaw_rad: f64,
     /// Battery charge left, 0..1 (1 for the base station).
     pub battery_fraction: f64,
-    /// Active faults, `protocol::wire::fault_bits`.
+    /// Active faults, `model::wire::fault_bits`.
     pub faults: u32,
 }
 
@@ -42,7 +42,7 @@ pub struct Truth {
     pub rate_in_body_rad_s: DVec3,
     /// Battery charge left, 0..1.
     pub battery_fraction: f64,
-    /// Active faults, `protocol::wire::fault_bits`.
+    /// Active faults, `model::wire::fault_bits`.
     pub faults: u32,
 }
 
@@ -193,7 +193,7 @@ mod tests {
 
     #[test]
     fn the_estimates_euler_angles_are_glams_within_an_ulp() {
-        let mut rng = protocol::rng::Rng::for_stream(9, 9);
+        let mut rng = model::rng::Rng::for_stream(9, 9);
         let mut quats: Vec<DQuat> = (0..50_000)
             .map(|_| {
                 DQuat::from_xyzw(rng.normal(), rng.normal(), rng.normal(), rng.normal()).normalize()

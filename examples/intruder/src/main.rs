@@ -18,10 +18,10 @@
 //! Parameters: `attack`, `fromTick` (default 10), `toTick` (default `fromTick + 100`),
 //! `victim` (a slot, default 0), `log` (a file for JSON lines on what it did).
 
+use model::mission::{AgentLaunch, AgentSpec, LaunchError, ParamValue, RadioParams};
+use model::radio::{Destination, OutFrame, encode_uplink};
+use model::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
 use protocol::lockstep::{AgentLink, OpenError, TransferError};
-use protocol::mission::{AgentLaunch, AgentSpec, LaunchError, ParamValue, RadioParams};
-use protocol::radio::{Destination, OutFrame, encode_uplink};
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
 use protocol::{ipc, signals};
 use std::io::Write as _;
 use std::process::ExitCode;
@@ -327,7 +327,7 @@ fn run(launch: &AgentLaunch) -> Result<(), IntruderError> {
 }
 
 fn main() -> ExitCode {
-    let launch: AgentLaunch = match protocol::mission::read_launch() {
+    let launch: AgentLaunch = match model::mission::read_launch() {
         Ok(launch) => launch,
         Err(e) => {
             eprintln!("intruder: error: {e}");

@@ -25,8 +25,8 @@ use agent_proc::{
     Behaviour, BehaviourError, Context, PictureId, PictureReport, Radio, Setpoint, Station,
     StationContext,
 };
-use protocol::mission::{AgentSpec, ParamValue};
-use protocol::radio::{Channel, Destination};
+use model::mission::{AgentSpec, ParamValue};
+use model::radio::{Channel, Destination};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::process::ExitCode;

@@ -14,7 +14,7 @@
 //! as a number, a boolean or a point list.
 
 use agent_proc::{Behaviour, BehaviourError, Context, Setpoint};
-use protocol::mission::AgentSpec;
+use model::mission::AgentSpec;
 use std::process::ExitCode;
 
 /// Forward speed, turn rate and climb, each with a default.

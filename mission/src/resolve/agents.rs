@@ -7,9 +7,9 @@ use super::global::DefaultBehaviour;
 use super::keys::{Keys, UniqueIds, array};
 use crate::MissionError;
 use crate::document::Section;
-use protocol::airframe::Airframe;
-use protocol::mission::{AgentSpec, FaultRates, RunsOn};
-use protocol::sensors::SensorSpec;
+use model::airframe::Airframe;
+use model::mission::{AgentSpec, FaultRates, RunsOn};
+use model::sensors::SensorSpec;
 
 /// Every key of a UAV that is not a behaviour parameter.
 const KEYS: [&str; 13] = [

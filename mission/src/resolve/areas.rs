@@ -6,7 +6,7 @@ use super::keys::{Keys, UniqueIds, array};
 use crate::MissionError;
 use crate::document::Section;
 use crate::values;
-use protocol::mission::Area;
+use model::coverage::Area;
 
 /// Every key an area takes.
 const KEYS: [&str; 4] = ["areaId", "rectCenter", "rectSize", "rectHeading"];
@@ -61,7 +61,7 @@ fn area(ctx: &Ctx, item: &Keys, ids: &mut UniqueIds) -> Result<Area, MissionErro
 }
 
 /// The cells of the areas so far with `area`'s grid added (counted as
-/// `protocol::coverage::AreaGrid` lays it out), refused on its `rectSize` past the maximum.
+/// `model::coverage::AreaGrid` lays it out), refused on its `rectSize` past the maximum.
 fn count_cells(
     ctx: &Ctx,
     item: &Keys,

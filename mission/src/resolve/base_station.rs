@@ -7,7 +7,7 @@ use super::keys::Keys;
 use crate::MissionError;
 use crate::document::Section;
 use crate::values;
-use protocol::mission::{AgentSpec, BaseStationSpec, RunsOn};
+use model::mission::{AgentSpec, BaseStationSpec, RunsOn};
 
 /// Every key of the base station that is not a behaviour parameter.
 const KEYS: [&str; 5] = [

@@ -8,7 +8,7 @@ use super::keys::Keys;
 use crate::MissionError;
 use crate::document::{Entry, Section};
 use crate::values;
-use protocol::mission::{ParamKind, ParamSpec, ParamValue, RunsOn};
+use model::mission::{ParamKind, ParamSpec, ParamValue, RunsOn};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -27,7 +27,7 @@ pub enum Behaviour {
 /// The behaviour `name`, written at `at`: a path when it contains `/` or ends in `.py` (an
 /// executable file, or a Python behaviour file), else a built-in name.
 pub fn named_behaviour(ctx: &Ctx, at: At, name: &str) -> Result<Behaviour, MissionError> {
-    if name.contains('/') || protocol::mission::is_python_path(name) {
+    if name.contains('/') || model::mission::is_python_path(name) {
         return executable(ctx, at, name).map(Behaviour::Executable);
     }
     ctx.catalog
@@ -48,7 +48,7 @@ pub fn named_behaviour(ctx: &Ctx, at: At, name: &str) -> Result<Behaviour, Missi
 fn executable(ctx: &Ctx, at: At, name: &str) -> Result<PathBuf, MissionError> {
     use std::os::unix::fs::PermissionsExt;
     let path = ctx.path(name);
-    let python = protocol::mission::is_python_path(name);
+    let python = model::mission::is_python_path(name);
     let bad = |problem: &str| {
         let (file, line, section, key, path, problem) = (
             ctx.file.to_string(),

@@ -85,7 +85,7 @@ pub fn whole(range: &RangeInclusive<u64>) -> String {
 /// Simulated time (`duration`): 1e6 s is 4e8 ticks.
 pub const DURATION_S: Range = Range::above(0.0, 1e6);
 /// Simulated intervals (`sampleInterval`, `pictureInterval`): one tick to the longest run.
-pub const INTERVAL_S: Range = Range::closed(protocol::TICK_S, 1e6);
+pub const INTERVAL_S: Range = Range::closed(model::TICK_S, 1e6);
 /// The time of a scheduled fault: within the longest run.
 pub const FAULT_AT_S: Range = Range::closed(0.0, 1e6);
 /// `agentMemoryLimit`, MB: from what the smallest agent needs to start (a Rust agent
@@ -142,9 +142,9 @@ pub const ACCEL_M_S2: Range = Range::closed(0.0, 100.0);
 /// `[Sensors] accelRange`, m/s² (up to about 100 g).
 pub const ACCEL_RANGE_M_S2: Range = Range::above(0.0, 1000.0);
 /// `[Sensors] positionRate`, Hz: at most one fix a tick.
-pub const SENSOR_RATE_HZ: Range = Range::above(0.0, protocol::TICKS_PER_S);
+pub const SENSOR_RATE_HZ: Range = Range::above(0.0, model::TICKS_PER_S);
 /// `[Sensors] baroRate`, `headingRate`, Hz; 0 turns the sensor off.
-pub const SENSOR_RATE_OR_OFF_HZ: Range = Range::closed(0.0, protocol::TICKS_PER_S);
+pub const SENSOR_RATE_OR_OFF_HZ: Range = Range::closed(0.0, model::TICKS_PER_S);
 /// `[Sensors] positionLatency`, s (a ring of that many ticks is kept).
 pub const SENSOR_LATENCY_S: Range = Range::closed(0.0, 1.0);
 /// A σ of `[Sensors]`, m or m/s.

@@ -5,8 +5,8 @@ use super::bounds::{self, Range};
 use crate::MissionError;
 use crate::document::{Entry, Section};
 use crate::values;
-use protocol::airframe::{Airframe, PRESETS};
-use protocol::mission::BehaviourCatalog;
+use model::airframe::{Airframe, PRESETS};
+use model::mission::BehaviourCatalog;
 use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
@@ -145,7 +145,7 @@ impl Ctx<'_> {
         let rates = bounds::CONTROL_RATES_HZ;
         values::number(value)
             .and_then(|hz| rates.iter().find(|r| f64::from(**r) == hz))
-            .map(|hz| (protocol::TICKS_PER_S as u32) / hz)
+            .map(|hz| (model::TICKS_PER_S as u32) / hz)
             .ok_or_else(|| {
                 let list: Vec<String> = rates.iter().map(ToString::to_string).collect();
                 self.out_of_range(
@@ -169,7 +169,7 @@ impl Ctx<'_> {
         if period.is_multiple_of(control_period) {
             return Ok(period);
         }
-        let control_hz = protocol::TICKS_PER_S / f64::from(control_period);
+        let control_hz = model::TICKS_PER_S / f64::from(control_period);
         Err(self.out_of_range(
             at,
             &format!("a rate in Hz that divides controlRate ({control_hz} Hz) by a whole number"),
@@ -192,7 +192,7 @@ impl Ctx<'_> {
         let hz = self
             .in_range(at, value, range, "a rate in Hz")
             .map_err(|_| refuse())?;
-        let period = protocol::TICKS_PER_S / hz;
+        let period = model::TICKS_PER_S / hz;
         let whole = period.round();
         if (period - whole).abs() > 1e-9 * whole {
             return Err(refuse());

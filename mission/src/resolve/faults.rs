@@ -6,7 +6,7 @@ use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
 use crate::values;
-use protocol::mission::{FaultKind, FaultRates, ScheduledFault};
+use model::mission::{FaultKind, FaultRates, ScheduledFault};
 
 /// How a schedule must be written; every malformed item is refused with the whole value.
 const SCHEDULE: &str = "faults as 'kind@seconds, ...' with kind propeller, propeller:0 to propeller:3, battery or software";

@@ -6,9 +6,10 @@ use super::bounds;
 use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
-use protocol::airframe::Airframe;
-use protocol::coverage::CameraSpec;
-use protocol::mission::{EVERY_TICK, FaultParams, STANDARD_GRAVITY_M_S2};
+use model::STANDARD_GRAVITY_M_S2;
+use model::airframe::Airframe;
+use model::coverage::CameraSpec;
+use model::mission::{EVERY_TICK, FaultParams};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
 pub const KEYS: [&str; 32] = [
@@ -46,7 +47,7 @@ pub const KEYS: [&str; 32] = [
     "maxFramesPerTick",
 ];
 
-/// The run's own parameters, as [`protocol::mission::Mission`] holds them.
+/// The run's own parameters, as [`model::mission::Mission`] holds them.
 pub struct RunParams {
     /// `missionType` as written (empty when absent).
     pub mission_type: String,
@@ -95,7 +96,7 @@ pub fn run_params(ctx: &Ctx, global: &Keys) -> Result<RunParams, MissionError> {
         sample_interval_s: global.read("sampleInterval", 0.1, |at, v| interval(ctx, at, v))?,
         agent_memory_limit_mb: global.read(
             "agentMemoryLimit",
-            protocol::mission::DEFAULT_AGENT_MEMORY_LIMIT_MB,
+            model::mission::DEFAULT_AGENT_MEMORY_LIMIT_MB,
             |at, v| ctx.whole_in(at, v, bounds::AGENT_MEMORY_MB, "a whole number of MB"),
         )?,
         gravity_m_s2: global.read("gravity", STANDARD_GRAVITY_M_S2, |at, v| {

@@ -6,7 +6,7 @@ use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
 
-use protocol::hosts::{WORLD_HOST, is_host_name};
+use model::hosts::{WORLD_HOST, is_host_name};
 
 const HOST_NAME: &str =
     "a host name: 1 to 32 letters, digits, '-' or '_' (`world` is the world's own host)";

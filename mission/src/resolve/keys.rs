@@ -239,7 +239,7 @@ fn entries_by_index<'a>(
 mod tests {
     use super::*;
     use crate::document::Document;
-    use protocol::mission::{BehaviourCatalog, ParamSpec};
+    use model::mission::{BehaviourCatalog, ParamSpec};
     use std::path::Path;
 
     struct NoBehaviours;

@@ -26,7 +26,7 @@ use agents::UavDefaults;
 use behaviour::Behaviours;
 use context::Ctx;
 use keys::Keys;
-use protocol::mission::{BehaviourCatalog, FaultRates, Mission};
+use model::mission::{BehaviourCatalog, FaultRates, Mission};
 use std::path::Path;
 
 /// Every section a mission may have, in the order a refusal lists them.

@@ -6,7 +6,7 @@ use super::keys::{Keys, array};
 use super::world::obj_model;
 use crate::MissionError;
 use crate::document::Section;
-use protocol::mission::ObstacleSpec;
+use model::mission::ObstacleSpec;
 
 /// Every key an obstacle takes.
 const KEYS: [&str; 5] = ["model", "position", "elevation", "heading", "scale"];

@@ -4,7 +4,7 @@ use super::bounds;
 use super::context::Ctx;
 use super::keys::Keys;
 use crate::MissionError;
-use protocol::mission::RadioParams;
+use model::mission::RadioParams;
 use std::ops::RangeInclusive;
 
 /// The radio's parameters, over [`RadioParams::default`].

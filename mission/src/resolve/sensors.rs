@@ -6,7 +6,7 @@ use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
 use crate::document::Section;
-use protocol::sensors::{PRESETS, SensorSpec};
+use model::sensors::{PRESETS, SensorSpec};
 
 /// `[Sensors]`'s figures: key, the range, what it is, and the field it sets.
 type Figure = (

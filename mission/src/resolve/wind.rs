@@ -6,7 +6,7 @@ use super::keys::Keys;
 use crate::MissionError;
 use crate::document::Section;
 use crate::values;
-use protocol::wind::{Gust, Shear, Turbulence, WindSpec};
+use model::wind::{Gust, Shear, Turbulence, WindSpec};
 
 /// Every key `[Wind]` takes.
 const KEYS: [&str; 8] = [

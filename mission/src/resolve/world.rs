@@ -5,7 +5,7 @@ use super::context::{At, Ctx};
 use super::keys::Keys;
 use crate::MissionError;
 use crate::document::Section;
-use protocol::mission::WorldSpec;
+use model::mission::WorldSpec;
 
 /// Every key `[World]` takes.
 const KEYS: [&str; 4] = ["terrain", "crashSpeed", "crashTilt", "uavModel"];

@@ -1,5 +1,5 @@
 use super::*;
-use protocol::radio::{OutFrame, encode_uplink, inbox_frames_for};
+use model::radio::{OutFrame, encode_uplink, inbox_frames_for};
 
 const BASE: u32 = 100;
 

@@ -22,7 +22,7 @@ fn free_fall_matches_g() {
         p.step();
     }
     let s = p.uav_state(slot).unwrap();
-    let t = steps as f64 * protocol::TICK_S;
+    let t = steps as f64 * model::TICK_S;
     let g = PhysicsParams::default().gravity_m_s2;
     assert!(
         (s.vel_in_world_m_s.z + g * t).abs() < 1e-6,
@@ -32,7 +32,7 @@ fn free_fall_matches_g() {
     // Semi-implicit Euler falls a little further than ½gt² (by g·t·dt/2).
     let fallen = z0 - s.position_m.z;
     assert!(
-        (fallen - 0.5 * g * t * t).abs() < g * t * protocol::TICK_S,
+        (fallen - 0.5 * g * t * t).abs() < g * t * model::TICK_S,
         "{fallen}"
     );
 }

@@ -1,11 +1,12 @@
 //! `coverage.png` (the base station's coverage over time, failures marked) and
 //! `coverage_map.png` (every cell by who covered it and when; lost and recovered cells).
 
-use super::{area_corners, draw_legend, draw_png, register_font, short_name};
 use crate::coverage::{Coverage, Sample};
-use crate::results::{Summary, cause_name};
+use crate::results::Summary;
+use charts::{area_corners, draw_legend, draw_png, register_font, short_name};
+use model::mission::Mission;
+use model::outcome::cause_name;
 use plotters::prelude::*;
-use protocol::mission::Mission;
 use std::path::Path;
 
 fn err(e: &dyn std::fmt::Display) -> String {
@@ -243,9 +244,7 @@ pub fn coverage_map(
                         .map(|(du, dv)| grid.to_world(u + du, v + dv))
                         .collect();
                     let colour = match received {
-                        Some((_, tick)) if by_time => {
-                            time_colour(protocol::sim_time_s(tick) / end_s)
-                        }
+                        Some((_, tick)) if by_time => time_colour(model::sim_time_s(tick) / end_s),
                         Some((id, _)) => uav_colour(mission, id),
                         None if lost => LOST,
                         None => UNCOVERED,

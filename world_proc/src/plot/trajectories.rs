@@ -1,12 +1,13 @@
 //! `trajectories.png`: the run seen from above.
 
-use super::{area_corners, draw_legend, draw_png, obstacle_outlines, register_font, short_name};
-use crate::results::{DeathCause, Summary, cause_name};
+use crate::results::Summary;
+use charts::{area_corners, draw_legend, draw_png, obstacle_outlines, register_font, short_name};
 use core::ops::Range;
+use model::mission::Mission;
+use model::outcome::{DeathCause, cause_name};
+use model::wire::AgentStatus;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use protocol::mission::Mission;
-use protocol::wire::AgentStatus;
 use std::path::Path;
 
 /// The chart from above: x east, y north, m.

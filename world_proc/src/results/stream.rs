@@ -54,7 +54,7 @@ impl CsvStream {
             path: path.clone(),
             source,
         })?;
-        let flush_every_ticks = protocol::ticks_in(FLUSH_INTERVAL_S).max(1);
+        let flush_every_ticks = model::ticks_in(FLUSH_INTERVAL_S).max(1);
         let header_bytes = header.len() as u64;
         Ok(Self {
             path,
@@ -336,7 +336,7 @@ mod tests {
     fn a_stream_flushes_whole_rows_on_simulated_time() {
         let dir = scratch("csv");
         let mut csv = CsvStream::create(&dir, "x.csv", "t\n").unwrap();
-        let every = protocol::ticks_in(FLUSH_INTERVAL_S);
+        let every = model::ticks_in(FLUSH_INTERVAL_S);
         let on_disk = || std::fs::read_to_string(dir.join("x.csv")).unwrap();
         for tick in 0..every {
             csv.row(|l| l.push_str(&format!("{tick}\n")));

@@ -7,10 +7,10 @@
 //! killed, `crashed` with cause `protocol`. Either way the radio never sees the frames.
 
 use super::{ReceivedCommand, World};
-use crate::results::DeathCause;
-use protocol::mission::RadioParams;
-use protocol::radio::{UplinkSpan, WireError, decode_uplink_into};
-use protocol::wire::{AgentCommand, AgentStatus, CommandKind};
+use model::mission::RadioParams;
+use model::outcome::DeathCause;
+use model::radio::{UplinkSpan, WireError, decode_uplink_into};
+use model::wire::{AgentCommand, AgentStatus, CommandKind};
 
 /// Whether a `ready` command may bind its slot to its publisher.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,7 +135,7 @@ impl World<'_> {
 /// UTF-8 (anything else replaced), at most `MAX_FAILURE_BYTES`, control characters but line
 /// breaks replaced, trimmed.
 pub(super) fn reported_text(payload: &[u8]) -> String {
-    let payload = &payload[..payload.len().min(protocol::wire::MAX_FAILURE_BYTES)];
+    let payload = &payload[..payload.len().min(model::wire::MAX_FAILURE_BYTES)];
     let text: String = String::from_utf8_lossy(payload)
         .chars()
         .map(|c| if c.is_control() && c != '\n' { '?' } else { c })
@@ -206,7 +206,7 @@ fn violation(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::radio::{Destination, OutFrame, encode_uplink};
+    use model::radio::{Destination, OutFrame, encode_uplink};
 
     fn uplink(frames: &[OutFrame]) -> (AgentCommand, Vec<u8>) {
         let command = AgentCommand {

@@ -3,13 +3,14 @@
 //! here panics on a request: a request that cannot be carried out gets a reply that says why.
 
 use super::{ManualInput, Next, PAUSE_SLICE, PaceAnchor, StopReason, World, WorldError};
-use crate::results::{DeathCause, cause_name};
+use model::mission::AgentRole;
+use model::outcome::{DeathCause, cause_name};
+use model::wire::{AgentStatus, RunPhase};
+use model::{TICK_S, sim_time_s};
 use protocol::control::{
     AgentStatusEntry, ControlReply, ControlRequest, ManualMode, RunStatus, parse_request,
 };
-use protocol::mission::AgentRole;
-use protocol::wire::{AgentStatus, RunPhase};
-use protocol::{TICK_S, signals, sim_time_s};
+use protocol::signals;
 use std::time::{Duration, Instant};
 
 /// How long the world holds a manual input without a new request (wall time).

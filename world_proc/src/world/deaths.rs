@@ -5,10 +5,12 @@
 
 use super::{Death, World};
 use crate::physics::Contact;
-use crate::results::{DeathCause, FaultRecord};
-use protocol::mission::{AgentRole, FaultKind};
-use protocol::wire::AgentStatus;
-use protocol::{TICK_S, ipc, sim_time_s, ticks_in};
+use crate::results::FaultRecord;
+use model::mission::{AgentRole, FaultKind};
+use model::outcome::DeathCause;
+use model::wire::AgentStatus;
+use model::{TICK_S, sim_time_s, ticks_in};
+use protocol::ipc;
 
 /// A fallen body lies still when it moves slower than this, m/s...
 const REST_SPEED_M_S: f64 = 0.05;
@@ -169,7 +171,7 @@ impl World<'_> {
             let battery_empty = self
                 .physics
                 .uav_state(slot)
-                .is_some_and(|s| s.faults & protocol::wire::fault_bits::BATTERY_EMPTY != 0);
+                .is_some_and(|s| s.faults & model::wire::fault_bits::BATTERY_EMPTY != 0);
             if battery_empty {
                 return DeathCause::Battery;
             }

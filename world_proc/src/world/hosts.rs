@@ -6,10 +6,10 @@
 //! command) reach the relay as the agent's status in the next state.
 
 use super::{Child, World, WorldError};
-use crate::results::DeathCause;
 use core::time::Duration;
-use protocol::mission::{GatewayLaunch, HostPlan};
-use protocol::wire::{AgentStatus, LeftCause};
+use model::mission::{GatewayLaunch, HostPlan};
+use model::outcome::DeathCause;
+use model::wire::{AgentStatus, LeftCause};
 
 /// What the world waits for a host beyond the watchdog before it gives up on the gateway:
 /// the relay's watchdog fires first (it reports its hung agents), then the gateway's on the

@@ -18,30 +18,30 @@ mod report;
 use crate::coverage::Coverage;
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
-use crate::results::{
-    DeathCause, FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing,
-};
-use crate::supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, out_of_memory};
+use crate::results::{FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing};
 use core::time::Duration;
-use protocol::control::{ControlServer, ManualMode};
-use protocol::frames::yaw_from_heading_deg;
-use protocol::ipc::{self, CleanupReport};
-use protocol::lockstep::{CommandOrigin, WorldLink};
-use protocol::mission::{
+use model::frames::yaw_from_heading_deg;
+use model::mission::{
     AgentLaunch, AgentRole, AgentSpec, FaultKind, Mission, RadioLaunch, ScheduledFault,
 };
-use protocol::radio::{RadioCounters, UplinkHeader, put_uplink};
-use protocol::radio_link::{InboxReader, WorldRadioLink};
-use protocol::rng::Rng;
-use protocol::services::{RunNamespace, ServiceSizes};
-use protocol::wire::{
+use model::outcome::DeathCause;
+use model::radio::{RadioCounters, UplinkHeader, put_uplink};
+use model::rng::Rng;
+use model::wire::{
     AgentCommand, AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader,
     state_flags,
 };
-use protocol::{signals, sim_time_s, ticks_in};
+use model::{sim_time_s, ticks_in};
+use protocol::control::{ControlServer, ManualMode};
+use protocol::ipc::{self, CleanupReport};
+use protocol::lockstep::{CommandOrigin, WorldLink};
+use protocol::radio_link::{InboxReader, WorldRadioLink};
+use protocol::services::{RunNamespace, ServiceSizes};
+use protocol::signals;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::time::Instant;
+use supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, out_of_memory};
 
 /// How long the world waits on agents before it looks for exited processes.
 const REAP_SLICE: Duration = Duration::from_millis(10);
@@ -230,7 +230,7 @@ struct RadioProc {
     proc: usize,
     /// True when some agent sent an uplink this tick: the radio has frames to route.
     uplink_pending: bool,
-    /// The uplinks of this tick, for the radio ([`protocol::radio::put_uplink`]), and how many.
+    /// The uplinks of this tick, for the radio ([`model::radio::put_uplink`]), and how many.
     batch: Vec<u8>,
     batch_count: u32,
     /// The tick whose inboxes the radio is filling, when it was handed a state.
@@ -463,7 +463,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let started = Instant::now();
     // A large swarm needs more descriptors than the usual soft limit; without the raise the
     // run still goes as far as the limit allows, and says why it stops.
-    if let Err(e) = crate::supervisor::raise_open_file_limit() {
+    if let Err(e) = supervisor::raise_open_file_limit() {
         log::warn!("cannot raise the open file limit: {e}");
     }
     let geometry = geometry(mission)?;
@@ -474,7 +474,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     )?;
     // Before the run's services are created: a dead run of the same name left its own.
     let mut stale = ipc::cleanup_dead_nodes(&config, ipc::NODE_NAME_PREFIX);
-    let (barriers, failed) = protocol::barrier::remove_stale(&config, &opts.ipc_prefix);
+    let (barriers, failed) = protocol::ipc::remove_stale_barriers(&config, &opts.ipc_prefix);
     stale.removed.extend(
         barriers
             .iter()
@@ -681,7 +681,7 @@ impl<'a> World<'a> {
     ) -> Self {
         let uav_count = mission.agents.len();
         let physics = new_physics(mission, geometry);
-        let mut rng = Rng::for_stream(mission.seed, protocol::rng::stream::WORLD);
+        let mut rng = Rng::for_stream(mission.seed, model::rng::stream::WORLD);
         let slots = new_slots(mission, &mut rng);
         let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
         let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
@@ -1826,7 +1826,7 @@ mod closest_pair_tests {
 
     #[test]
     fn the_sweep_finds_what_the_double_loop_finds_ties_and_bounds_included() {
-        let mut rng = protocol::rng::Rng::for_stream(5, 9);
+        let mut rng = model::rng::Rng::for_stream(5, 9);
         let mut order = Vec::new();
         for case in 0..400 {
             let n = 2 + case % 37;

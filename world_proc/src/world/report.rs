@@ -2,10 +2,10 @@
 
 use super::{Flight, World};
 use crate::results::{self, AgentRecord, ClosestApproach, Records, ResultsError, Summary, Timing};
-use protocol::mission::AgentRole;
-use protocol::radio::RadioCounters;
-use protocol::sim_time_s;
-use protocol::wire::AgentStatus;
+use model::mission::AgentRole;
+use model::radio::RadioCounters;
+use model::sim_time_s;
+use model::wire::AgentStatus;
 
 /// Peak resident memory of this process, bytes.
 fn peak_rss_bytes() -> u64 {
@@ -210,7 +210,7 @@ impl World<'_> {
             agent_peak_rss_bytes: agent_rss,
             radio_peak_rss_bytes: radio_rss,
             swarm_pss_bytes: self.supervisor.children_pss_bytes()
-                + crate::supervisor::pss_bytes(std::process::id()).unwrap_or(0),
+                + supervisor::pss_bytes(std::process::id()).unwrap_or(0),
             radio_ticks_woken: wakes.ticks_woken,
             radio_ticks_asleep: wakes.ticks_asleep,
         }

@@ -6,8 +6,8 @@ use super::knowledge::Knowledge;
 use super::messages::{FlockMessage, ReportNote};
 use crate::behaviour::{StationContext, log_line};
 use crate::radio::Report;
-use protocol::camera::PictureId;
-use protocol::coverage::AreaGrid;
+use model::camera::PictureId;
+use model::coverage::AreaGrid;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Bits of one `Confirmed` chunk (200 bytes: well under a frame).

@@ -3,7 +3,7 @@
 //! the flock still needs to photograph.
 
 use super::messages::Picture;
-use protocol::coverage::{AreaGrid, CameraSpec};
+use model::coverage::{AreaGrid, CameraSpec};
 use std::collections::BTreeMap;
 
 /// Coverage knowledge over every area of the mission.
@@ -124,7 +124,7 @@ impl Knowledge {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::mission::Area;
+    use model::coverage::Area;
 
     fn knowledge() -> Knowledge {
         let area = Area {
@@ -138,7 +138,7 @@ mod tests {
 
     fn picture(x: f32, y: f32) -> Picture {
         Picture {
-            id: protocol::camera::PictureId { agent: 7, seq: 1 },
+            id: model::camera::PictureId { agent: 7, seq: 1 },
             tick: 0,
             position_m: [x, y, 5.0],
         }

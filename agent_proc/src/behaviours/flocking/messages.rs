@@ -1,8 +1,8 @@
 //! What the flock's UAVs and its base station say to each other (postcard on the radio).
-//! Pictures travel to the base station as picture reports ([`protocol::camera`]), with a
+//! Pictures travel to the base station as picture reports ([`model::camera`]), with a
 //! [`ReportNote`]; the world scores those by id and never reads anything here.
 
-use protocol::camera::PictureId;
+use model::camera::PictureId;
 use serde::{Deserialize, Serialize};
 
 /// The flock's messages.
@@ -69,7 +69,7 @@ pub struct Lead {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::camera::{PictureReport, encode_report};
+    use model::camera::{PictureReport, encode_report};
 
     #[test]
     fn messages_fit_a_frame() {

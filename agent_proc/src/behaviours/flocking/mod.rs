@@ -18,7 +18,7 @@
 //! - The base station holds pictures, acknowledges them, and broadcasts which cells it holds
 //!   every `confirmInterval`.
 //!
-//! [`CameraSpec`]: protocol::coverage::CameraSpec
+//! [`CameraSpec`]: model::coverage::CameraSpec
 
 mod base;
 mod knowledge;
@@ -29,7 +29,7 @@ mod uav;
 use super::{Builtin, Create};
 use crate::behaviour::{Behaviour, BehaviourError, Context, Station, StationContext, number_param};
 use crate::control::Setpoint;
-use protocol::mission::{AgentSpec, ParamKind, ParamSpec};
+use model::mission::{AgentSpec, ParamKind, ParamSpec};
 
 pub(super) const BUILTIN: Builtin = Builtin {
     name: "FullAgentWithBaseStation",
@@ -141,7 +141,7 @@ pub struct Params {
 
 impl Params {
     fn from(agent: &AgentSpec) -> Result<Self, BehaviourError> {
-        let ticks = |name: &str| number_param(agent, name).map(|s| protocol::ticks_in(s).max(1));
+        let ticks = |name: &str| number_param(agent, name).map(|s| model::ticks_in(s).max(1));
         let overlap = number_param(agent, "overlap")?;
         if !(0.0..=0.9).contains(&overlap) {
             return Err(BehaviourError::Param {

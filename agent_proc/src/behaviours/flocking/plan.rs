@@ -1,7 +1,7 @@
 //! The leader's plan: lawnmower lanes along an area's heading, as wide as the flock's swath,
 //! flown only where cells are still needed.
 
-use protocol::coverage::AreaGrid;
+use model::coverage::AreaGrid;
 
 /// A lane in an area's frame: fly from `(u, v_from)` to `(u, v_to)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,7 +98,7 @@ pub fn next_lane(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protocol::mission::Area;
+    use model::coverage::Area;
 
     fn grid() -> AreaGrid {
         AreaGrid::new(

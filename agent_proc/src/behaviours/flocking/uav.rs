@@ -10,8 +10,8 @@ use crate::behaviours::velocity_towards;
 use crate::behaviours::{due, step_ticks};
 use crate::control::Setpoint;
 use glam::DVec3;
-use protocol::camera::PictureReport;
-use protocol::coverage::AreaGrid;
+use model::camera::PictureReport;
+use model::coverage::AreaGrid;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A member is lagging when farther than this from its place; the centre then slows, m.
@@ -302,7 +302,7 @@ impl Member {
     /// The leader's step: plan lanes over the needed cells and move the flock's centre.
     fn lead_step(&mut self, ctx: &Context<'_>, alive: &[u32]) -> Lead {
         // The flock's centre moves by the time this step spans, at any behaviour rate.
-        let dt = self.step_ticks as f64 * protocol::TICK_S;
+        let dt = self.step_ticks as f64 * model::TICK_S;
         let gathering = ctx.tick < self.first_tick + self.params.gather_ticks;
         let everyone_up = alive.iter().all(|m| {
             let z = if *m == self.id {
@@ -505,7 +505,7 @@ impl Member {
             .map(|a| format!("{:.1} %", 100.0 * self.knowledge.confirmed_fraction(a)))
             .collect();
         let led = self.led_from.map_or(String::new(), |t| {
-            format!("; led from {:.1} s", protocol::sim_time_s(t))
+            format!("; led from {:.1} s", model::sim_time_s(t))
         });
         log_line(&format!(
             "uavsim flock {}: {} pictures taken, {} acknowledged, {} not delivered; failed members seen: {:?}; \

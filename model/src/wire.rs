@@ -2,7 +2,8 @@
 //! type name, so that a program in another language can map it from `docs/protocol.md`.
 //! Change a layout only together with its type name's version suffix.
 
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 use crate::wire_enum::{UnknownValue, wire_enum};
 
@@ -126,7 +127,7 @@ pub struct BodyState {
     pub agent_id: u32,
     /// An [`AgentStatus`] value.
     pub status: u8,
-    /// A [`crate::control::ManualMode`] value: non-zero while flown by hand.
+    /// A `protocol::control::ManualMode` value: non-zero while flown by hand.
     pub manual_mode: u8,
     /// Reserved, zero.
     pub reserved: [u8; 2],

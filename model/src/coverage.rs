@@ -5,8 +5,20 @@
 //! An area's frame: `v` along its heading (the sweep lanes), `u` across it, to the right;
 //! origin at the centre. Cells are `cell_size_m` squares, `u` index first.
 
-use crate::mission::Area;
 use serde::{Deserialize, Serialize};
+
+/// A rectangle to explore.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Area {
+    /// `areaId`.
+    pub id: u32,
+    /// Centre (x east, y north), m.
+    pub center_m: [f64; 2],
+    /// Width and height, m (width across `heading_deg`, height along it).
+    pub size_m: [f64; 2],
+    /// Direction of the long sweep lanes, degrees clockwise from north.
+    pub heading_deg: f64,
+}
 
 /// The mission's camera: a UAV's behaviour may take a picture of the ground under it at most
 /// every `interval_s`, while above `min_altitude_m` ([`crate::camera::check`]).

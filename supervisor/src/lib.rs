@@ -1,4 +1,5 @@
-//! The agent processes: spawning, noticing deaths, killing, and reaping.
+//! The child processes of a run (the world's agents, radio and gateway; a relay's agents):
+//! starting them bounded, noticing and describing their deaths, killing, and reaping.
 
 use std::io::Write;
 use std::os::fd::{AsFd, AsRawFd as _};
@@ -485,6 +486,21 @@ fn launch_file(launch: &impl serde::Serialize) -> std::io::Result<std::fs::File>
     Ok(file)
 }
 
+/// Names the interpreter when the mission's `[Global] python` does not.
+pub const PYTHON_ENV: &str = "UAVSIM_PYTHON";
+/// The interpreter when neither says: `python3` on `PATH` (an active virtual
+/// environment's).
+pub const DEFAULT_PYTHON: &str = "python3";
+/// The interpreter named by a mission's `[Global] python` (as written), else by
+/// `UAVSIM_PYTHON`, else `python3`: a relay on another host finds its own so.
+pub fn interpreter_from(python: Option<&str>) -> PathBuf {
+    python
+        .map(str::to_string)
+        .or_else(|| std::env::var(PYTHON_ENV).ok().filter(|p| !p.is_empty()))
+        .unwrap_or_else(|| DEFAULT_PYTHON.to_string())
+        .into()
+}
+
 /// Where the agent of a mission entry comes from: the user's executable, a Python behaviour
 /// file run by `python` with the `uavsim` package, or `uavsim agent`.
 pub fn agent_command(
@@ -502,7 +518,7 @@ pub fn agent_command(
         id.to_string(),
     ];
     match executable {
-        Some(path) if protocol::mission::is_python_path(path) => (
+        Some(path) if model::mission::is_python_path(path) => (
             python.to_path_buf(),
             ["-m", "uavsim._agent", path]
                 .into_iter()

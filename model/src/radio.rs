@@ -5,7 +5,8 @@
 //! field by field, little-endian, at fixed offsets (layout in `docs/protocol.md`), so a
 //! malformed slice is an error, never undefined behaviour or a panic.
 
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// Which channel a frame travels on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

@@ -2,6 +2,7 @@
 //! crate builds it from an INI file; `uavsim check` prints it as JSON.
 
 use crate::airframe::Airframe;
+use crate::coverage::Area;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -83,9 +84,6 @@ pub fn digest_hex(bytes: &[u8]) -> String {
     }
     format!("{hash:016x}")
 }
-
-/// Standard gravity, m/s².
-pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
 /// `[Global] agentMemoryLimit` when a mission gives none, MB: a hundred times what the
 /// largest example's agent allocates (a Python agent's `VmData` is 10.8 MB, a Rust agent's
@@ -487,19 +485,6 @@ impl Default for FaultParams {
             failsafe_delay_s: DEFAULT_FAILSAFE_DELAY_S,
         }
     }
-}
-
-/// A rectangle to explore.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Area {
-    /// `areaId`.
-    pub id: u32,
-    /// Centre (x east, y north), m.
-    pub center_m: [f64; 2],
-    /// Width and height, m (width across `heading_deg`, height along it).
-    pub size_m: [f64; 2],
-    /// Direction of the long sweep lanes, degrees clockwise from north.
-    pub heading_deg: f64,
 }
 
 /// A behaviour parameter's value.

@@ -55,7 +55,7 @@ impl ImuSpec {
     /// values). The datasheet gives no bias random walk: those are the MEMS defaults of
     /// rotors_simulator / PX4 SITL (3.9e-5 rad/s/√s, 6e-3 m/s²/√s).
     pub fn bmi088() -> Self {
-        const G: f64 = crate::mission::STANDARD_GRAVITY_M_S2;
+        const G: f64 = crate::STANDARD_GRAVITY_M_S2;
         Self {
             gyro_noise_density_rad_s_sqrt_hz: 0.014f64.to_radians(),
             gyro_bias_random_walk_rad_s_sqrt_s: 3.8785e-5,
