@@ -18,9 +18,9 @@
 //! Parameters: `attack`, `fromTick` (default 10), `toTick` (default `fromTick + 100`),
 //! `victim` (a slot, default 0), `log` (a file for JSON lines on what it did).
 
-use model::mission::{AgentLaunch, AgentSpec, LaunchError, ParamValue, RadioParams};
-use model::radio::{Destination, OutFrame, encode_uplink};
-use model::wire::{AgentCommand, AgentStatus, CommandKind, RunPhase};
+use intruder::{Attack, NO_SLOT, broken_command, motors, ready};
+use model::mission::{AgentLaunch, AgentSpec, LaunchError, ParamValue};
+use model::wire::{AgentStatus, RunPhase};
 use protocol::lockstep::{AgentLink, OpenError, TransferError};
 use protocol::{ipc, signals};
 use std::io::Write as _;
@@ -33,9 +33,6 @@ static ALLOCATOR: protocol::attach::ExitWhenOutOfMemory = protocol::attach::Exit
 
 /// How long one wait for a tick lasts before the loop looks at signals and its parent.
 const WAIT_SLICE: Duration = Duration::from_millis(100);
-
-/// The slot no run has.
-const NO_SLOT: u32 = u32::MAX;
 
 /// Why the intruder stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -70,20 +67,6 @@ enum IntruderError {
     },
 }
 
-/// What the intruder does besides answering.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Attack {
-    None,
-    Foreign,
-    FramesMax,
-    OverRate,
-    Oversize,
-    ShortPayload,
-    Trailing,
-    Unflagged,
-    Hog,
-}
-
 /// The intruder's parameters.
 #[derive(Debug, Clone)]
 struct Plan {
@@ -98,18 +81,8 @@ impl Plan {
     fn new(agent: &AgentSpec) -> Result<Self, IntruderError> {
         let attack = match agent.params.get("attack") {
             None => Attack::None,
-            Some(ParamValue::Text(t)) => match t.as_str() {
-                "none" => Attack::None,
-                "foreign" => Attack::Foreign,
-                "frames_max" => Attack::FramesMax,
-                "over_rate" => Attack::OverRate,
-                "oversize" => Attack::Oversize,
-                "short_payload" => Attack::ShortPayload,
-                "trailing" => Attack::Trailing,
-                "unflagged" => Attack::Unflagged,
-                "hog" => Attack::Hog,
-                other => return Err(param("attack", format!("unknown attack '{other}'"))),
-            },
+            Some(ParamValue::Text(t)) => Attack::from_name(t)
+                .ok_or_else(|| param("attack", format!("unknown attack '{t}'")))?,
             Some(_) => return Err(param("attack", "expected a name".into())),
         };
         let from_tick = number(agent, "fromTick", 10)?;
@@ -137,70 +110,6 @@ fn number(agent: &AgentSpec, name: &'static str, default: u64) -> Result<u64, In
         None => Ok(default),
         Some(ParamValue::Number(x)) if *x >= 0.0 && x.fract() == 0.0 && *x < 1e15 => Ok(*x as u64),
         Some(_) => Err(param(name, "expected a whole number of at least 0".into())),
-    }
-}
-
-/// `n` frames of `bytes` bytes each, broadcast.
-fn frames(n: usize, bytes: usize) -> Vec<u8> {
-    let frames: Vec<OutFrame> = (0..n)
-        .map(|i| OutFrame {
-            destination: Destination::Broadcast,
-            seq: i as u32,
-            bytes: vec![0xA5; bytes],
-        })
-        .collect();
-    encode_uplink(&frames)
-}
-
-/// The broken command `attack` sends in `slot`'s name at `tick`, with its payload; `None` for
-/// the attacks that break no command of the intruder's own.
-fn broken_command(
-    attack: Attack,
-    slot: u32,
-    tick: u64,
-    limits: &RadioParams,
-) -> Option<(AgentCommand, Vec<u8>)> {
-    let mut command = AgentCommand {
-        uplink: 1,
-        ..motors(slot, tick, [0.0; 4])
-    };
-    let limit = limits.max_frames_per_tick as usize;
-    let (frame_count, payload) = match attack {
-        Attack::None | Attack::Foreign | Attack::Hog => return None,
-        Attack::FramesMax => (u32::MAX, frames(1, 8)),
-        Attack::OverRate => (
-            limits.max_frames_per_tick.saturating_add(1),
-            frames(limit + 1, 1),
-        ),
-        Attack::Oversize => (1, frames(1, limits.max_frame_bytes as usize + 1)),
-        Attack::ShortPayload => (3, frames(1, 8)),
-        Attack::Trailing => (1, frames(2, 8)),
-        Attack::Unflagged => {
-            command.uplink = 0;
-            (0, frames(1, 8))
-        }
-    };
-    command.frame_count = frame_count;
-    Some((command, payload))
-}
-
-/// A UAV's answer to `tick` in `slot`'s name.
-fn motors(slot: u32, tick: u64, motors: [f32; 4]) -> AgentCommand {
-    AgentCommand {
-        tick,
-        slot,
-        kind: CommandKind::Motors.into(),
-        motors,
-        ..Default::default()
-    }
-}
-
-/// A `ready` in `slot`'s name.
-fn ready(slot: u32) -> AgentCommand {
-    AgentCommand {
-        slot,
-        kind: CommandKind::Ready.into(),
-        ..Default::default()
     }
 }
 

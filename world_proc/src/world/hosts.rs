@@ -93,7 +93,7 @@ impl World<'_> {
     /// says (`payload`: the cause byte, then the text).
     pub(super) fn host_reported_left(&mut self, slot: usize, payload: &[u8], tick: u64) {
         let host = self.host_name(slot);
-        let text = super::admission::reported_text(payload.get(1..).unwrap_or_default());
+        let text = super::inbox::reported_text(payload.get(1..).unwrap_or_default());
         let (status, cause) = match payload.first().and_then(|&b| LeftCause::try_from(b).ok()) {
             Some(LeftCause::Exited) => (AgentStatus::Crashed, DeathCause::Crashed),
             Some(LeftCause::Hung) => (AgentStatus::Hung, DeathCause::Hung),

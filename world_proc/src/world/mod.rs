@@ -9,10 +9,10 @@
 //! world. The radio has no stand-in: if it dies or hangs, the run stops with results up to
 //! that tick.
 
-mod admission;
 mod control;
 mod deaths;
 mod hosts;
+mod inbox;
 mod report;
 
 use crate::coverage::Coverage;
@@ -20,6 +20,7 @@ use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing};
 use core::time::Duration;
+use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
 use model::mission::{
     AgentLaunch, AgentRole, AgentSpec, FaultKind, Mission, RadioLaunch, ScheduledFault,
@@ -28,13 +29,12 @@ use model::outcome::DeathCause;
 use model::radio::{RadioCounters, UplinkHeader, put_uplink};
 use model::rng::Rng;
 use model::wire::{
-    AgentCommand, AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader,
-    state_flags,
+    AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader, state_flags,
 };
 use model::{sim_time_s, ticks_in};
 use protocol::control::{ControlServer, ManualMode};
 use protocol::ipc::{self, CleanupReport};
-use protocol::lockstep::{CommandOrigin, WorldLink};
+use protocol::lockstep::WorldLink;
 use protocol::radio_link::{InboxReader, WorldRadioLink};
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::signals;
@@ -193,10 +193,6 @@ struct Slot {
     last_command: Option<LastCommand>,
     /// Set while it is flown by hand.
     manual: Option<ManualInput>,
-    /// The publisher of its `ready` command: the only one heard in its name.
-    publisher: Option<CommandOrigin>,
-    /// Commands in its name from any other publisher, dropped.
-    foreign_commands: u64,
     /// Ticks its fallen body has lain still on the ground (a dead UAV's, until it leaves).
     rest_ticks: u32,
     /// Its process's index in the supervisor; `None` for an agent on another host.
@@ -278,14 +274,6 @@ struct Clock {
     anchor: Option<PaceAnchor>,
 }
 
-/// One command of a drain, with who sent it and where the frames it carries sit in
-/// `World::inbox_bytes`.
-struct ReceivedCommand {
-    origin: CommandOrigin,
-    command: AgentCommand,
-    frames: core::ops::Range<usize>,
-}
-
 /// Coverage scored from the base station's inbox, for missions with areas and a base.
 struct Scoring {
     coverage: Coverage,
@@ -358,11 +346,8 @@ struct World<'a> {
     slots: Vec<Slot>,
     uav_count: usize,
     bodies: Vec<BodyState>,
-    /// The commands of one drain.
-    inbox: Vec<ReceivedCommand>,
-    inbox_bytes: Vec<u8>,
-    /// Which commands of a drain are heard ([`admission`]).
-    admission: admission::Admission,
+    /// The commands of one drain, and which of them are heard ([`inbox`]).
+    inbox: Inbox,
     recorder: Recorder,
     last_recorded: Option<u64>,
     /// The last tick [`World::observe`] took in.
@@ -658,8 +643,6 @@ impl Slot {
             scheduled: Vec::new(),
             last_command: None,
             manual: None,
-            publisher: None,
-            foreign_commands: 0,
             rest_ticks: 0,
             proc: None,
             host: None,
@@ -708,12 +691,10 @@ impl<'a> World<'a> {
             gateway: None,
             starting: true,
             rng,
-            inbox: Vec::with_capacity(slots.len() * 2),
+            inbox: Inbox::new(slots.len()),
             slots,
             uav_count,
             bodies: vec![BodyState::default(); uav_count],
-            inbox_bytes: Vec::new(),
-            admission: admission::Admission::default(),
             recorder,
             last_recorded: None,
             observed: None,
@@ -1299,8 +1280,8 @@ impl World<'_> {
     /// bound to the publisher of its first.
     fn note_ready_agents(&mut self, ready: &mut [bool]) -> Result<(), WorldError> {
         self.drain_commands()?;
-        self.admit_commands(0, admission::Binding::Open);
-        for c in self.inbox.iter().map(|r| &r.command) {
+        self.admit_commands(0, Binding::Open);
+        for (c, _) in self.inbox.admitted() {
             if c.kind() == Ok(CommandKind::Ready)
                 && let Some(r) = ready.get_mut(c.slot as usize)
             {
@@ -1466,7 +1447,7 @@ impl World<'_> {
         let (mut answered, mut woken) = (0, false);
         loop {
             self.drain_commands()?;
-            self.admit_commands(tick, admission::Binding::Closed);
+            self.admit_commands(tick, Binding::Closed);
             self.take_commands(tick);
             let now_answered = self.slots.iter().filter(|s| s.answered).count();
             if now_answered == self.slots.len() {
@@ -1512,18 +1493,36 @@ impl World<'_> {
     /// Receives every command waiting, with the frames each carries.
     fn drain_commands(&mut self) -> Result<(), WorldError> {
         self.inbox.clear();
-        self.inbox_bytes.clear();
-        let (inbox, bytes) = (&mut self.inbox, &mut self.inbox_bytes);
-        self.link.drain(|origin, c, frames| {
-            let at = bytes.len();
-            bytes.extend_from_slice(frames);
-            inbox.push(ReceivedCommand {
-                origin,
-                command: *c,
-                frames: at..bytes.len(),
-            });
-        })?;
+        let inbox = &mut self.inbox;
+        self.link
+            .drain(|origin, c, frames| inbox.push(origin, c, frames))?;
         Ok(())
+    }
+
+    /// Judges each command just drained ([`Inbox::judge`]) and acts on its verdict at `tick`:
+    /// a host's report ends its agent as the report says, a broken command ends its agent.
+    fn admit_commands(&mut self, tick: u64, binding: Binding) {
+        for index in 0..self.inbox.len() {
+            let slot = self.inbox.command(index).slot as usize;
+            let view = self.slots.get(slot).map(|s| SlotView {
+                agent_id: s.id,
+                alive: s.status == AgentStatus::Alive,
+                remote: s.host.is_some(),
+            });
+            match self
+                .inbox
+                .judge(index, view, binding, &self.mission.radio, tick)
+            {
+                Verdict::Admit | Verdict::Drop(_) => {}
+                Verdict::HostReport => {
+                    let payload = self.inbox.frames(index).to_vec();
+                    self.host_reported_left(slot, &payload, tick);
+                }
+                Verdict::End { cause, detail } => {
+                    self.kill_and_mark(slot, AgentStatus::Crashed, cause, detail, tick);
+                }
+            }
+        }
     }
 
     /// Takes the first command of `tick` of each agent from the drained ones that were
@@ -1531,10 +1530,7 @@ impl World<'_> {
     /// camera's request to the scorer, which takes the picture from the UAV's true pose in
     /// `state(tick)`.
     fn take_commands(&mut self, tick: u64) {
-        for ReceivedCommand {
-            command: c, frames, ..
-        } in &self.inbox
-        {
+        for (c, frames) in self.inbox.admitted() {
             let slot = c.slot as usize;
             let Some(s) = self.slots.get_mut(slot) else {
                 continue;
@@ -1545,7 +1541,7 @@ impl World<'_> {
             if let Some(uplink) = c.uplink_header()
                 && let Some(radio) = self.radio.as_mut()
             {
-                radio.add_uplink(&uplink, &self.inbox_bytes[frames.clone()]);
+                radio.add_uplink(&uplink, frames);
             }
             match (s.role, c.kind()) {
                 (AgentRole::Uav, Ok(CommandKind::Motors)) => {

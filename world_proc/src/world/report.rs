@@ -108,8 +108,7 @@ impl World<'_> {
                 agents: c.agents,
             }),
             coverage: self.scoring.as_ref().map(|s| s.coverage.summary()),
-            foreign_commands: self.admission.unclaimed
-                + self.slots.iter().map(|s| s.foreign_commands).sum::<u64>(),
+            foreign_commands: self.inbox.dropped_in_all(),
         }
     }
 
@@ -152,7 +151,7 @@ impl World<'_> {
                 _ => 0.0,
             },
             radio: counters.and_then(|c| c.get(slot).copied()),
-            foreign_commands: s.foreign_commands,
+            foreign_commands: self.inbox.foreign_commands(slot),
             estimation_error: self
                 .estimates
                 .as_ref()
