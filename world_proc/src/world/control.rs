@@ -67,12 +67,9 @@ impl World<'_> {
                 .as_ref()
                 .and_then(|r| r.counters.get(slot).copied()),
             manual: s.manual.is_some(),
-            estimate_m: self
-                .estimates
-                .as_ref()
-                .filter(|_| s.status == AgentStatus::Alive)
-                .and_then(|e| e.latest.get(slot).copied().flatten())
-                .map(|(_, p)| p),
+            estimate_m: (s.status == AgentStatus::Alive)
+                .then(|| self.recording.latest_estimate_m(slot))
+                .flatten(),
         }
     }
 

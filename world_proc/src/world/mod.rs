@@ -13,12 +13,13 @@ mod control;
 mod deaths;
 mod hosts;
 mod inbox;
+mod recording;
 mod report;
 
 use crate::coverage::Coverage;
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
-use crate::results::{FaultRecord, Recorder, ResultsError, RunEnd, Summary, TickCost, Timing};
+use crate::results::{FaultRecord, ResultsError, RunEnd, Summary, TickCost, Timing};
 use core::time::Duration;
 use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
@@ -38,6 +39,7 @@ use protocol::lockstep::WorldLink;
 use protocol::radio_link::{InboxReader, WorldRadioLink};
 use protocol::services::{RunNamespace, ServiceSizes};
 use protocol::signals;
+use recording::Recording;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -280,50 +282,6 @@ struct Scoring {
     base_inbox: InboxReader,
 }
 
-/// The closest two live UAVs in the air came: the first tick it happened.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Closest {
-    /// Between centres, m.
-    distance_m: f64,
-    tick: u64,
-    agents: [u32; 2],
-}
-
-/// With sensors: what each UAV believed at the tick it last answered, and how far that was
-/// from the truth over the run.
-struct Estimates {
-    /// By UAV slot: the tick and the position of its latest estimate.
-    latest: Vec<Option<(u64, [f64; 3])>>,
-    tallies: Vec<crate::results::EstimationTally>,
-}
-
-impl Estimates {
-    fn new(uav_count: usize) -> Self {
-        Self {
-            latest: vec![None; uav_count],
-            tallies: vec![crate::results::EstimationTally::default(); uav_count],
-        }
-    }
-
-    /// Keeps the estimate `slot` sent for `tick` and tallies it against `truth_m`, the
-    /// position of `state(tick)`.
-    fn note(&mut self, slot: usize, tick: u64, estimate_m: [f64; 3], truth_m: [f64; 3]) {
-        if let (Some(latest), Some(tally)) = (self.latest.get_mut(slot), self.tallies.get_mut(slot))
-        {
-            *latest = Some((tick, estimate_m));
-            tally.add(estimate_m, truth_m);
-        }
-    }
-
-    /// The estimate `slot` sent for `tick`, if it sent one.
-    fn of(&self, slot: usize, tick: u64) -> Option<[f64; 3]> {
-        match self.latest.get(slot).copied().flatten() {
-            Some((t, p)) if t == tick => Some(p),
-            _ => None,
-        }
-    }
-}
-
 /// The world process while it runs a mission.
 struct World<'a> {
     mission: &'a Mission,
@@ -348,34 +306,12 @@ struct World<'a> {
     bodies: Vec<BodyState>,
     /// The commands of one drain, and which of them are heard ([`inbox`]).
     inbox: Inbox,
-    recorder: Recorder,
-    last_recorded: Option<u64>,
-    /// The last tick [`World::observe`] took in.
-    observed: Option<u64>,
+    /// What the results keep of each tick ([`recording`]).
+    recording: Recording,
     cost: TickCost,
     /// Ticks completed so far (what the results cover if the loop panics).
     ticks_flown: u64,
     scoring: Option<Scoring>,
-    closest: Option<Closest>,
-    /// Positions and ids of the UAVs in the air this tick (kept to reuse its allocation).
-    flying: Vec<(glam::DVec3, u32)>,
-    /// Their indexes sorted by x, for the closest pair (kept as `flying`).
-    flying_by_x: Vec<usize>,
-    /// In a mission where some UAV has sensors other than `ideal`.
-    estimates: Option<Estimates>,
-    /// With estimates: the rows of a tick taken in, waiting for the estimates that come with
-    /// the tick's commands; written while the world waits in the next tick.
-    pending_rows: PendingRows,
-    /// In a mission with wind: the wind each UAV met, by slot.
-    winds: Option<Vec<crate::results::WindTally>>,
-}
-
-/// Trajectory rows of one tick that wait for the estimates of its commands: slot, id and
-/// the body's state at the tick.
-#[derive(Default)]
-struct PendingRows {
-    tick: Option<u64>,
-    rows: Vec<(usize, u32, UavState)>,
 }
 
 /// How the tick loop ended, for the results.
@@ -668,10 +604,12 @@ impl<'a> World<'a> {
         let slots = new_slots(mission, &mut rng);
         let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
         let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
-        let mut recorder = Recorder::new(uav_count, interval_ticks);
-        if with_sensors {
-            recorder = recorder.with_estimates();
-        }
+        let recording = Recording::new(
+            uav_count,
+            interval_ticks,
+            with_sensors,
+            mission.wind.is_some(),
+        );
         Self {
             mission,
             opts,
@@ -695,21 +633,10 @@ impl<'a> World<'a> {
             slots,
             uav_count,
             bodies: vec![BodyState::default(); uav_count],
-            recorder,
-            last_recorded: None,
-            observed: None,
+            recording,
             cost: TickCost::default(),
             ticks_flown: 0,
             scoring,
-            closest: None,
-            flying: Vec::with_capacity(uav_count),
-            flying_by_x: Vec::with_capacity(uav_count),
-            estimates: with_sensors.then(|| Estimates::new(uav_count)),
-            pending_rows: PendingRows::default(),
-            winds: mission
-                .wind
-                .as_ref()
-                .map(|_| vec![crate::results::WindTally::default(); uav_count]),
         }
     }
 }
@@ -989,9 +916,9 @@ impl World<'_> {
         self.refresh_bodies();
         self.take_in(tick);
         if let Some(radio) = &self.radio
-            && self.recorder.due(tick)
+            && self.recording.due(tick)
         {
-            self.recorder.traffic_row(tick, &radio.counters);
+            self.recording.traffic_row(tick, &radio.counters);
         }
         let mut timer = TickTimer::start();
         self.step_physics(tick);
@@ -1010,9 +937,9 @@ impl World<'_> {
         self.observe(tick);
         self.record(tick);
         // Nobody answers the last state: its rows go without estimates.
-        self.write_pending_rows();
+        self.recording.write_pending_rows();
         if let Some(radio) = &self.radio {
-            self.recorder.traffic_row(tick, &radio.counters);
+            self.recording.traffic_row(tick, &radio.counters);
         }
         self.link.wake_agents(self.barrier_count())?;
         if let Some(radio) = &self.radio {
@@ -1090,7 +1017,7 @@ impl World<'_> {
                 write_body(body, &s);
                 // Distance flown: a fall is not flight.
                 if status == AgentStatus::Alive {
-                    self.recorder.track(slot, s.position_m);
+                    self.recording.track(slot, s.position_m);
                 }
             }
         }
@@ -1101,103 +1028,39 @@ impl World<'_> {
     /// ([`World::score_base_inbox`]). It is called from both waits that may come first, the
     /// radio's and the agents', and does its work in the first.
     fn take_in(&mut self, tick: u64) {
-        // The rows of the tick before, now that its commands brought their estimates (not
-        // those of this tick, taken in by the radio's wait: its commands are still to come).
-        if self.pending_rows.tick.is_some_and(|t| t < tick) {
-            self.write_pending_rows();
-        }
+        self.recording.write_rows_before(tick);
         self.observe(tick);
-        if self.recorder.due(tick) {
+        if self.recording.due(tick) {
             self.record(tick);
         }
     }
 
-    /// What the world takes from `state(tick)` once: the closest approach (an interrupted
-    /// tick comes round again). Pictures come with the commands ([`World::take_commands`]).
+    /// What the world takes from `state(tick)` once: the closest approach of the live UAVs
+    /// in the air. Pictures come with the commands ([`World::take_commands`]).
     fn observe(&mut self, tick: u64) {
-        if self.observed == Some(tick) {
-            return;
-        }
-        self.observed = Some(tick);
-        self.note_closest_approach(tick);
+        let physics = &self.physics;
+        let flying = self
+            .bodies
+            .iter()
+            .enumerate()
+            .filter(|(slot, b)| b.status() == AgentStatus::Alive && !physics.touching_static(*slot))
+            .map(|(_, b)| (glam::DVec3::from_array(b.position_m), b.agent_id));
+        self.recording.observe(tick, flying);
     }
 
-    /// Keeps the smallest distance between two live UAVs in the air (the first tick it
-    /// happened); UAVs parked side by side on the ground do not count.
-    fn note_closest_approach(&mut self, tick: u64) {
-        // Squared distances over the UAVs in the air, gathered once: N² compares, N lookups.
-        let mut flying = std::mem::take(&mut self.flying);
-        flying.clear();
-        flying.extend(
-            self.bodies
-                .iter()
-                .enumerate()
-                .filter(|(slot, b)| {
-                    b.status() == AgentStatus::Alive && !self.physics.touching_static(*slot)
-                })
-                .map(|(_, b)| (glam::DVec3::from_array(b.position_m), b.agent_id)),
-        );
-        let best = self
-            .closest
-            .map_or(f64::INFINITY, |c| c.distance_m * c.distance_m);
-        let mut order = std::mem::take(&mut self.flying_by_x);
-        if let Some((d2, [i, j])) = closest_pair_below(&flying, best, &mut order) {
-            self.closest = Some(Closest {
-                distance_m: d2.sqrt(),
-                tick,
-                agents: [flying[i].1, flying[j].1],
-            });
-        }
-        self.flying = flying;
-        self.flying_by_x = order;
-    }
-
-    /// Records the rows of `tick` once: every live UAV, then the coverage sample. With
-    /// estimates the rows wait for the tick's commands, which carry them: they are kept and
-    /// written when the next tick is taken in, while the world waits anyway.
+    /// Records the rows of `tick` once: every live UAV, then the coverage sample.
     fn record(&mut self, tick: u64) {
-        if self.last_recorded == Some(tick) {
-            return;
-        }
-        self.last_recorded = Some(tick);
-        // Never two ticks' rows in waiting (the last state follows its tick at once).
-        self.write_pending_rows();
-        let with_estimates = self.estimates.is_some();
-        for slot in 0..self.uav_count {
-            let s = &self.slots[slot];
-            if s.status != AgentStatus::Alive {
-                continue;
-            }
-            if let Some(state) = self.physics.uav_state(slot) {
-                if with_estimates {
-                    self.pending_rows.rows.push((slot, s.id, state));
-                } else {
-                    self.recorder.row(tick, slot, s.id, s.status, &state, None);
-                }
-            }
-        }
-        if with_estimates {
-            self.pending_rows.tick = Some(tick);
-        } else {
-            self.recorder.rows_done(tick);
-        }
-        if let Some(scoring) = &mut self.scoring {
+        let physics = &self.physics;
+        let uavs = self.slots[..self.uav_count]
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.status == AgentStatus::Alive)
+            .filter_map(|(slot, s)| Some((slot, s.id, physics.uav_state(slot)?)));
+        if self.recording.record(tick, uavs)
+            && let Some(scoring) = &mut self.scoring
+        {
             scoring.coverage.sample(tick);
         }
-    }
-
-    /// Writes the rows kept by [`World::record`], each with the estimate its UAV sent for
-    /// their tick (none when it did not answer it).
-    fn write_pending_rows(&mut self) {
-        let Some(tick) = self.pending_rows.tick.take() else {
-            return;
-        };
-        for (slot, id, state) in self.pending_rows.rows.drain(..) {
-            let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
-            self.recorder
-                .row(tick, slot, id, AgentStatus::Alive, &state, estimate);
-        }
-        self.recorder.rows_done(tick);
     }
 
     /// Follows the picture reports delivered at `tick` and scores those at the base station.
@@ -1357,8 +1220,8 @@ impl World<'_> {
         };
         if radio.routing_for != Some(tick) {
             radio.wakes.ticks_asleep += 1;
-            if self.recorder.due(tick) {
-                self.recorder.traffic_row(tick, &radio.counters);
+            if self.recording.due(tick) {
+                self.recording.traffic_row(tick, &radio.counters);
             }
             return Ok(Next::GoOn);
         }
@@ -1417,8 +1280,8 @@ impl World<'_> {
         radio.counters.clear();
         radio.counters.extend_from_slice(stats.payload());
         drop(stats);
-        if self.recorder.due(tick) {
-            self.recorder.traffic_row(tick, &radio.counters);
+        if self.recording.due(tick) {
+            self.recording.traffic_row(tick, &radio.counters);
         }
         Ok(true)
     }
@@ -1551,12 +1414,9 @@ impl World<'_> {
                         setpoint: c.setpoint,
                     });
                     self.physics.set_command(slot, c.motors);
-                    if let (Some(estimates), Some(estimate), Some(body)) = (
-                        self.estimates.as_mut(),
-                        c.estimate_m(),
-                        self.bodies.get(slot),
-                    ) {
-                        estimates.note(slot, tick, estimate, body.position_m);
+                    if let (Some(estimate), Some(body)) = (c.estimate_m(), self.bodies.get(slot)) {
+                        self.recording
+                            .note_estimate(slot, tick, estimate, body.position_m);
                     }
                     if c.picture != 0
                         && let (Some(scoring), Some(body)) =
@@ -1637,12 +1497,13 @@ impl World<'_> {
 
     /// With wind: adds the air each live UAV met in the step just taken to its tally.
     fn tally_wind(&mut self) {
-        let (Some(winds), Some(wind)) = (self.winds.as_mut(), self.physics.wind()) else {
+        let Some(wind) = self.physics.wind().filter(|_| self.recording.has_wind()) else {
             return;
         };
-        for (slot, tally) in winds.iter_mut().enumerate() {
+        for slot in 0..self.uav_count {
             if self.slots[slot].status == AgentStatus::Alive {
-                tally.add(wind.last_m_s(slot).length(), wind.last_airspeed_m_s(slot));
+                let (met, airspeed) = (wind.last_m_s(slot).length(), wind.last_airspeed_m_s(slot));
+                self.recording.note_wind(slot, met, airspeed);
             }
         }
     }
@@ -1700,51 +1561,6 @@ impl RadioProc {
     }
 }
 
-/// The closest pair of `points` nearer (squared) than `below`: its squared distance and its
-/// indexes (i < j), the first in (i, j) order among equally close pairs — the pair a plain
-/// double loop over i < j that keeps strict improvements finds, so results keep their bytes.
-/// A sweep along x: O(N log N) for a swarm spread in x, instead of N²/2 compares (125 000 a
-/// tick at 500 UAVs). `order` is kept from call to call: the order by x of the tick before,
-/// when as many points come, is nearly the order of this one and sorts in about N compares
-/// (the order is the same whatever it starts from: x, then the index, decides every place).
-fn closest_pair_below(
-    points: &[(glam::DVec3, u32)],
-    below: f64,
-    order: &mut Vec<usize>,
-) -> Option<(f64, [usize; 2])> {
-    if order.len() != points.len() {
-        order.clear();
-        order.extend(0..points.len());
-    }
-    order.sort_by(|&a, &b| points[a].0.x.total_cmp(&points[b].0.x).then(a.cmp(&b)));
-    let mut found: Option<(f64, [usize; 2])> = None;
-    let mut bound = below;
-    for (k, &a) in order.iter().enumerate() {
-        let pa = points[a].0;
-        for &b in &order[k + 1..] {
-            let pb = points[b].0;
-            let dx = pb.x - pa.x;
-            // Every later point is at least as far in x; a pair as close as the best so far
-            // must still be looked at (ties go to the first pair in index order), one as far
-            // as `below` never (it must be nearer).
-            if dx * dx > bound || (found.is_none() && dx * dx >= below) {
-                break;
-            }
-            let pair = if a < b { [a, b] } else { [b, a] };
-            let d2 = points[pair[0]].0.distance_squared(points[pair[1]].0);
-            let better = match found {
-                None => d2 < below,
-                Some((best, best_pair)) => d2 < best || (d2 == best && pair < best_pair),
-            };
-            if better {
-                found = Some((d2, pair));
-                bound = d2;
-            }
-        }
-    }
-    found
-}
-
 /// The wall-clock instant `seconds` from now. The mission reader bounds the watchdog and
 /// the start-up timeout; a value beyond what a `Duration` holds waits a day instead of
 /// panicking.
@@ -1797,61 +1613,4 @@ fn write_body(body: &mut BodyState, s: &UavState) {
     body.motor_thrust_n = s.thrust_n.map(|t| t as f32);
     body.battery_fraction = s.battery_fraction as f32;
     body.faults = s.faults;
-}
-
-#[cfg(test)]
-mod closest_pair_tests {
-    use super::closest_pair_below;
-    use glam::DVec3;
-
-    /// The double loop the sweep replaces.
-    fn by_double_loop(points: &[(DVec3, u32)], below: f64) -> Option<(f64, [usize; 2])> {
-        let mut best = below;
-        let mut found = None;
-        for i in 0..points.len() {
-            for j in i + 1..points.len() {
-                let d2 = points[i].0.distance_squared(points[j].0);
-                if d2 < best {
-                    best = d2;
-                    found = Some((d2, [i, j]));
-                }
-            }
-        }
-        found
-    }
-
-    #[test]
-    fn the_sweep_finds_what_the_double_loop_finds_ties_and_bounds_included() {
-        let mut rng = model::rng::Rng::for_stream(5, 9);
-        let mut order = Vec::new();
-        for case in 0..400 {
-            let n = 2 + case % 37;
-            // A coarse grid makes ties and equal x common.
-            let grid = if case % 3 == 0 { 1.0 } else { 0.01 };
-            let points: Vec<(DVec3, u32)> = (0..n)
-                .map(|i| {
-                    let mut c = || (rng.uniform_in(0.0, 6.0) / grid).round() * grid;
-                    (DVec3::new(c(), c(), c()), i as u32)
-                })
-                .collect();
-            for below in [f64::INFINITY, 1.0, 0.25, 0.0] {
-                assert_eq!(
-                    closest_pair_below(&points, below, &mut order),
-                    by_double_loop(&points, below),
-                    "case {case}, below {below}"
-                );
-            }
-            // The order kept from these points, for the same points moved (a tick later).
-            let moved: Vec<(DVec3, u32)> = points
-                .iter()
-                .map(|&(p, id)| (p + DVec3::splat(rng.uniform_in(-0.5, 0.5)), id))
-                .collect();
-            assert_eq!(
-                closest_pair_below(&moved, f64::INFINITY, &mut order),
-                by_double_loop(&moved, f64::INFINITY),
-                "case {case}, moved"
-            );
-        }
-        assert_eq!(closest_pair_below(&[], 1.0, &mut order), None);
-    }
 }

@@ -49,7 +49,7 @@ impl World<'_> {
         let Some(dir) = &self.opts.out_dir else {
             return Ok(());
         };
-        self.recorder.open(dir, self.mission.radio.enabled)?;
+        self.recording.open(dir, self.mission.radio.enabled)?;
         if let Some(scoring) = &mut self.scoring {
             scoring.coverage.open(dir)?;
         }
@@ -59,7 +59,7 @@ impl World<'_> {
 
     /// The first write of the results that failed (a full disk), once: the run ends at once.
     pub(super) fn results_error(&mut self) -> Option<ResultsError> {
-        let trajectories = self.recorder.take_error();
+        let trajectories = self.recording.take_error();
         trajectories.or_else(|| self.scoring.as_mut().and_then(|s| s.coverage.take_error()))
     }
 
@@ -68,7 +68,7 @@ impl World<'_> {
         let summary = self.summary(&flight);
         let timing = self.timing(&flight);
         let records = Records {
-            recorder: std::mem::replace(&mut self.recorder, results::Recorder::new(0, 1)),
+            recorder: self.recording.take_recorder(),
             coverage: self.scoring.take().map(|s| s.coverage),
         };
         RunResults {
@@ -102,7 +102,7 @@ impl World<'_> {
             agents,
             base_station,
             radio_totals: counters.map(results::totals),
-            closest_approach: self.closest.map(|c| ClosestApproach {
+            closest_approach: self.recording.closest().map(|c| ClosestApproach {
                 distance_m: results::micro(c.distance_m),
                 time_s: sim_time_s(c.tick),
                 agents: c.agents,
@@ -139,7 +139,7 @@ impl World<'_> {
                     .map_or([0.0; 3], |b| b.position_m),
             },
             distance_flown_m: if s.role == AgentRole::Uav {
-                self.recorder.distance_m(slot)
+                self.recording.distance_m(slot)
             } else {
                 0.0
             },
@@ -152,16 +152,8 @@ impl World<'_> {
             },
             radio: counters.and_then(|c| c.get(slot).copied()),
             foreign_commands: self.inbox.foreign_commands(slot),
-            estimation_error: self
-                .estimates
-                .as_ref()
-                .and_then(|e| e.tallies.get(slot))
-                .map(|t| t.summary()),
-            wind: self
-                .winds
-                .as_ref()
-                .and_then(|w| w.get(slot))
-                .map(|t| t.summary()),
+            estimation_error: self.recording.estimation_tally(slot).map(|t| t.summary()),
+            wind: self.recording.wind_tally(slot).map(|t| t.summary()),
         }
     }
 
