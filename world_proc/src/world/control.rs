@@ -2,11 +2,11 @@
 //! describe, coverage and manual flight; and the waits that pausing and pacing need. Nothing
 //! here panics on a request: a request that cannot be carried out gets a reply that says why.
 
-use super::{ManualInput, Next, PAUSE_SLICE, PaceAnchor, StopReason, World, WorldError};
+use super::{ManualInput, Next, PAUSE_SLICE, StopReason, World, WorldError};
 use model::mission::AgentRole;
 use model::outcome::{DeathCause, cause_name};
+use model::sim_time_s;
 use model::wire::{AgentStatus, RunPhase};
-use model::{TICK_S, sim_time_s};
 use protocol::control::{
     AgentStatusEntry, ControlReply, ControlRequest, ManualMode, RunStatus, parse_request,
 };
@@ -40,8 +40,8 @@ impl World<'_> {
             tick,
             sim_time_s: sim_time_s(tick),
             duration_s: self.mission.duration_s,
-            paused: self.clock.paused,
-            pace: self.clock.pace,
+            paused: self.clock.paused(),
+            pace: self.clock.pace(),
             agents: (0..self.slots.len())
                 .map(|slot| self.agent_status(slot))
                 .collect(),
@@ -89,29 +89,15 @@ impl World<'_> {
         };
         match request {
             ControlRequest::Status => {}
-            ControlRequest::Pause => {
-                self.clock.paused = true;
-                self.clock.step_budget = None;
-            }
-            ControlRequest::Resume => {
-                self.clock.paused = false;
-                self.clock.step_budget = None;
-                self.clock.anchor = None;
-            }
-            ControlRequest::Step { ticks } => {
-                self.clock.paused = false;
-                self.clock.step_budget = Some(ticks);
-                self.clock.anchor = None;
-            }
+            ControlRequest::Pause => self.clock.pause(),
+            ControlRequest::Resume => self.clock.resume(),
+            ControlRequest::Step { ticks } => self.clock.step(ticks),
             ControlRequest::Kill { agent } => {
                 if let Err(why) = self.kill_on_request(agent, tick) {
                     return ControlReply::error(why);
                 }
             }
-            ControlRequest::Pace { factor } => {
-                self.clock.pace = factor;
-                self.clock.anchor = None;
-            }
+            ControlRequest::Pace { factor } => self.clock.set_pace(factor),
             ControlRequest::Describe => {
                 reply.mission = Some(Box::new(self.mission.clone()));
                 reply.working_dir = std::env::current_dir()
@@ -217,26 +203,11 @@ impl World<'_> {
     /// asks, answering requests meanwhile. A termination signal ends the wait; the next wait
     /// of the tick stops the run.
     pub(super) fn keep_pace(&mut self, tick: u64) -> Result<Next, WorldError> {
-        if let Some(left) = self.clock.step_budget.as_mut() {
-            *left -= 1;
-            if *left == 0 {
-                self.clock.step_budget = None;
-                self.clock.paused = true;
-            }
-        }
-        if self.clock.pace <= 0.0 || self.clock.paused {
-            return Ok(Next::GoOn);
-        }
-        let anchor = *self.clock.anchor.get_or_insert(PaceAnchor {
-            since: Instant::now(),
-            tick,
-        });
         // The pace is checked (protocol::control::check_pace), so this is at most years away;
         // a wait that cannot be told is as good as a far one.
-        let due = super::deadline_after(
-            anchor.since,
-            (tick - anchor.tick) as f64 * TICK_S / self.clock.pace,
-        );
+        let Some(due) = self.clock.after_step(tick, super::deadline_after) else {
+            return Ok(Next::GoOn);
+        };
         loop {
             let now = Instant::now();
             if now >= due || signals::termination_signal().is_some() {
@@ -249,7 +220,7 @@ impl World<'_> {
             };
             if woken {
                 self.serve_control(tick);
-                if self.clock.paused || self.clock.anchor.is_none() {
+                if self.clock.paused() || !self.clock.anchored() {
                     return Ok(Next::GoOn);
                 }
             } else if let Some(why) = self.reap(tick, "") {

@@ -9,6 +9,7 @@
 //! world. The radio has no stand-in: if it dies or hangs, the run stops with results up to
 //! that tick.
 
+mod clock;
 mod control;
 mod deaths;
 mod hosts;
@@ -20,6 +21,7 @@ use crate::coverage::Coverage;
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{FaultRecord, ResultsError, RunEnd, Summary, TickCost, Timing};
+use clock::Clock;
 use core::time::Duration;
 use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
@@ -257,23 +259,6 @@ enum StopReason {
     Failed(String),
     /// Writing the results failed (the error is in [`Flight::write_error`]).
     WriteFailed,
-}
-
-/// The wall time and tick the pace counts from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct PaceAnchor {
-    since: Instant,
-    tick: u64,
-}
-
-/// Pause, step budget and pacing, all set through the control channel.
-struct Clock {
-    paused: bool,
-    /// Ticks left before pausing again, after a `step` request.
-    step_budget: Option<u64>,
-    pace: f64,
-    /// Reset on every change of pace, pause or step.
-    anchor: Option<PaceAnchor>,
 }
 
 /// Coverage scored from the base station's inbox, for missions with areas and a base.
@@ -617,12 +602,7 @@ impl<'a> World<'a> {
             link,
             radio: None,
             control: Some(control),
-            clock: Clock {
-                paused: !mission.auto_start,
-                step_budget: None,
-                pace: opts.pace,
-                anchor: None,
-            },
+            clock: Clock::new(!mission.auto_start, opts.pace),
             physics,
             supervisor: Supervisor::new(),
             children: Vec::new(),
@@ -852,7 +832,7 @@ impl World<'_> {
 
     /// Says, for a run that starts paused, how to start it.
     fn announce_paused_start(&self) {
-        if self.clock.paused {
+        if self.clock.paused() {
             log::info!(
                 "run {} starts paused (autoStart=false): `uavsim ctl {} resume` starts it",
                 self.opts.run_name,
@@ -868,7 +848,7 @@ impl World<'_> {
         let mut paused_state_published = false;
         loop {
             self.serve_control(tick);
-            if !self.clock.paused || tick >= total_ticks {
+            if !self.clock.paused() || tick >= total_ticks {
                 break;
             }
             // Resumed, stepped or stopped: it looks again either way.
