@@ -9,16 +9,33 @@ use common::*;
 use std::os::unix::fs::PermissionsExt as _;
 use std::time::Duration;
 
-/// An agent executable that takes `delay_s` before it becomes uavsim's own agent.
-fn slow_agent(sb: &Sandbox, delay_s: f64) -> std::path::PathBuf {
-    let path = sb.dir.join("slow-agent.sh");
-    let script = format!(
-        "#!/bin/sh\nsleep {delay_s}\nexec {} agent \"$@\"\n",
-        env!("CARGO_BIN_EXE_uavsim")
-    );
-    std::fs::write(&path, script).unwrap();
+/// An executable script `name` in the sandbox that says `text`.
+fn script(sb: &Sandbox, name: &str, text: &str) -> std::path::PathBuf {
+    let path = sb.dir.join(name);
+    std::fs::write(&path, text).unwrap();
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
     path
+}
+
+/// An agent executable that takes `delay_s` before it becomes uavsim's own agent.
+fn slow_agent(sb: &Sandbox, delay_s: f64) -> std::path::PathBuf {
+    let uavsim = env!("CARGO_BIN_EXE_uavsim");
+    let text = format!("#!/bin/sh\nsleep {delay_s}\nexec {uavsim} agent \"$@\"\n");
+    script(sb, "slow-agent.sh", &text)
+}
+
+/// Runs `text` as run `run`, whose agent 2 fails as it starts: the run completes without it,
+/// nothing of it is left; agent 2's record.
+fn agent_2_failed_at_start_up(sb: &Sandbox, text: &str, run: &str) -> serde_json::Value {
+    let mission = sb.mission("m.ini", text);
+    assert_success(&sb.run(&mission, "out", run, 60));
+    let summary = sb.summary("out");
+    let a = agent(&summary, 2).clone();
+    assert_eq!(a["status"], "crashed", "{a}");
+    assert_eq!(agent(&summary, 1)["status"], "alive");
+    assert_children_gone(run);
+    sb.assert_nothing_left();
+    a
 }
 
 /// Waits until no process of run `run` is left.
@@ -37,14 +54,7 @@ fn assert_children_gone(run: &str) {
 fn an_agent_that_exits_before_it_is_ready_leaves_nothing() {
     let sb = Sandbox::new("startup-early-exit");
     let text = hover_mission(3, 1.0, 1.0, "startupTimeout=20") + "2\\behaviour=/bin/false\n";
-    let mission = sb.mission("m.ini", &text);
-    let out = sb.run(&mission, "out", "startup-early-exit", 60);
-    assert_success(&out);
-    let summary = sb.summary("out");
-    let a = agent(&summary, 2);
-    assert_eq!(a["status"], "crashed", "{a}");
-    assert_children_gone("startup-early-exit");
-    sb.assert_nothing_left();
+    agent_2_failed_at_start_up(&sb, &text, "startup-early-exit");
 }
 
 /// An agent of uavsim's own runtime that fails as it starts (here its launch description
@@ -53,20 +63,11 @@ fn an_agent_that_exits_before_it_is_ready_leaves_nothing() {
 #[test]
 fn an_agent_that_fails_as_it_starts_is_named_with_its_error() {
     let sb = Sandbox::new("startup-last-words");
-    let path = sb.dir.join("no-launch.sh");
-    let script = format!(
-        "#!/bin/sh\nexec {} agent \"$@\" < /dev/null\n",
-        env!("CARGO_BIN_EXE_uavsim")
-    );
-    std::fs::write(&path, script).unwrap();
-    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let uavsim = env!("CARGO_BIN_EXE_uavsim");
+    let text = format!("#!/bin/sh\nexec {uavsim} agent \"$@\" < /dev/null\n");
+    let path = script(&sb, "no-launch.sh", &text);
     let text = hover_mission(2, 1.0, 0.5, "") + &format!("2\\behaviour={}\n", path.display());
-    let mission = sb.mission("m.ini", &text);
-    let out = sb.run(&mission, "out", "startup-last-words", 60);
-    assert_success(&out);
-    let summary = sb.summary("out");
-    let a = agent(&summary, 2);
-    assert_eq!(a["status"], "crashed", "{a}");
+    let a = agent_2_failed_at_start_up(&sb, &text, "startup-last-words");
     let detail = a["cause_detail"].as_str().unwrap();
     assert!(
         detail.starts_with(
@@ -74,8 +75,6 @@ fn an_agent_that_fails_as_it_starts_is_named_with_its_error() {
         ),
         "{detail}"
     );
-    assert_eq!(agent(&summary, 1)["status"], "alive");
-    sb.assert_nothing_left();
 }
 
 #[test]
@@ -105,9 +104,11 @@ fn an_agent_executable_that_cannot_start_ends_the_run_and_leaves_nothing() {
     let sb = Sandbox::new("startup-noexec");
     // Executable, so the mission check lets it through; its interpreter does not exist, so
     // exec fails when the world starts it.
-    let script = sb.dir.join("no-interpreter.sh");
-    std::fs::write(&script, "#!/nonexistent/interpreter\nexit 0\n").unwrap();
-    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = script(
+        &sb,
+        "no-interpreter.sh",
+        "#!/nonexistent/interpreter\nexit 0\n",
+    );
     // The first agent and the radio are started before the second fails to.
     let text = hover_mission(3, 1.0, 1.0, "") + &format!("2\\behaviour={}\n", script.display());
     let mission = sb.mission("m.ini", &text);

@@ -50,14 +50,20 @@ def test_three_python_uavs_hover_within_5_cm(exe, prefix, mission):
     assert max(abs(r["z_m"] - 1.5) for r in late) < 0.05
 
 
-def test_an_exception_ends_that_uav_alone(exe, prefix, mission):
+def fly_with_uav_2_on(mission, n, duration_s, file, source, extra_global=""):
+    """Hovering UAVs, UAV 2 flown by the behaviour file ``file`` (``source``): the agents of
+    the completed run, by id."""
     path = mission(
-        hover_mission(3, 4, extra={2: ["2\\behaviour=boom.py"]}),
-        **{"hover.py": HOVER, "boom.py": BOOM},
+        hover_mission(n, duration_s, extra_global, extra={2: [f"2\\behaviour={file}"]}),
+        **{"hover.py": HOVER, file: source},
     )
     run = uavsim.run_mission(path, out=path.parent / "r")
-    agents = {a["id"]: a for a in run.summary["agents"]}
     assert run.summary["end"] == "completed"
+    return {a["id"]: a for a in run.summary["agents"]}
+
+
+def test_an_exception_ends_that_uav_alone(exe, prefix, mission):
+    agents = fly_with_uav_2_on(mission, 3, 4, "boom.py", BOOM)
     assert (agents[1]["status"], agents[3]["status"]) == ("alive", "alive")
     boom = agents[2]
     assert (boom["status"], boom["cause"]) == ("crashed", "software")
@@ -367,13 +373,7 @@ if "UAVSIM_LAST_WORDS_FD" in os.environ:
 
 
 def test_a_python_agent_that_fails_as_it_loads_is_named_with_its_error(exe, prefix, mission):
-    path = mission(
-        hover_mission(2, 1, extra={2: ["2\\behaviour=late.py"]}),
-        **{"hover.py": HOVER, "late.py": FAILS_IN_ITS_AGENT},
-    )
-    run = uavsim.run_mission(path, out=path.parent / "r")
-    agents = {a["id"]: a for a in run.summary["agents"]}
-    assert run.summary["end"] == "completed"
+    agents = fly_with_uav_2_on(mission, 2, 1, "late.py", FAILS_IN_ITS_AGENT)
     late = agents[2]
     assert (late["status"], late["cause"]) == ("crashed", "crashed"), late
     detail = late["cause_detail"]
@@ -383,13 +383,7 @@ def test_a_python_agent_that_fails_as_it_loads_is_named_with_its_error(exe, pref
 
 
 def test_a_python_agent_over_its_memory_limit_is_crashed_of_memory(exe, prefix, mission):
-    path = mission(
-        hover_mission(2, 2, extra_global="agentMemoryLimit=128", extra={2: ["2\\behaviour=hog.py"]}),
-        **{"hover.py": HOVER, "hog.py": HOG},
-    )
-    run = uavsim.run_mission(path, out=path.parent / "r")
-    agents = {a["id"]: a for a in run.summary["agents"]}
-    assert run.summary["end"] == "completed"
+    agents = fly_with_uav_2_on(mission, 2, 2, "hog.py", HOG, "agentMemoryLimit=128")
     assert (agents[2]["status"], agents[2]["cause"]) == ("crashed", "memory"), agents[2]
     assert "memory limit of 128 MiB" in agents[2]["cause_detail"], agents[2]
     assert 0.5 <= agents[2]["death_time_s"] < 0.6, agents[2]

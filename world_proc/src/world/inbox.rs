@@ -167,24 +167,17 @@ impl<O: Copy + Eq> Inbox<O> {
         self.unclaimed + self.foreign.iter().sum::<u64>()
     }
 
+    /// Takes the command at `index` into the tick ([`Inbox::admitted`]): what the world does
+    /// on [`Verdict::Admit`].
+    pub(super) fn admit(&mut self, index: usize) {
+        self.admitted[index] = true;
+    }
+
     /// Judges the command at `index`, seen at `tick`: `slot` is what the world knows of its
     /// slot (`None`: the run has no such slot). A `ready` (or a host's report) binds a free
     /// slot to its publisher while `binding` is open. The world acts on the verdict before
     /// the next command is judged: a command after an `End` finds its slot no longer alive.
     pub(super) fn judge(
-        &mut self,
-        index: usize,
-        slot: Option<SlotView>,
-        binding: Binding,
-        limits: &RadioParams,
-        tick: u64,
-    ) -> Verdict {
-        let verdict = self.verdict(index, slot, binding, limits, tick);
-        self.admitted[index] = verdict == Verdict::Admit;
-        verdict
-    }
-
-    fn verdict(
         &mut self,
         index: usize,
         slot: Option<SlotView>,
@@ -377,6 +370,10 @@ mod tests {
             &RadioParams::default(),
             command.tick,
         );
+        // As the world does: only an admitted command takes part in the tick.
+        if verdict == Verdict::Admit {
+            inbox.admit(0);
+        }
         assert_eq!(
             inbox.admitted().count(),
             usize::from(verdict == Verdict::Admit)

@@ -1356,7 +1356,8 @@ impl World<'_> {
                 .inbox
                 .judge(index, view, binding, &self.mission.radio, tick)
             {
-                Verdict::Admit | Verdict::Drop(_) => {}
+                Verdict::Admit => self.inbox.admit(index),
+                Verdict::Drop(_) => {}
                 Verdict::HostReport => {
                     let payload = self.inbox.frames(index).to_vec();
                     self.host_reported_left(slot, &payload, tick);
