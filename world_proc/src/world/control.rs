@@ -105,7 +105,7 @@ impl World<'_> {
                     .map(|d| d.to_string_lossy().into_owned());
             }
             ControlRequest::Coverage => {
-                reply.coverage = self.scoring.as_ref().map(|s| s.coverage.snapshot());
+                reply.coverage = self.scoring.as_ref().map(|s| s.snapshot());
             }
             ControlRequest::Manual { agent, mode, axes } => {
                 if let Err(why) = self.fly_by_hand(agent, mode, axes) {

@@ -124,7 +124,7 @@ impl World<'_> {
                 .iter()
                 .map(|s| s.status == AgentStatus::Alive)
                 .collect();
-            scoring.coverage.on_death(slot, &alive);
+            scoring.on_death(slot, &alive);
         }
     }
 

@@ -16,8 +16,8 @@ mod hosts;
 mod inbox;
 mod recording;
 mod report;
+mod scoring;
 
-use crate::coverage::Coverage;
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{FaultRecord, ResultsError, RunEnd, Summary, TickCost, Timing};
@@ -38,10 +38,11 @@ use model::{sim_time_s, ticks_in};
 use protocol::control::{ControlServer, ManualMode};
 use protocol::ipc::{self, CleanupReport};
 use protocol::lockstep::WorldLink;
-use protocol::radio_link::{InboxReader, WorldRadioLink};
-use protocol::services::{RunNamespace, ServiceSizes};
+use protocol::radio_link::WorldRadioLink;
+use protocol::services::ServiceSizes;
 use protocol::signals;
 use recording::Recording;
+use scoring::Scoring;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -261,12 +262,6 @@ enum StopReason {
     WriteFailed,
 }
 
-/// Coverage scored from the base station's inbox, for missions with areas and a base.
-struct Scoring {
-    coverage: Coverage,
-    base_inbox: InboxReader,
-}
-
 /// The world process while it runs a mission.
 struct World<'a> {
     mission: &'a Mission,
@@ -400,7 +395,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     } else {
         None
     };
-    let scoring = open_scoring(mission, &node, &ns)?;
+    let scoring = Scoring::open(mission, &node, &ns)?;
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
     // Before any process starts: the CSV files are written as the run flies.
     world.open_results()?;
@@ -458,22 +453,6 @@ fn clean_after_children(config: &iceoryx2::config::Config) {
             report.failed.join(", ")
         );
     }
-}
-
-/// Coverage scoring, for a mission with areas and a base station: the world reads the base
-/// station's inbox.
-fn open_scoring(
-    mission: &Mission,
-    node: &iceoryx2::node::Node<iceoryx2::service::ipc::Service>,
-    ns: &RunNamespace,
-) -> Result<Option<Scoring>, WorldError> {
-    let Some(coverage) = Coverage::new(mission) else {
-        return Ok(None);
-    };
-    Ok(Some(Scoring {
-        coverage,
-        base_inbox: InboxReader::open(node, ns).map_err(WorldError::Observer)?,
-    }))
 }
 
 /// The physics of the mission, with every UAV at its start.
@@ -1039,29 +1018,22 @@ impl World<'_> {
         if self.recording.record(tick, uavs)
             && let Some(scoring) = &mut self.scoring
         {
-            scoring.coverage.sample(tick);
+            scoring.sample(tick);
         }
     }
 
     /// Follows the picture reports delivered at `tick` and scores those at the base station.
     fn score_base_inbox(&mut self, tick: u64) -> Result<(), WorldError> {
-        let Some(Scoring {
-            coverage,
-            base_inbox,
-        }) = &mut self.scoring
-        else {
+        let Some(scoring) = &mut self.scoring else {
             return Ok(());
         };
         // The radio filled this inbox a tick ago: a base station that died since never
         // read it.
         let base_alive = self
             .slots
-            .get(coverage.base_slot() as usize)
+            .get(scoring.base_slot())
             .is_some_and(|s| s.status == AgentStatus::Alive);
-        base_inbox.read(tick, |header, payload| {
-            coverage.observe_inbox(tick, header, payload, base_alive)
-        })?;
-        Ok(())
+        scoring.score_base_inbox(tick, base_alive)
     }
 
     /// Waits for the radio and every agent to connect; agents that die or time out are
@@ -1403,7 +1375,7 @@ impl World<'_> {
                         && let (Some(scoring), Some(body)) =
                             (self.scoring.as_mut(), self.bodies.get(slot))
                     {
-                        scoring.coverage.take_picture(slot, tick, c.picture, body);
+                        scoring.take_picture(slot, tick, c.picture, body);
                     }
                 }
                 (AgentRole::BaseStation, Ok(CommandKind::Done)) => s.answered = true,

@@ -51,7 +51,7 @@ impl World<'_> {
         };
         self.recording.open(dir, self.mission.radio.enabled)?;
         if let Some(scoring) = &mut self.scoring {
-            scoring.coverage.open(dir)?;
+            scoring.open_results(dir)?;
         }
         warn_if_results_will_not_fit(dir, results::estimated_bytes(self.mission));
         Ok(())
@@ -60,7 +60,7 @@ impl World<'_> {
     /// The first write of the results that failed (a full disk), once: the run ends at once.
     pub(super) fn results_error(&mut self) -> Option<ResultsError> {
         let trajectories = self.recording.take_error();
-        trajectories.or_else(|| self.scoring.as_mut().and_then(|s| s.coverage.take_error()))
+        trajectories.or_else(|| self.scoring.as_mut().and_then(|s| s.take_error()))
     }
 
     /// Builds the results of the run; the recorders are handed over for writing.
@@ -69,7 +69,7 @@ impl World<'_> {
         let timing = self.timing(&flight);
         let records = Records {
             recorder: self.recording.take_recorder(),
-            coverage: self.scoring.take().map(|s| s.coverage),
+            coverage: self.scoring.take().map(|s| s.into_coverage()),
         };
         RunResults {
             summary,
@@ -107,7 +107,7 @@ impl World<'_> {
                 time_s: sim_time_s(c.tick),
                 agents: c.agents,
             }),
-            coverage: self.scoring.as_ref().map(|s| s.coverage.summary()),
+            coverage: self.scoring.as_ref().map(|s| s.summary()),
             foreign_commands: self.inbox.dropped_in_all(),
         }
     }
