@@ -19,9 +19,9 @@
 //! `victim` (a slot, default 0), `log` (a file for JSON lines on what it did).
 
 use intruder::{Attack, NO_SLOT, broken_command, motors, ready};
-use model::mission::{AgentLaunch, AgentSpec, LaunchError, ParamValue};
+use model::mission::{AgentLaunch, AgentSpec, ParamValue};
 use model::wire::{AgentStatus, RunPhase};
-use protocol::lockstep::{AgentLink, OpenError, TransferError};
+use protocol::lockstep::AgentLink;
 use protocol::{ipc, signals};
 use std::io::Write as _;
 use std::process::ExitCode;
@@ -37,18 +37,9 @@ const WAIT_SLICE: Duration = Duration::from_millis(100);
 /// Why the intruder stopped early.
 #[derive(Debug, thiserror::Error)]
 enum IntruderError {
-    /// Standard input did not hold a launch description (the world starts agents).
+    /// It could not attach to the run, or lost it.
     #[error(transparent)]
-    Launch(#[from] LaunchError),
-    /// Signal handling, the iceoryx2 node or the run name failed.
-    #[error(transparent)]
-    Join(#[from] ipc::JoinError),
-    /// The run's services could not be opened.
-    #[error(transparent)]
-    Open(#[from] OpenError),
-    /// Sending or receiving failed.
-    #[error(transparent)]
-    Transfer(#[from] TransferError),
+    Attach(#[from] protocol::attach::AttachError),
     /// A parameter is not what it should be.
     #[error("parameter {name}: {problem}")]
     Param {
@@ -66,6 +57,8 @@ enum IntruderError {
         source: std::io::Error,
     },
 }
+
+protocol::attach_error_conversions!(IntruderError);
 
 /// The intruder's parameters.
 #[derive(Debug, Clone)]
