@@ -3,13 +3,14 @@
 //! command for `failsafeDelay` (at once off after a contact death), physics carries it down,
 //! and it leaves the world once it lies still on the ground.
 
+use super::faults::Strike;
 use super::{Death, World};
 use crate::physics::Contact;
-use crate::results::FaultRecord;
+
 use model::mission::{AgentRole, FaultKind};
 use model::outcome::DeathCause;
+use model::ticks_in;
 use model::wire::AgentStatus;
-use model::{TICK_S, sim_time_s, ticks_in};
 use protocol::ipc;
 
 /// A fallen body lies still when it moves slower than this, m/s...
@@ -166,7 +167,7 @@ impl World<'_> {
 
     /// The cause of a UAV's fall: the fault that grounded it, or the terrain.
     fn fall_cause(&self, slot: usize) -> DeathCause {
-        let faults = &self.slots[slot].faults;
+        let faults = self.faults.injected(slot);
         if self.physics.disabled(slot) {
             let battery_empty = self
                 .physics
@@ -265,7 +266,7 @@ impl World<'_> {
         for slot in 0..self.uav_count {
             if self.slots[slot].status == AgentStatus::Alive && !self.physics.touching_static(slot)
             {
-                self.slots[slot].flight_s += TICK_S;
+                self.faults.flew_a_tick(slot);
             }
         }
     }
@@ -276,48 +277,24 @@ impl World<'_> {
             if self.slots[slot].status != AgentStatus::Alive {
                 continue;
             }
-            let due: Vec<(FaultKind, Option<u8>)> = self.slots[slot]
-                .scheduled
-                .iter()
-                .filter(|f| ticks_in(f.at_s) == tick)
-                .map(|f| (f.kind, f.motor))
-                .collect();
-            for (kind, motor) in due {
-                self.inject(slot, kind, motor, tick, "scheduled");
-            }
-            for (k, kind) in FaultKind::ALL.iter().enumerate() {
-                let s = &self.slots[slot];
-                if s.status == AgentStatus::Alive && s.flight_s >= s.random_at_s[k] {
-                    self.slots[slot].random_at_s[k] = f64::INFINITY;
-                    self.inject(slot, *kind, None, tick, "random");
+            // A fault that kills (software) leaves the rest of the tick's undone.
+            for due in self.faults.due_at(slot, tick) {
+                if self.slots[slot].status != AgentStatus::Alive {
+                    break;
                 }
+                let strike = self.faults.strike(slot, due, tick);
+                self.inject(slot, strike, tick);
             }
         }
     }
 
-    fn inject(
-        &mut self,
-        slot: usize,
-        kind: FaultKind,
-        motor: Option<u8>,
-        tick: u64,
-        origin: &'static str,
-    ) {
-        if self.slots[slot].status != AgentStatus::Alive {
-            return;
-        }
-        let motor = match kind {
-            // The motor comes from the world's stream when the mission does not name one.
-            FaultKind::Propeller => Some(motor.unwrap_or((self.rng.next_u64() % 4) as u8)),
-            _ => None,
-        };
-        self.slots[slot].faults.push(FaultRecord {
+    /// Carries out `strike` on the UAV in `slot` at `tick`.
+    fn inject(&mut self, slot: usize, strike: Strike, tick: u64) {
+        let Strike {
             kind,
-            tick,
-            time_s: sim_time_s(tick),
             motor,
             origin,
-        });
+        } = strike;
         log::info!(
             "fault {}{} injected into agent {} at tick {tick} ({origin})",
             kind.as_str(),

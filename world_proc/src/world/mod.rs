@@ -12,6 +12,7 @@
 mod clock;
 mod control;
 mod deaths;
+mod faults;
 mod hosts;
 mod inbox;
 mod recording;
@@ -20,17 +21,15 @@ mod scoring;
 
 use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
 use crate::progress::{Progress, ProgressMode};
-use crate::results::{FaultRecord, ResultsError, RunEnd, Summary, TickCost, Timing};
+use crate::results::{ResultsError, RunEnd, Summary, TickCost, Timing};
 use clock::Clock;
 use core::time::Duration;
+use faults::Faults;
 use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
-use model::mission::{
-    AgentLaunch, AgentRole, AgentSpec, FaultKind, Mission, RadioLaunch, ScheduledFault,
-};
+use model::mission::{AgentLaunch, AgentRole, AgentSpec, Mission, RadioLaunch};
 use model::outcome::DeathCause;
 use model::radio::{RadioCounters, UplinkHeader, put_uplink};
-use model::rng::Rng;
 use model::wire::{
     AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader, state_flags,
 };
@@ -189,12 +188,6 @@ struct Slot {
     status: AgentStatus,
     death: Option<Death>,
     answered: bool,
-    faults: Vec<FaultRecord>,
-    /// Time alive and off the ground, s.
-    flight_s: f64,
-    /// Flight time at which each random fault kind strikes (infinite for a zero rate), s.
-    random_at_s: [f64; 3],
-    scheduled: Vec<ScheduledFault>,
     last_command: Option<LastCommand>,
     /// Set while it is flown by hand.
     manual: Option<ManualInput>,
@@ -279,7 +272,8 @@ struct World<'a> {
     gateway: Option<hosts::Gateway>,
     /// True until the first tick: a gateway that exits then fails the run.
     starting: bool,
-    rng: Rng,
+    /// What faults strike the UAVs, and when ([`faults`]).
+    faults: Faults,
     /// UAVs by slot, then the base station.
     slots: Vec<Slot>,
     uav_count: usize,
@@ -481,14 +475,12 @@ fn new_physics(mission: &Mission, geometry: &Geometry) -> Physics {
 /// A slot for every UAV, in mission order, then one for the base station. Random faults:
 /// three draws per UAV, in slot order, whatever the rates, so that one agent's rates never
 /// shift another's draws.
-fn new_slots(mission: &Mission, rng: &mut Rng) -> Vec<Slot> {
+fn new_slots(mission: &Mission) -> Vec<Slot> {
     let mut slots = Vec::with_capacity(mission.agents.len() + 1);
     let hosts = mission.hosts();
     for (slot, agent) in mission.agents.iter().enumerate() {
         let host = mission.placement.get(slot).cloned().flatten();
         slots.push(Slot {
-            random_at_s: random_fault_times_s(agent, rng),
-            scheduled: agent.scheduled_faults.clone(),
             host: host.and_then(|h| hosts.iter().position(|n| *n == h)),
             ..Slot::new(agent.id, AgentRole::Uav)
         });
@@ -497,20 +489,6 @@ fn new_slots(mission: &Mission, rng: &mut Rng) -> Vec<Slot> {
         slots.push(Slot::new(base.id, AgentRole::BaseStation));
     }
     slots
-}
-
-/// The flight time at which each random fault kind strikes `agent` (infinite for a zero
-/// rate), s: one draw per kind, always.
-fn random_fault_times_s(agent: &AgentSpec, rng: &mut Rng) -> [f64; 3] {
-    let mut random_at_s = [f64::INFINITY; 3];
-    for (k, kind) in FaultKind::ALL.iter().enumerate() {
-        let u = rng.uniform();
-        let per_s = agent.fault_rates.of(*kind) / 3600.0;
-        if per_s > 0.0 {
-            random_at_s[k] = -(1.0 - u).ln() / per_s;
-        }
-    }
-    random_at_s
 }
 
 fn report_stale(stale: &CleanupReport) {
@@ -537,10 +515,6 @@ impl Slot {
             status: AgentStatus::Alive,
             death: None,
             answered: false,
-            faults: Vec::new(),
-            flight_s: 0.0,
-            random_at_s: [f64::INFINITY; 3],
-            scheduled: Vec::new(),
             last_command: None,
             manual: None,
             rest_ticks: 0,
@@ -564,8 +538,8 @@ impl<'a> World<'a> {
     ) -> Self {
         let uav_count = mission.agents.len();
         let physics = new_physics(mission, geometry);
-        let mut rng = Rng::for_stream(mission.seed, model::rng::stream::WORLD);
-        let slots = new_slots(mission, &mut rng);
+        let faults = Faults::of_mission(mission);
+        let slots = new_slots(mission);
         let interval_ticks = ticks_in(mission.sample_interval_s).max(1);
         let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
         let recording = Recording::new(
@@ -587,7 +561,7 @@ impl<'a> World<'a> {
             children: Vec::new(),
             gateway: None,
             starting: true,
-            rng,
+            faults,
             inbox: Inbox::new(slots.len()),
             slots,
             uav_count,

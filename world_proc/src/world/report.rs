@@ -128,7 +128,7 @@ impl World<'_> {
                 .death
                 .as_ref()
                 .map(|d| results::rounded(glam::DVec3::from_array(d.position_m))),
-            faults: s.faults.clone(),
+            faults: self.faults.injected(slot).to_vec(),
             final_position_m: match s.role {
                 AgentRole::Uav => {
                     results::rounded(glam::DVec3::from_array(self.bodies[slot].position_m))
