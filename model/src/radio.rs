@@ -100,18 +100,27 @@ pub const UPLINK_RECORD_HEAD: usize = 32;
 
 /// Appends one uplink (`payload`: its encoded frames) to a batch.
 pub fn put_uplink(batch: &mut Vec<u8>, header: &UplinkHeader, payload: &[u8]) {
-    batch.extend_from_slice(&header.tick.to_le_bytes());
-    for v in [
+    batch.extend_from_slice(&uplink_record_head(header, payload.len()));
+    batch.extend_from_slice(payload);
+}
+
+/// The head of one uplink's record in a batch, for a payload of `payload_bytes`; the payload
+/// follows it.
+pub fn uplink_record_head(header: &UplinkHeader, payload_bytes: usize) -> [u8; UPLINK_RECORD_HEAD] {
+    let mut head = [0u8; UPLINK_RECORD_HEAD];
+    head[..8].copy_from_slice(&header.tick.to_le_bytes());
+    let fields = [
         header.slot,
         header.frame_count,
         header.refused_oversize,
         header.refused_rate,
         header.malformed,
-        payload.len() as u32,
-    ] {
-        batch.extend_from_slice(&v.to_le_bytes());
+        payload_bytes as u32,
+    ];
+    for (k, v) in fields.into_iter().enumerate() {
+        head[8 + 4 * k..12 + 4 * k].copy_from_slice(&v.to_le_bytes());
     }
-    batch.extend_from_slice(payload);
+    head
 }
 
 /// The uplinks of a batch, in batch order; an error ends it.

@@ -129,6 +129,16 @@ pub enum TransferError {
         /// Bodies the run was created with.
         expected: usize,
     },
+    /// An uplink handed to the radio names frames outside the bytes given with it.
+    #[error("an uplink's frames at {start}..{end} lie outside the {len} bytes given")]
+    UplinkOutOfRange {
+        /// Where its frames start.
+        start: usize,
+        /// Where they end.
+        end: usize,
+        /// The bytes given.
+        len: usize,
+    },
 }
 
 /// What iceoryx2 reported, for a message (its errors display as `Type::Variant`).

@@ -14,6 +14,7 @@ use crate::lockstep::{
     CreateError, Notifiers, OpenError, TransferError, describe, service_create_error, wait_on,
 };
 use crate::services::{RunNamespace, ServiceSizes};
+use core::ops::Range;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -23,8 +24,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use model::radio::{
-    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UplinkBatchHeader, UplinkHeader,
-    WireError, inbox_frames_into, uplinks_in,
+    InFrame, InboxHeader, RadioCounters, RadioStatsHeader, UPLINK_RECORD_HEAD, UplinkBatchHeader,
+    UplinkHeader, WireError, inbox_frames_into, uplink_record_head, uplinks_in,
 };
 use model::wire::{BodyState, StateHeader};
 
@@ -268,29 +269,60 @@ impl WorldRadioLink {
         })
     }
 
-    /// Hands `state(n)` and the `count` uplinks of tick n (`batch`, see
-    /// [`model::radio::put_uplink`]) to the radio and wakes it: it routes the frames sent at n
-    /// with that state and fills the inboxes of n + 1.
+    /// Hands `state(n)` and the uplinks of tick n to the radio and wakes it: it routes the
+    /// frames sent at n with that state and fills the inboxes of n + 1. Each uplink is its
+    /// header and where its frames lie in `frames`; they are copied once, straight into the
+    /// radio's batch (its records as [`model::radio::put_uplink`] lays them out).
     pub fn route(
         &self,
         header: StateHeader,
         bodies: &[BodyState],
-        batch: &[u8],
-        count: u32,
+        uplinks: &[(UplinkHeader, Range<usize>)],
+        frames: &[u8],
     ) -> Result<(), TransferError> {
-        let mut uplinks = self.uplinks.loan_slice_uninit(batch.len())?;
-        *uplinks.user_header_mut() = UplinkBatchHeader {
-            tick: header.tick,
-            uplink_count: count,
-            reserved: 0,
-        };
-        uplinks.write_from_slice(batch).send()?;
         if bodies.len() != self.body_count {
             return Err(TransferError::BodyCount {
                 given: bodies.len(),
                 expected: self.body_count,
             });
         }
+        let mut bytes = 0;
+        for (_, range) in uplinks {
+            if range.start > range.end || range.end > frames.len() {
+                return Err(TransferError::UplinkOutOfRange {
+                    start: range.start,
+                    end: range.end,
+                    len: frames.len(),
+                });
+            }
+            bytes += UPLINK_RECORD_HEAD + range.len();
+        }
+        let mut batch = self.uplinks.loan_slice_uninit(bytes)?;
+        *batch.user_header_mut() = UplinkBatchHeader {
+            tick: header.tick,
+            uplink_count: uplinks.len() as u32,
+            reserved: 0,
+        };
+        let mut at = batch.payload_mut().iter_mut();
+        for (uplink, range) in uplinks {
+            let payload = &frames[range.clone()];
+            let head = uplink_record_head(uplink, payload.len());
+            // The record's bytes first: a zip takes from its first iterator before it finds
+            // the second empty, and no cell of the loan may be skipped.
+            for (byte, cell) in head.iter().chain(payload).zip(at.by_ref()) {
+                cell.write(*byte);
+            }
+        }
+        if at.len() != 0 {
+            // Sized as the records' sum, the loan is full; a loan left short is never sent.
+            return Err(TransferError::UplinkOutOfRange {
+                start: bytes - at.len(),
+                end: bytes,
+                len: frames.len(),
+            });
+        }
+        // SAFETY: every byte of the loan was written above (none is left in `at`).
+        unsafe { batch.assume_init() }.send()?;
         let sample = self.route.loan_slice_uninit(bodies.len())?;
         let mut sample = sample.write_from_fn(|i| bodies[i]);
         *sample.user_header_mut() = header;

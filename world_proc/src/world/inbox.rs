@@ -80,12 +80,15 @@ struct Received<O> {
     frames: core::ops::Range<usize>,
 }
 
-/// The commands drained at one look, and what admission keeps from look to look: which
-/// publisher speaks for each slot, and what was dropped. `O` is the publisher's id (a
-/// [`CommandOrigin`]; a number in tests).
+/// The commands drained in one tick, look after look, and what admission keeps from tick to
+/// tick: which publisher speaks for each slot, and what was dropped. `O` is the publisher's id
+/// (a [`CommandOrigin`]; a number in tests). The frames stay until the next tick begins, so
+/// that the radio's batch is copied from here once ([`Inbox::bytes`]).
 #[derive(Debug)]
 pub(super) struct Inbox<O = CommandOrigin> {
     received: Vec<Received<O>>,
+    /// Where the commands of the latest look begin in `received`.
+    look_from: usize,
     /// The frames of every command of `received`, one after another.
     bytes: Vec<u8>,
     /// By `received` index: judged `Admit`.
@@ -105,6 +108,7 @@ impl<O: Copy + Eq> Inbox<O> {
     pub(super) fn new(slots: usize) -> Self {
         Self {
             received: Vec::with_capacity(slots * 2),
+            look_from: 0,
             bytes: Vec::new(),
             admitted: Vec::new(),
             publishers: vec![None; slots],
@@ -114,11 +118,18 @@ impl<O: Copy + Eq> Inbox<O> {
         }
     }
 
-    /// Forgets the commands of the last look (not the bindings or the counts).
-    pub(super) fn clear(&mut self) {
+    /// Forgets the commands and frames of the tick before (not the bindings or the counts).
+    pub(super) fn begin_tick(&mut self) {
         self.received.clear();
+        self.look_from = 0;
         self.bytes.clear();
         self.admitted.clear();
+    }
+
+    /// A new look at the agents' services: the commands pushed from now on are judged and
+    /// taken; those of the looks before keep their frames.
+    pub(super) fn begin_look(&mut self) {
+        self.look_from = self.received.len();
     }
 
     /// Takes in one command as received from `origin`, with its frames.
@@ -133,9 +144,9 @@ impl<O: Copy + Eq> Inbox<O> {
         self.admitted.push(false);
     }
 
-    /// Commands taken in since the last [`Inbox::clear`].
-    pub(super) fn len(&self) -> usize {
-        self.received.len()
+    /// The indexes of the commands of the latest look.
+    pub(super) fn this_look(&self) -> core::ops::Range<usize> {
+        self.look_from..self.received.len()
     }
 
     /// The command at `index`.
@@ -148,13 +159,21 @@ impl<O: Copy + Eq> Inbox<O> {
         &self.bytes[self.received[index].frames.clone()]
     }
 
-    /// The admitted commands, in the order they came, with their frames.
-    pub(super) fn admitted(&self) -> impl Iterator<Item = (&AgentCommand, &[u8])> {
-        self.received
+    /// The admitted commands of the latest look, in the order they came, with where their
+    /// frames lie in [`Inbox::bytes`].
+    pub(super) fn admitted(
+        &self,
+    ) -> impl Iterator<Item = (&AgentCommand, core::ops::Range<usize>)> {
+        self.received[self.look_from..]
             .iter()
-            .zip(&self.admitted)
+            .zip(&self.admitted[self.look_from..])
             .filter(|(_, admitted)| **admitted)
-            .map(|(r, _)| (&r.command, &self.bytes[r.frames.clone()]))
+            .map(|(r, _)| (&r.command, r.frames.clone()))
+    }
+
+    /// The frames of every command of this tick, one after another.
+    pub(super) fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 
     /// Commands in the name of `slot` from other publishers, dropped so far.
@@ -361,7 +380,7 @@ mod tests {
         command: &AgentCommand,
         frames: &[u8],
     ) -> Verdict {
-        inbox.clear();
+        inbox.begin_tick();
         inbox.push(origin, command, frames);
         let verdict = inbox.judge(
             0,
@@ -412,7 +431,7 @@ mod tests {
                     let dropped = Verdict::Drop(Dropped::ForeignPublisher);
                     assert_eq!(judge(&mut inbox, 1, &motors(0, 10, [1.0; 4]), &[]), dropped);
                     // A second `ready` claims no other slot, even while binding is open.
-                    inbox.clear();
+                    inbox.begin_tick();
                     inbox.push(1, &ready(0), &[]);
                     let verdict = inbox.judge(0, view_of(0), Binding::Open, &limits, 0);
                     assert_eq!(verdict, dropped);
@@ -468,7 +487,7 @@ mod tests {
             }
         );
         // Its agent gone, a command of its own is dropped.
-        inbox.clear();
+        inbox.begin_tick();
         inbox.push(2, &motors(2, 8, [0.0; 4]), &[]);
         let gone = SlotView {
             alive: false,

@@ -29,7 +29,7 @@ use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
 use model::mission::{AgentLaunch, AgentRole, AgentSpec, Mission, RadioLaunch};
 use model::outcome::DeathCause;
-use model::radio::{RadioCounters, UplinkHeader, put_uplink};
+use model::radio::{RadioCounters, UplinkHeader};
 use model::wire::{
     AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader, state_flags,
 };
@@ -224,9 +224,9 @@ struct RadioProc {
     proc: usize,
     /// True when some agent sent an uplink this tick: the radio has frames to route.
     uplink_pending: bool,
-    /// The uplinks of this tick, for the radio ([`model::radio::put_uplink`]), and how many.
-    batch: Vec<u8>,
-    batch_count: u32,
+    /// The uplinks taken this tick, for the radio: each header, and where its frames lie in
+    /// the inbox's bytes (they are copied once, into the radio's batch).
+    uplinks: Vec<(UplinkHeader, core::ops::Range<usize>)>,
     /// The tick whose inboxes the radio is filling, when it was handed a state.
     routing_for: Option<u64>,
     /// The next tick with frames due, as the radio last said.
@@ -646,8 +646,7 @@ impl World<'_> {
                 link,
                 proc,
                 uplink_pending: false,
-                batch: Vec::new(),
-                batch_count: 0,
+                uplinks: Vec::new(),
                 routing_for: None,
                 next_due_tick: u64::MAX,
                 wakes: RadioWakes::default(),
@@ -1068,6 +1067,7 @@ impl World<'_> {
     /// Marks in `ready`, by slot, the agents whose `ready` command has come; each slot is
     /// bound to the publisher of its first.
     fn note_ready_agents(&mut self, ready: &mut [bool]) -> Result<(), WorldError> {
+        self.inbox.begin_tick();
         self.drain_commands()?;
         self.admit_commands(0, Binding::Open);
         for (c, _) in self.inbox.admitted() {
@@ -1228,6 +1228,8 @@ impl World<'_> {
         for s in &mut self.slots {
             s.answered = s.status != AgentStatus::Alive;
         }
+        // The frames of the tick before were handed to the radio with it.
+        self.inbox.begin_tick();
         let deadline = deadline_in(self.mission.watchdog_s);
         // Agents on other hosts have their relay's watchdog, then their gateway's: the world
         // gives up on the gateway only after both.
@@ -1279,9 +1281,9 @@ impl World<'_> {
         }
     }
 
-    /// Receives every command waiting, with the frames each carries.
+    /// Receives every command waiting, with the frames each carries: the inbox's next look.
     fn drain_commands(&mut self) -> Result<(), WorldError> {
-        self.inbox.clear();
+        self.inbox.begin_look();
         let inbox = &mut self.inbox;
         self.link
             .drain(|origin, c, frames| inbox.push(origin, c, frames))?;
@@ -1291,7 +1293,7 @@ impl World<'_> {
     /// Judges each command just drained ([`Inbox::judge`]) and acts on its verdict at `tick`:
     /// a host's report ends its agent as the report says, a broken command ends its agent.
     fn admit_commands(&mut self, tick: u64, binding: Binding) {
-        for index in 0..self.inbox.len() {
+        for index in self.inbox.this_look() {
             let slot = self.inbox.command(index).slot as usize;
             let view = self.slots.get(slot).map(|s| SlotView {
                 agent_id: s.id,
@@ -1331,7 +1333,7 @@ impl World<'_> {
             if let Some(uplink) = c.uplink_header()
                 && let Some(radio) = self.radio.as_mut()
             {
-                radio.add_uplink(&uplink, frames);
+                radio.add_uplink(uplink, frames);
             }
             match (s.role, c.kind()) {
                 (AgentRole::Uav, Ok(CommandKind::Motors)) => {
@@ -1404,11 +1406,10 @@ impl World<'_> {
             };
             radio
                 .link
-                .route(header, &self.bodies, &radio.batch, radio.batch_count)?;
+                .route(header, &self.bodies, &radio.uplinks, self.inbox.bytes())?;
         }
         radio.uplink_pending = false;
-        radio.batch.clear();
-        radio.batch_count = 0;
+        radio.uplinks.clear();
         Ok(())
     }
 
@@ -1480,11 +1481,11 @@ impl World<'_> {
 }
 
 impl RadioProc {
-    /// Adds an agent's uplink of this tick to the batch for the radio.
-    fn add_uplink(&mut self, uplink: &UplinkHeader, frames: &[u8]) {
+    /// Takes an agent's uplink of this tick for the radio: its frames lie at `frames` in
+    /// the inbox's bytes.
+    fn add_uplink(&mut self, uplink: UplinkHeader, frames: core::ops::Range<usize>) {
         self.uplink_pending = true;
-        put_uplink(&mut self.batch, uplink, frames);
-        self.batch_count += 1;
+        self.uplinks.push((uplink, frames));
     }
 }
 
