@@ -11,7 +11,7 @@
 //! UAV has them) and the base station does not hold are *lost*; those the base station
 //! receives later, from a UAV sent back for them, are *recovered*.
 
-use crate::results::{CsvStream, ResultsError, Spool};
+use crate::files::{CsvStream, ResultsError, Spool};
 use model::camera::{PictureId, decode_report, is_report};
 use model::coverage::Area;
 use model::coverage::{AreaGrid, CameraSpec, footprint};

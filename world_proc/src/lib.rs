@@ -10,7 +10,9 @@
 //! - [`progress`]: what a person sees while it runs.
 
 pub mod coverage;
+pub mod files;
 pub mod limits;
+pub mod output;
 pub mod physics;
 pub mod plot;
 pub mod progress;

@@ -1,15 +1,16 @@
-//! Results of a run: the CSV files written while it flies (flushed at least every
-//! [`FLUSH_INTERVAL_S`] simulated), and the JSON files and plots written at the end.
+//! Results of a run: what the summary and timing say, what is recorded while it flies (its
+//! CSV files flushed at least every [`FLUSH_INTERVAL_S`] simulated, through
+//! [`crate::files`]), and the records handed over at its end, when [`crate::output`] writes
+//! the JSON files and the plots.
 //!
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
 
 mod sensing;
-mod stream;
 
+pub(crate) use crate::files::{CsvStream, Spool};
+pub use crate::files::{FLUSH_INTERVAL_S, ResultsError};
 pub use sensing::{EstimationError, EstimationTally, WindMet, WindTally};
-pub use stream::FLUSH_INTERVAL_S;
-pub(crate) use stream::{CsvStream, Spool};
 
 use crate::coverage::{Coverage, CoverageSummary};
 use crate::physics::UavState;
@@ -21,38 +22,7 @@ use model::radio::RadioCounters;
 use model::wire::AgentStatus;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// Errors of [`Recorder::open`], [`Coverage::open`] and [`write_all`].
-#[derive(Debug, thiserror::Error)]
-pub enum ResultsError {
-    /// A file or folder could not be written (a CSV file's first failed write while the run
-    /// flew is reported at its end).
-    #[error("cannot write {path}: {source}")]
-    Write {
-        /// The path.
-        path: PathBuf,
-        /// The reason.
-        source: std::io::Error,
-    },
-    /// What the plots draw could not be read back from its spool (an unlinked file beside
-    /// the results).
-    #[error("cannot read {path}: {source}")]
-    Read {
-        /// The spool's path when it had a name.
-        path: PathBuf,
-        /// The reason.
-        source: std::io::Error,
-    },
-    /// The plot could not be drawn.
-    #[error("cannot draw {path}: {detail}")]
-    Plot {
-        /// The path.
-        path: PathBuf,
-        /// What the plotting library reported.
-        detail: String,
-    },
-}
+use std::path::Path;
 
 /// What became of one UAV (or of the base station, which has no body).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -470,7 +440,7 @@ impl Recorder {
 
     /// Flushes and closes every CSV file (each one, whatever another's fate); the first
     /// error of the run not yet taken, if any.
-    fn finish_files(&mut self) -> Result<(), ResultsError> {
+    pub(crate) fn finish_files(&mut self) -> Result<(), ResultsError> {
         let csv = self.csv.take().map_or(Ok(()), CsvStream::finish);
         let traffic = self.traffic.take().map_or(Ok(()), |t| t.csv.finish());
         let tracks = self.tracks.as_mut().and_then(Spool::take_error);
@@ -531,20 +501,6 @@ pub fn rounded(p: DVec3) -> [f64; 3] {
     [micro(p.x), micro(p.y), micro(p.z)]
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), ResultsError> {
-    std::fs::write(path, bytes).map_err(|source| ResultsError::Write {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-fn json(value: &impl Serialize) -> Vec<u8> {
-    // Serialising plain data structs to JSON cannot fail.
-    let mut bytes = serde_json::to_vec_pretty(value).unwrap_or_default();
-    bytes.push(b'\n');
-    bytes
-}
-
 /// Bytes a run of `mission` writes in its results, roughly: the rows of `trajectories.csv`
 /// (about 100 bytes, 130 with estimates), of `radio_traffic.csv` and `coverage.csv`, and the
 /// plots and JSON files. For a warning before the first tick, not a bound.
@@ -599,52 +555,6 @@ impl Records {
             let _ = coverage.finish_files();
         }
     }
-}
-
-/// Finishes the CSV files the run streamed into `dir` (`trajectories.csv`,
-/// `radio_traffic.csv` with a radio, `coverage.csv` with coverage) and writes
-/// `mission.json`, `summary.json`, `timing.json`, `trajectories.png` and, with coverage,
-/// `coverage.png` and `coverage_map.png`.
-pub fn write_all(
-    dir: &Path,
-    mission: &Mission,
-    summary: &Summary,
-    records: Records,
-    timing: &Timing,
-) -> Result<(), ResultsError> {
-    let Records {
-        mut recorder,
-        mut coverage,
-    } = records;
-    std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
-        path: dir.to_path_buf(),
-        source,
-    })?;
-    recorder.finish_files()?;
-    if let Some(coverage) = coverage.as_mut() {
-        coverage.finish_files()?;
-    }
-    write(&dir.join("mission.json"), &json(mission))?;
-    write(&dir.join("summary.json"), &json(summary))?;
-    write(&dir.join("timing.json"), &json(timing))?;
-    let plotted = |name: &str, draw: &dyn Fn(&Path) -> Result<(), String>| {
-        let png = dir.join(name);
-        draw(&png).map_err(|detail| ResultsError::Plot { path: png, detail })
-    };
-    let track = |slot: usize| recorder.track_of(slot).map_err(|e| e.to_string());
-    plotted("trajectories.png", &|png| {
-        crate::plot::trajectories(png, mission, summary, &track)
-    })?;
-    if let Some(coverage) = &coverage {
-        let samples = coverage.samples()?;
-        plotted("coverage.png", &|png| {
-            crate::plot::coverage_over_time(png, mission, summary, &samples)
-        })?;
-        plotted("coverage_map.png", &|png| {
-            crate::plot::coverage_map(png, mission, summary, coverage)
-        })?;
-    }
-    Ok(())
 }
 
 #[cfg(test)]

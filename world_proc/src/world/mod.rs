@@ -422,7 +422,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     // A second Ctrl-C: the user will not wait for the results to be written.
     let results_complete = !signals::stop_at_once();
     if let Some(dir) = opts.out_dir.as_ref().filter(|_| results_complete) {
-        crate::results::write_all(
+        crate::output::write_all(
             dir,
             mission,
             &results.summary,

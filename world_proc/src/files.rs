@@ -1,14 +1,46 @@
-//! What results are written with while the run flies: CSV files row by row, flushed on
-//! simulated time, and spools of exact numbers for the plots drawn at the end.
+//! The files of a run's results as they are written: CSV files row by row while the run
+//! flies, flushed on simulated time, spools of exact numbers for the plots drawn at the end,
+//! and the error of writing any of them.
 //!
 //! Neither keeps the run's history in memory: a world that is killed leaves every row up to
 //! its last flush, and its memory does not grow with the length of the run.
 
-use super::ResultsError;
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write as _};
 use std::os::unix::fs::FileExt as _;
 use std::path::{Path, PathBuf};
+
+/// Errors of writing the results: `Recorder::open`, `Coverage::open` and
+/// [`crate::output::write_all`].
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    /// A file or folder could not be written (a CSV file's first failed write while the run
+    /// flew is reported at its end).
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The path.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// What the plots draw could not be read back from its spool (an unlinked file beside
+    /// the results).
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The spool's path when it had a name.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// The plot could not be drawn.
+    #[error("cannot draw {path}: {detail}")]
+    Plot {
+        /// The path.
+        path: PathBuf,
+        /// What the plotting library reported.
+        detail: String,
+    },
+}
 
 /// Simulated time between flushes of the CSV files, s: a killed world leaves every row up
 /// to the last flush.
