@@ -65,7 +65,7 @@ impl World<'_> {
             radio: self
                 .radio
                 .as_ref()
-                .and_then(|r| r.counters.get(slot).copied()),
+                .and_then(|r| r.counters().get(slot).copied()),
             manual: s.manual.is_some(),
             estimate_m: (s.status == AgentStatus::Alive)
                 .then(|| self.recording.latest_estimate_m(slot))

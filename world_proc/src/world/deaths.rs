@@ -71,7 +71,7 @@ impl World<'_> {
         s.answered = true;
         // It may have sent frames without living to say so in a command.
         if let Some(radio) = self.radio.as_mut() {
-            radio.uplink_pending = true;
+            radio.note_frames_may_wait();
         }
         if s.role == AgentRole::Uav {
             self.start_fall(slot, status, cause);

@@ -15,6 +15,7 @@ mod deaths;
 mod faults;
 mod hosts;
 mod inbox;
+mod radio;
 mod recording;
 mod report;
 mod scoring;
@@ -29,7 +30,6 @@ use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
 use model::mission::{AgentLaunch, AgentRole, AgentSpec, Mission, RadioLaunch};
 use model::outcome::DeathCause;
-use model::radio::{RadioCounters, UplinkHeader};
 use model::wire::{
     AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader, state_flags,
 };
@@ -40,6 +40,7 @@ use protocol::lockstep::WorldLink;
 use protocol::radio_link::WorldRadioLink;
 use protocol::services::ServiceSizes;
 use protocol::signals;
+use radio::RadioProc;
 use recording::Recording;
 use scoring::Scoring;
 use std::panic::AssertUnwindSafe;
@@ -208,31 +209,6 @@ enum Child {
     Radio,
     /// The gateway of the agents on other hosts.
     Gateway,
-}
-
-/// Ticks the radio was woken for, and ticks it was left asleep.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct RadioWakes {
-    ticks_woken: u64,
-    ticks_asleep: u64,
-}
-
-/// The radio process and the world's end of its services.
-struct RadioProc {
-    link: WorldRadioLink,
-    /// Its index in the supervisor.
-    proc: usize,
-    /// True when some agent sent an uplink this tick: the radio has frames to route.
-    uplink_pending: bool,
-    /// The uplinks taken this tick, for the radio: each header, and where its frames lie in
-    /// the inbox's bytes (they are copied once, into the radio's batch).
-    uplinks: Vec<(UplinkHeader, core::ops::Range<usize>)>,
-    /// The tick whose inboxes the radio is filling, when it was handed a state.
-    routing_for: Option<u64>,
-    /// The next tick with frames due, as the radio last said.
-    next_due_tick: u64,
-    wakes: RadioWakes,
-    counters: Vec<RadioCounters>,
 }
 
 /// What the run does after a step or a wait.
@@ -642,16 +618,7 @@ impl World<'_> {
             ];
             let exe = self.opts.uavsim_exe.clone();
             let proc = self.start("the radio", &exe, &args, &launch, Child::Radio)?;
-            self.radio = Some(RadioProc {
-                link,
-                proc,
-                uplink_pending: false,
-                uplinks: Vec::new(),
-                routing_for: None,
-                next_due_tick: u64::MAX,
-                wakes: RadioWakes::default(),
-                counters: vec![RadioCounters::default(); self.slots.len()],
-            });
+            self.radio = Some(RadioProc::new(link, proc, self.slots.len()));
         }
         Ok(())
     }
@@ -850,7 +817,7 @@ impl World<'_> {
         if let Some(radio) = &self.radio
             && self.recording.due(tick)
         {
-            self.recording.traffic_row(tick, &radio.counters);
+            self.recording.traffic_row(tick, radio.counters());
         }
         let mut timer = TickTimer::start();
         self.step_physics(tick);
@@ -871,11 +838,11 @@ impl World<'_> {
         // Nobody answers the last state: its rows go without estimates.
         self.recording.write_pending_rows();
         if let Some(radio) = &self.radio {
-            self.recording.traffic_row(tick, &radio.counters);
+            self.recording.traffic_row(tick, radio.counters());
         }
         self.link.wake_agents(self.barrier_count())?;
         if let Some(radio) = &self.radio {
-            radio.link.wake_radio()?;
+            radio.wake()?;
         }
         Ok(())
     }
@@ -912,11 +879,7 @@ impl World<'_> {
             phase: phase.into(),
             body_count: self.bodies.len() as u32,
             base_station: self.base_station_status(),
-            flags: if self
-                .radio
-                .as_ref()
-                .is_some_and(|r| r.routing_for == Some(tick))
-            {
+            flags: if self.radio.as_ref().is_some_and(|r| r.routing_for(tick)) {
                 state_flags::INBOX
             } else {
                 0
@@ -1022,7 +985,7 @@ impl World<'_> {
                 self.kill_process_of(slot);
             }
             if let (Some(radio), false) = (&self.radio, radio_ready) {
-                let proc = radio.proc;
+                let proc = radio.proc();
                 self.supervisor.kill(proc);
             }
         }
@@ -1055,7 +1018,7 @@ impl World<'_> {
             }
             let slice = REAP_SLICE.min(deadline - now);
             let woken = match &self.radio {
-                Some(radio) if !*radio_ready => radio.link.wait(slice)?,
+                Some(radio) if !*radio_ready => radio.wait(slice)?,
                 _ => self.link.wait(slice)?,
             };
             if !woken && let Some(why) = self.reap(0, "during start-up: ") {
@@ -1082,12 +1045,10 @@ impl World<'_> {
 
     /// True when the radio's stats say it is connected.
     fn radio_connected(&self) -> Result<bool, WorldError> {
-        let Some(radio) = &self.radio else {
-            return Ok(false);
-        };
-        Ok(radio.link.latest_stats()?.is_some_and(|stats| {
-            stats.user_header().tick == protocol::radio_link::RADIO_READY_TICK
-        }))
+        match &self.radio {
+            Some(radio) => radio.connected(),
+            None => Ok(false),
+        }
     }
 
     /// The start-up timeout expired: without the radio the run fails; agents still
@@ -1114,7 +1075,7 @@ impl World<'_> {
         let radio = self
             .radio
             .as_ref()
-            .and_then(|r| self.supervisor.pid(r.proc));
+            .and_then(|r| self.supervisor.pid(r.proc()));
         let starved: Vec<String> = [
             ("the world", Some(std::process::id())),
             ("the radio", radio),
@@ -1144,14 +1105,12 @@ impl World<'_> {
         let Some(radio) = &mut self.radio else {
             return Ok(Next::GoOn);
         };
-        if radio.routing_for != Some(tick) {
-            radio.wakes.ticks_asleep += 1;
+        if !radio.woken_for(tick) {
             if self.recording.due(tick) {
-                self.recording.traffic_row(tick, &radio.counters);
+                self.recording.traffic_row(tick, radio.counters());
             }
             return Ok(Next::GoOn);
         }
-        radio.wakes.ticks_woken += 1;
         // Worked out while the radio still fills the inboxes, not while the agents think.
         self.take_in(tick);
         self.wait_for_radio(tick)
@@ -1175,13 +1134,13 @@ impl World<'_> {
             };
             let now = Instant::now();
             if now >= deadline {
-                let proc = radio.proc;
+                let proc = radio.proc();
                 self.supervisor.kill(proc);
                 return Ok(Next::Stop(StopReason::Failed(format!(
                     "the radio did not answer tick {tick} within the watchdog of {watchdog} s; killed"
                 ))));
             }
-            if !radio.link.wait(REAP_SLICE.min(deadline - now))?
+            if !radio.wait(REAP_SLICE.min(deadline - now))?
                 && let Some(why) = self.reap(tick, "")
             {
                 return Ok(Next::Stop(StopReason::Failed(why)));
@@ -1195,19 +1154,11 @@ impl World<'_> {
         let Some(radio) = self.radio.as_mut() else {
             return Ok(true);
         };
-        let Some(stats) = radio.link.latest_stats()? else {
-            return Ok(false);
-        };
-        let header = *stats.user_header();
-        if header.tick != tick {
+        if !radio.answered(tick)? {
             return Ok(false);
         }
-        radio.next_due_tick = header.next_due_tick;
-        radio.counters.clear();
-        radio.counters.extend_from_slice(stats.payload());
-        drop(stats);
         if self.recording.due(tick) {
-            self.recording.traffic_row(tick, &radio.counters);
+            self.recording.traffic_row(tick, radio.counters());
         }
         Ok(true)
     }
@@ -1393,24 +1344,15 @@ impl World<'_> {
         };
         // The next barrier: the radio fills its inboxes with everything due by then.
         let next = tick + u64::from(self.mission.control_period_ticks.max(1));
-        let wake = next < total_ticks && (radio.uplink_pending || radio.next_due_tick <= next);
-        if wake {
-            radio.routing_for = Some(next);
-            let header = StateHeader {
-                tick,
-                sim_time_s: sim_time_s(tick),
-                phase: RunPhase::Running.into(),
-                body_count: self.bodies.len() as u32,
-                base_station,
-                flags: 0,
-            };
-            radio
-                .link
-                .route(header, &self.bodies, &radio.uplinks, self.inbox.bytes())?;
-        }
-        radio.uplink_pending = false;
-        radio.uplinks.clear();
-        Ok(())
+        let state = StateHeader {
+            tick,
+            sim_time_s: sim_time_s(tick),
+            phase: RunPhase::Running.into(),
+            body_count: self.bodies.len() as u32,
+            base_station,
+            flags: 0,
+        };
+        radio.hand_over(state, &self.bodies, self.inbox.bytes(), next, total_ticks)
     }
 
     /// Step 4, the world's part: the motor commands applied, physics stepped by one tick and
@@ -1477,15 +1419,6 @@ impl World<'_> {
             self.mark_dead(slot, AgentStatus::Crashed, cause, detail, tick, None);
         }
         failure
-    }
-}
-
-impl RadioProc {
-    /// Takes an agent's uplink of this tick for the radio: its frames lie at `frames` in
-    /// the inbox's bytes.
-    fn add_uplink(&mut self, uplink: UplinkHeader, frames: core::ops::Range<usize>) {
-        self.uplink_pending = true;
-        self.uplinks.push((uplink, frames));
     }
 }
 

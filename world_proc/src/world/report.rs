@@ -81,7 +81,7 @@ impl World<'_> {
     /// `summary.json`: how the run ended and what became of every agent.
     fn summary(&self, flight: &Flight) -> Summary {
         let mission = self.mission;
-        let counters = self.radio.as_ref().map(|r| r.counters.as_slice());
+        let counters = self.radio.as_ref().map(|r| r.counters());
         let agents: Vec<AgentRecord> = (0..self.uav_count)
             .map(|slot| self.agent_record(slot, counters))
             .collect();
@@ -176,8 +176,8 @@ impl World<'_> {
         let radio_rss = self
             .radio
             .as_ref()
-            .map_or(0, |r| self.supervisor.peak_rss_bytes(r.proc));
-        let wakes = self.radio.as_ref().map(|r| r.wakes).unwrap_or_default();
+            .map_or(0, |r| self.supervisor.peak_rss_bytes(r.proc()));
+        let wakes = self.radio.as_ref().map(|r| r.wakes()).unwrap_or_default();
         let per_tick_us = |s: f64| {
             if ticks > 0 {
                 s * 1e6 / ticks as f64
