@@ -63,6 +63,11 @@ fn heading_deg_from_yaw(yaw_rad: f64) -> f64 {
 
 #[pymodule]
 fn _uavsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The one logger of every uavsim process, for this one too: iceoryx2's records (an
+    // observer's, an agent's) come through it as one line each, not as its own dumps.
+    // Warnings and errors only in a notebook; `RUST_LOG` (which the world hands its agents)
+    // decides where it is set.
+    protocol::logging::init("uavsim", -1);
     m.add_function(wrap_pyfunction!(run_agent, m)?)?;
     m.add_function(wrap_pyfunction!(_say_last_words, m)?)?;
     m.add_function(wrap_pyfunction!(yaw_from_heading_deg, m)?)?;
