@@ -2,8 +2,6 @@
 //! `uavsim run` is the world, which starts one `uavsim agent` per UAV and a `uavsim radio`.
 
 mod bench;
-mod bench_hosts;
-mod bench_sensing;
 mod floor;
 mod hosts;
 

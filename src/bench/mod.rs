@@ -7,6 +7,9 @@
 //! control, every agent answering at once). The simulator's own cost is what it adds to the
 //! last, and the lockstep's what it adds to the data floor.
 
+mod hosts;
+mod sensing;
+
 use anyhow::{Context as _, bail};
 use clap::Args;
 use std::fmt::Write as _;
@@ -334,7 +337,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     if let Some(n) = args.hosts {
-        let outcome = crate::bench_hosts::run(&exe, &dir, n, args.seconds, repeat, control);
+        let outcome = hosts::run(&exe, &dir, n, args.seconds, repeat, control);
         if args.keep.is_none() {
             let _ = std::fs::remove_dir_all(&dir);
         }
@@ -532,7 +535,7 @@ fn sensors_table(
             "", wall.pairs
         );
     }
-    let alone = crate::bench_sensing::measure();
+    let alone = sensing::measure();
     println!(
         "\none UAV's gps sensors and estimator alone, a tick: {:.0} ns with warm caches, {:.0} ns after 32 MiB of other writes (as an agent woken among many meets them)",
         alone.warm_ns, alone.cold_ns

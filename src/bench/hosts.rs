@@ -3,7 +3,7 @@
 //! its own, linked to the world only by Zenoh on 127.0.0.1. Beside the cost of a tick, the
 //! CPU time of the relay and of the world's gateway, sampled from /proc while they run.
 
-use crate::bench::{Cost, measure, median_of, mission, read_cost};
+use super::{Cost, measure, median_of, mission, read_cost};
 use anyhow::{Context as _, bail};
 use std::path::Path;
 use std::process::{Command, Stdio};
