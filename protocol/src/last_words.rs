@@ -77,14 +77,37 @@ pub fn create() -> std::io::Result<std::fs::File> {
     Ok(unsafe { std::fs::File::from_raw_fd(fd) })
 }
 
-/// In a forked child before exec: puts `file`'s descriptor at [`FD`], kept open across exec.
+/// Which file `file` is (its device and inode), for [`give_to_child`] to recognise it.
+pub fn identity(file: &std::fs::File) -> std::io::Result<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt as _;
+    let meta = file.metadata()?;
+    Ok((meta.dev(), meta.ino()))
+}
+
+/// In a forked child before exec: puts the descriptor `file`, whose [`identity`] the parent
+/// took, at [`FD`], kept open across exec. Gives nothing, and fails nothing, when `file` is no
+/// longer that file (the child's standard streams were set up over its number, in a parent
+/// started without them) or when [`FD`] is a pipe (the one through which the parent learns
+/// that exec failed, in a parent whose other threads freed the number): the child then
+/// simply has no last words.
 ///
 /// # Safety
-/// Only between fork and exec (a `pre_exec` hook), where it calls only dup2 and fcntl,
+/// Only between fork and exec (a `pre_exec` hook), where it calls only fstat, dup2 and fcntl,
 /// which are async-signal-safe.
-pub unsafe fn give_to_child(file: RawFd) -> std::io::Result<()> {
-    // SAFETY: dup2 and fcntl on descriptors of this process.
+pub unsafe fn give_to_child(file: RawFd, identity: (u64, u64)) -> std::io::Result<()> {
+    // SAFETY: fstat into zeroed stat buffers, dup2 and fcntl on descriptors of this process.
     unsafe {
+        let mut stat: libc::stat = core::mem::zeroed();
+        if libc::fstat(file, &mut stat) != 0 || (stat.st_dev, stat.st_ino) != identity {
+            return Ok(());
+        }
+        let mut at_fd: libc::stat = core::mem::zeroed();
+        if file != FD
+            && libc::fstat(FD, &mut at_fd) == 0
+            && at_fd.st_mode & libc::S_IFMT == libc::S_IFIFO
+        {
+            return Ok(());
+        }
         if file == FD {
             // dup2 onto itself would keep close-on-exec.
             let flags = libc::fcntl(FD, libc::F_GETFD);

@@ -277,9 +277,15 @@ impl Supervisor {
                 protocol::last_words::FD.to_string(),
             );
         let last_words_fd = last_words.as_raw_fd();
-        // SAFETY: give_to_child calls only dup2 and fcntl, between fork and exec.
+        let identity = protocol::last_words::identity(&last_words).map_err(|source| {
+            SpawnError::LastWords {
+                who: who.to_string(),
+                source,
+            }
+        })?;
+        // SAFETY: give_to_child calls only fstat, dup2 and fcntl, between fork and exec.
         unsafe {
-            command.pre_exec(move || protocol::last_words::give_to_child(last_words_fd));
+            command.pre_exec(move || protocol::last_words::give_to_child(last_words_fd, identity));
         }
         if let Some(bounds) = agent {
             // SAFETY: setrlimit, open, write and close are async-signal-safe; the path and

@@ -80,17 +80,20 @@ struct Received<O> {
     frames: core::ops::Range<usize>,
 }
 
-/// The commands drained in one tick, look after look, and what admission keeps from tick to
-/// tick: which publisher speaks for each slot, and what was dropped. `O` is the publisher's id
-/// (a [`CommandOrigin`]; a number in tests). The frames stay until the next tick begins, so
-/// that the radio's batch is copied from here once ([`Inbox::bytes`]).
+/// The commands of the latest look at the agents' services, and what admission keeps from
+/// look to look: which publisher speaks for each slot, and what was dropped. `O` is the
+/// publisher's id (a [`CommandOrigin`]; a number in tests). The frames of the commands
+/// admitted in a tick stay until the next tick begins, so that the radio's batch is copied
+/// from here once ([`Inbox::bytes`]); those of the others go with their look, so that a flood
+/// of foreign commands during a long wait holds no more than one look's worth.
 #[derive(Debug)]
 pub(super) struct Inbox<O = CommandOrigin> {
     received: Vec<Received<O>>,
-    /// Where the commands of the latest look begin in `received`.
-    look_from: usize,
-    /// The frames of every command of `received`, one after another.
+    /// The frames of the admitted commands of this tick's earlier looks, then those of every
+    /// command of `received`, one after another.
     bytes: Vec<u8>,
+    /// The end of the last admitted command's frames in `bytes`: what the next look keeps.
+    kept_bytes: usize,
     /// By `received` index: judged `Admit`.
     admitted: Vec<bool>,
     /// By slot: the publisher of its `ready` command, the only one heard in its name.
@@ -108,8 +111,8 @@ impl<O: Copy + Eq> Inbox<O> {
     pub(super) fn new(slots: usize) -> Self {
         Self {
             received: Vec::with_capacity(slots * 2),
-            look_from: 0,
             bytes: Vec::new(),
+            kept_bytes: 0,
             admitted: Vec::new(),
             publishers: vec![None; slots],
             foreign: vec![0; slots],
@@ -121,15 +124,17 @@ impl<O: Copy + Eq> Inbox<O> {
     /// Forgets the commands and frames of the tick before (not the bindings or the counts).
     pub(super) fn begin_tick(&mut self) {
         self.received.clear();
-        self.look_from = 0;
-        self.bytes.clear();
         self.admitted.clear();
+        self.bytes.clear();
+        self.kept_bytes = 0;
     }
 
     /// A new look at the agents' services: the commands pushed from now on are judged and
-    /// taken; those of the looks before keep their frames.
+    /// taken; those of the look before are forgotten, the frames of the admitted ones kept.
     pub(super) fn begin_look(&mut self) {
-        self.look_from = self.received.len();
+        self.received.clear();
+        self.admitted.clear();
+        self.bytes.truncate(self.kept_bytes);
     }
 
     /// Takes in one command as received from `origin`, with its frames.
@@ -146,7 +151,7 @@ impl<O: Copy + Eq> Inbox<O> {
 
     /// The indexes of the commands of the latest look.
     pub(super) fn this_look(&self) -> core::ops::Range<usize> {
-        self.look_from..self.received.len()
+        0..self.received.len()
     }
 
     /// The command at `index`.
@@ -164,9 +169,9 @@ impl<O: Copy + Eq> Inbox<O> {
     pub(super) fn admitted(
         &self,
     ) -> impl Iterator<Item = (&AgentCommand, core::ops::Range<usize>)> {
-        self.received[self.look_from..]
+        self.received
             .iter()
-            .zip(&self.admitted[self.look_from..])
+            .zip(&self.admitted)
             .filter(|(_, admitted)| **admitted)
             .map(|(r, _)| (&r.command, r.frames.clone()))
     }
@@ -190,6 +195,7 @@ impl<O: Copy + Eq> Inbox<O> {
     /// on [`Verdict::Admit`].
     pub(super) fn admit(&mut self, index: usize) {
         self.admitted[index] = true;
+        self.kept_bytes = self.kept_bytes.max(self.received[index].frames.end);
     }
 
     /// Judges the command at `index`, seen at `tick`: `slot` is what the world knows of its
@@ -456,6 +462,33 @@ mod tests {
                 Attack::Unflagged => ended_with(&mut inbox, "without the uplink flag"),
             }
         }
+    }
+
+    /// A tick's admitted frames stay where they were taken from, look after look; those of the
+    /// commands dropped go with their look.
+    #[test]
+    fn admitted_frames_last_the_tick_and_dropped_ones_their_look() {
+        let mut inbox = started();
+        inbox.begin_tick();
+        inbox.begin_look();
+        let (own, frames) = uplink(&[frame(40)]);
+        inbox.push(1, &AgentCommand { slot: 1, ..own }, &frames);
+        let verdict = inbox.judge(0, view_of(1), Binding::Closed, &RadioParams::default(), 12);
+        assert_eq!(verdict, Verdict::Admit);
+        inbox.admit(0);
+        let (_, taken) = inbox.admitted().next().map(|(c, r)| (*c, r)).unwrap();
+        for look in 0..3 {
+            inbox.begin_look();
+            let foreign = AgentCommand { slot: 0, ..own };
+            inbox.push(2, &foreign, &[look; 500]);
+            let verdict = inbox.judge(0, view_of(0), Binding::Closed, &RadioParams::default(), 12);
+            assert_eq!(verdict, Verdict::Drop(Dropped::ForeignPublisher));
+            assert_eq!(inbox.admitted().count(), 0, "only this look's are taken");
+            assert_eq!(inbox.bytes().len(), frames.len() + 500, "one look's worth");
+            assert_eq!(&inbox.bytes()[taken.clone()], frames.as_slice());
+        }
+        inbox.begin_tick();
+        assert!(inbox.bytes().is_empty());
     }
 
     #[test]

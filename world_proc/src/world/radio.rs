@@ -105,13 +105,16 @@ impl RadioProc {
         total_ticks: u64,
     ) -> Result<(), WorldError> {
         let wake = next < total_ticks && (self.uplink_pending || self.next_due_tick <= next);
-        if wake {
+        let routed = if wake {
             self.routing_for = Some(next);
-            self.link.route(state, bodies, &self.uplinks, frames)?;
-        }
+            self.link.route(state, bodies, &self.uplinks, frames)
+        } else {
+            Ok(())
+        };
+        // Handed over or not, the ranges are of this tick's frames alone.
         self.uplink_pending = false;
         self.uplinks.clear();
-        Ok(())
+        Ok(routed?)
     }
 
     /// True when the radio's latest stats are those of `tick`; then keeps its counters and
