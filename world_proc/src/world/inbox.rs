@@ -176,7 +176,8 @@ impl<O: Copy + Eq> Inbox<O> {
             .map(|(r, _)| (&r.command, r.frames.clone()))
     }
 
-    /// The frames of every command of this tick, one after another.
+    /// The frames of this tick's admitted commands (earlier looks'), then those of every
+    /// command of the latest look: where [`Inbox::admitted`]'s ranges point.
     pub(super) fn bytes(&self) -> &[u8] {
         &self.bytes
     }

@@ -254,7 +254,8 @@ struct World<'a> {
     slots: Vec<Slot>,
     uav_count: usize,
     bodies: Vec<BodyState>,
-    /// The commands of one drain, and which of them are heard ([`inbox`]).
+    /// The commands of the latest look, which of them are heard, and the frames of the tick's
+    /// admitted ones ([`inbox`]).
     inbox: Inbox,
     /// What the results keep of each tick ([`recording`]).
     recording: Recording,
@@ -448,9 +449,8 @@ fn new_physics(mission: &Mission, geometry: &Geometry) -> Physics {
     physics
 }
 
-/// A slot for every UAV, in mission order, then one for the base station. Random faults:
-/// three draws per UAV, in slot order, whatever the rates, so that one agent's rates never
-/// shift another's draws.
+/// A slot for every UAV, in mission order, then one for the base station (their faults are
+/// [`Faults::of_mission`]'s).
 fn new_slots(mission: &Mission) -> Vec<Slot> {
     let mut slots = Vec::with_capacity(mission.agents.len() + 1);
     let hosts = mission.hosts();
@@ -814,10 +814,8 @@ impl World<'_> {
     fn physics_tick(&mut self, tick: u64) {
         self.refresh_bodies();
         self.take_in(tick);
-        if let Some(radio) = &self.radio
-            && self.recording.due(tick)
-        {
-            self.recording.traffic_row(tick, radio.counters());
+        if let Some(radio) = &self.radio {
+            self.recording.traffic_row_when_due(tick, radio.counters());
         }
         let mut timer = TickTimer::start();
         self.step_physics(tick);
@@ -1106,9 +1104,7 @@ impl World<'_> {
             return Ok(Next::GoOn);
         };
         if !radio.woken_for(tick) {
-            if self.recording.due(tick) {
-                self.recording.traffic_row(tick, radio.counters());
-            }
+            self.recording.traffic_row_when_due(tick, radio.counters());
             return Ok(Next::GoOn);
         }
         // Worked out while the radio still fills the inboxes, not while the agents think.
@@ -1157,9 +1153,7 @@ impl World<'_> {
         if !radio.answered(tick)? {
             return Ok(false);
         }
-        if self.recording.due(tick) {
-            self.recording.traffic_row(tick, radio.counters());
-        }
+        self.recording.traffic_row_when_due(tick, radio.counters());
         Ok(true)
     }
 
@@ -1367,7 +1361,7 @@ impl World<'_> {
 
     /// With wind: adds the air each live UAV met in the step just taken to its tally.
     fn tally_wind(&mut self) {
-        let Some(wind) = self.physics.wind().filter(|_| self.recording.has_wind()) else {
+        let Some(wind) = self.physics.wind() else {
             return;
         };
         for slot in 0..self.uav_count {

@@ -141,6 +141,13 @@ impl Recording {
         self.recorder.traffic_row(tick, counters);
     }
 
+    /// A row of `radio_traffic.csv` at `tick`, when `tick` is one whose rows are recorded.
+    pub(super) fn traffic_row_when_due(&mut self, tick: u64, counters: &[RadioCounters]) {
+        if self.due(tick) {
+            self.traffic_row(tick, counters);
+        }
+    }
+
     /// The estimate `slot` sent with its command for `tick`, against `truth_m`, the position
     /// of `state(tick)`.
     pub(super) fn note_estimate(
@@ -162,16 +169,11 @@ impl Recording {
     }
 
     /// With wind: the air the UAV in `slot` met in the step just taken, m/s, and its speed
-    /// through it.
+    /// through it (without wind there is no tally, and nothing to note).
     pub(super) fn note_wind(&mut self, slot: usize, wind_m_s: f64, airspeed_m_s: f64) {
         if let Some(tally) = self.winds.as_mut().and_then(|w| w.get_mut(slot)) {
             tally.add(wind_m_s, airspeed_m_s);
         }
-    }
-
-    /// True in a mission with wind.
-    pub(super) fn has_wind(&self) -> bool {
-        self.winds.is_some()
     }
 
     /// Writes the rows of the tick before `tick`, now that its commands brought their
