@@ -16,18 +16,19 @@ def main() -> int:
     try:
         uav, station = load_classes(path)
     except BehaviourFileError as e:
-        message = f"{path}: {e}"
-        _say_last_words(message)
-        print(f"uavsim agent: error: {message}", file=sys.stderr)
-        return 1
+        return _fail(f"{path}: {e}")
     except Exception as e:  # the file's own code raised as it loaded: its traceback, then why
         traceback.print_exc()
         last = traceback.format_exception_only(type(e), e)[-1].strip()
-        message = f"{path}: raises when imported: {last}"
-        _say_last_words(message)
-        print(f"uavsim agent: error: {message}", file=sys.stderr)
-        return 1
+        return _fail(f"{path}: raises when imported: {last}")
     return run_agent(uav, station)
+
+
+def _fail(message: str) -> int:
+    """Says why the agent cannot start, to the user and as its last words for the world."""
+    _say_last_words(message)
+    print(f"uavsim agent: error: {message}", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":
