@@ -39,6 +39,16 @@ terrain()
 box("tower.obj", 2.0, 2.0, 12.0, "obstacle: a 4 m square tower, 12 m tall, origin at the centre of its base")
 box("wall.obj", 10.0, 0.5, 6.0, "obstacle: a wall 20 m long (along x), 1 m thick, 6 m tall")
 
+def ridge():
+    """A ridge: a triangular prism 30 m long (along x), 12 m wide at its foot, 12 m tall at
+    its crest (above y = 0), closed underneath."""
+    hx, hy, top = 15.0, 6.0, 12.0
+    v = [(-hx, -hy, 0), (hx, -hy, 0), (hx, hy, 0), (-hx, hy, 0), (-hx, 0, top), (hx, 0, top)]
+    f = [(0, 2, 1), (0, 3, 2), (0, 1, 5), (0, 5, 4), (2, 3, 4), (2, 4, 5), (0, 4, 3), (1, 2, 5)]
+    write("ridge.obj", v, f, "obstacle: a ridge 30 m long (along x), 12 m wide at its foot, 12 m tall at its crest, origin at the middle of its foot")
+
+ridge()
+
 def quad():
     """An X quadrotor for the viewer, arm length 1 (the viewer scales it to the airframe):
     a body, four arms at ±45° from x (forward), a rotor disc at each tip, a nose at +x.

@@ -46,6 +46,79 @@ impl Mesh {
     }
 }
 
+/// A mesh placed in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedMesh {
+    /// The mesh, in its own coordinates (m, z up).
+    pub mesh: Mesh,
+    /// Where its origin goes, m.
+    pub position_m: [f64; 3],
+    /// Rotation about z, rad (counter-clockwise).
+    pub yaw_rad: f64,
+    /// Uniform scale.
+    pub scale: f64,
+}
+
+impl PlacedMesh {
+    /// The mesh where it is placed: its vertices in the world frame (ENU), m. Physics and the
+    /// radio's line of sight both take the world's geometry from here.
+    pub fn world_vertices_m(&self) -> Vec<glam::DVec3> {
+        let rotation = glam::DQuat::from_rotation_z(self.yaw_rad);
+        let offset = glam::DVec3::from_array(self.position_m);
+        self.mesh
+            .vertices
+            .iter()
+            .map(|v| offset + rotation * (glam::DVec3::from_array(*v) * self.scale))
+            .collect()
+    }
+}
+
+/// The static world: terrain (or flat ground) and obstacles.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Geometry {
+    /// The terrain; `None` for a flat ground at z = 0.
+    pub terrain: Option<Mesh>,
+    /// Obstacles.
+    pub obstacles: Vec<PlacedMesh>,
+}
+
+/// An OBJ file of the mission's world that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[error("the model {path} {source}")]
+pub struct GeometryError {
+    /// The OBJ file.
+    pub path: String,
+    /// Why.
+    pub source: ObjError,
+}
+
+impl Geometry {
+    /// Loads the terrain and obstacles of a mission's world, placed.
+    pub fn load(world: &model::mission::WorldSpec) -> Result<Self, GeometryError> {
+        let read = |path: &str| {
+            load(Path::new(path)).map_err(|source| GeometryError {
+                path: path.to_string(),
+                source,
+            })
+        };
+        let terrain = match &world.terrain {
+            Some(path) => Some(read(path)?),
+            None => None,
+        };
+        let mut obstacles = Vec::new();
+        for o in &world.obstacles {
+            obstacles.push(PlacedMesh {
+                mesh: read(&o.model)?,
+                position_m: o.position_m,
+                // A heading turns the model clockwise seen from above.
+                yaw_rad: -o.heading_deg.to_radians(),
+                scale: o.scale,
+            });
+        }
+        Ok(Self { terrain, obstacles })
+    }
+}
+
 /// Reads the OBJ file at `path`.
 pub fn load(path: &Path) -> Result<Mesh, ObjError> {
     // tobj says only "open file failed": ask the file system first for the reason.

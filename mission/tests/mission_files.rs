@@ -180,7 +180,7 @@ fn a_missing_section_is_refused() {
     assert!(refusal(AGENTS).starts_with("m.ini: missing section [Global]"));
     assert_eq!(
         refusal(&format!("{}\n[UavAgent]\nx=1\n", with_global(""))),
-        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind], [Sensors]"
+        "m.ini:9: unknown section [UavAgent]: expected one of [Global], [Behaviour], [UavAgents], [BaseStation], [World], [Obstacles], [AreasToExplore], [Wind], [Sensors], [Radio]"
     );
 }
 
@@ -901,5 +901,106 @@ fn host_names_are_checked_with_their_line() {
              '_' (`world` is the world's own host), found '{}'",
             "h".repeat(33)
         )
+    );
+}
+
+#[test]
+fn the_radio_section_chooses_the_model_and_refuses_what_it_would_ignore() {
+    use model::mission::PropagationModel;
+    use model::phy::{ChannelPhy, LogDistanceParams, Modulation};
+    let radio = |lines: &str| {
+        format!("[Global]\nmissionType=uav/hover\nduration=60\n{AGENTS}\n[Radio]\n{lines}\n")
+    };
+    // No section, or disk: the paper's radio, and nothing new in mission.json.
+    let disk = parse(&with_global("")).unwrap();
+    assert_eq!(disk.radio.propagation, PropagationModel::Disk);
+    let json = serde_json::to_string(&disk).unwrap();
+    assert!(
+        !json.contains("propagation") && !json.contains("swarm_metrics"),
+        "{json}"
+    );
+    assert_eq!(
+        parse(&radio("propagation=disk")).unwrap().radio.propagation,
+        PropagationModel::Disk
+    );
+    // logDistance with its defaults, and a key of each kind.
+    let m = parse(&radio("propagation=logDistance")).unwrap();
+    assert_eq!(
+        m.radio.propagation,
+        PropagationModel::LogDistance(LogDistanceParams::default())
+    );
+    let m = parse(&radio(
+        "propagation=logDistance\nlineOfSight=false\nshortTxPower=4\nlongModulation=bpsk\n\
+         shortBitRate=unlimited\nlongQueue=2\nshortCarrierSense=false",
+    ))
+    .unwrap();
+    let PropagationModel::LogDistance(p) = m.radio.propagation else {
+        panic!("not logDistance");
+    };
+    assert!(!p.line_of_sight);
+    assert_eq!(
+        p.short,
+        ChannelPhy {
+            tx_power_dbm: 4.0,
+            bit_rate_bps: None,
+            carrier_sense: false,
+            ..ChannelPhy::short_range()
+        }
+    );
+    assert_eq!(
+        p.long,
+        ChannelPhy {
+            modulation: Modulation::Bpsk,
+            queue_frames: 2,
+            ..ChannelPhy::long_range()
+        }
+    );
+    assert!(serde_json::to_string(&m).unwrap().contains("logDistance"));
+    // The line of [Radio]'s first key: Global 3 lines, agents 4, a blank, the header.
+    let line = 10;
+    assert_eq!(
+        refusal(&radio("propagation=ray")),
+        format!("m.ini:{line}: [Radio] propagation: expected disk or logDistance, found 'ray'")
+    );
+    assert_eq!(
+        refusal(&radio("shortTxPower=4")),
+        format!(
+            "m.ini:{line}: [Radio] shortTxPower: expected no shortTxPower unless propagation=logDistance, found '4'"
+        )
+    );
+    assert_eq!(
+        refusal(&radio("propagation=logDistance\nlongModulation=qam")),
+        format!(
+            "m.ini:{}: [Radio] longModulation: expected oqpsk, bpsk or fsk, found 'qam'",
+            line + 1
+        )
+    );
+    assert_eq!(
+        refusal(&radio("propagation=logDistance\nshortBitRate=fast")),
+        format!(
+            "m.ini:{}: [Radio] shortBitRate: expected a bit rate in bit/s, or unlimited, found 'fast' (range: from 100 to 10000000000)",
+            line + 1
+        )
+    );
+    assert_eq!(
+        refusal(&radio("propagation=logDistance\nshortBackoffExponent=6")),
+        format!(
+            "m.ini:{}: [Radio] shortBackoffExponent: expected shortMaxBackoffExponent at least shortBackoffExponent (5 and 6 here), found '6'",
+            line + 1
+        )
+    );
+    assert!(refusal(&radio("propagation=logDistance\nmediumTxPower=1")).contains("unknown key"));
+    // Swarm metrics: off by default; a safety distance alone is refused.
+    let m = parse(&with_global("swarmMetrics=true\nsafetyDistance=2.5")).unwrap();
+    assert_eq!(m.swarm_metrics.unwrap().safety_distance_m, 2.5);
+    assert!(
+        parse(&with_global("swarmMetrics=true"))
+            .unwrap()
+            .swarm_metrics
+            .is_some()
+    );
+    assert!(
+        refusal(&with_global("safetyDistance=2"))
+            .contains("expected no safetyDistance unless swarmMetrics=true, found '2'")
     );
 }

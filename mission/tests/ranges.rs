@@ -698,6 +698,85 @@ fn cases() -> Vec<Case> {
             "from 0 to 180",
         ),
     ];
+    let radio = |key: &str| after(&format!("\n[Radio]\npropagation=logDistance\n{key}={V}\n"));
+    cases.push(case(
+        global(&format!("swarmMetrics=true\nsafetyDistance={V}")),
+        "Global",
+        "safetyDistance",
+        &["0.001", "1000000"],
+        &["0", "-1", "1000000.5"],
+        POSITIVE,
+    ));
+    /// Accepted values, refused values, the range.
+    type Bounds = (
+        &'static [&'static str],
+        &'static [&'static str],
+        &'static str,
+    );
+    const DBM: Bounds = (&["-200", "90"], &["-200.1", "90.1"], "from -200 to 90");
+    const DB: Bounds = (&["0", "300"], &["-0.1", "300.1"], "from 0 to 300");
+    const SLOT: Bounds = (&["0", "1"], &["-0.001", "1.001"], "from 0 to 1");
+    const EXPONENT: Bounds = (&["0", "16"], &["17", "-1", "1.5"], "from 0 to 16");
+    let radio_keys: [(&str, Bounds); 20] = [
+        ("TxPower", DBM),
+        (
+            "ReferenceDistance",
+            (
+                &["0.001", "10000"],
+                &["0", "10000.1"],
+                "above 0, up to 10000",
+            ),
+        ),
+        ("ReferenceLoss", DB),
+        (
+            "PathLossExponent",
+            (&["1", "10"], &["0.99", "10.01"], "from 1 to 10"),
+        ),
+        (
+            "Shadowing",
+            (&["0", "30"], &["-0.1", "30.1"], "from 0 to 30"),
+        ),
+        (
+            "ShadowingTime",
+            (&["0.0025", "1000000"], &["0.0024", "1000000.1"], INTERVAL),
+        ),
+        ("Sensitivity", DBM),
+        ("NoiseFloor", DBM),
+        (
+            "BitRate",
+            (
+                &["100", "10000000000"],
+                &["99", "10000000001", "0"],
+                "from 100 to 10000000000",
+            ),
+        ),
+        (
+            "Overhead",
+            (&["0", "1024"], &["1025", "-1", "0.5"], "from 0 to 1024"),
+        ),
+        ("Queue", (&["0", "4096"], &["4097", "-1"], "from 0 to 4096")),
+        ("BackoffSlot", SLOT),
+        (
+            "BackoffExponent",
+            (&["0", "5"], &["17", "-1", "1.5"], "from 0 to 16"),
+        ),
+        ("MaxBackoffExponent", (&["3", "16"], EXPONENT.1, EXPONENT.2)),
+        ("MaxBackoffs", (&["0", "64"], &["65", "-1"], "from 0 to 64")),
+        ("CcaThreshold", DBM),
+        ("ReadyJitter", SLOT),
+        ("Turnaround", SLOT),
+        (
+            "CaptureThreshold",
+            (&["-30", "60"], &["-30.1", "60.1"], "from -30 to 60"),
+        ),
+        ("BlockedLoss", DB),
+    ];
+    for prefix in ["short", "long"] {
+        for (key, (accepted, refused, range)) in radio_keys {
+            let key: &'static str = Box::leak(format!("{prefix}{key}").into_boxed_str());
+            cases.push(case(radio(key), "Radio", key, accepted, refused, range));
+        }
+    }
     for (key, accepted, refused, range) in SENSORS {
         cases.push(case(
             after(&format!("\n[Sensors]\npreset=gps\n{key}={V}\n")),

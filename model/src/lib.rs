@@ -3,7 +3,8 @@
 //!
 //! - [`wire`]: the `#[repr(C)]` payloads that travel through shared memory, and
 //!   [`wire_enum`]: their enums' conversions from and to the integers that carry them;
-//! - [`radio`]: the radio's wire format and counters;
+//! - [`radio`]: the radio's wire format and counters, and [`phy`]: its physical layer's
+//!   settings under the `logDistance` model;
 //! - [`mission`] and [`airframe`]: the resolved mission that the world hands to each agent,
 //!   with its [`sensors`], [`wind`] and [`hosts`] settings;
 //! - [`coverage`] and [`camera`]: the areas' grids, the camera the world simulates, and the
@@ -18,6 +19,7 @@ pub mod frames;
 pub mod hosts;
 pub mod mission;
 pub mod outcome;
+pub mod phy;
 pub mod radio;
 pub mod rng;
 pub mod sensors;

@@ -25,6 +25,10 @@ pub struct RadioLaunch {
     /// barrier the frames due up to the next.
     #[serde(default = "every_tick")]
     pub control_period_ticks: u32,
+    /// The world's static geometry, for the line of sight: only under `logDistance` with
+    /// `lineOfSight`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<WorldSpec>,
 }
 
 /// What the world hands the host gateway (`uavsim-host gateway`) on its standard input, as
@@ -157,6 +161,10 @@ pub struct Mission {
     /// of `mission.json`, whose bytes stay those of missions written before wind existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wind: Option<crate::wind::WindSpec>,
+    /// `[Global] swarmMetrics`: the swarm's order, safety, union and connectivity in
+    /// `swarm.csv` at every sample; `None` (off) is left out of `mission.json`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swarm_metrics: Option<SwarmMetricsSpec>,
     /// Where each UAV flies, by slot: `None` on the world's host, else the name of the host
     /// whose relay flies it (`[Global] hosts`, `N\host`). Placement changes no result, so
     /// `mission.json` leaves it out (and agents are never told).
@@ -174,6 +182,22 @@ impl Mission {
             }
         }
         hosts
+    }
+}
+
+/// The swarm metrics' settings (`[Global] swarmMetrics=true`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SwarmMetricsSpec {
+    /// `safetyDistance`: pairs of UAVs closer than this are counted, m.
+    pub safety_distance_m: f64,
+}
+
+impl Default for SwarmMetricsSpec {
+    /// A safety distance of 1 m (two quadrotors of 0.25 m arms a body length apart).
+    fn default() -> Self {
+        Self {
+            safety_distance_m: 1.0,
+        }
     }
 }
 
@@ -216,6 +240,9 @@ pub struct RadioParams {
 
 /// The radio's propagation model: can a frame from here reach there, and with what chance is
 /// it lost (the radio process's `propagation` module implements each).
+// A few hundred bytes held once per process: boxing the large variant would cost
+// `RadioParams` its `Copy` for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum PropagationModel {
@@ -224,12 +251,24 @@ pub enum PropagationModel {
     /// distance; each delivery is lost with its channel's fixed loss chance.
     #[default]
     Disk,
+    /// Log-distance path loss with log-normal shadowing, a sensitivity, an error curve, the
+    /// line of sight and a channel with a capacity (see [`crate::phy`]); each channel's fixed
+    /// loss chance still applies on top.
+    LogDistance(crate::phy::LogDistanceParams),
 }
 
 impl PropagationModel {
     /// True for the default model (kept out of `mission.json`).
     pub fn is_default(&self) -> bool {
         *self == Self::default()
+    }
+
+    /// The physical layer's settings, under `logDistance`.
+    pub fn phy(&self) -> Option<&crate::phy::LogDistanceParams> {
+        match self {
+            Self::Disk => None,
+            Self::LogDistance(params) => Some(params),
+        }
     }
 }
 

@@ -181,11 +181,16 @@ pub struct InboxHeader {
     pub row_words: u32,
 }
 
-/// What the radio counts for one agent. 80 bytes.
+/// What the radio counts for one agent, as a sender (every delivery of its frames, or the
+/// one cause it was lost to) and as a receiver. 128 bytes.
+///
+/// The causes after `received_malformed` come only from the `logDistance` model; `disk` never
+/// counts them, and results leave a zero cause out, so that a `disk` mission's files keep the
+/// bytes they had before those causes existed.
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
 )]
-#[type_name("uavsim.RadioCounters.v1")]
+#[type_name("uavsim.RadioCounters.v2")]
 #[repr(C)]
 pub struct RadioCounters {
     /// Frames this agent sent that reached the radio.
@@ -208,6 +213,29 @@ pub struct RadioCounters {
     pub received: u64,
     /// Frames delivered to this agent that failed to decode there.
     pub received_malformed: u64,
+    /// Deliveries whose signal arrived below the receiver's sensitivity, in line of sight.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_below_sensitivity: u64,
+    /// Deliveries whose signal arrived below the sensitivity with its line of sight blocked.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_blocked: u64,
+    /// Deliveries lost to bit errors: the error curve's draw at the link's SINR.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_faded: u64,
+    /// Deliveries lost to other frames on the air at the receiver at the same time (below the
+    /// capture threshold).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_collided: u64,
+    /// Deliveries of frames dropped because the sender's queue for the air was full.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_queue_overflow: u64,
+    /// Deliveries of frames dropped because the sender found the channel busy at every try.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_channel_access: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 impl RadioCounters {
@@ -223,22 +251,43 @@ impl RadioCounters {
         self.rejected_malformed_uplink += other.rejected_malformed_uplink;
         self.received += other.received;
         self.received_malformed += other.received_malformed;
+        self.lost_below_sensitivity += other.lost_below_sensitivity;
+        self.lost_blocked += other.lost_blocked;
+        self.lost_faded += other.lost_faded;
+        self.lost_collided += other.lost_collided;
+        self.lost_queue_overflow += other.lost_queue_overflow;
+        self.lost_channel_access += other.lost_channel_access;
+    }
+
+    /// Deliveries of this agent's frames lost, to any cause the radio counts per receiver.
+    pub fn lost(&self) -> u64 {
+        self.lost_out_of_range
+            + self.lost_loss_draw
+            + self.lost_receiver_dead
+            + self.lost_below_sensitivity
+            + self.lost_blocked
+            + self.lost_faded
+            + self.lost_collided
+            + self.lost_queue_overflow
+            + self.lost_channel_access
     }
 }
 
 /// User header of a stats sample: the radio's counters as of a tick. 24 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("uavsim.RadioStatsHeader.v1")]
+#[type_name("uavsim.RadioStatsHeader.v2")]
 #[repr(C)]
 pub struct RadioStatsHeader {
     /// The tick the counters are complete for (routing and delivery of that tick done).
     pub tick: u64,
     /// The next tick at which a routed frame is due; `u64::MAX` when none is.
     pub next_due_tick: u64,
-    /// Entries (UAV slots, then the base station).
+    /// Entries of the totals (UAV slots, then the base station).
     pub agent_count: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Channels counted apart after the totals: 0, or 2 under `logDistance` (then the
+    /// payload holds `agent_count` totals, `agent_count` short-range and `agent_count`
+    /// long-range entries).
+    pub channel_count: u32,
 }
 
 /// Why a byte slice is not a valid uplink or inbox.
@@ -799,7 +848,7 @@ mod tests {
     fn layouts_match_the_protocol_document() {
         assert_eq!(core::mem::size_of::<UplinkBatchHeader>(), 16);
         assert_eq!(core::mem::size_of::<InboxHeader>(), 24);
-        assert_eq!(core::mem::size_of::<RadioCounters>(), 80);
+        assert_eq!(core::mem::size_of::<RadioCounters>(), 128);
         assert_eq!(core::mem::size_of::<RadioStatsHeader>(), 24);
     }
 

@@ -432,7 +432,8 @@ impl RadioLink {
                 .map_err(|e| port_error(&inbox_name, e))?,
             stats: stats_service
                 .publisher_builder()
-                .initial_max_slice_len(agents.max(1))
+                // The totals, and two channels counted apart.
+                .initial_max_slice_len(agents.max(1) * 3)
                 .max_loaned_samples(1)
                 .create()
                 .map_err(|e| port_error(&stats_name, e))?,
@@ -493,19 +494,22 @@ impl RadioLink {
         Ok(())
     }
 
-    /// Publishes the counters of every agent as of `tick`, and the next tick with frames due.
+    /// Publishes the counters of every agent as of `tick`, and the next tick with frames due:
+    /// `counters` holds the totals of every agent, then, for each of `channel_count`
+    /// channels counted apart (0 or 2), every agent's counters on it.
     pub fn publish_stats(
         &self,
         tick: u64,
         next_due_tick: u64,
         counters: &[RadioCounters],
+        channel_count: u32,
     ) -> Result<(), TransferError> {
         let mut sample = self.stats.loan_slice_uninit(counters.len())?;
         *sample.user_header_mut() = RadioStatsHeader {
             tick,
             next_due_tick,
-            agent_count: counters.len() as u32,
-            reserved: 0,
+            agent_count: (counters.len() / (1 + channel_count as usize)) as u32,
+            channel_count,
         };
         sample.write_from_slice(counters).send()?;
         Ok(())

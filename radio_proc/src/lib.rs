@@ -7,8 +7,10 @@
 //!   router asks at every pick;
 //! - [`process`]: the radio's tick loop (`uavsim radio`).
 
+pub mod air;
 pub mod process;
 pub mod propagation;
 pub mod router;
+pub mod sight;
 
 pub use process::run;

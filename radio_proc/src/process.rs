@@ -19,6 +19,10 @@ pub enum RadioError {
     /// Its launch, joining the run, the world's radio services or a transfer failed.
     #[error(transparent)]
     Attach(#[from] protocol::attach::AttachError),
+    /// The mission's terrain or an obstacle could not be loaded for the line of sight (the
+    /// world loaded it a moment before: the file changed).
+    #[error("line of sight: {0}")]
+    Geometry(#[from] mission::obj::GeometryError),
     /// The world's batch of uplinks could not be read (the world writes it: a bug).
     #[error("the uplink batch of tick {0} is torn: {1}")]
     Batch(u64, model::radio::WireError),
@@ -69,10 +73,23 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
     let mut view = WorldView::default();
     let mut last_tick: Option<u64> = None;
 
+    if let Some(world) = &launch.world
+        && launch
+            .radio
+            .propagation
+            .phy()
+            .is_some_and(|phy| phy.line_of_sight)
+    {
+        let geometry = mission::obj::Geometry::load(world)?;
+        router.set_sight(crate::sight::Sight::new(&geometry));
+    }
+    let next_due = router.next_due_tick();
+    let (counters, channels) = router.stats();
     link.publish_stats(
         protocol::radio_link::RADIO_READY_TICK,
-        router.next_due_tick(),
-        router.counters(),
+        next_due,
+        counters,
+        channels,
     )?;
     link.signal_done()?;
     loop {
@@ -118,7 +135,9 @@ fn run_launch(launch: &RadioLaunch) -> Result<(), RadioError> {
                 if let Some((inbox, payload)) = router.step(now, &view, &mut uplinks[..count]) {
                     link.publish_inbox(inbox, payload)?;
                 }
-                link.publish_stats(now, router.next_due_tick(), router.counters())?;
+                let next_due = router.next_due_tick();
+                let (counters, channels) = router.stats();
+                link.publish_stats(now, next_due, counters, channels)?;
                 link.signal_done()?;
                 last_tick = Some(now);
             }

@@ -6,8 +6,21 @@
 //!
 //! Each model is a small struct built from the mission's [`RadioParams`]; [`Model`] is the
 //! one the mission chose ([`PropagationModel`]), dispatched without a virtual call.
+//!
+//! [`LogDistance`] answers [`Propagation::reach`] with its range cutoff and the channel's
+//! fixed loss only: the router then asks it for each link's power ([`LinkBudget`]) and puts
+//! the frame on the air ([`crate::air`]), where the error curve ([`error_rate`]) and the other
+//! frames decide.
+
+pub mod error_rate;
+mod log_distance;
+mod shadowing;
+
+pub use log_distance::{LinkBudget, milliwatts};
+pub use shadowing::{MAX_SIGMAS, Shadowing};
 
 use model::mission::{PropagationModel, RadioParams};
+use model::phy::LogDistanceParams;
 use model::radio::Channel;
 
 /// What a model says of one link.
@@ -85,18 +98,97 @@ impl Propagation for Disk {
     }
 }
 
+/// Log-distance path loss, shadowing, sensitivity: each channel's [`LinkBudget`], reaching as
+/// far as its range cutoff, and each channel's fixed loss chance on top.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogDistance {
+    /// The settings.
+    pub params: LogDistanceParams,
+    /// The short-range channel's budget.
+    pub short: LinkBudget,
+    /// The long-range channel's budget.
+    pub long: LinkBudget,
+    /// Each channel's range cutoff, m (short, long).
+    range_m: [f64; 2],
+    /// Each channel's fixed loss chance (short, long).
+    loss: [f64; 2],
+}
+
+impl LogDistance {
+    /// The model of `params`, shadowed from the mission `seed`, with the fixed losses of
+    /// `radio`.
+    pub fn new(params: LogDistanceParams, seed: u64, radio: &RadioParams) -> Self {
+        let short = LinkBudget::new(params.short, seed, 0);
+        let long = LinkBudget::new(params.long, seed, 1);
+        Self {
+            params,
+            range_m: [short.max_range_m(), long.max_range_m()],
+            short,
+            long,
+            loss: [radio.short_loss, radio.long_loss],
+        }
+    }
+
+    /// The budget of `channel`.
+    pub fn budget(&self, channel: Channel) -> &LinkBudget {
+        match channel {
+            Channel::ShortRange => &self.short,
+            Channel::LongRange => &self.long,
+        }
+    }
+}
+
+/// Index of a channel in per-channel pairs.
+pub fn channel_index(channel: Channel) -> usize {
+    match channel {
+        Channel::ShortRange => 0,
+        Channel::LongRange => 1,
+    }
+}
+
+impl Propagation for LogDistance {
+    fn reach(&self, channel: Channel, from_m: [f64; 3], to_m: [f64; 3]) -> Reach {
+        let c = channel_index(channel);
+        let range_m = self.range_m[c];
+        if distance2_m2(from_m, to_m) <= range_m * range_m {
+            Reach::Within { loss: self.loss[c] }
+        } else {
+            Reach::OutOfRange
+        }
+    }
+
+    fn max_range_m(&self, channel: Channel) -> f64 {
+        self.range_m[channel_index(channel)]
+    }
+}
+
 /// The model a mission chose.
+// One per router, asked at every pick: inline, not behind a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Model {
     /// [`Disk`].
     Disk(Disk),
+    /// [`LogDistance`].
+    LogDistance(LogDistance),
 }
 
 impl Model {
-    /// The model of a mission's radio settings.
-    pub fn new(params: &RadioParams) -> Self {
+    /// The model of a mission's radio settings, shadowed (where it shadows) from `seed`.
+    pub fn new(params: &RadioParams, seed: u64) -> Self {
         match params.propagation {
             PropagationModel::Disk => Self::Disk(Disk::new(params)),
+            PropagationModel::LogDistance(phy) => {
+                Self::LogDistance(LogDistance::new(phy, seed, params))
+            }
+        }
+    }
+
+    /// The physical layer, under `logDistance`.
+    pub fn log_distance(&self) -> Option<&LogDistance> {
+        match self {
+            Self::Disk(_) => None,
+            Self::LogDistance(model) => Some(model),
         }
     }
 }
@@ -106,12 +198,14 @@ impl Propagation for Model {
     fn reach(&self, channel: Channel, from_m: [f64; 3], to_m: [f64; 3]) -> Reach {
         match self {
             Self::Disk(disk) => disk.reach(channel, from_m, to_m),
+            Self::LogDistance(model) => model.reach(channel, from_m, to_m),
         }
     }
 
     fn max_range_m(&self, channel: Channel) -> f64 {
         match self {
             Self::Disk(disk) => disk.max_range_m(channel),
+            Self::LogDistance(model) => model.max_range_m(channel),
         }
     }
 }
@@ -181,7 +275,7 @@ mod tests {
             ..RadioParams::default()
         };
         assert_eq!(
-            Model::new(&params),
+            Model::new(&params, 1),
             Model::Disk(Disk {
                 short_range_m: 42.0,
                 short_loss: 0.1,

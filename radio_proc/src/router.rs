@@ -9,7 +9,7 @@
 //! when that is `now`, and filed under its due tick otherwise. A receiver gets its frames in
 //! that order: filed ones, then those routed now.
 
-use crate::propagation::{Model, Propagation as _, Reach};
+use crate::propagation::{Model, Propagation as _, Reach, channel_index};
 use model::mission::RadioParams;
 use model::radio::{
     Channel, Destination, InboxBuilder, InboxHeader, RadioCounters, UplinkFrame, UplinkHeader,
@@ -19,7 +19,9 @@ use model::rng::Rng;
 use std::collections::{BTreeMap, HashMap};
 
 mod grid;
+mod phy;
 use grid::Grid;
+use phy::PhyState;
 
 /// One agent's frames of one tick, as the world's batch handed them over.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -129,6 +131,11 @@ pub struct Router {
     /// The swarm size from which broadcasts use the grid (`grid::MIN_UAVS`; tests set it
     /// to compare with a scan).
     grid_from_uavs: usize,
+    /// Under `logDistance`: the air, the line of sight, the frames on the air and each
+    /// channel's counters. Picks then make no loss draw; the air decides each delivery.
+    phy: Option<Box<PhyState>>,
+    /// The totals and each channel's counters, as published.
+    published: Vec<RadioCounters>,
 }
 
 /// Whether this step's view has its grid.
@@ -169,10 +176,16 @@ impl Router {
             .map(|(slot, id)| (*id, slot))
             .collect();
         let agents = uav_ids.len() + usize::from(base.is_some());
+        let model = Model::new(&params, seed);
+        let phy = model
+            .log_distance()
+            .map(|m| Box::new(PhyState::new(m, agents)));
         Self {
             short_latency_ticks: RadioParams::latency_ticks(params.short_latency_s),
             long_latency_ticks: RadioParams::latency_ticks(params.long_latency_s),
-            model: Model::new(&params),
+            model,
+            phy,
+            published: Vec::new(),
             params,
             uav_ids,
             slot_of_id,
@@ -194,9 +207,52 @@ impl Router {
         }
     }
 
-    /// The earliest tick with a delivery due; `u64::MAX` when none is.
+    /// The earliest tick with a delivery due, or with a frame on the air whose fate is
+    /// decided then; `u64::MAX` when none is.
     pub fn next_due_tick(&self) -> u64 {
-        self.due.keys().next().copied().unwrap_or(u64::MAX)
+        let filed = self.due.keys().next().copied().unwrap_or(u64::MAX);
+        let on_air = self.phy.as_ref().map_or(u64::MAX, |phy| {
+            phy.next_decision_tick(self.short_latency_ticks, self.long_latency_ticks)
+        });
+        filed.min(on_air)
+    }
+
+    /// The counters to publish, and how many channels they count apart (0, or 2 under
+    /// `logDistance`): every agent's totals, then every agent's on each channel.
+    pub fn stats(&mut self) -> (&[RadioCounters], u32) {
+        self.published.clear();
+        self.published.extend_from_slice(&self.counters);
+        let channels = match &self.phy {
+            None => 0,
+            Some(phy) => {
+                for channel in &phy.channel_counters {
+                    self.published.extend_from_slice(channel);
+                }
+                phy.channel_counters.len() as u32
+            }
+        };
+        (&self.published, channels)
+    }
+
+    /// Gives the line of sight to a `logDistance` router (the radio process loads it from the
+    /// mission's world); any other model ignores it.
+    pub fn set_sight(&mut self, sight: crate::sight::Sight) {
+        if let Some(phy) = self.phy.as_mut() {
+            phy.sight = Some(sight);
+        }
+    }
+
+    /// Adds to the counters of `slot`, and to its counters on `channel` when channels are
+    /// counted apart.
+    fn count(&mut self, slot: usize, channel: Channel, add: impl Fn(&mut RadioCounters)) {
+        if let Some(c) = self.counters.get_mut(slot) {
+            add(c);
+        }
+        if let Some(phy) = self.phy.as_mut()
+            && let Some(c) = phy.channel_counters[channel_index(channel)].get_mut(slot)
+        {
+            add(c);
+        }
     }
 
     /// Counters of every agent by slot (UAVs, then the base station).
@@ -295,7 +351,14 @@ impl Router {
             self.spare.push(bucket);
         }
         for uplink in uplinks.iter() {
+            if self.phy.is_some() {
+                // The air as it is when these frames are handed over.
+                self.run_air_until(uplink.header.tick.saturating_mul(crate::air::TICK_NS));
+            }
             self.route(now, world, uplink);
+        }
+        if self.phy.is_some() {
+            self.decide_on_air(now, world);
         }
         if self.inbox.delivery_count() == 0 {
             return None;
@@ -397,13 +460,13 @@ impl Router {
             self.counters[sender.slot].rejected_malformed_uplink += 1;
             return;
         }
-        self.counters[sender.slot].sent += 1;
         // The base station talks only on the long-range link.
         let channel = if sender.base {
             Channel::LongRange
         } else {
             frame.destination.channel()
         };
+        self.count(sender.slot, channel, |c| c.sent += 1);
         receivers.clear();
         match frame.destination {
             Destination::Uav(id) => self.pick_uav(world, sender, id, channel, receivers),
@@ -412,6 +475,11 @@ impl Router {
             Destination::BaseStation => {
                 self.pick_base_station(sender, channel, world.base_alive, receivers)
             }
+        }
+        if self.phy.is_some() {
+            // On the air even without a receiver: it takes airtime and interferes.
+            self.put_on_air(now, world, sender, sent_tick, frame, channel, receivers);
+            return;
         }
         if receivers.is_empty() {
             return;
@@ -489,16 +557,15 @@ impl Router {
         let to = match self.slot_of_id.get(&id).copied() {
             Some(to) if world.alive.get(to).copied().unwrap_or(false) => to,
             _ => {
-                self.counters[sender.slot].lost_receiver_dead += 1;
+                self.count(sender.slot, channel, |c| c.lost_receiver_dead += 1);
                 return;
             }
         };
-        let reach = self.reach_uav(world, sender, channel, to);
-        let counters = &mut self.counters[sender.slot];
-        match reach {
-            Reach::OutOfRange => counters.lost_out_of_range += 1,
-            Reach::Within { loss } if lost(&mut self.rng, loss) => counters.lost_loss_draw += 1,
-            Reach::Within { .. } => receivers.push(to as u32),
+        match self.reach_uav(world, sender, channel, to) {
+            Reach::OutOfRange => self.count(sender.slot, channel, |c| c.lost_out_of_range += 1),
+            Reach::Within { loss } => {
+                self.keep_or_lose(sender, channel, to as u32, loss, receivers)
+            }
         }
     }
 
@@ -560,7 +627,7 @@ impl Router {
         }
         // A broadcast has no addressee: one out of reach is not counted as lost.
         if let Reach::Within { loss } = self.reach_uav(world, sender, channel, to) {
-            self.keep_or_lose(sender, to as u32, loss, receivers);
+            self.keep_or_lose(sender, channel, to as u32, loss, receivers);
         }
     }
 
@@ -577,7 +644,7 @@ impl Router {
                 continue;
             }
             if let Reach::Within { loss } = self.reach_uav(world, sender, channel, to) {
-                self.keep_or_lose(sender, to as u32, loss, receivers);
+                self.keep_or_lose(sender, channel, to as u32, loss, receivers);
             }
         }
     }
@@ -592,23 +659,31 @@ impl Router {
         receivers: &mut Vec<u32>,
     ) {
         let Some((_, base_m)) = self.base.filter(|_| base_alive) else {
-            self.counters[sender.slot].lost_receiver_dead += 1;
+            self.count(sender.slot, channel, |c| c.lost_receiver_dead += 1);
             return;
         };
         match self.model.reach(channel, sender.position_m, base_m) {
-            Reach::OutOfRange => self.counters[sender.slot].lost_out_of_range += 1,
+            Reach::OutOfRange => self.count(sender.slot, channel, |c| c.lost_out_of_range += 1),
             Reach::Within { loss } => {
                 let base_slot = self.base_slot() as u32;
-                self.keep_or_lose(sender, base_slot, loss, receivers);
+                self.keep_or_lose(sender, channel, base_slot, loss, receivers);
             }
         }
     }
 
-    /// The loss draw of a delivery from `sender` to slot `to`: kept in `receivers`, or
-    /// counted as lost.
-    fn keep_or_lose(&mut self, sender: &Sender, to: u32, loss: f64, receivers: &mut Vec<u32>) {
-        if lost(&mut self.rng, loss) {
-            self.counters[sender.slot].lost_loss_draw += 1;
+    /// The loss draw of a delivery from `sender` to slot `to` on `channel`: kept in
+    /// `receivers`, or counted as lost. Under `logDistance` it is kept undrawn: the air draws
+    /// when the frame has ended.
+    fn keep_or_lose(
+        &mut self,
+        sender: &Sender,
+        channel: Channel,
+        to: u32,
+        loss: f64,
+        receivers: &mut Vec<u32>,
+    ) {
+        if self.phy.is_none() && lost(&mut self.rng, loss) {
+            self.count(sender.slot, channel, |c| c.lost_loss_draw += 1);
         } else {
             receivers.push(to);
         }
@@ -653,9 +728,19 @@ impl Router {
             );
             self.inbox.deliver_to(index, receivers);
         }
-        let sender = &mut self.counters[frame.from_slot];
-        sender.delivered += receivers.len() as u64;
-        sender.lost_receiver_dead += dead as u64;
+        let (delivered, dead) = (receivers.len() as u64, dead as u64);
+        self.count(frame.from_slot, frame.channel, |c| {
+            c.delivered += delivered;
+            c.lost_receiver_dead += dead;
+        });
+        if let Some(phy) = self.phy.as_mut() {
+            let on_channel = &mut phy.channel_counters[channel_index(frame.channel)];
+            for to in receivers {
+                if let Some(c) = on_channel.get_mut(*to as usize) {
+                    c.received += 1;
+                }
+            }
+        }
     }
 }
 

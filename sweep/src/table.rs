@@ -83,6 +83,34 @@ const RADIO: [&str; 10] = [
     "received_malformed",
 ];
 
+/// The causes of loss the `logDistance` radio model adds to `radio_totals` (left out there
+/// when zero, so a run of that model reads a missing cause as 0).
+const RADIO_CAUSES: [&str; 6] = [
+    "lost_below_sensitivity",
+    "lost_blocked",
+    "lost_faded",
+    "lost_collided",
+    "lost_queue_overflow",
+    "lost_channel_access",
+];
+
+/// The swarm metrics of `summary.json`'s `swarm` (with `swarmMetrics=true`).
+const SWARM: [&str; 8] = [
+    "mean_order",
+    "min_distance_m",
+    "max_pairs_within_safety",
+    "mean_union",
+    "min_union",
+    "mean_algebraic_connectivity",
+    "min_algebraic_connectivity",
+    "mean_neighbours",
+];
+
+/// Columns that only some missions have: the `logDistance` model's causes of loss, and the
+/// swarm metrics. `sweep.csv` writes a group when some run of the sweep has it, so that the
+/// table of a mission without them keeps its columns.
+const OPTIONAL: [(&str, usize); 2] = [("radio_causes", RADIO_CAUSES.len()), ("swarm", SWARM.len())];
+
 /// Coverage numbers, as `summary.json` names them under `coverage`.
 const COVERAGE: [(&str, &str); 8] = [
     ("coverage_fraction", "total_fraction"),
@@ -96,17 +124,42 @@ const COVERAGE: [(&str, &str); 8] = [
 ];
 
 /// The numbers of a row, in column order: the UAVs, alive and dead by cause, coverage,
-/// radio totals, closest approach, simulated time, and the wall time last (the one number
-/// that differs between machines).
+/// radio totals (and the `logDistance` causes), closest approach, simulated time, the swarm
+/// metrics, and the wall time last (the one number that differs between machines).
 pub fn metric_names() -> Vec<String> {
     let mut names = vec!["uavs".to_string(), "alive".to_string()];
     names.extend(DeathCause::ALL.map(|c| format!("dead_{}", cause_name(c))));
     names.extend(COVERAGE.map(|(name, _)| name.to_string()));
     names.extend(RADIO.map(|f| format!("radio_{f}")));
+    names.extend(RADIO_CAUSES.map(|f| format!("radio_{f}")));
     names.push("closest_approach_m".into());
     names.push("sim_time_s".into());
+    names.extend(SWARM.map(|f| format!("swarm_{f}")));
     names.push("wall_s".into());
     names
+}
+
+/// Where each optional group of [`OPTIONAL`] starts in [`metric_names`].
+fn optional_ranges() -> [core::ops::Range<usize>; 2] {
+    let names = metric_names();
+    let start = |first: &str| names.iter().position(|n| n == first).unwrap_or(names.len());
+    let causes = start("radio_lost_below_sensitivity");
+    let swarm = start("swarm_mean_order");
+    [causes..causes + OPTIONAL[0].1, swarm..swarm + OPTIONAL[1].1]
+}
+
+/// The columns of [`metric_names`] that `rows` write: every one but an optional group no
+/// row has a value in.
+pub fn present_metrics(rows: &[Row]) -> Vec<usize> {
+    let groups = optional_ranges();
+    (0..metric_names().len())
+        .filter(|m| {
+            groups.iter().find(|g| g.contains(m)).is_none_or(|g| {
+                rows.iter()
+                    .any(|r| g.clone().any(|k| r.metrics[k].is_some()))
+            })
+        })
+        .collect()
 }
 
 fn number(v: &Value) -> Option<serde_json::Number> {
@@ -139,8 +192,16 @@ fn metrics_of(summary: &Value, timing: &Value) -> Vec<Option<serde_json::Number>
     out.extend(COVERAGE.map(|(_, field)| number(&coverage[field])));
     let radio = &summary["radio_totals"];
     out.extend(RADIO.map(|f| number(&radio[f])));
+    // A run of the `logDistance` model has channel totals; its zero causes are left out.
+    let causes = !summary["radio_channel_totals"].is_null();
+    out.extend(RADIO_CAUSES.map(|f| match &radio[f] {
+        Value::Null if causes => count(0),
+        v => number(v),
+    }));
     out.push(number(&summary["closest_approach"]["distance_m"]));
     out.push(number(&summary["sim_time_s"]));
+    let swarm = &summary["swarm"];
+    out.extend(SWARM.map(|f| number(&swarm[f])));
     out.push(number(&timing["wall_s"]));
     out
 }
@@ -158,7 +219,9 @@ fn field(text: &str) -> String {
 pub fn sweep_csv(plan: &Plan, rows: &[Row]) -> String {
     let mut header: Vec<String> = plan.labels.iter().map(|l| field(l)).collect();
     header.extend(["seed", "end", "failure"].map(String::from));
-    header.extend(metric_names());
+    let present = present_metrics(rows);
+    let names = metric_names();
+    header.extend(present.iter().map(|m| names[*m].clone()));
     let mut out = header.join(",");
     out.push('\n');
     for row in rows {
@@ -171,11 +234,12 @@ pub fn sweep_csv(plan: &Plan, rows: &[Row]) -> String {
         cells.push(run.seed.to_string());
         cells.push(row.outcome.end.clone());
         cells.push(field(row.outcome.failure.as_deref().unwrap_or("")));
-        cells.extend(
-            row.metrics
-                .iter()
-                .map(|m| m.as_ref().map(|n| n.to_string()).unwrap_or_default()),
-        );
+        cells.extend(present.iter().map(|m| {
+            row.metrics[*m]
+                .as_ref()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        }));
         out.push_str(&cells.join(","));
         out.push('\n');
     }

@@ -21,6 +21,7 @@ pub fn write_all(
     let Records {
         mut recorder,
         mut coverage,
+        mut swarm,
     } = records;
     std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
         path: dir.to_path_buf(),
@@ -29,6 +30,9 @@ pub fn write_all(
     recorder.finish_files()?;
     if let Some(coverage) = coverage.as_mut() {
         coverage.finish_files()?;
+    }
+    if let Some(swarm) = swarm.as_mut() {
+        swarm.finish()?;
     }
     write(&dir.join("mission.json"), &json(mission))?;
     write(&dir.join("summary.json"), &json(summary))?;
@@ -48,6 +52,11 @@ pub fn write_all(
         })?;
         plotted("coverage_map.png", &|png| {
             crate::plot::coverage_map(png, mission, summary, coverage)
+        })?;
+    }
+    if let Some(swarm) = &swarm {
+        plotted("swarm.png", &|png| {
+            crate::plot::swarm_over_time(png, mission, summary, swarm.points())
         })?;
     }
     Ok(())

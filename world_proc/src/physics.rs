@@ -5,7 +5,6 @@
 use crate::quadrotor::{Motors, body_wrench};
 use crate::wind::Wind;
 use glam::{DQuat, DVec3};
-use mission::obj::Mesh;
 use model::airframe::Airframe;
 use model::wire::fault_bits;
 use rapier3d_f64::prelude::*;
@@ -38,27 +37,7 @@ impl Default for PhysicsParams {
     }
 }
 
-/// A mesh placed in the world.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlacedMesh {
-    /// The mesh, in its own coordinates (m, z up).
-    pub mesh: Mesh,
-    /// Where its origin goes, m.
-    pub position_m: [f64; 3],
-    /// Rotation about z, rad (counter-clockwise).
-    pub yaw_rad: f64,
-    /// Uniform scale.
-    pub scale: f64,
-}
-
-/// The static world: terrain (or flat ground) and obstacles.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Geometry {
-    /// The terrain; `None` for a flat ground at z = 0.
-    pub terrain: Option<Mesh>,
-    /// Obstacles.
-    pub obstacles: Vec<PlacedMesh>,
-}
+pub use mission::obj::{Geometry, PlacedMesh};
 
 /// A contact that began during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,13 +165,7 @@ pub struct Physics {
 }
 
 fn to_vertices(p: &PlacedMesh) -> Vec<Vector> {
-    let rotation = DQuat::from_rotation_z(p.yaw_rad);
-    let offset = DVec3::from_array(p.position_m);
-    p.mesh
-        .vertices
-        .iter()
-        .map(|v| offset + rotation * (DVec3::from_array(*v) * p.scale))
-        .collect()
+    p.world_vertices_m()
 }
 
 impl Physics {

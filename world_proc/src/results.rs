@@ -24,6 +24,15 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Radio counters on each channel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ChannelCounters {
+    /// On the short-range channel between UAVs.
+    pub short_range: RadioCounters,
+    /// On the long-range channel to and from the base station.
+    pub long_range: RadioCounters,
+}
+
 /// What became of one UAV (or of the base station, which has no body).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AgentRecord {
@@ -54,6 +63,9 @@ pub struct AgentRecord {
     pub energy_used_wh: f64,
     /// Its radio counters; `None` when the mission runs without a radio.
     pub radio: Option<RadioCounters>,
+    /// Its counters on each channel, under the `logDistance` model only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radio_channels: Option<ChannelCounters>,
     /// Commands in its name from another process's publisher, dropped; written only when
     /// some came.
     #[serde(skip_serializing_if = "is_zero")]
@@ -119,6 +131,12 @@ pub struct Summary {
     pub base_station: Option<AgentRecord>,
     /// The radio's counters summed over every agent; `None` without a radio.
     pub radio_totals: Option<RadioCounters>,
+    /// The swarm metrics' means and extremes, with `swarmMetrics=true` only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swarm: Option<crate::world::SwarmSummary>,
+    /// Those on each channel, under the `logDistance` model only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radio_channel_totals: Option<ChannelCounters>,
     /// The closest two live UAVs in the air came; `None` when two never flew at once.
     pub closest_approach: Option<ClosestApproach>,
     /// The coverage indexes, scored from what the base station received; `None` for a
@@ -226,13 +244,13 @@ fn heading_2dp(heading_deg: f64) -> f64 {
 
 /// `x` with `decimals` digits, never as "-0.00": written where it is formatted, without a
 /// `String` of its own.
-fn fixed(x: f64, decimals: usize) -> Fixed {
+pub(crate) fn fixed(x: f64, decimals: usize) -> Fixed {
     Fixed { x, decimals }
 }
 
 /// A number as [`fixed`] prints it.
 #[derive(Debug, Clone, Copy)]
-struct Fixed {
+pub(crate) struct Fixed {
     x: f64,
     decimals: usize,
 }
@@ -313,9 +331,9 @@ impl Recorder {
         self.estimates
     }
 
-    /// Creates `dir` and starts `trajectories.csv` and, when `radio`, `radio_traffic.csv`
+    /// Creates `dir` and starts `trajectories.csv` and, with a radio, `radio_traffic.csv`
     /// in it.
-    pub fn open(&mut self, dir: &Path, radio: bool) -> Result<(), ResultsError> {
+    pub fn open(&mut self, dir: &Path, radio: Traffic) -> Result<(), ResultsError> {
         std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
             path: dir.to_path_buf(),
             source,
@@ -327,10 +345,16 @@ impl Recorder {
         };
         self.csv = Some(CsvStream::create(dir, "trajectories.csv", header)?);
         self.tracks = Some(Spool::create(dir, "tracks", self.distance_m.len(), 2)?);
-        if radio {
+        let header = match radio {
+            Traffic::None => None,
+            Traffic::Counters => Some(TRAFFIC_HEADER.to_string()),
+            Traffic::WithCauses => Some(format!("{},{CAUSES_HEADER}\n", TRAFFIC_HEADER.trim_end())),
+        };
+        if let Some(header) = header {
             self.traffic = Some(TrafficRecorder {
-                csv: CsvStream::create(dir, "radio_traffic.csv", TRAFFIC_HEADER)?,
+                csv: CsvStream::create(dir, "radio_traffic.csv", &header)?,
                 last: None,
+                causes: radio == Traffic::WithCauses,
             });
         }
         Ok(())
@@ -452,10 +476,37 @@ impl Recorder {
 pub const TRAFFIC_HEADER: &str = "time_s,sent,delivered,lost_out_of_range,lost_loss_draw,lost_receiver_dead,\
 refused_over_size,refused_over_rate,rejected_malformed_uplink,received,received_malformed\n";
 
+/// The columns `radio_traffic.csv` adds under the `logDistance` model: its causes of loss.
+pub const CAUSES_HEADER: &str = "lost_below_sensitivity,lost_blocked,lost_faded,lost_collided,lost_queue_overflow,lost_channel_access";
+
+/// Which `radio_traffic.csv` a run writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Traffic {
+    /// None: the mission has no radio.
+    None,
+    /// Today's counters.
+    Counters,
+    /// With the `logDistance` model's causes of loss after them.
+    WithCauses,
+}
+
+impl Traffic {
+    /// The file of a mission's radio.
+    pub fn of(radio: &model::mission::RadioParams) -> Self {
+        match (radio.enabled, radio.propagation.phy()) {
+            (false, _) => Self::None,
+            (true, None) => Self::Counters,
+            (true, Some(_)) => Self::WithCauses,
+        }
+    }
+}
+
 /// Writes the radio's totals over time.
 struct TrafficRecorder {
     csv: CsvStream,
     last: Option<u64>,
+    /// The row ends with the causes of [`CAUSES_HEADER`].
+    causes: bool,
 }
 
 impl TrafficRecorder {
@@ -466,8 +517,9 @@ impl TrafficRecorder {
         }
         self.last = Some(tick);
         let t = totals(counters);
+        let causes = self.causes;
         self.csv.row(|line| {
-            let _ = writeln!(
+            let _ = write!(
                 line,
                 "{},{},{},{},{},{},{},{},{},{},{}",
                 fixed(model::sim_time_s(tick), 4),
@@ -482,6 +534,19 @@ impl TrafficRecorder {
                 t.received,
                 t.received_malformed,
             );
+            if causes {
+                let _ = write!(
+                    line,
+                    ",{},{},{},{},{},{}",
+                    t.lost_below_sensitivity,
+                    t.lost_blocked,
+                    t.lost_faded,
+                    t.lost_collided,
+                    t.lost_queue_overflow,
+                    t.lost_channel_access
+                );
+            }
+            line.push('\n');
         });
         self.csv.tick_done(tick);
     }
@@ -537,6 +602,8 @@ pub struct Records {
     pub recorder: Recorder,
     /// Coverage, for a mission with areas and a base station.
     pub coverage: Option<Coverage>,
+    /// The swarm metrics, with `swarmMetrics=true`.
+    pub swarm: Option<crate::world::SwarmRecorder>,
 }
 
 impl Records {
@@ -545,12 +612,16 @@ impl Records {
         self.recorder
             .take_error()
             .or_else(|| self.coverage.as_mut().and_then(Coverage::take_error))
+            .or_else(|| self.swarm.as_mut().and_then(|s| s.take_error()))
     }
 
     /// Closes the CSV files of a run whose writes failed: each ends at its last complete row.
     /// Errors are not reported: the first is, already.
     pub fn close_after_failure(mut self) {
         let _ = self.recorder.finish_files();
+        if let Some(swarm) = self.swarm.as_mut() {
+            let _ = swarm.finish();
+        }
         if let Some(coverage) = self.coverage.as_mut() {
             let _ = coverage.finish_files();
         }

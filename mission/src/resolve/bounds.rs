@@ -181,6 +181,35 @@ pub const MAX_AREA_CELLS: u64 = 4_000_000;
 /// A refusal for entries missing from an array lists at most this many.
 pub const MISSING_LISTED: usize = 10;
 
+/// A power (transmit, sensitivity, noise floor), dBm: from a nanowatt's millionth to a
+/// megawatt.
+pub const POWER_DBM: Range = Range::closed(-200.0, 90.0);
+/// A path loss or an extra loss, dB.
+pub const LOSS_DB: Range = Range::closed(0.0, 300.0);
+/// The distance of the reference loss, m.
+pub const REFERENCE_DISTANCE_M: Range = Range::above(0.0, 1e4);
+/// A path-loss exponent: 1.5 (corridors) to 6 (dense obstruction) in measurements; 1 to 10
+/// accepted.
+pub const PATH_LOSS_EXPONENT: Range = Range::closed(1.0, 10.0);
+/// The shadowing's standard deviation, dB.
+pub const SHADOWING_DB: Range = Range::closed(0.0, 30.0);
+/// The shadowing's coherence time, s: at least a tick.
+pub const SHADOWING_TIME_S: Range = Range::closed(model::TICK_S, 1e6);
+/// A channel's bit rate, bit/s.
+pub const BIT_RATE_BPS: Range = Range::closed(100.0, 1e10);
+/// Bytes a frame carries on the air beyond its message.
+pub const OVERHEAD_BYTES: std::ops::RangeInclusive<u64> = 0..=1024;
+/// Frames a transmitter may hold waiting for the air.
+pub const QUEUE_FRAMES: std::ops::RangeInclusive<u64> = 0..=4096;
+/// A backoff slot, s.
+pub const BACKOFF_SLOT_S: Range = Range::closed(0.0, 1.0);
+/// A backoff exponent: up to 2^16 − 1 slots.
+pub const BACKOFF_EXPONENT: std::ops::RangeInclusive<u64> = 0..=16;
+/// A capture threshold, dB.
+pub const CAPTURE_DB: Range = Range::closed(-30.0, 60.0);
+/// Times a frame may find the channel busy.
+pub const BACKOFFS: std::ops::RangeInclusive<u64> = 0..=64;
+
 #[cfg(test)]
 mod tests {
     use super::*;

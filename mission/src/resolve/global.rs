@@ -9,10 +9,10 @@ use crate::MissionError;
 use model::STANDARD_GRAVITY_M_S2;
 use model::airframe::Airframe;
 use model::coverage::CameraSpec;
-use model::mission::{EVERY_TICK, FaultParams};
+use model::mission::{EVERY_TICK, FaultParams, SwarmMetricsSpec};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 32] = [
+pub const KEYS: [&str; 34] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -45,6 +45,8 @@ pub const KEYS: [&str; 32] = [
     "longLoss",
     "maxFrameSize",
     "maxFramesPerTick",
+    "swarmMetrics",
+    "safetyDistance",
 ];
 
 /// The run's own parameters, as [`model::mission::Mission`] holds them.
@@ -182,6 +184,28 @@ pub fn camera(ctx: &Ctx, global: &Keys) -> Result<CameraSpec, MissionError> {
             ctx.height(at, v)
         })?,
     })
+}
+
+/// `swarmMetrics` and its `safetyDistance`; `None` when off (the default), and then a
+/// `safetyDistance` is refused: it would change nothing.
+pub fn swarm_metrics(ctx: &Ctx, global: &Keys) -> Result<Option<SwarmMetricsSpec>, MissionError> {
+    let on = global.read("swarmMetrics", false, |at, v| ctx.boolean(at, v))?;
+    let defaults = SwarmMetricsSpec::default();
+    if !on {
+        if let Some(e) = global.get("safetyDistance") {
+            return Err(ctx.invalid(
+                global.at(e),
+                "no safetyDistance unless swarmMetrics=true",
+                &e.value,
+            ));
+        }
+        return Ok(None);
+    }
+    Ok(Some(SwarmMetricsSpec {
+        safety_distance_m: global.read("safetyDistance", defaults.safety_distance_m, |at, v| {
+            ctx.in_range(at, v, bounds::LENGTH_M, "a distance in metres")
+        })?,
+    }))
 }
 
 /// How faults play out, over [`FaultParams::default`].

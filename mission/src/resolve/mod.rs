@@ -15,6 +15,7 @@ mod global;
 pub mod hosts;
 mod keys;
 mod obstacles;
+mod phy;
 mod radio;
 mod sensors;
 mod wind;
@@ -30,7 +31,7 @@ use model::mission::{BehaviourCatalog, FaultRates, Mission};
 use std::path::Path;
 
 /// Every section a mission may have, in the order a refusal lists them.
-const SECTIONS: [&str; 9] = [
+const SECTIONS: [&str; 10] = [
     "Global",
     "Behaviour",
     "UavAgents",
@@ -40,6 +41,7 @@ const SECTIONS: [&str; 9] = [
     "AreasToExplore",
     "Wind",
     "Sensors",
+    "Radio",
 ];
 
 /// Resolves `doc`; relative paths are taken from `base_dir`, behaviours from `catalog`.
@@ -88,11 +90,13 @@ pub fn resolve(
     let base_station =
         base_station::base_station(&ctx, doc.section("BaseStation"), &uavs, &mut behaviours)?;
     behaviours.refuse_unused(&ctx)?;
-    let radio = radio::radio_params(&ctx, &global)?;
+    let mut radio = radio::radio_params(&ctx, &global)?;
+    radio.propagation = phy::propagation(&ctx, doc.section("Radio"))?;
     let mut world = world::world(&ctx, doc.section("World"))?;
     world.obstacles = obstacles::obstacles(&ctx, doc.section("Obstacles"))?;
     let camera = global::camera(&ctx, &global)?;
     let faults = global::fault_params(&ctx, &global)?;
+    let swarm_metrics = global::swarm_metrics(&ctx, &global)?;
     let areas = areas::areas(&ctx, doc.section("AreasToExplore"), camera.cell_size_m)?;
     let wind = wind::wind(&ctx, doc.section("Wind"), run.duration_s)?;
     Ok(Mission {
@@ -116,6 +120,7 @@ pub fn resolve(
         python: run.python,
         control_period_ticks: run.control_period_ticks,
         wind,
+        swarm_metrics,
         placement,
     })
 }

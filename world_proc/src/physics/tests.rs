@@ -1,4 +1,5 @@
 use super::*;
+use mission::obj::Mesh;
 
 fn world_with(airframe: Airframe, height_m: f64) -> (Physics, usize) {
     let mut p = Physics::new(PhysicsParams::default(), &Geometry::default());

@@ -19,8 +19,9 @@ mod radio;
 mod recording;
 mod report;
 mod scoring;
+mod swarm;
 
-use crate::physics::{Geometry, Physics, PhysicsParams, PlacedMesh, UavState};
+use crate::physics::{Geometry, Physics, PhysicsParams, UavState};
 use crate::progress::{Progress, ProgressMode};
 use crate::results::{ResultsError, RunEnd, Summary, TickCost, Timing};
 use clock::Clock;
@@ -47,6 +48,7 @@ use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::time::Instant;
 use supervisor::{AgentBounds, SpawnError, Supervisor, agent_command, out_of_memory};
+pub use swarm::{SwarmRecorder, SwarmSummary};
 
 /// How long the world waits on agents before it looks for exited processes.
 const REAP_SLICE: Duration = Duration::from_millis(10);
@@ -263,6 +265,8 @@ struct World<'a> {
     /// Ticks completed so far (what the results cover if the loop panics).
     ticks_flown: u64,
     scoring: Option<Scoring>,
+    /// With `swarmMetrics=true`: the swarm's metrics at every sample ([`swarm`]).
+    swarm: Option<SwarmRecorder>,
 }
 
 /// How the tick loop ended, for the results.
@@ -307,27 +311,10 @@ impl TickTimer {
 
 /// Loads the terrain and obstacles of the mission.
 fn geometry(mission: &Mission) -> Result<Geometry, WorldError> {
-    let load = |path: &str| {
-        mission::obj::load(std::path::Path::new(path)).map_err(|source| WorldError::Model {
-            path: path.to_string(),
-            source,
-        })
-    };
-    let terrain = match &mission.world.terrain {
-        Some(path) => Some(load(path)?),
-        None => None,
-    };
-    let mut obstacles = Vec::new();
-    for o in &mission.world.obstacles {
-        obstacles.push(PlacedMesh {
-            mesh: load(&o.model)?,
-            position_m: o.position_m,
-            // A heading turns the model clockwise seen from above.
-            yaw_rad: -o.heading_deg.to_radians(),
-            scale: o.scale,
-        });
-    }
-    Ok(Geometry { terrain, obstacles })
+    Geometry::load(&mission.world).map_err(|e| WorldError::Model {
+        path: e.path,
+        source: e.source,
+    })
 }
 
 /// Runs `mission` to its end (or to an interruption or failure) and writes the results.
@@ -546,6 +533,9 @@ impl<'a> World<'a> {
             cost: TickCost::default(),
             ticks_flown: 0,
             scoring,
+            swarm: mission
+                .swarm_metrics
+                .map(|spec| SwarmRecorder::new(mission, spec, geometry)),
         }
     }
 }
@@ -610,6 +600,12 @@ impl World<'_> {
                 uav_ids: mission.agents.iter().map(|a| a.id).collect(),
                 base_station: mission.base_station.as_ref().map(|b| (b.id, b.position_m)),
                 control_period_ticks: mission.control_period_ticks,
+                world: mission
+                    .radio
+                    .propagation
+                    .phy()
+                    .filter(|phy| phy.line_of_sight)
+                    .map(|_| mission.world.clone()),
             };
             let args = vec![
                 "radio".to_string(),
@@ -949,10 +945,18 @@ impl World<'_> {
             .enumerate()
             .filter(|(_, s)| s.status == AgentStatus::Alive)
             .filter_map(|(slot, s)| Some((slot, s.id, physics.uav_state(slot)?)));
-        if self.recording.record(tick, uavs)
-            && let Some(scoring) = &mut self.scoring
-        {
+        if !self.recording.record(tick, uavs) {
+            return;
+        }
+        if let Some(scoring) = &mut self.scoring {
             scoring.sample(tick);
+        }
+        if let Some(swarm) = &mut self.swarm {
+            let uavs = self.bodies.iter().zip(&self.slots).map(|(b, s)| {
+                let alive = s.status == AgentStatus::Alive;
+                (s.id, b.position_m, b.vel_in_world_m_s, alive)
+            });
+            swarm.sample(tick, uavs);
         }
     }
 

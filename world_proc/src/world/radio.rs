@@ -33,6 +33,9 @@ pub(super) struct RadioProc {
     next_due_tick: u64,
     wakes: RadioWakes,
     counters: Vec<RadioCounters>,
+    /// Under `logDistance`: every agent's counters on the short-range channel, then on the
+    /// long-range one; empty otherwise.
+    channels: Vec<RadioCounters>,
 }
 
 impl RadioProc {
@@ -47,6 +50,7 @@ impl RadioProc {
             next_due_tick: u64::MAX,
             wakes: RadioWakes::default(),
             counters: vec![RadioCounters::default(); agents],
+            channels: Vec::new(),
         }
     }
 
@@ -58,6 +62,15 @@ impl RadioProc {
     /// Every agent's counters, as the radio last published them.
     pub(super) fn counters(&self) -> &[RadioCounters] {
         &self.counters
+    }
+
+    /// Every agent's counters on the short-range and on the long-range channel, when the
+    /// radio counts them apart (`logDistance`).
+    pub(super) fn channel_counters(&self) -> Option<(&[RadioCounters], &[RadioCounters])> {
+        if self.channels.is_empty() {
+            return None;
+        }
+        Some(self.channels.split_at(self.channels.len() / 2))
     }
 
     /// How often it was woken, and left asleep.
@@ -128,8 +141,17 @@ impl RadioProc {
             return Ok(false);
         }
         self.next_due_tick = header.next_due_tick;
+        // The totals, then each channel counted apart; a sample shorter than its header says
+        // (the radio writes both: a bug) keeps what it holds.
+        let payload = stats.payload();
+        let agents = (header.agent_count as usize).min(payload.len());
         self.counters.clear();
-        self.counters.extend_from_slice(stats.payload());
+        self.counters.extend_from_slice(&payload[..agents]);
+        self.channels.clear();
+        if header.channel_count == 2 && payload.len() >= 3 * agents {
+            self.channels
+                .extend_from_slice(&payload[agents..3 * agents]);
+        }
         Ok(true)
     }
 

@@ -112,7 +112,11 @@ impl Recording {
     }
 
     /// Opens the streams in the results folder `dir` (`radio_traffic.csv` only with a radio).
-    pub(super) fn open(&mut self, dir: &std::path::Path, radio: bool) -> Result<(), ResultsError> {
+    pub(super) fn open(
+        &mut self,
+        dir: &std::path::Path,
+        radio: crate::results::Traffic,
+    ) -> Result<(), ResultsError> {
         self.recorder.open(dir, radio)
     }
 

@@ -1,7 +1,9 @@
 //! The results of a run: the files it writes as it flies, then its summary and timing.
 
 use super::{Flight, World};
-use crate::results::{self, AgentRecord, ClosestApproach, Records, ResultsError, Summary, Timing};
+use crate::results::{
+    self, AgentRecord, ChannelCounters, ClosestApproach, Records, ResultsError, Summary, Timing,
+};
 use model::mission::AgentRole;
 use model::radio::RadioCounters;
 use model::sim_time_s;
@@ -49,9 +51,13 @@ impl World<'_> {
         let Some(dir) = &self.opts.out_dir else {
             return Ok(());
         };
-        self.recording.open(dir, self.mission.radio.enabled)?;
+        self.recording
+            .open(dir, crate::results::Traffic::of(&self.mission.radio))?;
         if let Some(scoring) = &mut self.scoring {
             scoring.open_results(dir)?;
+        }
+        if let Some(swarm) = &mut self.swarm {
+            swarm.open(dir)?;
         }
         warn_if_results_will_not_fit(dir, results::estimated_bytes(self.mission));
         Ok(())
@@ -60,7 +66,9 @@ impl World<'_> {
     /// The first write of the results that failed (a full disk), once: the run ends at once.
     pub(super) fn results_error(&mut self) -> Option<ResultsError> {
         let trajectories = self.recording.take_error();
-        trajectories.or_else(|| self.scoring.as_mut().and_then(|s| s.take_error()))
+        trajectories
+            .or_else(|| self.scoring.as_mut().and_then(|s| s.take_error()))
+            .or_else(|| self.swarm.as_mut().and_then(|s| s.take_error()))
     }
 
     /// Builds the results of the run; the recorders are handed over for writing.
@@ -70,6 +78,7 @@ impl World<'_> {
         let records = Records {
             recorder: self.recording.take_recorder(),
             coverage: self.scoring.take().map(|s| s.into_coverage()),
+            swarm: self.swarm.take(),
         };
         RunResults {
             summary,
@@ -102,12 +111,20 @@ impl World<'_> {
             agents,
             base_station,
             radio_totals: counters.map(results::totals),
+            radio_channel_totals: self.radio.as_ref().and_then(|r| {
+                let (short, long) = r.channel_counters()?;
+                Some(ChannelCounters {
+                    short_range: results::totals(short),
+                    long_range: results::totals(long),
+                })
+            }),
             closest_approach: self.recording.closest().map(|c| ClosestApproach {
                 distance_m: results::micro(c.distance_m),
                 time_s: sim_time_s(c.tick),
                 agents: c.agents,
             }),
             coverage: self.scoring.as_ref().map(|s| s.summary()),
+            swarm: self.swarm.as_ref().map(|s| s.summary()),
             foreign_commands: self.inbox.dropped_in_all(),
         }
     }
@@ -151,6 +168,13 @@ impl World<'_> {
                 _ => 0.0,
             },
             radio: counters.and_then(|c| c.get(slot).copied()),
+            radio_channels: self.radio.as_ref().and_then(|r| {
+                let (short, long) = r.channel_counters()?;
+                Some(ChannelCounters {
+                    short_range: short.get(slot).copied().unwrap_or_default(),
+                    long_range: long.get(slot).copied().unwrap_or_default(),
+                })
+            }),
             foreign_commands: self.inbox.foreign_commands(slot),
             estimation_error: self.recording.estimation_tally(slot).map(|t| t.summary()),
             wind: self.recording.wind_tally(slot).map(|t| t.summary()),

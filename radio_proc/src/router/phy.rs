@@ -1,0 +1,569 @@
+//! The router under `logDistance`: a routed frame is queued for the air ([`crate::air`])
+//! with the power every agent within its reach receives (log-distance loss, shadowing at the
+//! tick it was sent, the line of sight, all as of its routing); the air's events then run in
+//! time order up to the start of the tick being filled (frames sent at that tick or later
+//! sense the channel no earlier), and a frame on the air is decided once it has ended by
+//! then, since nothing that starts later can overlap it. Every (frame, addressee within
+//! reach) ends in exactly one counter:
+//!
+//! 1. the sender's queue was full: `lost_queue_overflow`;
+//! 2. the sender found the channel busy at every try: `lost_channel_access`;
+//! 3. the power is below the sensitivity: `lost_blocked` when the line of sight is blocked,
+//!    `lost_below_sensitivity` otherwise;
+//! 4. other frames overlap it and it is not captured: `lost_collided`;
+//! 5. the error curve's draw at its SINR: `lost_faded`;
+//! 6. the channel's fixed loss chance: `lost_loss_draw`;
+//! 7. otherwise delivered (or `lost_receiver_dead` when its receiver has died by then).
+//!
+//! A frame is due at `⌈end / tick⌉ + latency` ticks: queueing, backoff, turnaround and
+//! airtime, then the channel's fixed latency. Draws come from the radio's stream in a fixed
+//! order: first backoffs as frames are routed, then the air's events in time order (their
+//! backoffs), then each decided frame's draws by its place on the air and its addressees'
+//! slots.
+
+use super::{Router, Sender, StoredFrame, WorldView, lost};
+use crate::air::{Access, ChannelAir, Heard, Interference, OnAir, TICK_NS, captured};
+use crate::propagation::{LogDistance, channel_index, distance2_m2, error_rate, milliwatts};
+use crate::sight::Sight;
+use model::radio::{Channel, Destination, RadioCounters, UplinkFrame};
+
+/// What the router keeps under `logDistance`.
+pub(in crate::router) struct PhyState {
+    model: LogDistance,
+    /// Each channel's air (short, long).
+    air: [ChannelAir; 2],
+    /// The line of sight; `None` when the mission has no meshes or does not ask for it.
+    pub(in crate::router) sight: Option<Sight>,
+    /// Every agent's counters on each channel (short, long).
+    pub(in crate::router) channel_counters: [Vec<RadioCounters>; 2],
+    /// Frames waiting for the air or on it, by key (the order they were routed), with their
+    /// receptions and bytes in arenas.
+    on_air: Vec<Transmission>,
+    receptions: Vec<Reception>,
+    bytes: Vec<u8>,
+    next_key: u64,
+    /// What each receiver hears, rebuilt at each step with a decision.
+    hearing: Vec<Interference>,
+    /// Scratch: the agents a frame reaches besides its addressees, and the arenas' next
+    /// contents when the air is pruned.
+    bystanders: Vec<u32>,
+    next_receptions: Vec<Reception>,
+    next_bytes: Vec<u8>,
+}
+
+/// A frame routed for the air.
+#[derive(Debug, Clone)]
+struct Transmission {
+    key: u64,
+    /// The frame; its `bytes` lie in the state's arena, its `receivers` are unused.
+    frame: StoredFrame,
+    /// When it is on the air; `None` while it waits for it.
+    on_air: Option<OnAir>,
+    /// Its receptions in the state's arena.
+    receptions: core::ops::Range<usize>,
+    /// Bits on the air, for the error curve.
+    bits: u64,
+    /// Decided, or dropped: nothing more to do but interfere.
+    decided: bool,
+}
+
+/// How a frame reaches one agent within its reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fate {
+    /// An addressee above the sensitivity: decided when the frame has ended.
+    Open,
+    /// An addressee below the sensitivity, in line of sight.
+    Below,
+    /// An addressee below the sensitivity, its line of sight blocked.
+    Blocked,
+    /// Not addressed: the frame only interferes there (and keeps it from sending).
+    Bystander,
+}
+
+/// One agent within a frame's reach.
+#[derive(Debug, Clone, Copy)]
+struct Reception {
+    to: u32,
+    /// Received power, mW.
+    power_mw: f64,
+    fate: Fate,
+}
+
+impl PhyState {
+    /// The state of `model` for `agents` (UAVs, then the base station).
+    pub(in crate::router) fn new(model: &LogDistance, agents: usize) -> Self {
+        Self {
+            air: [
+                ChannelAir::new(&model.params.short, agents),
+                ChannelAir::new(&model.params.long, agents),
+            ],
+            model: *model,
+            sight: None,
+            channel_counters: [
+                vec![RadioCounters::default(); agents],
+                vec![RadioCounters::default(); agents],
+            ],
+            on_air: Vec::new(),
+            receptions: Vec::new(),
+            bytes: Vec::new(),
+            next_key: 0,
+            hearing: vec![Interference::default(); agents],
+            bystanders: Vec::new(),
+            next_receptions: Vec::new(),
+            next_bytes: Vec::new(),
+        }
+    }
+
+    /// The first tick at which a frame of the air can be due: one on it when it has ended,
+    /// or a waiting one were it to find the channel idle at its next sensing (given each
+    /// channel's fixed latency in ticks); `u64::MAX` when nothing waits. The air's events
+    /// between run late, at that step, in their time order: nothing sees them before.
+    pub(in crate::router) fn next_decision_tick(&self, short_ticks: u64, long_ticks: u64) -> u64 {
+        let due = |end_ns: u64, channel: Channel| {
+            let latency = match channel {
+                Channel::ShortRange => short_ticks,
+                Channel::LongRange => long_ticks,
+            };
+            end_ns.div_ceil(TICK_NS).saturating_add(latency)
+        };
+        let on_air = self
+            .on_air
+            .iter()
+            .filter(|t| !t.decided)
+            .filter_map(|t| Some(due(t.on_air?.end_ns, t.frame.channel)))
+            .min()
+            .unwrap_or(u64::MAX);
+        let waiting = [Channel::ShortRange, Channel::LongRange]
+            .into_iter()
+            .filter_map(|channel| {
+                let end_ns = self.air[channel_index(channel)].earliest_end_ns()?;
+                Some(due(end_ns, channel))
+            })
+            .min()
+            .unwrap_or(u64::MAX);
+        on_air.min(waiting)
+    }
+
+    /// The transmission named `key`.
+    fn by_key(&mut self, key: u64) -> Option<&mut Transmission> {
+        let at = self.on_air.binary_search_by_key(&key, |t| t.key).ok()?;
+        self.on_air.get_mut(at)
+    }
+
+    /// Whether the agent in `slot` hears a frame on `channel` at `t_ns` at or above the
+    /// channel's carrier-sense threshold (its own frames aside).
+    fn busy(&self, channel: Channel, slot: usize, t_ns: u64) -> bool {
+        let threshold_mw = milliwatts(self.model.budget(channel).phy.cca_threshold_dbm);
+        self.on_air.iter().any(|t| {
+            t.frame.channel == channel
+                && t.frame.from_slot != slot
+                && t.on_air
+                    .is_some_and(|on| on.start_ns <= t_ns && t_ns < on.end_ns)
+                && self.receptions[t.receptions.clone()]
+                    .iter()
+                    .any(|r| r.to as usize == slot && r.power_mw >= threshold_mw)
+        })
+    }
+}
+
+impl Router {
+    /// Queues `frame` of `sender`, sent at `sent_tick` on `channel`, for the air, addressed
+    /// to `receivers` (all alive and within reach; no loss drawn yet), with the power each
+    /// agent within its reach receives; a full queue drops it, counted.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn put_on_air(
+        &mut self,
+        now: u64,
+        world: &WorldView,
+        sender: &Sender,
+        sent_tick: u64,
+        frame: &UplinkFrame,
+        channel: Channel,
+        receivers: &[u32],
+    ) {
+        let c = channel_index(channel);
+        let Some(phy) = self.phy.as_mut() else {
+            return;
+        };
+        let has_capacity = phy.air[c].has_capacity();
+        // The agents it interferes at, or keeps from sending, besides its addressees: only
+        // where it takes airtime.
+        let mut bystanders = std::mem::take(&mut phy.bystanders);
+        bystanders.clear();
+        if has_capacity {
+            self.within_reach(
+                world,
+                sender,
+                channel,
+                frame.destination,
+                receivers,
+                &mut bystanders,
+            );
+        }
+        let Some(phy) = self.phy.as_mut() else {
+            return;
+        };
+        let ready_ns = sent_tick.saturating_mul(TICK_NS);
+        let key = phy.next_key;
+        phy.next_key += 1;
+        let queued = !has_capacity
+            || phy.air[c].enqueue(sender.slot, key, ready_ns, frame.bytes.len(), &mut self.rng);
+        if !queued {
+            phy.bystanders = bystanders;
+            let dropped = receivers.len() as u64;
+            self.count(sender.slot, channel, |k| k.lost_queue_overflow += dropped);
+            return;
+        }
+        let time_s = sent_tick as f64 * model::TICK_S;
+        let budget = *phy.model.budget(channel);
+        let start = phy.receptions.len();
+        for (to, addressed) in receivers
+            .iter()
+            .map(|to| (*to, true))
+            .chain(bystanders.iter().map(|to| (*to, false)))
+        {
+            let (to_id, at_m) = match self.base {
+                Some((id, at)) if to as usize == self.uav_ids.len() => (id, at),
+                _ => (
+                    self.uav_ids.get(to as usize).copied().unwrap_or(0),
+                    world
+                        .positions_m
+                        .get(to as usize)
+                        .copied()
+                        .unwrap_or([f64::NAN; 3]),
+                ),
+            };
+            let blocked = phy
+                .sight
+                .as_mut()
+                .is_some_and(|s| s.blocked(sender.position_m, at_m));
+            let distance_m = distance2_m2(sender.position_m, at_m).sqrt();
+            let power_dbm = budget.received_dbm(sender.id, to_id, distance_m, time_s, blocked);
+            let fate = match (addressed, power_dbm >= budget.phy.sensitivity_dbm, blocked) {
+                (false, _, _) => Fate::Bystander,
+                (true, true, _) => Fate::Open,
+                (true, false, true) => Fate::Blocked,
+                (true, false, false) => Fate::Below,
+            };
+            phy.receptions.push(Reception {
+                to,
+                power_mw: milliwatts(power_dbm),
+                fate,
+            });
+        }
+        let bytes_at = phy.bytes.len();
+        phy.bytes.extend_from_slice(frame.bytes);
+        phy.on_air.push(Transmission {
+            key,
+            frame: StoredFrame {
+                from_slot: sender.slot,
+                from_id: sender.id,
+                channel,
+                broadcast: matches!(
+                    frame.destination,
+                    Destination::Broadcast | Destination::AllUavs
+                ),
+                sent_tick,
+                seq: frame.seq,
+                routed_at: now,
+                bytes: bytes_at..phy.bytes.len(),
+                receivers: 0..0,
+            },
+            // Without a capacity it is on the air, for no time, when it was sent.
+            on_air: (!has_capacity).then_some(OnAir {
+                start_ns: ready_ns,
+                end_ns: ready_ns,
+            }),
+            receptions: start..phy.receptions.len(),
+            bits: phy.air[c].frame_bits(frame.bytes.len()),
+            decided: false,
+        });
+        phy.bystanders = bystanders;
+    }
+
+    /// The live agents within the reach of a frame of `sender` on `channel` other than its
+    /// `addressees`, by slot, into `out`: on the short range the UAVs near it, on the long
+    /// range every UAV and the base station.
+    fn within_reach(
+        &mut self,
+        world: &WorldView,
+        sender: &Sender,
+        channel: Channel,
+        destination: Destination,
+        addressees: &[u32],
+        out: &mut Vec<u32>,
+    ) {
+        if matches!(destination, Destination::Broadcast | Destination::AllUavs) {
+            // Its addressees are everyone within reach already.
+            if channel == Channel::LongRange && !sender.base {
+                self.base_within_reach(world, sender, channel, out);
+            }
+            return;
+        }
+        match channel {
+            Channel::ShortRange => self.pick_neighbours(world, sender, channel, out),
+            Channel::LongRange => {
+                self.pick_all_uavs(world, sender, channel, out);
+                out.retain(|to| *to as usize != sender.slot);
+                self.base_within_reach(world, sender, channel, out);
+            }
+        }
+        out.retain(|to| !addressees.contains(to));
+    }
+
+    /// Adds the base station to `out` when it is alive, not the sender and within reach.
+    fn base_within_reach(
+        &self,
+        world: &WorldView,
+        sender: &Sender,
+        channel: Channel,
+        out: &mut Vec<u32>,
+    ) {
+        use crate::propagation::{Propagation as _, Reach};
+        if let Some((_, at_m)) = self.base
+            && world.base_alive
+            && !sender.base
+            && matches!(
+                self.model.reach(channel, sender.position_m, at_m),
+                Reach::Within { .. }
+            )
+        {
+            out.push(self.base_slot() as u32);
+        }
+    }
+
+    /// Runs both channels' events before `horizon_ns`.
+    pub(super) fn run_air_until(&mut self, horizon_ns: u64) {
+        for channel in [Channel::ShortRange, Channel::LongRange] {
+            self.run_air(channel, horizon_ns);
+        }
+    }
+
+    /// Runs the air up to the start of tick `now`, decides the fate of every frame on it that
+    /// has ended by then, in the order they were routed, and hands out or files what
+    /// survives; forgets the frames that can no longer overlap an open one.
+    pub(super) fn decide_on_air(&mut self, now: u64, world: &WorldView) {
+        let horizon_ns = now.saturating_mul(TICK_NS);
+        for channel in [Channel::ShortRange, Channel::LongRange] {
+            self.run_air(channel, horizon_ns);
+            self.decide_channel(now, world, channel, horizon_ns);
+        }
+        if let Some(phy) = self.phy.as_mut() {
+            phy.prune(horizon_ns);
+        }
+    }
+
+    /// Runs `channel`'s events before `horizon_ns`: frames sense the channel, go on the air
+    /// or are dropped for a busy channel (counted for each addressee).
+    fn run_air(&mut self, channel: Channel, horizon_ns: u64) {
+        let c = channel_index(channel);
+        loop {
+            let Some(phy) = self.phy.as_mut() else {
+                return;
+            };
+            let Some((slot, t_ns)) = phy.air[c].next_event_before(horizon_ns) else {
+                return;
+            };
+            let busy = phy.busy(channel, slot, t_ns);
+            let Some((key, access)) = phy.air[c].sense(busy, &mut self.rng) else {
+                continue;
+            };
+            let Some(t) = phy.by_key(key) else {
+                continue;
+            };
+            match access {
+                Access::Sent(on) => t.on_air = Some(on),
+                Access::Failed => {
+                    t.decided = true;
+                    let (from, range) = (t.frame.from_slot, t.receptions.clone());
+                    let addressees = phy.receptions[range]
+                        .iter()
+                        .filter(|r| r.fate != Fate::Bystander)
+                        .count() as u64;
+                    self.count(from, channel, |k| k.lost_channel_access += addressees);
+                }
+            }
+        }
+    }
+
+    /// [`Self::decide_on_air`] for the frames of one channel.
+    fn decide_channel(&mut self, now: u64, world: &WorldView, channel: Channel, horizon_ns: u64) {
+        let ended = |t: &Transmission| {
+            t.frame.channel == channel
+                && !t.decided
+                && t.on_air.is_some_and(|on| on.end_ns <= horizon_ns)
+        };
+        let Some(phy) = self.phy.as_mut() else {
+            return;
+        };
+        if !phy.on_air.iter().any(ended) {
+            return;
+        }
+        phy.hear(channel);
+        let budget = *phy.model.budget(channel);
+        let noise_mw = milliwatts(budget.phy.noise_floor_dbm);
+        let capture = 10f64.powf(budget.phy.capture_threshold_db / 10.0);
+        let fixed_loss = match channel {
+            Channel::ShortRange => self.params.short_loss,
+            Channel::LongRange => self.params.long_loss,
+        };
+        let latency = self.latency_ticks(channel);
+        let mut receivers = std::mem::take(&mut self.receivers);
+        let mut bytes = Vec::new();
+        for index in 0..self.phy.as_ref().map_or(0, |p| p.on_air.len()) {
+            let Some(phy) = self.phy.as_mut() else {
+                return;
+            };
+            if !ended(&phy.on_air[index]) {
+                continue;
+            }
+            phy.on_air[index].decided = true;
+            let t = phy.on_air[index].clone();
+            let Some(on_air) = t.on_air else {
+                continue;
+            };
+            receivers.clear();
+            let mut lost_to = RadioCounters::default();
+            for r in &phy.receptions[t.receptions.clone()] {
+                match r.fate {
+                    Fate::Bystander => continue,
+                    Fate::Below => {
+                        lost_to.lost_below_sensitivity += 1;
+                        continue;
+                    }
+                    Fate::Blocked => {
+                        lost_to.lost_blocked += 1;
+                        continue;
+                    }
+                    Fate::Open => {}
+                }
+                let heard = Heard {
+                    on_air,
+                    power_mw: r.power_mw,
+                };
+                let interference_mw = phy.hearing[r.to as usize].overlapping_mw(heard);
+                if !captured(r.power_mw, noise_mw, interference_mw, capture) {
+                    lost_to.lost_collided += 1;
+                    continue;
+                }
+                let sinr = r.power_mw / (noise_mw + interference_mw);
+                let error = error_rate::packet_error_rate(budget.phy.modulation, sinr, t.bits);
+                if lost(&mut self.rng, error) {
+                    lost_to.lost_faded += 1;
+                } else if lost(&mut self.rng, fixed_loss) {
+                    lost_to.lost_loss_draw += 1;
+                } else {
+                    receivers.push(r.to);
+                }
+            }
+            bytes.clear();
+            bytes.extend_from_slice(&phy.bytes[t.frame.bytes.clone()]);
+            self.count(t.frame.from_slot, channel, |k| {
+                k.lost_below_sensitivity += lost_to.lost_below_sensitivity;
+                k.lost_blocked += lost_to.lost_blocked;
+                k.lost_collided += lost_to.lost_collided;
+                k.lost_faded += lost_to.lost_faded;
+                k.lost_loss_draw += lost_to.lost_loss_draw;
+            });
+            if receivers.is_empty() {
+                continue;
+            }
+            let due = on_air.end_ns.div_ceil(TICK_NS).saturating_add(latency);
+            self.hand_out_or_file(now, world, due, t.frame, &bytes, &receivers);
+        }
+        self.receivers = receivers;
+    }
+
+    /// A decided frame: handed out now when it is due by `now` (to the receivers still
+    /// alive), filed under `due` otherwise.
+    fn hand_out_or_file(
+        &mut self,
+        now: u64,
+        world: &WorldView,
+        due: u64,
+        frame: StoredFrame,
+        bytes: &[u8],
+        receivers: &[u32],
+    ) {
+        if due > now {
+            self.file(due, frame, bytes, receivers);
+            return;
+        }
+        if self.last_death <= frame.routed_at {
+            self.hand_out(&frame, bytes, receivers, 0);
+            return;
+        }
+        let mut live = std::mem::take(&mut self.live);
+        live.clear();
+        live.extend(
+            receivers
+                .iter()
+                .copied()
+                .filter(|to| self.alive(world, *to)),
+        );
+        let dead = receivers.len() - live.len();
+        self.hand_out(&frame, bytes, &live, dead);
+        self.live = live;
+    }
+}
+
+impl PhyState {
+    /// Fills every receiver's [`Interference`] with the frames on `channel` on the air.
+    fn hear(&mut self, channel: Channel) {
+        for hearing in &mut self.hearing {
+            hearing.clear();
+        }
+        for t in self.on_air.iter().filter(|t| t.frame.channel == channel) {
+            let Some(on_air) = t.on_air else {
+                continue;
+            };
+            for r in &self.receptions[t.receptions.clone()] {
+                if let Some(hearing) = self.hearing.get_mut(r.to as usize) {
+                    hearing.add(Heard {
+                        on_air,
+                        power_mw: r.power_mw,
+                    });
+                }
+            }
+        }
+        for hearing in &mut self.hearing {
+            hearing.prepare();
+        }
+    }
+
+    /// Forgets decided frames that can overlap no open frame, and no frame or carrier sense
+    /// still to come (those are at `horizon_ns` or later), and compacts the arenas.
+    fn prune(&mut self, horizon_ns: u64) {
+        let open_from_ns = self
+            .on_air
+            .iter()
+            .filter(|t| !t.decided)
+            .filter_map(|t| t.on_air.map(|on| on.start_ns))
+            .min()
+            .unwrap_or(u64::MAX)
+            .min(horizon_ns);
+        let keep =
+            |t: &Transmission| !t.decided || t.on_air.is_some_and(|on| on.end_ns > open_from_ns);
+        if self.on_air.iter().all(keep) {
+            return;
+        }
+        self.on_air.retain(keep);
+        self.next_receptions.clear();
+        self.next_bytes.clear();
+        for t in &mut self.on_air {
+            let receptions_at = self.next_receptions.len();
+            self.next_receptions
+                .extend_from_slice(&self.receptions[t.receptions.clone()]);
+            t.receptions = receptions_at..self.next_receptions.len();
+            let bytes_at = self.next_bytes.len();
+            self.next_bytes
+                .extend_from_slice(&self.bytes[t.frame.bytes.clone()]);
+            t.frame.bytes = bytes_at..self.next_bytes.len();
+        }
+        std::mem::swap(&mut self.receptions, &mut self.next_receptions);
+        std::mem::swap(&mut self.bytes, &mut self.next_bytes);
+    }
+}
+
+#[cfg(test)]
+mod tests;
