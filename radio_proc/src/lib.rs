@@ -8,6 +8,7 @@
 //! - [`process`]: the radio's tick loop (`uavsim radio`).
 
 pub mod air;
+mod fast_hash;
 pub mod process;
 pub mod propagation;
 pub mod router;

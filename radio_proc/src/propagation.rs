@@ -17,7 +17,7 @@ mod log_distance;
 mod shadowing;
 
 pub use log_distance::{LinkBudget, milliwatts};
-pub use shadowing::{MAX_SIGMAS, Shadowing};
+pub use shadowing::{MAX_SIGMAS, ShadowMemo, Shadowing};
 
 use model::mission::{PropagationModel, RadioParams};
 use model::phy::LogDistanceParams;

@@ -8,6 +8,7 @@
 //! cell of [`CELL_M`] the line of sight is taken as the same. Both ends are pulled in by
 //! [`END_MARGIN_M`], so that a base station standing on the terrain does not block itself.
 
+use crate::fast_hash::FastHash;
 use mission::obj::Geometry;
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::parry::query::{Ray, RayCast};
@@ -28,7 +29,10 @@ type Cell = [i64; 3];
 /// The static meshes and the cache.
 pub struct Sight {
     meshes: Vec<TriMesh>,
-    cache: HashMap<(Cell, Cell), bool>,
+    /// Each mesh's bounding box (min, max), m: a link whose own box misses every one is
+    /// clear without a lookup.
+    boxes: Vec<([f64; 3], [f64; 3])>,
+    cache: HashMap<(Cell, Cell), bool, FastHash>,
     /// Tests run and answers from the cache, for the benchmark.
     pub tests: u64,
     /// Answers the cache gave.
@@ -58,9 +62,17 @@ impl Sight {
                 meshes.push(mesh);
             }
         }
+        let boxes = meshes
+            .iter()
+            .map(|m| {
+                let aabb = m.local_aabb();
+                (aabb.mins.to_array(), aabb.maxs.to_array())
+            })
+            .collect();
         Self {
             meshes,
-            cache: HashMap::new(),
+            boxes,
+            cache: HashMap::default(),
             tests: 0,
             hits: 0,
         }
@@ -79,6 +91,12 @@ impl Sight {
         }
         if !a_m.iter().chain(&b_m).all(|c| c.is_finite()) {
             return true;
+        }
+        let misses = |(low, high): &([f64; 3], [f64; 3])| {
+            (0..3).any(|k| a_m[k].max(b_m[k]) < low[k] || a_m[k].min(b_m[k]) > high[k])
+        };
+        if self.boxes.iter().all(misses) {
+            return false;
         }
         let (ca, cb) = (cell(a_m), cell(b_m));
         let key = if ca <= cb { (ca, cb) } else { (cb, ca) };

@@ -8,6 +8,7 @@
 //! last, and the lockstep's what it adds to the data floor.
 
 mod hosts;
+mod radio_model;
 mod sensing;
 
 use anyhow::{Context as _, bail};
@@ -31,6 +32,11 @@ pub struct BenchArgs {
     /// comma-separated; `none` (the default) leaves the table out.
     #[arg(long, default_value = "none", value_parser = swarm_sizes)]
     pub sensor_agents: SwarmSizes,
+    /// Swarm sizes of the radio-model table (every UAV broadcasting every tick under
+    /// `disk`, and under `logDistance` with the line of sight, unlimited and at its default
+    /// bit rate), comma-separated; `none` (the default) leaves the table out.
+    #[arg(long, default_value = "none", value_parser = swarm_sizes)]
+    pub radio_model_agents: SwarmSizes,
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
@@ -87,6 +93,8 @@ pub struct Cost {
     radio_rss: f64,
     physics_us: f64,
     barrier_us: f64,
+    /// The world's wait for the radio a tick, µs (step 2).
+    radio_us: f64,
     deliveries: f64,
     swarm_pss: f64,
 }
@@ -158,6 +166,9 @@ pub fn read_cost(dir: &Path) -> anyhow::Result<Cost> {
             .as_f64()
             .unwrap_or(0.0),
         barrier_us: json["per_tick_breakdown_us"]["barrier_us"]
+            .as_f64()
+            .unwrap_or(0.0),
+        radio_us: json["per_tick_breakdown_us"]["radio_us"]
             .as_f64()
             .unwrap_or(0.0),
         deliveries: {
@@ -453,6 +464,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     if outcome.is_ok() && !args.sensor_agents.0.is_empty() {
         outcome = sensors_table(&exe, &dir, &args.sensor_agents.0, seconds, repeat, control);
+    }
+    if outcome.is_ok() && !args.radio_model_agents.0.is_empty() {
+        let sizes = &args.radio_model_agents.0;
+        outcome = radio_model::table(&exe, &dir, sizes, seconds, repeat, control);
     }
     if args.keep.is_none() {
         let _ = std::fs::remove_dir_all(&dir);

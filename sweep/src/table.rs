@@ -508,3 +508,63 @@ mod tests {
         assert_eq!(decimal(70.125), "70.125");
     }
 }
+
+#[cfg(test)]
+mod optional_columns {
+    use super::*;
+
+    fn row(summary: Value) -> Row {
+        Row {
+            run: 0,
+            outcome: Outcome {
+                end: "completed".into(),
+                failure: None,
+            },
+            metrics: metrics_of(&summary, &Value::Null),
+        }
+    }
+
+    fn columns(rows: &[Row]) -> Vec<String> {
+        let names = metric_names();
+        present_metrics(rows)
+            .into_iter()
+            .map(|m| names[m].clone())
+            .collect()
+    }
+
+    #[test]
+    fn a_disk_mission_without_metrics_keeps_its_columns() {
+        let plain = row(serde_json::json!({"radio_totals": {"sent": 3}}));
+        let names = columns(&[plain]);
+        assert!(names.iter().all(|n| !n.starts_with("swarm_")), "{names:?}");
+        assert!(!names.iter().any(|n| n == "radio_lost_collided"));
+        assert_eq!(names.last().map(String::as_str), Some("wall_s"));
+        assert!(names.iter().any(|n| n == "radio_sent"));
+    }
+
+    #[test]
+    fn causes_and_swarm_metrics_appear_when_a_run_has_them_and_a_left_out_cause_is_zero() {
+        let plain = row(serde_json::json!({"radio_totals": {"sent": 3}}));
+        let rich = row(serde_json::json!({
+            "radio_totals": {"sent": 3, "lost_collided": 2},
+            "radio_channel_totals": {"short_range": {}, "long_range": {}},
+            "swarm": {"mean_order": 0.5, "min_union": 1.0}
+        }));
+        let names = columns(&[plain.clone(), rich.clone()]);
+        let at = |name: &str| metric_names().iter().position(|n| n == name).unwrap();
+        assert!(names.iter().any(|n| n == "radio_lost_collided"));
+        assert!(names.iter().any(|n| n == "swarm_mean_order"));
+        assert_eq!(names.last().map(String::as_str), Some("wall_s"));
+        // The rich run: its causes, a left-out one as 0; the plain run: empty cells.
+        assert_eq!(rich.metrics[at("radio_lost_collided")], count(2));
+        assert_eq!(rich.metrics[at("radio_lost_faded")], count(0));
+        assert_eq!(plain.metrics[at("radio_lost_faded")], None);
+        assert_eq!(
+            rich.metrics[at("swarm_mean_order")]
+                .as_ref()
+                .and_then(|n| n.as_f64()),
+            Some(0.5)
+        );
+        assert_eq!(rich.metrics[at("swarm_mean_union")], None);
+    }
+}

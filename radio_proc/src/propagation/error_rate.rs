@@ -17,6 +17,21 @@ pub fn bit_error_rate(modulation: Modulation, sinr: f64) -> f64 {
     ber.clamp(0.0, 0.5)
 }
 
+/// The SINR (linear) above which `modulation`'s bit error rate is below 1e-16, so that any
+/// frame's error chance is nothing a draw could tell from 0: found once by bisection.
+pub fn clear_sinr(modulation: Modulation) -> f64 {
+    let (mut low, mut high) = (0.0f64, 1e4f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (low + high);
+        if bit_error_rate(modulation, mid) < 1e-16 {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    high
+}
+
 /// Chance that a frame of `bits` is lost at `sinr` (linear): 1 − (1 − BER)^bits, the bits'
 /// errors taken as independent.
 pub fn packet_error_rate(modulation: Modulation, sinr: f64, bits: u64) -> f64 {
@@ -162,5 +177,23 @@ mod tests {
         assert_eq!(packet_error_rate(Modulation::Fsk, f64::INFINITY, 1000), 0.0);
         assert!(packet_error_rate(Modulation::Fsk, 0.0, 1000) > 0.999_999);
         assert!(packet_error_rate(Modulation::Fsk, f64::NAN, 8) > 0.99);
+    }
+}
+
+#[cfg(test)]
+mod clear {
+    use super::*;
+
+    #[test]
+    fn above_the_clear_sinr_no_bit_errs_and_just_below_some_may() {
+        for m in [Modulation::Oqpsk, Modulation::Bpsk, Modulation::Fsk] {
+            let clear = clear_sinr(m);
+            assert!(bit_error_rate(m, clear) < 1e-16);
+            assert!(bit_error_rate(m, clear * 0.99) >= 1e-16, "{m:?}");
+        }
+        // The textbook thresholds: BPSK near 15 dB (Q(7.94)), FSK near 18.3 dB.
+        let db = |x: f64| 10.0 * x.log10();
+        assert!((db(clear_sinr(Modulation::Bpsk)) - 15.0).abs() < 0.5);
+        assert!((db(clear_sinr(Modulation::Fsk)) - 18.6).abs() < 0.5);
     }
 }

@@ -7,7 +7,7 @@
 //! loss; and the farthest a frame can arrive: where the unshadowed power, raised by the
 //! largest shadowing, falls to the sensitivity.
 
-use super::shadowing::{MAX_SIGMAS, Shadowing};
+use super::shadowing::{MAX_SIGMAS, ShadowMemo, Shadowing};
 use model::phy::ChannelPhy;
 
 /// One channel's link budget.
@@ -35,24 +35,51 @@ impl LinkBudget {
 
     /// Path loss at `distance_m`, dB.
     pub fn path_loss_db(&self, distance_m: f64) -> f64 {
+        self.path_loss_at_d2_db(distance_m * distance_m)
+    }
+
+    /// Path loss at the squared distance `distance2_m2`, dB: 10·n·log10(d/d0) as
+    /// 5·n·log10(d²/d0²), no square root.
+    fn path_loss_at_d2_db(&self, distance2_m2: f64) -> f64 {
         let p = &self.phy;
-        if distance_m <= p.reference_distance_m {
+        let reference2_m2 = p.reference_distance_m * p.reference_distance_m;
+        if distance2_m2 <= reference2_m2 {
             p.reference_loss_db
         } else {
             p.reference_loss_db
-                + 10.0 * p.path_loss_exponent * (distance_m / p.reference_distance_m).log10()
+                + 5.0 * p.path_loss_exponent * (distance2_m2 / reference2_m2).log10()
         }
     }
 
-    /// Power received from agent `from` by agent `to` at `distance_m` at `time_s`, dBm,
-    /// `blocked` when their line of sight is.
+    /// Power received from agent `from` by agent `to` at the squared distance
+    /// `distance2_m2` at `time_s`, dBm, `blocked` when their line of sight is.
     pub fn received_dbm(
         &self,
         from: u32,
         to: u32,
-        distance_m: f64,
+        distance2_m2: f64,
         time_s: f64,
         blocked: bool,
+    ) -> f64 {
+        self.received_dbm_memo(
+            from,
+            to,
+            distance2_m2,
+            time_s,
+            blocked,
+            &mut ShadowMemo::default(),
+        )
+    }
+
+    /// [`Self::received_dbm`] with the shadowing's values kept in `memo`.
+    pub fn received_dbm_memo(
+        &self,
+        from: u32,
+        to: u32,
+        distance2_m2: f64,
+        time_s: f64,
+        blocked: bool,
+        memo: &mut ShadowMemo,
     ) -> f64 {
         let blocked_db = if blocked {
             self.phy.blocked_loss_db
@@ -60,8 +87,8 @@ impl LinkBudget {
             0.0
         };
         self.phy.tx_power_dbm
-            - self.path_loss_db(distance_m)
-            - self.shadowing.loss_db(from, to, time_s)
+            - self.path_loss_at_d2_db(distance2_m2)
+            - self.shadowing.loss_db_memo(from, to, time_s, memo)
             - blocked_db
     }
 
@@ -135,14 +162,14 @@ mod tests {
     #[test]
     fn the_received_power_is_the_budget_less_every_loss() {
         let b = budget(0.0);
-        let clear = b.received_dbm(1, 2, 10.0, 0.0, false);
+        let clear = b.received_dbm(1, 2, 100.0, 0.0, false);
         assert!((clear - (0.0 - 40.05 - 30.0)).abs() < 1e-9, "{clear}");
-        let blocked = b.received_dbm(1, 2, 10.0, 0.0, true);
+        let blocked = b.received_dbm(1, 2, 100.0, 0.0, true);
         assert!((clear - blocked - 20.0).abs() < 1e-9);
         let shadowed = budget(4.0);
-        let x = shadowed.received_dbm(1, 2, 10.0, 3.3, false);
+        let x = shadowed.received_dbm(1, 2, 100.0, 3.3, false);
         assert!((x - clear).abs() <= 16.0 + 1e-9);
-        assert_eq!(x, shadowed.received_dbm(2, 1, 10.0, 3.3, false));
+        assert_eq!(x, shadowed.received_dbm(2, 1, 100.0, 3.3, false));
     }
 
     #[test]
@@ -154,7 +181,8 @@ mod tests {
             let best = b.phy.tx_power_dbm - b.path_loss_db(range_m) + MAX_SIGMAS * sigma_db;
             assert!((best - b.phy.sensitivity_dbm).abs() < 1e-9, "{best}");
             for t in 0..200 {
-                let p = b.received_dbm(t, t + 1, range_m * 1.0001, f64::from(t) * 0.1, false);
+                let d_m = range_m * 1.0001;
+                let p = b.received_dbm(t, t + 1, d_m * d_m, f64::from(t) * 0.1, false);
                 assert!(p < b.phy.sensitivity_dbm);
             }
         }

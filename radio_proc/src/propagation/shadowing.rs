@@ -9,7 +9,9 @@
 //! times apart; at lag T its correlation, averaged over t, is ∫₀¹ u(1 − u)/((1 − u)² + u²) du
 //! ≈ 0.285 (the test checks both). Clamped to ±4σ, so that a link's reach has a bound.
 
+use crate::fast_hash::FastHash;
 use model::rng::Rng;
+use std::collections::HashMap;
 
 /// How many standard deviations shadowing may reach either way.
 pub const MAX_SIGMAS: f64 = 4.0;
@@ -17,6 +19,16 @@ pub const MAX_SIGMAS: f64 = 4.0;
 /// Stream ids of shadowing values: 2^43 and above, apart from the agents', the radio's and
 /// the world's streams.
 const STREAM_BASE: u64 = 1 << 43;
+
+/// Links whose values a memo holds before it starts over.
+const MEMO_LIMIT: usize = 1 << 20;
+
+/// The current buckets' normal values of the links asked about, by pair: a link asked every
+/// tick draws its values once a coherence time rather than twice a tick.
+#[derive(Debug, Default, Clone)]
+pub struct ShadowMemo {
+    normals: HashMap<u64, (u64, f64, f64), FastHash>,
+}
 
 /// A link's shadowing on one channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +47,12 @@ impl Shadowing {
     /// The shadowing of the link between agents `a` and `b` at `time_s`, dB (positive: more
     /// loss).
     pub fn loss_db(&self, a: u32, b: u32, time_s: f64) -> f64 {
+        self.loss_db_memo(a, b, time_s, &mut ShadowMemo::default())
+    }
+
+    /// [`Self::loss_db`], with the link's two normal values of its current buckets kept in
+    /// `memo` (a memo only: the same value either way, drawn again when the bucket moves on).
+    pub fn loss_db_memo(&self, a: u32, b: u32, time_s: f64, memo: &mut ShadowMemo) -> f64 {
         if self.sigma_db == 0.0 {
             return 0.0;
         }
@@ -42,17 +60,28 @@ impl Shadowing {
         let bucket = position.floor();
         let u = position - bucket;
         let bucket = bucket as u64;
-        let g0 = self.standard_normal(a, b, bucket);
-        let g1 = self.standard_normal(a, b, bucket.saturating_add(1));
+        let (low, high) = if a <= b { (a, b) } else { (b, a) };
+        let pair = (u64::from(low) << 32) | u64::from(high);
+        let (g0, g1) = match memo.normals.get(&pair) {
+            Some(&(at, g0, g1)) if at == bucket => (g0, g1),
+            _ => {
+                let g0 = self.standard_normal(pair, bucket);
+                let g1 = self.standard_normal(pair, bucket.saturating_add(1));
+                if memo.normals.len() >= MEMO_LIMIT {
+                    memo.normals.clear();
+                }
+                memo.normals.insert(pair, (bucket, g0, g1));
+                (g0, g1)
+            }
+        };
         let w0 = 1.0 - u;
         let x = (w0 * g0 + u * g1) / (w0 * w0 + u * u).sqrt();
         self.sigma_db * x.clamp(-MAX_SIGMAS, MAX_SIGMAS)
     }
 
-    /// The standard normal value of the link `a`–`b` in time bucket `bucket`.
-    fn standard_normal(&self, a: u32, b: u32, bucket: u64) -> f64 {
-        let (low, high) = if a <= b { (a, b) } else { (b, a) };
-        let pair = (u64::from(low) << 32) | u64::from(high);
+    /// The standard normal value of the link `pair` (its lower id in the high half) in time
+    /// bucket `bucket`.
+    fn standard_normal(&self, pair: u64, bucket: u64) -> f64 {
         // Every (pair, channel, bucket) its own stream: the seed mixed with the pair first,
         // then a stream id from the bucket and channel.
         let seed = self.seed ^ pair.wrapping_mul(0x9E37_79B9_7F4A_7C15);
@@ -128,6 +157,18 @@ mod tests {
         // A tenth of it: nearly the same value.
         let (_, _, near) = statistics(0.1);
         assert!(near > 0.85, "{near}");
+    }
+
+    #[test]
+    fn the_memo_gives_the_same_values() {
+        let s = shadowing();
+        let mut memo = ShadowMemo::default();
+        for step in 0..3000u32 {
+            let t = f64::from(step) * 0.0025;
+            for (a, b) in [(1, 2), (2, 1), (7, 3)] {
+                assert_eq!(s.loss_db(a, b, t), s.loss_db_memo(a, b, t, &mut memo));
+            }
+        }
     }
 
     #[test]

@@ -23,7 +23,9 @@
 
 use super::{Router, Sender, StoredFrame, WorldView, lost};
 use crate::air::{Access, ChannelAir, Heard, Interference, OnAir, TICK_NS, captured};
-use crate::propagation::{LogDistance, channel_index, distance2_m2, error_rate, milliwatts};
+use crate::propagation::{
+    LogDistance, ShadowMemo, channel_index, distance2_m2, error_rate, milliwatts,
+};
 use crate::sight::Sight;
 use model::radio::{Channel, Destination, RadioCounters, UplinkFrame};
 
@@ -49,6 +51,10 @@ pub(in crate::router) struct PhyState {
     bystanders: Vec<u32>,
     next_receptions: Vec<Reception>,
     next_bytes: Vec<u8>,
+    /// Each channel's shadowing values of the links in use.
+    shadow_memo: [ShadowMemo; 2],
+    /// Each channel's SINR (linear) above which a frame cannot err ([`error_rate::clear_sinr`]).
+    clear_sinr: [f64; 2],
 }
 
 /// A frame routed for the air.
@@ -84,7 +90,10 @@ enum Fate {
 #[derive(Debug, Clone, Copy)]
 struct Reception {
     to: u32,
-    /// Received power, mW.
+    /// Received power, dBm.
+    power_dbm: f64,
+    /// The same in mW, for the interference sums: only on a channel with a capacity (0
+    /// otherwise, where frames overlap nothing).
     power_mw: f64,
     fate: Fate,
 }
@@ -111,6 +120,11 @@ impl PhyState {
             bystanders: Vec::new(),
             next_receptions: Vec::new(),
             next_bytes: Vec::new(),
+            shadow_memo: Default::default(),
+            clear_sinr: [
+                error_rate::clear_sinr(model.params.short.modulation),
+                error_rate::clear_sinr(model.params.long.modulation),
+            ],
         }
     }
 
@@ -153,7 +167,7 @@ impl PhyState {
     /// Whether the agent in `slot` hears a frame on `channel` at `t_ns` at or above the
     /// channel's carrier-sense threshold (its own frames aside).
     fn busy(&self, channel: Channel, slot: usize, t_ns: u64) -> bool {
-        let threshold_mw = milliwatts(self.model.budget(channel).phy.cca_threshold_dbm);
+        let threshold_dbm = self.model.budget(channel).phy.cca_threshold_dbm;
         self.on_air.iter().any(|t| {
             t.frame.channel == channel
                 && t.frame.from_slot != slot
@@ -161,7 +175,7 @@ impl PhyState {
                     .is_some_and(|on| on.start_ns <= t_ns && t_ns < on.end_ns)
                 && self.receptions[t.receptions.clone()]
                     .iter()
-                    .any(|r| r.to as usize == slot && r.power_mw >= threshold_mw)
+                    .any(|r| r.to as usize == slot && r.power_dbm >= threshold_dbm)
         })
     }
 }
@@ -237,8 +251,10 @@ impl Router {
                 .sight
                 .as_mut()
                 .is_some_and(|s| s.blocked(sender.position_m, at_m));
-            let distance_m = distance2_m2(sender.position_m, at_m).sqrt();
-            let power_dbm = budget.received_dbm(sender.id, to_id, distance_m, time_s, blocked);
+            let distance2_m2 = distance2_m2(sender.position_m, at_m);
+            let memo = &mut phy.shadow_memo[c];
+            let power_dbm =
+                budget.received_dbm_memo(sender.id, to_id, distance2_m2, time_s, blocked, memo);
             let fate = match (addressed, power_dbm >= budget.phy.sensitivity_dbm, blocked) {
                 (false, _, _) => Fate::Bystander,
                 (true, true, _) => Fate::Open,
@@ -247,7 +263,12 @@ impl Router {
             };
             phy.receptions.push(Reception {
                 to,
-                power_mw: milliwatts(power_dbm),
+                power_dbm,
+                power_mw: if has_capacity {
+                    milliwatts(power_dbm)
+                } else {
+                    0.0
+                },
                 fate,
             });
         }
@@ -399,7 +420,12 @@ impl Router {
         if !phy.on_air.iter().any(ended) {
             return;
         }
-        phy.hear(channel);
+        let has_capacity = phy.air[channel_index(channel)].has_capacity();
+        if has_capacity {
+            phy.hear(channel);
+        }
+        let clear_sinr = phy.clear_sinr[channel_index(channel)];
+        let clear_sinr_db = 10.0 * clear_sinr.log10();
         let budget = *phy.model.budget(channel);
         let noise_mw = milliwatts(budget.phy.noise_floor_dbm);
         let capture = 10f64.powf(budget.phy.capture_threshold_db / 10.0);
@@ -437,17 +463,32 @@ impl Router {
                     }
                     Fate::Open => {}
                 }
-                let heard = Heard {
-                    on_air,
-                    power_mw: r.power_mw,
+                // Without a capacity frames take no time and overlap nothing: the SINR is
+                // the SNR, in dB until the error curve needs it.
+                let sinr = if has_capacity {
+                    let heard = Heard {
+                        on_air,
+                        power_mw: r.power_mw,
+                    };
+                    let interference_mw = phy.hearing[r.to as usize].overlapping_mw(heard);
+                    if !captured(r.power_mw, noise_mw, interference_mw, capture) {
+                        lost_to.lost_collided += 1;
+                        continue;
+                    }
+                    r.power_mw / (noise_mw + interference_mw)
+                } else {
+                    let snr_db = r.power_dbm - budget.phy.noise_floor_dbm;
+                    if snr_db >= clear_sinr_db {
+                        f64::INFINITY
+                    } else {
+                        10f64.powf(snr_db / 10.0)
+                    }
                 };
-                let interference_mw = phy.hearing[r.to as usize].overlapping_mw(heard);
-                if !captured(r.power_mw, noise_mw, interference_mw, capture) {
-                    lost_to.lost_collided += 1;
-                    continue;
-                }
-                let sinr = r.power_mw / (noise_mw + interference_mw);
-                let error = error_rate::packet_error_rate(budget.phy.modulation, sinr, t.bits);
+                let error = if sinr >= clear_sinr {
+                    0.0
+                } else {
+                    error_rate::packet_error_rate(budget.phy.modulation, sinr, t.bits)
+                };
                 if lost(&mut self.rng, error) {
                     lost_to.lost_faded += 1;
                 } else if lost(&mut self.rng, fixed_loss) {

@@ -257,8 +257,7 @@ impl SwarmRecorder {
                     Links::Disk { .. } => true,
                     Links::LogDistance { budget, sight, .. } => {
                         let blocked = sight.as_mut().is_some_and(|s| s.blocked(pa, pb));
-                        let power_dbm =
-                            budget.received_dbm(ids[a], ids[b], d2.sqrt(), time_s, blocked);
+                        let power_dbm = budget.received_dbm(ids[a], ids[b], d2, time_s, blocked);
                         power_dbm >= budget.phy.sensitivity_dbm
                     }
                 };
