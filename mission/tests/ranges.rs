@@ -717,7 +717,7 @@ fn cases() -> Vec<Case> {
     const DB: Bounds = (&["0", "300"], &["-0.1", "300.1"], "from 0 to 300");
     const SLOT: Bounds = (&["0", "1"], &["-0.001", "1.001"], "from 0 to 1");
     const EXPONENT: Bounds = (&["0", "16"], &["17", "-1", "1.5"], "from 0 to 16");
-    let radio_keys: [(&str, Bounds); 20] = [
+    let radio_keys: [(&str, Bounds); 21] = [
         ("TxPower", DBM),
         (
             "ReferenceDistance",
@@ -763,7 +763,18 @@ fn cases() -> Vec<Case> {
         ("MaxBackoffExponent", (&["3", "16"], EXPONENT.1, EXPONENT.2)),
         ("MaxBackoffs", (&["0", "64"], &["65", "-1"], "from 0 to 64")),
         ("CcaThreshold", DBM),
-        ("ReadyJitter", SLOT),
+        (
+            "ReadyJitter",
+            (&["0", "0.0025"], &["-0.001", "0.0026"], "from 0 to 0.0025"),
+        ),
+        (
+            "Bandwidth",
+            (
+                &["0.001", "10000000000"],
+                &["0", "10000000001"],
+                "above 0, up to 10000000000",
+            ),
+        ),
         ("Turnaround", SLOT),
         (
             "CaptureThreshold",

@@ -18,18 +18,21 @@
 
 use serde::{Deserialize, Serialize};
 
-/// How bits error at a signal-to-interference-and-noise ratio: the curve from SINR to bit
-/// error rate. The SINR (linear, over the receiver's noise floor and any interference) is the
-/// curve's input, as in ns-3's `LrWpanErrorModel`.
+/// How bits error at a signal-to-interference-and-noise ratio: the curve from SINR (linear,
+/// over the receiver's noise floor and any interference) to bit error rate. O-QPSK takes the
+/// SINR itself, as ns-3's `LrWpanErrorModel` does; BPSK and FSK take Eb/N0, the SINR times
+/// the bandwidth over the bit rate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Modulation {
     /// IEEE 802.15.4 2.4 GHz O-QPSK with DSSS: BER = (8/15)·(1/16)·Σ_{k=2}^{16} (−1)^k·C(16,k)·
     /// exp(20·SINR·(1/k − 1)) (IEEE 802.15.4-2006, Annex E.4.1.8).
     Oqpsk,
-    /// Coherent BPSK: BER = Q(√(2·SINR)) (Proakis, *Digital Communications*, eq. 4.2-7).
+    /// Coherent BPSK: BER = Q(√(2·Eb/N0)) (Proakis, *Digital Communications*, eq. 4.2-7),
+    /// Eb/N0 = SINR · bandwidth / bit rate.
     Bpsk,
-    /// Non-coherent binary FSK: BER = ½·exp(−SINR/2) (Proakis, eq. 4.5-44).
+    /// Non-coherent binary FSK: BER = ½·exp(−Eb/N0 / 2) (Proakis, eq. 4.5-44), Eb/N0 as for
+    /// BPSK.
     Fsk,
 }
 
@@ -63,6 +66,8 @@ pub struct ChannelPhy {
     pub sensitivity_dbm: f64,
     /// Receiver noise floor (thermal noise of the bandwidth plus the noise figure), dBm.
     pub noise_floor_dbm: f64,
+    /// The receiver's noise bandwidth, Hz: the BPSK and FSK curves take Eb/N0 = SINR · B/R.
+    pub bandwidth_hz: f64,
     /// The packet-error curve.
     pub modulation: Modulation,
     /// Bits a second on the air; `None` leaves the channel without a capacity (frames take no
@@ -117,6 +122,7 @@ impl ChannelPhy {
             sensitivity_dbm: -95.0,
             // −174 dBm/Hz over 2 MHz is −111 dBm; a 10 dB noise figure.
             noise_floor_dbm: -101.0,
+            bandwidth_hz: 2e6,
             modulation: Modulation::Oqpsk,
             bit_rate_bps: Some(250_000.0),
             // PHY: 4 bytes preamble, 1 start-of-frame, 1 length; MAC: 2 frame control,
@@ -157,6 +163,7 @@ impl ChannelPhy {
             sensitivity_dbm: -105.0,
             // −174 dBm/Hz over 200 kHz is −121 dBm; an 8 dB noise figure.
             noise_floor_dbm: -113.0,
+            bandwidth_hz: 200e3,
             modulation: Modulation::Fsk,
             bit_rate_bps: Some(64_000.0),
             // Preamble 5, sync 2, header 4, checksum 2 (the RFM22B packet handler).

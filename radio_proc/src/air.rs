@@ -53,6 +53,8 @@ pub enum Access {
     Sent(OnAir),
     /// It found the channel busy at every try and was dropped.
     Failed,
+    /// Its sender died before it went on the air; it was dropped from the queue.
+    Dropped,
 }
 
 /// A frame waiting in its transmitter's queue.
@@ -131,7 +133,10 @@ impl ChannelAir {
     pub fn airtime_ns(&self, message_bytes: usize) -> u64 {
         match self.bit_rate_bps {
             None => 0,
-            Some(rate) => ((self.frame_bits(message_bytes) as f64) * 1e9 / rate).ceil() as u64,
+            // At least a nanosecond: on a channel with a bit rate every frame takes time.
+            Some(rate) => {
+                (((self.frame_bits(message_bytes) as f64) * 1e9 / rate).ceil() as u64).max(1)
+            }
         }
     }
 
@@ -182,16 +187,19 @@ impl ChannelAir {
         self.events.peek().map(|Reverse((t, _, _))| *t)
     }
 
-    /// The earliest a waiting frame can end on the air, ns: were it to find the channel idle
-    /// at its next sensing. Nothing the air does before then can be seen in an inbox.
+    /// The earliest a waiting frame can end on the air, ns: were a frame of its sender's
+    /// queue to find the channel idle at the sender's next sensing (the head may be dropped
+    /// there and the next one go at once: the shortest in the queue bounds them all).
+    /// Nothing the air does before then can be seen in an inbox.
     pub fn earliest_end_ns(&self) -> Option<u64> {
         self.events
             .iter()
             .filter_map(|Reverse((t, _, sender))| {
-                let head = self.queues.get(*sender)?.front()?;
+                let queue = self.queues.get(*sender)?;
+                let shortest = queue.iter().map(|w| w.airtime_ns).min()?;
                 Some(
                     t.saturating_add(self.turnaround_ns)
-                        .saturating_add(head.airtime_ns),
+                        .saturating_add(shortest),
                 )
             })
             .min()
@@ -207,10 +215,17 @@ impl ChannelAir {
     }
 
     /// Runs the next event ([`Self::next_event_before`]) with the channel `busy` or not for
-    /// its sender then: what became of its frame, when it went on the air or was dropped.
-    pub fn sense(&mut self, busy: bool, rng: &mut Rng) -> Option<(u64, Access)> {
+    /// its sender then, or with its sender `dead`: what became of its frame, when it went on
+    /// the air or was dropped.
+    pub fn sense(&mut self, busy: bool, dead: bool, rng: &mut Rng) -> Option<(u64, Access)> {
         let Reverse((t, _, sender)) = self.events.pop()?;
         let head = self.queues.get_mut(sender)?.front_mut()?;
+        if dead {
+            let key = head.key;
+            self.queues[sender].pop_front();
+            self.next_head(sender, t, rng);
+            return Some((key, Access::Dropped));
+        }
         if self.carrier_sense && busy {
             head.busy_tries += 1;
             head.exponent = (head.exponent + 1).min(self.max_exponent);
@@ -244,7 +259,7 @@ impl ChannelAir {
     ) {
         while let Some((sender, t)) = self.next_event_before(horizon_ns) {
             let is_busy = busy(sender, t);
-            if let Some((key, access)) = self.sense(is_busy, rng) {
+            if let Some((key, access)) = self.sense(is_busy, false, rng) {
                 done(key, access);
             }
         }
@@ -498,6 +513,32 @@ mod tests {
         }
         // Every slot is used, near evenly (125 each).
         assert!(seen.iter().all(|n| (80..170).contains(n)), "{seen:?}");
+    }
+
+    #[test]
+    fn the_earliest_end_is_the_shortest_frame_a_sender_may_send_next() {
+        // A 256-byte frame (about 34 ms at 64 kbit/s) ahead of a 1-byte one (2.3 ms): the
+        // head may be dropped at its sensing and the short one go at once.
+        let p = ChannelPhy {
+            turnaround_s: 0.0,
+            ..phy(Some(64_000.0), 8, 0)
+        };
+        let mut air = ChannelAir::new(&p, 1);
+        let mut rng = Rng::for_stream(6, 6);
+        assert!(air.enqueue(0, 1, 1_000_000, 256, &mut rng));
+        assert!(air.enqueue(0, 2, 1_000_000, 1, &mut rng));
+        let short_ns = air.airtime_ns(1);
+        assert_eq!(air.earliest_end_ns(), Some(1_000_000 + short_ns));
+        // A dead sender's frames are dropped one by one, and the queue empties.
+        assert_eq!(air.sense(false, true, &mut rng), Some((1, Access::Dropped)));
+        assert_eq!(air.sense(false, true, &mut rng), Some((2, Access::Dropped)));
+        assert_eq!(air.next_event_ns(), None);
+        // On a channel with a bit rate even an empty frame takes a nanosecond.
+        let bare = ChannelPhy {
+            overhead_bytes: 0,
+            ..p
+        };
+        assert_eq!(ChannelAir::new(&bare, 1).airtime_ns(0), 1);
     }
 
     #[test]

@@ -325,6 +325,10 @@ impl Router {
         );
         self.note_deaths(now, world);
         self.grid_state = GridState::Stale;
+        let base_m = self.base.map(|(_, at)| at);
+        if let Some(phy) = self.phy.as_mut() {
+            phy.look_for_meshes(world, base_m);
+        }
         if let Some(mut bucket) = filed {
             let mut live = std::mem::take(&mut self.live);
             for frame in &bucket.frames {
@@ -352,8 +356,10 @@ impl Router {
         }
         for uplink in uplinks.iter() {
             if self.phy.is_some() {
-                // The air as it is when these frames are handed over.
-                self.run_air_until(uplink.header.tick.saturating_mul(crate::air::TICK_NS));
+                // The air as it is when these frames are handed over (an uplink from the
+                // future is refused when routed, and runs the air no further than now).
+                let tick = uplink.header.tick.min(now);
+                self.run_air_until(world, tick.saturating_mul(crate::air::TICK_NS));
             }
             self.route(now, world, uplink);
         }

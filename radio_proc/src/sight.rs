@@ -83,6 +83,14 @@ impl Sight {
         self.meshes.is_empty()
     }
 
+    /// Whether a mesh's box meets the box `low`..`high` (m): if not, no link between two
+    /// points in it is blocked.
+    pub fn may_block_within(&self, low: [f64; 3], high: [f64; 3]) -> bool {
+        self.boxes
+            .iter()
+            .any(|(l, h)| (0..3).all(|k| high[k] >= l[k] && low[k] <= h[k]))
+    }
+
     /// Whether a mesh lies between `a_m` and `b_m` (world frame, m); a point that is not a
     /// number sees nothing.
     pub fn blocked(&mut self, a_m: [f64; 3], b_m: [f64; 3]) -> bool {

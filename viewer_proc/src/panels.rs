@@ -468,6 +468,25 @@ fn radio_row(ui: &mut Ui, e: &AgentStatusEntry) {
                 r.refused_over_rate
             ),
         );
+        // The logDistance model's causes, when it counts any.
+        let physical = [
+            r.lost_below_sensitivity,
+            r.lost_blocked,
+            r.lost_faded,
+            r.lost_collided,
+            r.lost_queue_overflow,
+            r.lost_channel_access,
+        ];
+        if physical.iter().any(|n| *n > 0) {
+            grid_row(
+                ui,
+                "air",
+                format!(
+                    "weak {}  blocked {}  faded {}\ncollided {}  queue {}  busy {}",
+                    physical[0], physical[1], physical[2], physical[3], physical[4], physical[5]
+                ),
+            );
+        }
     }
 }
 

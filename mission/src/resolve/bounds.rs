@@ -207,6 +207,10 @@ pub const BACKOFF_SLOT_S: Range = Range::closed(0.0, 1.0);
 pub const BACKOFF_EXPONENT: std::ops::RangeInclusive<u64> = 0..=16;
 /// A capture threshold, dB.
 pub const CAPTURE_DB: Range = Range::closed(-30.0, 60.0);
+/// A receiver's noise bandwidth, Hz.
+pub const BANDWIDTH_HZ: Range = Range::above(0.0, 1e10);
+/// How late in its tick a frame reaches its radio, s: within the tick.
+pub const READY_JITTER_S: Range = Range::closed(0.0, model::TICK_S);
 /// Times a frame may find the channel busy.
 pub const BACKOFFS: std::ops::RangeInclusive<u64> = 0..=64;
 

@@ -10,7 +10,7 @@ use model::mission::PropagationModel;
 use model::phy::{ChannelPhy, LogDistanceParams, Modulation};
 
 /// A channel's keys, without their `short`/`long` prefix.
-const CHANNEL_KEYS: [&str; 22] = [
+const CHANNEL_KEYS: [&str; 23] = [
     "TxPower",
     "ReferenceDistance",
     "ReferenceLoss",
@@ -19,6 +19,7 @@ const CHANNEL_KEYS: [&str; 22] = [
     "ShadowingTime",
     "Sensitivity",
     "NoiseFloor",
+    "Bandwidth",
     "Modulation",
     "BitRate",
     "Overhead",
@@ -138,6 +139,12 @@ fn channel(
             bounds::POWER_DBM,
             DBM,
         )?,
+        bandwidth_hz: number(
+            "Bandwidth",
+            defaults.bandwidth_hz,
+            bounds::BANDWIDTH_HZ,
+            "a bandwidth in Hz",
+        )?,
         modulation: keys.read(
             &format!("{prefix}Modulation"),
             defaults.modulation,
@@ -215,7 +222,7 @@ fn channel(
         ready_jitter_s: number(
             "ReadyJitter",
             defaults.ready_jitter_s,
-            bounds::BACKOFF_SLOT_S,
+            bounds::READY_JITTER_S,
             "a time in seconds",
         )?,
         capture_threshold_db: number(

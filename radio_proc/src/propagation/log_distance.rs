@@ -47,7 +47,7 @@ impl LinkBudget {
             p.reference_loss_db
         } else {
             p.reference_loss_db
-                + 5.0 * p.path_loss_exponent * (distance2_m2 / reference2_m2).log10()
+                + 5.0 * p.path_loss_exponent * log10_of(distance2_m2 / reference2_m2)
         }
     }
 
@@ -61,14 +61,15 @@ impl LinkBudget {
         time_s: f64,
         blocked: bool,
     ) -> f64 {
-        self.received_dbm_memo(
-            from,
-            to,
-            distance2_m2,
-            time_s,
-            blocked,
-            &mut ShadowMemo::default(),
-        )
+        let blocked_db = if blocked {
+            self.phy.blocked_loss_db
+        } else {
+            0.0
+        };
+        self.phy.tx_power_dbm
+            - self.path_loss_at_d2_db(distance2_m2)
+            - self.shadowing.loss_db(from, to, time_s)
+            - blocked_db
     }
 
     /// [`Self::received_dbm`] with the shadowing's values kept in `memo`.
@@ -92,17 +93,47 @@ impl LinkBudget {
             - blocked_db
     }
 
-    /// The farthest a frame can arrive, m: beyond it the power is below the sensitivity
-    /// whatever the shadowing.
+    /// The farthest a frame reaches, m: beyond it the power is below both the sensitivity
+    /// and the carrier-sense threshold whatever the shadowing (so that a frame a transmitter
+    /// would sense is within reach even where it cannot be received).
     pub fn max_range_m(&self) -> f64 {
         let p = &self.phy;
-        let budget_db = p.tx_power_dbm - p.sensitivity_dbm + MAX_SIGMAS * p.shadowing_sigma_db
-            - p.reference_loss_db;
+        let weakest_dbm = p.sensitivity_dbm.min(p.cca_threshold_dbm);
+        let budget_db =
+            p.tx_power_dbm - weakest_dbm + MAX_SIGMAS * p.shadowing_sigma_db - p.reference_loss_db;
         if budget_db <= 0.0 {
             return p.reference_distance_m;
         }
         p.reference_distance_m * 10f64.powf(budget_db / (10.0 * p.path_loss_exponent))
     }
+}
+
+/// log10(x) for x ≥ 1, to about 1e-14: the exponent's bits and the atanh series of the
+/// mantissa (ln m = 2·atanh((m − 1)/(m + 1)), m within √½..√2), some five times cheaper
+/// than the C library's, which the radio asks for every link of every frame. Anything else
+/// goes to the library.
+pub fn log10_of(x: f64) -> f64 {
+    if !(x.is_finite() && x >= 1.0) {
+        return x.log10();
+    }
+    let bits = x.to_bits();
+    let mut exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    if m > core::f64::consts::SQRT_2 {
+        m *= 0.5;
+        exponent += 1;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    // 2t (1 + t²/3 + t⁴/5 + … + t¹⁴/15): t² ≤ 0.0295, the next term is below 1e-14.
+    let series = 1.0
+        + t2 * (1.0 / 3.0
+            + t2 * (1.0 / 5.0
+                + t2 * (1.0 / 7.0
+                    + t2 * (1.0 / 9.0
+                        + t2 * (1.0 / 11.0 + t2 * (1.0 / 13.0 + t2 * (1.0 / 15.0)))))));
+    let ln = exponent as f64 * core::f64::consts::LN_2 + 2.0 * t * series;
+    ln * core::f64::consts::LOG10_E
 }
 
 /// dBm to mW.
@@ -120,6 +151,24 @@ mod tests {
             ..ChannelPhy::short_range()
         };
         LinkBudget::new(phy, 1, 0)
+    }
+
+    #[test]
+    fn the_fast_logarithm_is_the_librarys_to_1e_13() {
+        let mut x = 1.0f64;
+        while x < 1e12 {
+            let (fast, exact) = (log10_of(x), x.log10());
+            assert!(
+                (fast - exact).abs() <= 1e-13 * exact.abs().max(1.0),
+                "{x}: {fast} {exact}"
+            );
+            x *= 1.000_37;
+        }
+        for x in [1.0, 2.0, core::f64::consts::SQRT_2, 10.0, 1e300] {
+            assert!((log10_of(x) - x.log10()).abs() < 1e-12, "{x}");
+        }
+        assert!(log10_of(f64::NAN).is_nan());
+        assert_eq!(log10_of(0.5), 0.5f64.log10());
     }
 
     #[test]

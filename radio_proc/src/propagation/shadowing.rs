@@ -9,9 +9,7 @@
 //! times apart; at lag T its correlation, averaged over t, is ∫₀¹ u(1 − u)/((1 − u)² + u²) du
 //! ≈ 0.285 (the test checks both). Clamped to ±4σ, so that a link's reach has a bound.
 
-use crate::fast_hash::FastHash;
 use model::rng::Rng;
-use std::collections::HashMap;
 
 /// How many standard deviations shadowing may reach either way.
 pub const MAX_SIGMAS: f64 = 4.0;
@@ -20,14 +18,44 @@ pub const MAX_SIGMAS: f64 = 4.0;
 /// the world's streams.
 const STREAM_BASE: u64 = 1 << 43;
 
-/// Links whose values a memo holds before it starts over.
-const MEMO_LIMIT: usize = 1 << 20;
+/// Entries of a memo: a direct-mapped table of 2^17 links (4 MiB), each slot holding the
+/// last link hashed there.
+const MEMO_SLOTS: usize = 1 << 17;
 
-/// The current buckets' normal values of the links asked about, by pair: a link asked every
-/// tick draws its values once a coherence time rather than twice a tick.
+/// One memo entry: the link, its bucket, and the bucket's and the next one's normal values.
+#[derive(Debug, Clone, Copy)]
+struct MemoEntry {
+    pair: u64,
+    bucket: u64,
+    g0: f64,
+    g1: f64,
+}
+
+/// The current buckets' normal values of the links asked about: a link asked every tick
+/// draws its values once a coherence time rather than twice a tick. A memo only: a link
+/// whose entry another took draws its values again, the same ones.
 #[derive(Debug, Default, Clone)]
 pub struct ShadowMemo {
-    normals: HashMap<u64, (u64, f64, f64), FastHash>,
+    entries: Vec<MemoEntry>,
+}
+
+impl ShadowMemo {
+    /// The entry of `pair` in `bucket`, if the memo holds it, and where it goes.
+    fn slot(&mut self, pair: u64) -> &mut MemoEntry {
+        if self.entries.is_empty() {
+            let empty = MemoEntry {
+                pair: u64::MAX,
+                bucket: u64::MAX,
+                g0: 0.0,
+                g1: 0.0,
+            };
+            self.entries = vec![empty; MEMO_SLOTS];
+        }
+        let hash = pair.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - MEMO_SLOTS.trailing_zeros());
+        // The table's length is a power of two (the full one, or a single entry).
+        let index = hash as usize & (self.entries.len() - 1);
+        &mut self.entries[index]
+    }
 }
 
 /// A link's shadowing on one channel.
@@ -47,7 +75,21 @@ impl Shadowing {
     /// The shadowing of the link between agents `a` and `b` at `time_s`, dB (positive: more
     /// loss).
     pub fn loss_db(&self, a: u32, b: u32, time_s: f64) -> f64 {
-        self.loss_db_memo(a, b, time_s, &mut ShadowMemo::default())
+        if self.sigma_db == 0.0 {
+            return 0.0;
+        }
+        let mut memo = ShadowMemo {
+            entries: vec![
+                MemoEntry {
+                    pair: u64::MAX,
+                    bucket: u64::MAX,
+                    g0: 0.0,
+                    g1: 0.0,
+                };
+                1
+            ],
+        };
+        self.loss_db_memo(a, b, time_s, &mut memo)
     }
 
     /// [`Self::loss_db`], with the link's two normal values of its current buckets kept in
@@ -62,18 +104,16 @@ impl Shadowing {
         let bucket = bucket as u64;
         let (low, high) = if a <= b { (a, b) } else { (b, a) };
         let pair = (u64::from(low) << 32) | u64::from(high);
-        let (g0, g1) = match memo.normals.get(&pair) {
-            Some(&(at, g0, g1)) if at == bucket => (g0, g1),
-            _ => {
-                let g0 = self.standard_normal(pair, bucket);
-                let g1 = self.standard_normal(pair, bucket.saturating_add(1));
-                if memo.normals.len() >= MEMO_LIMIT {
-                    memo.normals.clear();
-                }
-                memo.normals.insert(pair, (bucket, g0, g1));
-                (g0, g1)
-            }
-        };
+        let entry = memo.slot(pair);
+        if entry.pair != pair || entry.bucket != bucket {
+            *entry = MemoEntry {
+                pair,
+                bucket,
+                g0: self.standard_normal(pair, bucket),
+                g1: self.standard_normal(pair, bucket.saturating_add(1)),
+            };
+        }
+        let (g0, g1) = (entry.g0, entry.g1);
         let w0 = 1.0 - u;
         let x = (w0 * g0 + u * g1) / (w0 * w0 + u * u).sqrt();
         self.sigma_db * x.clamp(-MAX_SIGMAS, MAX_SIGMAS)

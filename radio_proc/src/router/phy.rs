@@ -36,6 +36,9 @@ pub(in crate::router) struct PhyState {
     air: [ChannelAir; 2],
     /// The line of sight; `None` when the mission has no meshes or does not ask for it.
     pub(in crate::router) sight: Option<Sight>,
+    /// Whether a mesh lies within the box of this step's agents: if not, no link is
+    /// blocked and none is looked up.
+    sight_near: bool,
     /// Every agent's counters on each channel (short, long).
     pub(in crate::router) channel_counters: [Vec<RadioCounters>; 2],
     /// Frames waiting for the air or on it, by key (the order they were routed), with their
@@ -53,8 +56,14 @@ pub(in crate::router) struct PhyState {
     next_bytes: Vec<u8>,
     /// Each channel's shadowing values of the links in use.
     shadow_memo: [ShadowMemo; 2],
-    /// Each channel's SINR (linear) above which a frame cannot err ([`error_rate::clear_sinr`]).
-    clear_sinr: [f64; 2],
+    /// Each channel's error curve input above which a frame cannot err
+    /// ([`error_rate::clear_sinr`]), dB.
+    clear_curve_db: [f64; 2],
+    /// What each channel's curve takes over the SINR, dB: Eb/N0 = SINR · B/R for BPSK and
+    /// FSK, the SINR itself for O-QPSK (its curve is the chip-level SINR's).
+    curve_gain_db: [f64; 2],
+    /// What each receiver itself sends on the channel being decided, rebuilt with `hearing`.
+    sending: Vec<Vec<OnAir>>,
 }
 
 /// A frame routed for the air.
@@ -108,6 +117,7 @@ impl PhyState {
             ],
             model: *model,
             sight: None,
+            sight_near: false,
             channel_counters: [
                 vec![RadioCounters::default(); agents],
                 vec![RadioCounters::default(); agents],
@@ -121,10 +131,15 @@ impl PhyState {
             next_receptions: Vec::new(),
             next_bytes: Vec::new(),
             shadow_memo: Default::default(),
-            clear_sinr: [
-                error_rate::clear_sinr(model.params.short.modulation),
-                error_rate::clear_sinr(model.params.long.modulation),
+            clear_curve_db: [
+                10.0 * error_rate::clear_sinr(model.params.short.modulation).log10(),
+                10.0 * error_rate::clear_sinr(model.params.long.modulation).log10(),
             ],
+            curve_gain_db: [
+                curve_gain_db(&model.params.short),
+                curve_gain_db(&model.params.long),
+            ],
+            sending: vec![Vec::new(); agents],
         }
     }
 
@@ -156,6 +171,24 @@ impl PhyState {
             .min()
             .unwrap_or(u64::MAX);
         on_air.min(waiting)
+    }
+
+    /// The power received over a link, dBm, and whether its line of sight is blocked.
+    fn link(&mut self, asked: &LinkAsked) -> (f64, bool) {
+        let (from_id, from_m) = asked.from;
+        let (to_id, to_m) = asked.to;
+        let blocked =
+            self.sight_near && self.sight.as_mut().is_some_and(|s| s.blocked(from_m, to_m));
+        let d2 = distance2_m2(from_m, to_m);
+        let time_s = asked.sent_tick as f64 * model::TICK_S;
+        let budget = self.model.budget(if asked.channel == 0 {
+            Channel::ShortRange
+        } else {
+            Channel::LongRange
+        });
+        let memo = &mut self.shadow_memo[asked.channel];
+        let power_dbm = budget.received_dbm_memo(from_id, to_id, d2, time_s, blocked, memo);
+        (power_dbm, blocked)
     }
 
     /// The transmission named `key`.
@@ -199,36 +232,33 @@ impl Router {
         let Some(phy) = self.phy.as_mut() else {
             return;
         };
-        let has_capacity = phy.air[c].has_capacity();
-        // The agents it interferes at, or keeps from sending, besides its addressees: only
-        // where it takes airtime.
-        let mut bystanders = std::mem::take(&mut phy.bystanders);
-        bystanders.clear();
-        if has_capacity {
-            self.within_reach(
-                world,
-                sender,
-                channel,
-                frame.destination,
-                receivers,
-                &mut bystanders,
-            );
-        }
-        let Some(phy) = self.phy.as_mut() else {
+        if !phy.air[c].has_capacity() {
+            // No airtime: nothing can overlap it, so it is decided at once.
+            self.decide_at_once(now, world, sender, sent_tick, frame, channel, receivers);
             return;
-        };
+        }
         let ready_ns = sent_tick.saturating_mul(TICK_NS);
         let key = phy.next_key;
         phy.next_key += 1;
-        let queued = !has_capacity
-            || phy.air[c].enqueue(sender.slot, key, ready_ns, frame.bytes.len(), &mut self.rng);
-        if !queued {
-            phy.bystanders = bystanders;
+        if !phy.air[c].enqueue(sender.slot, key, ready_ns, frame.bytes.len(), &mut self.rng) {
             let dropped = receivers.len() as u64;
             self.count(sender.slot, channel, |k| k.lost_queue_overflow += dropped);
             return;
         }
-        let time_s = sent_tick as f64 * model::TICK_S;
+        // The agents it interferes at, or keeps from sending, besides its addressees.
+        let mut bystanders = std::mem::take(&mut phy.bystanders);
+        bystanders.clear();
+        self.within_reach(
+            world,
+            sender,
+            channel,
+            frame.destination,
+            receivers,
+            &mut bystanders,
+        );
+        let Some(phy) = self.phy.as_mut() else {
+            return;
+        };
         let budget = *phy.model.budget(channel);
         let start = phy.receptions.len();
         for (to, addressed) in receivers
@@ -236,25 +266,14 @@ impl Router {
             .map(|to| (*to, true))
             .chain(bystanders.iter().map(|to| (*to, false)))
         {
-            let (to_id, at_m) = match self.base {
-                Some((id, at)) if to as usize == self.uav_ids.len() => (id, at),
-                _ => (
-                    self.uav_ids.get(to as usize).copied().unwrap_or(0),
-                    world
-                        .positions_m
-                        .get(to as usize)
-                        .copied()
-                        .unwrap_or([f64::NAN; 3]),
-                ),
+            let (to_id, at_m) = agent_at(self.base, &self.uav_ids, world, to);
+            let link = LinkAsked {
+                channel: c,
+                from: (sender.id, sender.position_m),
+                to: (to_id, at_m),
+                sent_tick,
             };
-            let blocked = phy
-                .sight
-                .as_mut()
-                .is_some_and(|s| s.blocked(sender.position_m, at_m));
-            let distance2_m2 = distance2_m2(sender.position_m, at_m);
-            let memo = &mut phy.shadow_memo[c];
-            let power_dbm =
-                budget.received_dbm_memo(sender.id, to_id, distance2_m2, time_s, blocked, memo);
+            let (power_dbm, blocked) = phy.link(&link);
             let fate = match (addressed, power_dbm >= budget.phy.sensitivity_dbm, blocked) {
                 (false, _, _) => Fate::Bystander,
                 (true, true, _) => Fate::Open,
@@ -264,11 +283,7 @@ impl Router {
             phy.receptions.push(Reception {
                 to,
                 power_dbm,
-                power_mw: if has_capacity {
-                    milliwatts(power_dbm)
-                } else {
-                    0.0
-                },
+                power_mw: milliwatts(power_dbm),
                 fate,
             });
         }
@@ -290,16 +305,107 @@ impl Router {
                 bytes: bytes_at..phy.bytes.len(),
                 receivers: 0..0,
             },
-            // Without a capacity it is on the air, for no time, when it was sent.
-            on_air: (!has_capacity).then_some(OnAir {
-                start_ns: ready_ns,
-                end_ns: ready_ns,
-            }),
+            on_air: None,
             receptions: start..phy.receptions.len(),
             bits: phy.air[c].frame_bits(frame.bytes.len()),
             decided: false,
         });
         phy.bystanders = bystanders;
+    }
+
+    /// A frame on a channel without a capacity: it takes no airtime and overlaps nothing, so
+    /// every addressee's fate is decided at once, its draws in slot order, and what survives
+    /// is handed out or filed as under `disk`.
+    #[allow(clippy::too_many_arguments)]
+    fn decide_at_once(
+        &mut self,
+        now: u64,
+        world: &WorldView,
+        sender: &Sender,
+        sent_tick: u64,
+        frame: &UplinkFrame,
+        channel: Channel,
+        receivers: &[u32],
+    ) {
+        let c = channel_index(channel);
+        let fixed_loss = match channel {
+            Channel::ShortRange => self.params.short_loss,
+            Channel::LongRange => self.params.long_loss,
+        };
+        let latency = self.latency_ticks(channel);
+        let Some(phy) = self.phy.as_mut() else {
+            return;
+        };
+        let budget = *phy.model.budget(channel);
+        let (clear_db, gain_db) = (phy.clear_curve_db[c], phy.curve_gain_db[c]);
+        let bits = phy.air[c].frame_bits(frame.bytes.len());
+        let mut kept = std::mem::take(&mut phy.bystanders);
+        kept.clear();
+        let mut lost_to = RadioCounters::default();
+        for &to in receivers {
+            let (to_id, at_m) = agent_at(self.base, &self.uav_ids, world, to);
+            let link = LinkAsked {
+                channel: c,
+                from: (sender.id, sender.position_m),
+                to: (to_id, at_m),
+                sent_tick,
+            };
+            let (power_dbm, blocked) = phy.link(&link);
+            if power_dbm < budget.phy.sensitivity_dbm {
+                if blocked {
+                    lost_to.lost_blocked += 1;
+                } else {
+                    lost_to.lost_below_sensitivity += 1;
+                }
+                continue;
+            }
+            // The curve's input, in dB until the curve needs it.
+            let curve_db = power_dbm - budget.phy.noise_floor_dbm + gain_db;
+            let error = if curve_db >= clear_db {
+                0.0
+            } else {
+                let curve = 10f64.powf(curve_db / 10.0);
+                error_rate::packet_error_rate(budget.phy.modulation, curve, bits)
+            };
+            if lost(&mut self.rng, error) {
+                lost_to.lost_faded += 1;
+            } else if lost(&mut self.rng, fixed_loss) {
+                lost_to.lost_loss_draw += 1;
+            } else {
+                kept.push(to);
+            }
+        }
+        self.count(sender.slot, channel, |k| {
+            k.lost_below_sensitivity += lost_to.lost_below_sensitivity;
+            k.lost_blocked += lost_to.lost_blocked;
+            k.lost_faded += lost_to.lost_faded;
+            k.lost_loss_draw += lost_to.lost_loss_draw;
+        });
+        if !kept.is_empty() {
+            let stored = StoredFrame {
+                from_slot: sender.slot,
+                from_id: sender.id,
+                channel,
+                broadcast: matches!(
+                    frame.destination,
+                    Destination::Broadcast | Destination::AllUavs
+                ),
+                sent_tick,
+                seq: frame.seq,
+                routed_at: now,
+                bytes: 0..0,
+                receivers: 0..0,
+            };
+            let due = sent_tick.saturating_add(latency);
+            if due <= now {
+                self.hand_out(&stored, frame.bytes, &kept, 0);
+            } else {
+                self.file(due, stored, frame.bytes, &kept);
+            }
+        }
+        if let Some(phy) = self.phy.as_mut() {
+            phy.bystanders = kept;
+        }
     }
 
     /// The live agents within the reach of a frame of `sender` on `channel` other than its
@@ -354,9 +460,9 @@ impl Router {
     }
 
     /// Runs both channels' events before `horizon_ns`.
-    pub(super) fn run_air_until(&mut self, horizon_ns: u64) {
+    pub(super) fn run_air_until(&mut self, world: &WorldView, horizon_ns: u64) {
         for channel in [Channel::ShortRange, Channel::LongRange] {
-            self.run_air(channel, horizon_ns);
+            self.run_air(world, channel, horizon_ns);
         }
     }
 
@@ -366,7 +472,7 @@ impl Router {
     pub(super) fn decide_on_air(&mut self, now: u64, world: &WorldView) {
         let horizon_ns = now.saturating_mul(TICK_NS);
         for channel in [Channel::ShortRange, Channel::LongRange] {
-            self.run_air(channel, horizon_ns);
+            self.run_air(world, channel, horizon_ns);
             self.decide_channel(now, world, channel, horizon_ns);
         }
         if let Some(phy) = self.phy.as_mut() {
@@ -375,34 +481,44 @@ impl Router {
     }
 
     /// Runs `channel`'s events before `horizon_ns`: frames sense the channel, go on the air
-    /// or are dropped for a busy channel (counted for each addressee).
-    fn run_air(&mut self, channel: Channel, horizon_ns: u64) {
+    /// or are dropped for a busy channel (counted for each addressee); the frames of a sender
+    /// that has died since they were routed are dropped from its queue (counted as a full
+    /// queue's: they never reach the air).
+    fn run_air(&mut self, world: &WorldView, channel: Channel, horizon_ns: u64) {
         let c = channel_index(channel);
         loop {
+            let Some((slot, t_ns)) = self
+                .phy
+                .as_ref()
+                .and_then(|phy| phy.air[c].next_event_before(horizon_ns))
+            else {
+                return;
+            };
+            let dead = !self.alive(world, slot as u32);
             let Some(phy) = self.phy.as_mut() else {
                 return;
             };
-            let Some((slot, t_ns)) = phy.air[c].next_event_before(horizon_ns) else {
-                return;
-            };
-            let busy = phy.busy(channel, slot, t_ns);
-            let Some((key, access)) = phy.air[c].sense(busy, &mut self.rng) else {
+            let busy = !dead && phy.busy(channel, slot, t_ns);
+            let Some((key, access)) = phy.air[c].sense(busy, dead, &mut self.rng) else {
                 continue;
             };
             let Some(t) = phy.by_key(key) else {
                 continue;
             };
-            match access {
-                Access::Sent(on) => t.on_air = Some(on),
-                Access::Failed => {
-                    t.decided = true;
-                    let (from, range) = (t.frame.from_slot, t.receptions.clone());
-                    let addressees = phy.receptions[range]
-                        .iter()
-                        .filter(|r| r.fate != Fate::Bystander)
-                        .count() as u64;
-                    self.count(from, channel, |k| k.lost_channel_access += addressees);
-                }
+            if let Access::Sent(on) = access {
+                t.on_air = Some(on);
+                continue;
+            }
+            t.decided = true;
+            let (from, range) = (t.frame.from_slot, t.receptions.clone());
+            let addressees = phy.receptions[range]
+                .iter()
+                .filter(|r| r.fate != Fate::Bystander)
+                .count() as u64;
+            if access == Access::Failed {
+                self.count(from, channel, |k| k.lost_channel_access += addressees);
+            } else {
+                self.count(from, channel, |k| k.lost_queue_overflow += addressees);
             }
         }
     }
@@ -420,12 +536,12 @@ impl Router {
         if !phy.on_air.iter().any(ended) {
             return;
         }
-        let has_capacity = phy.air[channel_index(channel)].has_capacity();
-        if has_capacity {
-            phy.hear(channel);
-        }
-        let clear_sinr = phy.clear_sinr[channel_index(channel)];
-        let clear_sinr_db = 10.0 * clear_sinr.log10();
+        phy.hear(channel);
+        let c = channel_index(channel);
+        let (clear_curve, gain) = (
+            10f64.powf(phy.clear_curve_db[c] / 10.0),
+            10f64.powf(phy.curve_gain_db[c] / 10.0),
+        );
         let budget = *phy.model.budget(channel);
         let noise_mw = milliwatts(budget.phy.noise_floor_dbm);
         let capture = 10f64.powf(budget.phy.capture_threshold_db / 10.0);
@@ -463,31 +579,24 @@ impl Router {
                     }
                     Fate::Open => {}
                 }
-                // Without a capacity frames take no time and overlap nothing: the SINR is
-                // the SNR, in dB until the error curve needs it.
-                let sinr = if has_capacity {
-                    let heard = Heard {
-                        on_air,
-                        power_mw: r.power_mw,
-                    };
-                    let interference_mw = phy.hearing[r.to as usize].overlapping_mw(heard);
-                    if !captured(r.power_mw, noise_mw, interference_mw, capture) {
-                        lost_to.lost_collided += 1;
-                        continue;
-                    }
-                    r.power_mw / (noise_mw + interference_mw)
-                } else {
-                    let snr_db = r.power_dbm - budget.phy.noise_floor_dbm;
-                    if snr_db >= clear_sinr_db {
-                        f64::INFINITY
-                    } else {
-                        10f64.powf(snr_db / 10.0)
-                    }
+                // A receiver on the air itself on this channel hears nothing (half-duplex).
+                let deaf = phy.sending[r.to as usize]
+                    .iter()
+                    .any(|own| own.start_ns < on_air.end_ns && own.end_ns > on_air.start_ns);
+                let heard = Heard {
+                    on_air,
+                    power_mw: r.power_mw,
                 };
-                let error = if sinr >= clear_sinr {
+                let interference_mw = phy.hearing[r.to as usize].overlapping_mw(heard);
+                if deaf || !captured(r.power_mw, noise_mw, interference_mw, capture) {
+                    lost_to.lost_collided += 1;
+                    continue;
+                }
+                let curve = gain * r.power_mw / (noise_mw + interference_mw);
+                let error = if curve >= clear_curve {
                     0.0
                 } else {
-                    error_rate::packet_error_rate(budget.phy.modulation, sinr, t.bits)
+                    error_rate::packet_error_rate(budget.phy.modulation, curve, t.bits)
                 };
                 if lost(&mut self.rng, error) {
                     lost_to.lost_faded += 1;
@@ -549,15 +658,46 @@ impl Router {
 }
 
 impl PhyState {
+    /// Notes whether a mesh lies within the box of `world`'s agents (and `base_m`): the
+    /// step's links are then looked up.
+    pub(in crate::router) fn look_for_meshes(
+        &mut self,
+        world: &WorldView,
+        base_m: Option<[f64; 3]>,
+    ) {
+        let Some(sight) = &self.sight else {
+            self.sight_near = false;
+            return;
+        };
+        let mut low = [f64::INFINITY; 3];
+        let mut high = [f64::NEG_INFINITY; 3];
+        let mut unplaced = false;
+        for at in world.positions_m.iter().chain(base_m.iter()) {
+            unplaced |= !at.iter().all(|c| c.is_finite());
+            for k in 0..3 {
+                low[k] = low[k].min(at[k]);
+                high[k] = high[k].max(at[k]);
+            }
+        }
+        // A position that is not a number sees nothing: its links go to the test.
+        self.sight_near = unplaced || sight.may_block_within(low, high);
+    }
+
     /// Fills every receiver's [`Interference`] with the frames on `channel` on the air.
     fn hear(&mut self, channel: Channel) {
         for hearing in &mut self.hearing {
             hearing.clear();
         }
+        for sending in &mut self.sending {
+            sending.clear();
+        }
         for t in self.on_air.iter().filter(|t| t.frame.channel == channel) {
             let Some(on_air) = t.on_air else {
                 continue;
             };
+            if let Some(sending) = self.sending.get_mut(t.frame.from_slot) {
+                sending.push(on_air);
+            }
             for r in &self.receptions[t.receptions.clone()] {
                 if let Some(hearing) = self.hearing.get_mut(r.to as usize) {
                     hearing.add(Heard {
@@ -589,6 +729,12 @@ impl PhyState {
             return;
         }
         self.on_air.retain(keep);
+        // The arenas are compacted once what they hold of forgotten frames outweighs the
+        // rest: copying every step would cost as much as the air itself.
+        let live: usize = self.on_air.iter().map(|t| t.receptions.len()).sum();
+        if self.receptions.len() < 2 * live + 1024 {
+            return;
+        }
         self.next_receptions.clear();
         self.next_bytes.clear();
         for t in &mut self.on_air {
@@ -603,6 +749,44 @@ impl PhyState {
         }
         std::mem::swap(&mut self.receptions, &mut self.next_receptions);
         std::mem::swap(&mut self.bytes, &mut self.next_bytes);
+    }
+}
+
+/// A link to look up: the channel's index, each end's id and position, the tick its frame
+/// was sent at.
+struct LinkAsked {
+    channel: usize,
+    from: (u32, [f64; 3]),
+    to: (u32, [f64; 3]),
+    sent_tick: u64,
+}
+
+/// The agent id and position of slot `to` (UAVs by slot, then the base station).
+fn agent_at(
+    base: Option<(u32, [f64; 3])>,
+    uav_ids: &[u32],
+    world: &WorldView,
+    to: u32,
+) -> (u32, [f64; 3]) {
+    match base {
+        Some((id, at)) if to as usize == uav_ids.len() => (id, at),
+        _ => (
+            uav_ids.get(to as usize).copied().unwrap_or(0),
+            world
+                .positions_m
+                .get(to as usize)
+                .copied()
+                .unwrap_or([f64::NAN; 3]),
+        ),
+    }
+}
+
+/// What `phy`'s error curve takes over the SINR, dB: B/R for BPSK and FSK (their curves are
+/// in Eb/N0, the noise floor is over the bandwidth); 0 for O-QPSK and without a bit rate.
+fn curve_gain_db(phy: &model::phy::ChannelPhy) -> f64 {
+    match (phy.modulation, phy.bit_rate_bps) {
+        (model::phy::Modulation::Oqpsk, _) | (_, None) => 0.0,
+        (_, Some(rate)) => 10.0 * (phy.bandwidth_hz / rate).log10(),
     }
 }
 

@@ -13,7 +13,7 @@ use crate::files::CsvStream;
 use crate::results::{ResultsError, fixed, micro};
 use mission::obj::Geometry;
 use model::mission::{Mission, PropagationModel, SwarmMetricsSpec};
-use radio_proc::propagation::LinkBudget;
+use radio_proc::propagation::{LinkBudget, ShadowMemo};
 use radio_proc::sight::Sight;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -34,6 +34,8 @@ enum Links {
         budget: LinkBudget,
         range_m: f64,
         sight: Option<Sight>,
+        /// The links' shadowing values, kept between samples of one coherence time.
+        memo: Box<ShadowMemo>,
     },
 }
 
@@ -111,6 +113,7 @@ impl SwarmRecorder {
                     range_m: budget.max_range_m(),
                     budget,
                     sight: sight.filter(|s| !s.is_empty()),
+                    memo: Box::default(),
                 }
             }
         };
@@ -255,9 +258,15 @@ impl SwarmRecorder {
                 let linked = match &mut self.links {
                     Links::None => false,
                     Links::Disk { .. } => true,
-                    Links::LogDistance { budget, sight, .. } => {
+                    Links::LogDistance {
+                        budget,
+                        sight,
+                        memo,
+                        ..
+                    } => {
                         let blocked = sight.as_mut().is_some_and(|s| s.blocked(pa, pb));
-                        let power_dbm = budget.received_dbm(ids[a], ids[b], d2, time_s, blocked);
+                        let power_dbm =
+                            budget.received_dbm_memo(ids[a], ids[b], d2, time_s, blocked, memo);
                         power_dbm >= budget.phy.sensitivity_dbm
                     }
                 };

@@ -644,3 +644,47 @@ fn an_obstacle_between_blocks_and_a_link_beside_it_does_not() {
         (1, 1, 0)
     );
 }
+
+#[test]
+fn a_radio_on_the_air_hears_nothing_and_a_dead_senders_queue_is_dropped() {
+    // Half-duplex: two UAVs 10 m apart send to each other at the same instant (no backoff,
+    // no carrier sense): each is on the air while the other's frame arrives.
+    let aloha = ChannelPhy {
+        carrier_sense: false,
+        ..plain()
+    };
+    let w = world(&[[0.0; 3], [10.0, 0.0, 0.0]]);
+    let mut r = Router::new(params(aloha), 1, vec![1, 2], None);
+    let mut ups = vec![
+        uplink(0, 0, &[(Destination::Uav(2), vec![0u8; 10])]),
+        uplink(0, 1, &[(Destination::Uav(1), vec![0u8; 10])]),
+    ];
+    let mut got = step(&mut r, 1, &w, &mut ups);
+    for now in 2..10 {
+        got.extend(step(&mut r, now, &w, &mut []));
+    }
+    assert!(got.is_empty(), "{got:?}");
+    for c in &r.counters()[..2] {
+        assert_eq!((c.sent, c.lost_collided), (1, 1), "{c:?}");
+    }
+    // A sender that dies with frames queued: the one on the air goes, the rest are dropped
+    // (counted with a full queue's), and nothing stays on the air.
+    let mut w = world(&[[0.0; 3], [10.0, 0.0, 0.0]]);
+    let mut r = Router::new(params(plain()), 1, vec![1, 2], None);
+    let frames: Vec<(Destination, Vec<u8>)> = (0..4)
+        .map(|_| (Destination::Uav(2), vec![1u8; 100]))
+        .collect();
+    let mut ups = vec![uplink(0, 0, &frames)];
+    step(&mut r, 1, &w, &mut ups);
+    w.alive[0] = false;
+    for now in 2..40 {
+        step(&mut r, now, &w, &mut []);
+    }
+    let c = r.counters()[0];
+    assert_eq!(
+        (c.sent, c.delivered, c.lost_queue_overflow),
+        (4, 1, 3),
+        "{c:?}"
+    );
+    assert_eq!(r.next_due_tick(), u64::MAX);
+}
