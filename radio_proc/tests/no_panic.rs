@@ -321,3 +321,135 @@ fn a_short_view_and_an_endless_latency_deliver_nothing() {
     }
     assert_eq!(router.next_due_tick(), u64::MAX);
 }
+
+/// A `logDistance` channel anywhere in the ranges a mission may give (docs/mission-files.md),
+/// its extremes included.
+fn channel_phy() -> impl Strategy<Value = model::phy::ChannelPhy> {
+    use model::phy::{ChannelPhy, Modulation};
+    let db = |low: f64, high: f64| prop_oneof![3 => low..high, 1 => Just(low), 1 => Just(high)];
+    (
+        (
+            db(-200.0, 90.0),
+            db(-200.0, 90.0),
+            db(-200.0, 90.0),
+            db(0.0, 300.0),
+        ),
+        (
+            prop_oneof![Just(1e-6f64), 0.1f64..10.0, Just(1e4)],
+            db(1.0, 10.0),
+            db(0.0, 30.0),
+            prop_oneof![Just(0.0025f64), 0.0025f64..10.0, Just(1e6)],
+        ),
+        (
+            prop_oneof![
+                Just(Modulation::Oqpsk),
+                Just(Modulation::Bpsk),
+                Just(Modulation::Fsk)
+            ],
+            prop::option::of(prop_oneof![Just(100.0f64), 100.0f64..1e7, Just(1e10)]),
+            prop_oneof![0u32..40, Just(1024)],
+            prop_oneof![0u32..4, Just(4096)],
+        ),
+        (
+            (
+                0u32..=16,
+                0u32..=16,
+                prop_oneof![0u32..6, Just(64)],
+                any::<bool>(),
+            ),
+            (db(0.0, 1.0), db(0.0, 0.0025), db(0.0, 1.0), db(-30.0, 60.0)),
+            prop_oneof![Just(1e-3f64), 1e3f64..1e7, Just(1e10)],
+        ),
+    )
+        .prop_map(
+            |(
+                (tx, sensitivity, noise, reference_loss),
+                (reference_distance, exponent, sigma, coherence),
+                (modulation, bit_rate, overhead, queue),
+                (
+                    (be, max_be, backoffs, carrier_sense),
+                    (slot, jitter, turnaround, capture),
+                    bandwidth,
+                ),
+            )| ChannelPhy {
+                tx_power_dbm: tx,
+                reference_distance_m: reference_distance,
+                reference_loss_db: reference_loss,
+                path_loss_exponent: exponent,
+                shadowing_sigma_db: sigma,
+                shadowing_coherence_s: coherence,
+                sensitivity_dbm: sensitivity,
+                noise_floor_dbm: noise,
+                bandwidth_hz: bandwidth,
+                modulation,
+                bit_rate_bps: bit_rate,
+                overhead_bytes: overhead,
+                queue_frames: queue,
+                backoff_slot_s: slot,
+                backoff_exponent: be.min(max_be),
+                max_backoff_exponent: max_be.max(be),
+                max_backoffs: backoffs,
+                carrier_sense,
+                cca_threshold_dbm: sensitivity + 10.0,
+                ready_jitter_s: jitter,
+                turnaround_s: turnaround,
+                capture_threshold_db: capture,
+                blocked_loss_db: 20.0,
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(config(300))]
+
+    /// The `logDistance` router under any channel settings of a mission's ranges, any
+    /// commands and any world views: no panic, every inbox reads back, the counters add up
+    /// by channel, and it never says something is due before the next tick.
+    #[test]
+    fn the_log_distance_router_takes_any_command_view_and_channel(
+        run in run(),
+        short in channel_phy(),
+        long in channel_phy(),
+        line_of_sight in any::<bool>(),
+    ) {
+        let params = RadioParams {
+            propagation: model::mission::PropagationModel::LogDistance(
+                model::phy::LogDistanceParams { short, long, line_of_sight },
+            ),
+            ..run.params
+        };
+        let mut router = Router::new(params, 7, run.uav_ids.clone(), run.base);
+        let receivers = run.uav_ids.len() + usize::from(run.base.is_some());
+        for (now, (view, commands)) in (1u64..).zip(&run.ticks) {
+            let mut batch = Vec::new();
+            for (command, payload) in commands {
+                if let Some(header) = command.uplink_header() {
+                    put_uplink(&mut batch, &header, payload);
+                }
+            }
+            let mut uplinks: Vec<Uplink> = uplinks_in(&batch)
+                .map(|u| {
+                    let (header, payload) = u.unwrap();
+                    Uplink { header, payload: payload.to_vec() }
+                })
+                .collect();
+            if let Some((header, payload)) = router.step(now, view, &mut uplinks) {
+                prop_assert_eq!(header.receiver_count as usize, receivers);
+                for r in 0..header.receiver_count {
+                    prop_assert!(inbox_frames_for(&header, payload, r).is_ok());
+                }
+            }
+            prop_assert!(router.next_due_tick() > now);
+            let (counters, channels) = router.stats();
+            prop_assert_eq!(channels, 2);
+            prop_assert_eq!(counters.len(), 3 * receivers);
+            for slot in 0..receivers {
+                let (total, short, long) =
+                    (counters[slot], counters[receivers + slot], counters[2 * receivers + slot]);
+                prop_assert_eq!(short.sent + long.sent, total.sent);
+                prop_assert_eq!(short.delivered + long.delivered, total.delivered);
+                prop_assert_eq!(short.lost() + long.lost(), total.lost());
+            }
+        }
+    }
+}
