@@ -18,9 +18,9 @@ pub const MAX_SIGMAS: f64 = 4.0;
 /// the world's streams.
 const STREAM_BASE: u64 = 1 << 43;
 
-/// Entries of a memo: a direct-mapped table of 2^17 links (4 MiB), each slot holding the
-/// last link hashed there.
-const MEMO_SLOTS: usize = 1 << 17;
+/// Most entries of a memo: a direct-mapped table of up to 2^20 links (32 MiB), each slot
+/// holding the last link hashed there; sized for the links a swarm has (its agents' pairs).
+const MAX_MEMO_SLOTS: usize = 1 << 20;
 
 /// One memo entry: the link, its bucket, and the bucket's and the next one's normal values.
 #[derive(Debug, Clone, Copy)]
@@ -37,9 +37,21 @@ struct MemoEntry {
 #[derive(Debug, Default, Clone)]
 pub struct ShadowMemo {
     entries: Vec<MemoEntry>,
+    /// Slots it takes when first used.
+    slots: usize,
 }
 
 impl ShadowMemo {
+    /// A memo for the links among `agents` agents: a slot for each pair, rounded up to a power
+    /// of two (1024 at least, [`MAX_MEMO_SLOTS`] at most), taken when it is first used.
+    pub fn for_agents(agents: usize) -> Self {
+        let pairs = agents.saturating_mul(agents.saturating_sub(1)) / 2;
+        Self {
+            entries: Vec::new(),
+            slots: pairs.next_power_of_two().clamp(1 << 10, MAX_MEMO_SLOTS),
+        }
+    }
+
     /// The entry of `pair` in `bucket`, if the memo holds it, and where it goes.
     fn slot(&mut self, pair: u64) -> &mut MemoEntry {
         if self.entries.is_empty() {
@@ -49,11 +61,13 @@ impl ShadowMemo {
                 g0: 0.0,
                 g1: 0.0,
             };
-            self.entries = vec![empty; MEMO_SLOTS];
+            let slots = if self.slots == 0 { 1 << 10 } else { self.slots };
+            self.entries = vec![empty; slots];
         }
-        let hash = pair.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - MEMO_SLOTS.trailing_zeros());
-        // The table's length is a power of two (the full one, or a single entry).
-        let index = hash as usize & (self.entries.len() - 1);
+        // The high bits of a multiplicative hash, as many as the table (a power of two) takes.
+        let hash = pair.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let index = (hash >> (64 - self.entries.len().trailing_zeros().max(1))) as usize
+            & (self.entries.len() - 1);
         &mut self.entries[index]
     }
 }
@@ -88,6 +102,7 @@ impl Shadowing {
                 };
                 1
             ],
+            slots: 1,
         };
         self.loss_db_memo(a, b, time_s, &mut memo)
     }

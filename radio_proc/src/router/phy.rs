@@ -54,6 +54,9 @@ pub(in crate::router) struct PhyState {
     bystanders: Vec<u32>,
     next_receptions: Vec<Reception>,
     next_bytes: Vec<u8>,
+    /// Each channel's frames that went on the air, by index into `on_air` (rebuilt when it
+    /// is pruned), for carrier sense.
+    sent: [Vec<usize>; 2],
     /// Each channel's shadowing values of the links in use.
     shadow_memo: [ShadowMemo; 2],
     /// Each channel's error curve input above which a frame cannot err
@@ -130,7 +133,11 @@ impl PhyState {
             bystanders: Vec::new(),
             next_receptions: Vec::new(),
             next_bytes: Vec::new(),
-            shadow_memo: Default::default(),
+            sent: Default::default(),
+            shadow_memo: [
+                ShadowMemo::for_agents(agents),
+                ShadowMemo::for_agents(agents),
+            ],
             clear_curve_db: [
                 10.0 * error_rate::clear_sinr(model.params.short.modulation).log10(),
                 10.0 * error_rate::clear_sinr(model.params.long.modulation).log10(),
@@ -191,25 +198,37 @@ impl PhyState {
         (power_dbm, blocked)
     }
 
-    /// The transmission named `key`.
-    fn by_key(&mut self, key: u64) -> Option<&mut Transmission> {
-        let at = self.on_air.binary_search_by_key(&key, |t| t.key).ok()?;
-        self.on_air.get_mut(at)
-    }
-
     /// Whether the agent in `slot` hears a frame on `channel` at `t_ns` at or above the
     /// channel's carrier-sense threshold (its own frames aside).
     fn busy(&self, channel: Channel, slot: usize, t_ns: u64) -> bool {
         let threshold_dbm = self.model.budget(channel).phy.cca_threshold_dbm;
-        self.on_air.iter().any(|t| {
-            t.frame.channel == channel
-                && t.frame.from_slot != slot
+        // Only the frames that went on the air (not those still queued), by their index.
+        self.sent[channel_index(channel)].iter().any(|&index| {
+            let Some(t) = self.on_air.get(index) else {
+                return false;
+            };
+            t.frame.from_slot != slot
                 && t.on_air
                     .is_some_and(|on| on.start_ns <= t_ns && t_ns < on.end_ns)
-                && self.receptions[t.receptions.clone()]
-                    .iter()
-                    .any(|r| r.to as usize == slot && r.power_dbm >= threshold_dbm)
+                && self
+                    .power_at(t, slot)
+                    .is_some_and(|dbm| dbm >= threshold_dbm)
         })
+    }
+
+    /// The power `t` reaches `slot` with, dBm, if it reaches it: its receptions are its
+    /// addressees then the agents it only reaches, each part in slot order (a unicast's one
+    /// addressee first).
+    fn power_at(&self, t: &Transmission, slot: usize) -> Option<f64> {
+        let receptions = self.receptions.get(t.receptions.clone())?;
+        let (first, rest) = receptions.split_first()?;
+        if first.to as usize == slot {
+            return Some(first.power_dbm);
+        }
+        // Past the first, in slot order either way.
+        rest.binary_search_by_key(&(slot as u32), |r| r.to)
+            .ok()
+            .map(|i| rest[i].power_dbm)
     }
 }
 
@@ -502,11 +521,13 @@ impl Router {
             let Some((key, access)) = phy.air[c].sense(busy, dead, &mut self.rng) else {
                 continue;
             };
-            let Some(t) = phy.by_key(key) else {
+            let Ok(index) = phy.on_air.binary_search_by_key(&key, |t| t.key) else {
                 continue;
             };
+            let t = &mut phy.on_air[index];
             if let Access::Sent(on) = access {
                 t.on_air = Some(on);
+                phy.sent[c].push(index);
                 continue;
             }
             t.decided = true;
@@ -729,6 +750,15 @@ impl PhyState {
             return;
         }
         self.on_air.retain(keep);
+        // The indices moved: the frames on the air, again.
+        for sent in &mut self.sent {
+            sent.clear();
+        }
+        for (index, t) in self.on_air.iter().enumerate() {
+            if t.on_air.is_some() {
+                self.sent[channel_index(t.frame.channel)].push(index);
+            }
+        }
         // The arenas are compacted once what they hold of forgotten frames outweighs the
         // rest: copying every step would cost as much as the air itself.
         let live: usize = self.on_air.iter().map(|t| t.receptions.len()).sum();

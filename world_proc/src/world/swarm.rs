@@ -113,7 +113,7 @@ impl SwarmRecorder {
                     range_m: budget.max_range_m(),
                     budget,
                     sight: sight.filter(|s| !s.is_empty()),
-                    memo: Box::default(),
+                    memo: Box::new(ShadowMemo::for_agents(mission.agents.len())),
                 }
             }
         };
