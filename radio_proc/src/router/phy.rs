@@ -65,6 +65,9 @@ pub(in crate::router) struct PhyState {
     /// What each channel's curve takes over the SINR, dB: Eb/N0 = SINR · B/R for BPSK and
     /// FSK, the SINR itself for O-QPSK (its curve is the chip-level SINR's).
     curve_gain_db: [f64; 2],
+    /// Each channel's squared distance within which a frame in line of sight is received
+    /// without error whatever the shadowing, m² ([`sure_distance2_m2`]).
+    sure_d2_m2: [f64; 2],
     /// What each receiver itself sends on the channel being decided, rebuilt with `hearing`.
     sending: Vec<Vec<OnAir>>,
 }
@@ -147,7 +150,17 @@ impl PhyState {
                 curve_gain_db(&model.params.long),
             ],
             sending: vec![Vec::new(); agents],
+            sure_d2_m2: [
+                sure_distance2_m2(&model.params.short),
+                sure_distance2_m2(&model.params.long),
+            ],
         }
+    }
+
+    /// Takes the full computation for every link, near ones too (tests compare the two).
+    #[cfg(test)]
+    pub(in crate::router) fn without_shortcut(&mut self) {
+        self.sure_d2_m2 = [0.0; 2];
     }
 
     /// The first tick at which a frame of the air can be due: one on it when it has ended,
@@ -361,8 +374,25 @@ impl Router {
         let mut kept = std::mem::take(&mut phy.bystanders);
         kept.clear();
         let mut lost_to = RadioCounters::default();
+        let sure_d2 = phy.sure_d2_m2[c];
         for &to in receivers {
             let (to_id, at_m) = agent_at(self.base, &self.uav_ids, world, to);
+            // Near enough that even the worst shadowing leaves it received without error
+            // (and in line of sight): its fate needs no power, only the fixed loss's draw.
+            let sure = distance2_m2(sender.position_m, at_m) <= sure_d2
+                && !(phy.sight_near
+                    && phy
+                        .sight
+                        .as_mut()
+                        .is_some_and(|s| s.blocked(sender.position_m, at_m)));
+            if sure {
+                if lost(&mut self.rng, fixed_loss) {
+                    lost_to.lost_loss_draw += 1;
+                } else {
+                    kept.push(to);
+                }
+                continue;
+            }
             let link = LinkAsked {
                 channel: c,
                 from: (sender.id, sender.position_m),
@@ -809,6 +839,28 @@ fn agent_at(
                 .unwrap_or([f64::NAN; 3]),
         ),
     }
+}
+
+/// The squared distance within which a frame in line of sight on a channel without a
+/// capacity (no interference) arrives above the sensitivity and where its error curve is
+/// clear, whatever the shadowing (it is clamped to ±4σ), m²; 0 when no distance is. A hair
+/// short of the bound, so that rounding cannot put a link inside it that the full
+/// computation would lose.
+fn sure_distance2_m2(phy: &model::phy::ChannelPhy) -> f64 {
+    let clear_db = 10.0 * error_rate::clear_sinr(phy.modulation).log10();
+    let needed_dbm = phy
+        .sensitivity_dbm
+        .max(phy.noise_floor_dbm + clear_db - curve_gain_db(phy));
+    let worst_shadowing_db = crate::propagation::MAX_SIGMAS * phy.shadowing_sigma_db;
+    let margin_db = phy.tx_power_dbm - worst_shadowing_db - needed_dbm - phy.reference_loss_db;
+    // Also when a setting is not a number: no shortcut then.
+    if margin_db.is_nan() || margin_db <= 1e-6 {
+        return 0.0;
+    }
+    let d_m =
+        phy.reference_distance_m * 10f64.powf((margin_db - 1e-6) / (10.0 * phy.path_loss_exponent));
+    let d2 = d_m * d_m * (1.0 - 1e-9);
+    if d2.is_finite() { d2 } else { 0.0 }
 }
 
 /// What `phy`'s error curve takes over the SINR, dB: B/R for BPSK and FSK (their curves are

@@ -688,3 +688,74 @@ fn a_radio_on_the_air_hears_nothing_and_a_dead_senders_queue_is_dropped() {
     );
     assert_eq!(r.next_due_tick(), u64::MAX);
 }
+
+#[test]
+fn near_links_decided_without_their_power_give_the_same_deliveries() {
+    // Unlimited channels (decided at routing): 40 UAVs over 120 m, many links near enough
+    // to be sure, many not; with shadowing, a fixed loss and a noise floor that makes the
+    // far ones fade. The shortcut must change nothing.
+    let phy = ChannelPhy {
+        bit_rate_bps: None,
+        noise_floor_dbm: -96.0,
+        ..ChannelPhy::short_range()
+    };
+    let radio = RadioParams {
+        short_loss: 0.1,
+        max_frames_per_tick: 8,
+        propagation: PropagationModel::LogDistance(LogDistanceParams {
+            short: phy,
+            long: ChannelPhy {
+                bit_rate_bps: None,
+                ..ChannelPhy::long_range()
+            },
+            line_of_sight: false,
+        }),
+        ..RadioParams::default()
+    };
+    let mut rng = Rng::for_stream(8, 8);
+    let positions: Vec<[f64; 3]> = (0..40)
+        .map(|_| [rng.uniform_in(0.0, 120.0), rng.uniform_in(0.0, 120.0), 10.0])
+        .collect();
+    let w = world(&positions);
+    let run = |shortcut: bool| {
+        let ids: Vec<u32> = (1..=40).collect();
+        let mut r = Router::new(radio, 5, ids, Some((BASE, [60.0, 60.0, 0.0])));
+        if !shortcut && let Some(phy) = r.phy.as_mut() {
+            phy.without_shortcut();
+        }
+        let mut got = Vec::new();
+        for now in 1..200u64 {
+            let mut ups: Vec<Uplink> = (0..40u32)
+                .map(|slot| {
+                    let frames = vec![
+                        (Destination::Broadcast, vec![1u8; 30]),
+                        (Destination::BaseStation, vec![2u8; 20]),
+                    ];
+                    uplink(now - 1, slot, &frames)
+                })
+                .collect();
+            got.extend(
+                step(&mut r, now, &w, &mut ups)
+                    .into_iter()
+                    .map(|d| (now, d)),
+            );
+        }
+        (got, r.stats().0.to_vec())
+    };
+    let (fast, fast_counters) = run(true);
+    let (full, full_counters) = run(false);
+    assert!(fast.len() > 10_000);
+    assert_eq!(fast, full);
+    assert_eq!(fast_counters, full_counters);
+    let total: RadioCounters =
+        fast_counters[..41]
+            .iter()
+            .fold(RadioCounters::default(), |mut a, c| {
+                a.add(c);
+                a
+            });
+    assert!(
+        total.lost_faded > 0 && total.lost_below_sensitivity > 0 && total.lost_loss_draw > 0,
+        "{total:?}"
+    );
+}
