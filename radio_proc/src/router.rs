@@ -59,6 +59,33 @@ struct StoredFrame {
     receivers: core::ops::Range<usize>,
 }
 
+impl StoredFrame {
+    /// `frame` of `sender` on `channel`, sent at `sent_tick` and routed at step `now`, its
+    /// bytes and receivers not stored yet.
+    fn routed(
+        sender: &Sender,
+        channel: Channel,
+        sent_tick: u64,
+        frame: &UplinkFrame,
+        now: u64,
+    ) -> Self {
+        Self {
+            from_slot: sender.slot,
+            from_id: sender.id,
+            channel,
+            broadcast: matches!(
+                frame.destination,
+                Destination::Broadcast | Destination::AllUavs
+            ),
+            sent_tick,
+            seq: frame.seq,
+            routed_at: now,
+            bytes: 0..0,
+            receivers: 0..0,
+        }
+    }
+}
+
 /// Everything due at one tick: frames, and their bytes and receivers each in one arena (a
 /// broadcast to 99 UAVs is one frame and 99 slots, not 99 entries).
 #[derive(Debug, Default)]
@@ -330,25 +357,10 @@ impl Router {
             phy.look_for_meshes(world, base_m);
         }
         if let Some(mut bucket) = filed {
-            let mut live = std::mem::take(&mut self.live);
             for frame in &bucket.frames {
                 let receivers = &bucket.receivers[frame.receivers.clone()];
-                if self.last_death <= frame.routed_at {
-                    self.hand_out(frame, &bucket.bytes[frame.bytes.clone()], receivers, 0);
-                    continue;
-                }
-                // A receiver may have died since the frame was routed.
-                live.clear();
-                live.extend(
-                    receivers
-                        .iter()
-                        .copied()
-                        .filter(|to| self.alive(world, *to)),
-                );
-                let dead = frame.receivers.len() - live.len();
-                self.hand_out(frame, &bucket.bytes[frame.bytes.clone()], &live, dead);
+                self.hand_out_live(world, frame, &bucket.bytes[frame.bytes.clone()], receivers);
             }
-            self.live = live;
             bucket.frames.clear();
             bucket.bytes.clear();
             bucket.receivers.clear();
@@ -490,28 +502,11 @@ impl Router {
         if receivers.is_empty() {
             return;
         }
-        let stored = StoredFrame {
-            from_slot: sender.slot,
-            from_id: sender.id,
-            channel,
-            broadcast: matches!(
-                frame.destination,
-                Destination::Broadcast | Destination::AllUavs
-            ),
-            sent_tick,
-            seq: frame.seq,
-            routed_at: now,
-            bytes: 0..0,
-            receivers: 0..0,
-        };
+        let stored = StoredFrame::routed(sender, channel, sent_tick, frame, now);
         // Due now (a one-tick latency): straight into the inbox, after the filed ones.
         // Saturating: a latency beyond the clock (`1e300` s) is never due.
         let due = sent_tick.saturating_add(self.latency_ticks(channel));
-        if due <= now {
-            self.hand_out(&stored, frame.bytes, receivers, 0);
-        } else {
-            self.file(due, stored, frame.bytes, receivers);
-        }
+        self.hand_out_or_file(now, world, due, stored, frame.bytes, receivers);
     }
 
     /// True when `frame` fits the size limit and its destination is one `sender` may use:
@@ -525,6 +520,14 @@ impl Router {
             Destination::Uav(_) => true,
             Destination::Broadcast | Destination::BaseStation => !sender.base,
             Destination::AllUavs => sender.base,
+        }
+    }
+
+    /// The fixed loss chance of `channel`, 0..1.
+    fn fixed_loss(&self, channel: Channel) -> f64 {
+        match channel {
+            Channel::ShortRange => self.params.short_loss,
+            Channel::LongRange => self.params.long_loss,
         }
     }
 
@@ -718,6 +721,51 @@ impl Router {
         } else {
             to < self.counters.len() && world.alive.get(to).copied().unwrap_or(false)
         }
+    }
+
+    /// A frame whose receivers are decided: handed out now when it is due by `now` (to
+    /// those still alive), filed under `due` otherwise.
+    fn hand_out_or_file(
+        &mut self,
+        now: u64,
+        world: &WorldView,
+        due: u64,
+        frame: StoredFrame,
+        bytes: &[u8],
+        receivers: &[u32],
+    ) {
+        if due > now {
+            self.file(due, frame, bytes, receivers);
+        } else {
+            self.hand_out_live(world, &frame, bytes, receivers);
+        }
+    }
+
+    /// Delivers `frame` to those of `receivers` alive in `world`: all of them when nobody
+    /// died since it was routed, without a look.
+    fn hand_out_live(
+        &mut self,
+        world: &WorldView,
+        frame: &StoredFrame,
+        bytes: &[u8],
+        receivers: &[u32],
+    ) {
+        if self.last_death <= frame.routed_at {
+            self.hand_out(frame, bytes, receivers, 0);
+            return;
+        }
+        // A receiver may have died since the frame was routed.
+        let mut live = std::mem::take(&mut self.live);
+        live.clear();
+        live.extend(
+            receivers
+                .iter()
+                .copied()
+                .filter(|to| self.alive(world, *to)),
+        );
+        let dead = receivers.len() - live.len();
+        self.hand_out(frame, bytes, &live, dead);
+        self.live = live;
     }
 
     /// Delivers `frame` to `receivers` (all alive; `dead` more were not) and counts it for

@@ -61,15 +61,8 @@ impl LinkBudget {
         time_s: f64,
         blocked: bool,
     ) -> f64 {
-        let blocked_db = if blocked {
-            self.phy.blocked_loss_db
-        } else {
-            0.0
-        };
-        self.phy.tx_power_dbm
-            - self.path_loss_at_d2_db(distance2_m2)
-            - self.shadowing.loss_db(from, to, time_s)
-            - blocked_db
+        let shadowing_db = self.shadowing.loss_db(from, to, time_s);
+        self.received_with_dbm(distance2_m2, shadowing_db, blocked)
     }
 
     /// [`Self::received_dbm`] with the shadowing's values kept in `memo`.
@@ -82,15 +75,19 @@ impl LinkBudget {
         blocked: bool,
         memo: &mut ShadowMemo,
     ) -> f64 {
+        let shadowing_db = self.shadowing.loss_db_memo(from, to, time_s, memo);
+        self.received_with_dbm(distance2_m2, shadowing_db, blocked)
+    }
+
+    /// The transmit power less the path loss at `distance2_m2`, the shadowing and, when
+    /// `blocked`, the blocked loss, dBm.
+    fn received_with_dbm(&self, distance2_m2: f64, shadowing_db: f64, blocked: bool) -> f64 {
         let blocked_db = if blocked {
             self.phy.blocked_loss_db
         } else {
             0.0
         };
-        self.phy.tx_power_dbm
-            - self.path_loss_at_d2_db(distance2_m2)
-            - self.shadowing.loss_db_memo(from, to, time_s, memo)
-            - blocked_db
+        self.phy.tx_power_dbm - self.path_loss_at_d2_db(distance2_m2) - shadowing_db - blocked_db
     }
 
     /// The farthest a frame reaches, m: beyond it the power is below both the sensitivity

@@ -324,18 +324,8 @@ impl Router {
         phy.on_air.push(Transmission {
             key,
             frame: StoredFrame {
-                from_slot: sender.slot,
-                from_id: sender.id,
-                channel,
-                broadcast: matches!(
-                    frame.destination,
-                    Destination::Broadcast | Destination::AllUavs
-                ),
-                sent_tick,
-                seq: frame.seq,
-                routed_at: now,
                 bytes: bytes_at..phy.bytes.len(),
-                receivers: 0..0,
+                ..StoredFrame::routed(sender, channel, sent_tick, frame, now)
             },
             on_air: None,
             receptions: start..phy.receptions.len(),
@@ -360,10 +350,7 @@ impl Router {
         receivers: &[u32],
     ) {
         let c = channel_index(channel);
-        let fixed_loss = match channel {
-            Channel::ShortRange => self.params.short_loss,
-            Channel::LongRange => self.params.long_loss,
-        };
+        let fixed_loss = self.fixed_loss(channel);
         let latency = self.latency_ticks(channel);
         let Some(phy) = self.phy.as_mut() else {
             return;
@@ -424,33 +411,11 @@ impl Router {
                 kept.push(to);
             }
         }
-        self.count(sender.slot, channel, |k| {
-            k.lost_below_sensitivity += lost_to.lost_below_sensitivity;
-            k.lost_blocked += lost_to.lost_blocked;
-            k.lost_faded += lost_to.lost_faded;
-            k.lost_loss_draw += lost_to.lost_loss_draw;
-        });
+        self.count(sender.slot, channel, |k| k.add(&lost_to));
         if !kept.is_empty() {
-            let stored = StoredFrame {
-                from_slot: sender.slot,
-                from_id: sender.id,
-                channel,
-                broadcast: matches!(
-                    frame.destination,
-                    Destination::Broadcast | Destination::AllUavs
-                ),
-                sent_tick,
-                seq: frame.seq,
-                routed_at: now,
-                bytes: 0..0,
-                receivers: 0..0,
-            };
+            let stored = StoredFrame::routed(sender, channel, sent_tick, frame, now);
             let due = sent_tick.saturating_add(latency);
-            if due <= now {
-                self.hand_out(&stored, frame.bytes, &kept, 0);
-            } else {
-                self.file(due, stored, frame.bytes, &kept);
-            }
+            self.hand_out_or_file(now, world, due, stored, frame.bytes, &kept);
         }
         if let Some(phy) = self.phy.as_mut() {
             phy.bystanders = kept;
@@ -596,10 +561,7 @@ impl Router {
         let budget = *phy.model.budget(channel);
         let noise_mw = milliwatts(budget.phy.noise_floor_dbm);
         let capture = 10f64.powf(budget.phy.capture_threshold_db / 10.0);
-        let fixed_loss = match channel {
-            Channel::ShortRange => self.params.short_loss,
-            Channel::LongRange => self.params.long_loss,
-        };
+        let fixed_loss = self.fixed_loss(channel);
         let latency = self.latency_ticks(channel);
         let mut receivers = std::mem::take(&mut self.receivers);
         let mut bytes = Vec::new();
@@ -659,13 +621,7 @@ impl Router {
             }
             bytes.clear();
             bytes.extend_from_slice(&phy.bytes[t.frame.bytes.clone()]);
-            self.count(t.frame.from_slot, channel, |k| {
-                k.lost_below_sensitivity += lost_to.lost_below_sensitivity;
-                k.lost_blocked += lost_to.lost_blocked;
-                k.lost_collided += lost_to.lost_collided;
-                k.lost_faded += lost_to.lost_faded;
-                k.lost_loss_draw += lost_to.lost_loss_draw;
-            });
+            self.count(t.frame.from_slot, channel, |k| k.add(&lost_to));
             if receivers.is_empty() {
                 continue;
             }
@@ -673,38 +629,6 @@ impl Router {
             self.hand_out_or_file(now, world, due, t.frame, &bytes, &receivers);
         }
         self.receivers = receivers;
-    }
-
-    /// A decided frame: handed out now when it is due by `now` (to the receivers still
-    /// alive), filed under `due` otherwise.
-    fn hand_out_or_file(
-        &mut self,
-        now: u64,
-        world: &WorldView,
-        due: u64,
-        frame: StoredFrame,
-        bytes: &[u8],
-        receivers: &[u32],
-    ) {
-        if due > now {
-            self.file(due, frame, bytes, receivers);
-            return;
-        }
-        if self.last_death <= frame.routed_at {
-            self.hand_out(&frame, bytes, receivers, 0);
-            return;
-        }
-        let mut live = std::mem::take(&mut self.live);
-        live.clear();
-        live.extend(
-            receivers
-                .iter()
-                .copied()
-                .filter(|to| self.alive(world, *to)),
-        );
-        let dead = receivers.len() - live.len();
-        self.hand_out(&frame, bytes, &live, dead);
-        self.live = live;
     }
 }
 
