@@ -11,17 +11,6 @@ use model::coverage::Area;
 use model::coverage::{AreaGrid, CameraSpec, footprint};
 use serde_json::Value;
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-
-fn probe() -> PathBuf {
-    let exe = Path::new(env!("CARGO_BIN_EXE_uavsim")).with_file_name("radio_probe");
-    assert!(
-        exe.exists(),
-        "{} is missing: build it (cargo build --release -p radio_probe)",
-        exe.display()
-    );
-    exe
-}
 
 fn log_of(sb: &Sandbox, id: u32) -> Vec<Value> {
     std::fs::read_to_string(sb.dir.join(format!("log-{id}.jsonl")))

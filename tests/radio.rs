@@ -7,18 +7,8 @@ mod common;
 
 use common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
-
-fn probe() -> PathBuf {
-    let exe = Path::new(env!("CARGO_BIN_EXE_uavsim")).with_file_name("radio_probe");
-    assert!(
-        exe.exists(),
-        "{} is missing: build the workspace (cargo test --workspace --release)",
-        exe.display()
-    );
-    exe
-}
 
 fn log_of(sb: &Sandbox, name: &str) -> Vec<Value> {
     std::fs::read_to_string(sb.dir.join(name))
@@ -32,23 +22,6 @@ fn received(log: &[Value]) -> Vec<&Value> {
     log.iter()
         .filter(|l| l.get("sent_tick").is_some())
         .collect()
-}
-
-/// `[UavAgents]` entries of probes: (id, x, y, extra keys).
-fn probes(sb: &Sandbox, entries: &[(u32, f64, f64, &str)]) -> String {
-    let mut s = format!("[UavAgents]\nsize={}\n", entries.len());
-    for (i, (id, x, y, extra)) in entries.iter().enumerate() {
-        let n = i + 1;
-        s += &format!(
-            "{n}\\agentId={id}\n{n}\\initialPos=@Point({x} {y})\n{n}\\behaviour={}\n{n}\\log={}\n",
-            probe().display(),
-            sb.dir.join(format!("log-{id}.jsonl")).display()
-        );
-        for kv in extra.split(';').filter(|kv| !kv.is_empty()) {
-            s += &format!("{n}\\{kv}\n");
-        }
-    }
-    s
 }
 
 fn counters(summary: &Value, index: usize) -> &Value {

@@ -7,35 +7,7 @@ mod common;
 
 use common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-fn probe() -> PathBuf {
-    let exe = Path::new(env!("CARGO_BIN_EXE_uavsim")).with_file_name("radio_probe");
-    assert!(
-        exe.exists(),
-        "{} is missing: build the workspace (cargo test --workspace --release)",
-        exe.display()
-    );
-    exe
-}
-
-/// `[UavAgents]` entries of probes: (id, x, y, extra keys `k=v;k=v`), each logging to
-/// `log-<id>.jsonl`.
-fn probes(sb: &Sandbox, entries: &[(u32, f64, f64, &str)]) -> String {
-    let mut s = format!("[UavAgents]\nsize={}\n", entries.len());
-    for (i, (id, x, y, extra)) in entries.iter().enumerate() {
-        let n = i + 1;
-        s += &format!(
-            "{n}\\agentId={id}\n{n}\\initialPos=@Point({x} {y})\n{n}\\behaviour={}\n{n}\\log={}\n",
-            probe().display(),
-            sb.dir.join(format!("log-{id}.jsonl")).display()
-        );
-        for kv in extra.split(';').filter(|kv| !kv.is_empty()) {
-            s += &format!("{n}\\{kv}\n");
-        }
-    }
-    s
-}
+use std::path::Path;
 
 /// The frames a probe received: (tick, sent tick, from).
 fn received(sb: &Sandbox, id: u32) -> Vec<(u64, u64, u64)> {

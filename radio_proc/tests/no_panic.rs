@@ -143,6 +143,27 @@ fn params() -> impl Strategy<Value = RadioParams> {
         )
 }
 
+/// The way a tick's commands reach the router: the world puts each command's uplink into
+/// the batch of the tick, the radio reads the batch back into uplinks. Returns both.
+fn uplinks_of(commands: &[(AgentCommand, Vec<u8>)]) -> (Vec<u8>, Vec<Uplink>) {
+    let mut batch = Vec::new();
+    for (command, payload) in commands {
+        if let Some(header) = command.uplink_header() {
+            put_uplink(&mut batch, &header, payload);
+        }
+    }
+    let uplinks = uplinks_in(&batch)
+        .map(|u| {
+            let (header, payload) = u.expect("the world's batch reads back");
+            Uplink {
+                header,
+                payload: payload.to_vec(),
+            }
+        })
+        .collect();
+    (batch, uplinks)
+}
+
 /// One tick: the world's view, and each agent's command with its payload.
 type Tick = (WorldView, Vec<(AgentCommand, Vec<u8>)>);
 
@@ -206,20 +227,7 @@ proptest! {
         let mut router = Router::new(run.params, 7, run.uav_ids.clone(), run.base);
         let receivers = run.uav_ids.len() + usize::from(run.base.is_some());
         for (now, (view, commands)) in (1u64..).zip(&run.ticks) {
-            // The world's side: a command's uplink into the batch of the tick.
-            let mut batch = Vec::new();
-            for (command, payload) in commands {
-                if let Some(header) = command.uplink_header() {
-                    put_uplink(&mut batch, &header, payload);
-                }
-            }
-            // The radio's side: the batch into uplinks, routed.
-            let mut uplinks: Vec<Uplink> = uplinks_in(&batch)
-                .map(|u| {
-                    let (header, payload) = u.unwrap();
-                    Uplink { header, payload: payload.to_vec() }
-                })
-                .collect();
+            let (batch, mut uplinks) = uplinks_of(commands);
             let (inbox, largest) = largest_allocation(|| {
                 router
                     .step(now, view, &mut uplinks)
@@ -421,18 +429,7 @@ proptest! {
         let mut router = Router::new(params, 7, run.uav_ids.clone(), run.base);
         let receivers = run.uav_ids.len() + usize::from(run.base.is_some());
         for (now, (view, commands)) in (1u64..).zip(&run.ticks) {
-            let mut batch = Vec::new();
-            for (command, payload) in commands {
-                if let Some(header) = command.uplink_header() {
-                    put_uplink(&mut batch, &header, payload);
-                }
-            }
-            let mut uplinks: Vec<Uplink> = uplinks_in(&batch)
-                .map(|u| {
-                    let (header, payload) = u.unwrap();
-                    Uplink { header, payload: payload.to_vec() }
-                })
-                .collect();
+            let (_, mut uplinks) = uplinks_of(commands);
             if let Some((header, payload)) = router.step(now, view, &mut uplinks) {
                 prop_assert_eq!(header.receiver_count as usize, receivers);
                 for r in 0..header.receiver_count {

@@ -330,3 +330,33 @@ pub fn agent(summary: &serde_json::Value, id: u64) -> &serde_json::Value {
         .find(|a| a["id"] == id)
         .unwrap_or_else(|| panic!("no agent {id} in {summary}"))
 }
+
+/// The `radio_probe` example agent beside this binary (`examples/radio_probe`: it sends on a
+/// schedule and logs every frame it receives as a JSON line).
+pub fn probe() -> PathBuf {
+    let exe = Path::new(env!("CARGO_BIN_EXE_uavsim")).with_file_name("radio_probe");
+    assert!(
+        exe.exists(),
+        "{} is missing: build the workspace (cargo test --workspace --release)",
+        exe.display()
+    );
+    exe
+}
+
+/// `[UavAgents]` entries of probes: (id, x, y, extra keys `k=v;k=v`), each logging to
+/// `log-<id>.jsonl` in the sandbox.
+pub fn probes(sb: &Sandbox, entries: &[(u32, f64, f64, &str)]) -> String {
+    let mut s = format!("[UavAgents]\nsize={}\n", entries.len());
+    for (i, (id, x, y, extra)) in entries.iter().enumerate() {
+        let n = i + 1;
+        s += &format!(
+            "{n}\\agentId={id}\n{n}\\initialPos=@Point({x} {y})\n{n}\\behaviour={}\n{n}\\log={}\n",
+            probe().display(),
+            sb.dir.join(format!("log-{id}.jsonl")).display()
+        );
+        for kv in extra.split(';').filter(|kv| !kv.is_empty()) {
+            s += &format!("{n}\\{kv}\n");
+        }
+    }
+    s
+}

@@ -12,7 +12,8 @@ fn params() -> RadioParams {
     }
 }
 
-fn world(positions: &[[f64; 3]]) -> WorldView {
+/// A view of live UAVs at `positions` and a live base station.
+pub(in crate::router) fn world(positions: &[[f64; 3]]) -> WorldView {
     WorldView {
         positions_m: positions.to_vec(),
         alive: vec![true; positions.len()],
@@ -20,7 +21,8 @@ fn world(positions: &[[f64; 3]]) -> WorldView {
     }
 }
 
-fn uplink(tick: u64, slot: u32, frames: &[(Destination, &[u8])]) -> Uplink {
+/// An uplink of `slot` at `tick` with `frames`, their sequence numbers 0, 1, …
+pub(in crate::router) fn uplink(tick: u64, slot: u32, frames: &[(Destination, &[u8])]) -> Uplink {
     let out: Vec<OutFrame> = frames
         .iter()
         .enumerate()

@@ -1,11 +1,8 @@
 use super::super::{Router, Uplink, WorldView};
-use crate::air::TICK_NS;
 use crate::propagation::{Propagation as _, channel_index};
 use model::mission::{PropagationModel, RadioParams};
 use model::phy::{ChannelPhy, LogDistanceParams};
-use model::radio::{
-    Channel, Destination, OutFrame, RadioCounters, UplinkHeader, encode_uplink, inbox_frames_for,
-};
+use model::radio::{Channel, Destination, RadioCounters, inbox_frames_for};
 use model::rng::Rng;
 
 const BASE: u32 = 1000;
@@ -39,33 +36,13 @@ fn plain() -> ChannelPhy {
     }
 }
 
-fn world(positions: &[[f64; 3]]) -> WorldView {
-    WorldView {
-        positions_m: positions.to_vec(),
-        alive: vec![true; positions.len()],
-        base_alive: true,
-    }
-}
+use super::super::tests::world;
 
+/// [`super::super::tests::uplink`] of frames given as owned bytes.
 fn uplink(tick: u64, slot: u32, frames: &[(Destination, Vec<u8>)]) -> Uplink {
-    let out: Vec<OutFrame> = frames
-        .iter()
-        .enumerate()
-        .map(|(i, (d, b))| OutFrame {
-            destination: *d,
-            seq: i as u32,
-            bytes: b.clone(),
-        })
-        .collect();
-    Uplink {
-        header: UplinkHeader {
-            tick,
-            slot,
-            frame_count: out.len() as u32,
-            ..Default::default()
-        },
-        payload: encode_uplink(&out),
-    }
+    let frames: Vec<(Destination, &[u8])> =
+        frames.iter().map(|(d, b)| (*d, b.as_slice())).collect();
+    super::super::tests::uplink(tick, slot, &frames)
 }
 
 /// Steps `now` with `uplinks`; returns (receiver, sender id, seq) delivered.
@@ -195,38 +172,49 @@ fn below_the_sensitivity_nothing_arrives_and_the_cause_is_counted() {
     );
 }
 
-/// `senders` UAVs on a circle of 20 m around a receiver at the origin, each broadcasting one
-/// frame of `bytes` every tick for `ticks` ticks; returns the receiver's deliveries and every
-/// sender's counters.
-fn ring_load(
-    senders: usize,
-    phy: ChannelPhy,
+/// A load: every sender (slots 1 and up) sends one frame of `bytes` to `destination` every
+/// `every` ticks for `ticks` ticks, from a router of seed `seed`.
+struct Load {
+    seed: u64,
     ticks: u64,
+    every: u64,
     bytes: usize,
-) -> (u64, Vec<RadioCounters>) {
+    destination: Destination,
+}
+
+impl Load {
+    /// Runs it over a channel of `phy` with the UAVs at `positions`, and a few ticks more
+    /// for the air to empty; returns slot 0's deliveries and every agent's counters.
+    fn run(&self, positions: &[[f64; 3]], phy: ChannelPhy) -> (u64, Vec<RadioCounters>) {
+        let w = world(positions);
+        let ids: Vec<u32> = (1..=positions.len() as u32).collect();
+        let mut r = Router::new(params(phy), self.seed, ids, None);
+        let mut heard = 0;
+        for now in 1..self.ticks + 20 {
+            let mut ups: Vec<Uplink> = if now <= self.ticks && (now - 1) % self.every == 0 {
+                (1..positions.len() as u32)
+                    .map(|slot| uplink(now - 1, slot, &[(self.destination, vec![0u8; self.bytes])]))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            heard += step(&mut r, now, &w, &mut ups)
+                .iter()
+                .filter(|(to, _, _)| *to == 0)
+                .count() as u64;
+        }
+        (heard, r.counters().to_vec())
+    }
+}
+
+/// A receiver at the origin and `senders` UAVs on a circle of 20 m around it.
+fn ring(senders: usize) -> Vec<[f64; 3]> {
     let mut positions = vec![[0.0; 3]];
     for k in 0..senders {
         let a = 2.0 * core::f64::consts::PI * k as f64 / senders as f64;
         positions.push([20.0 * a.cos(), 20.0 * a.sin(), 0.0]);
     }
-    let w = world(&positions);
-    let ids: Vec<u32> = (1..=positions.len() as u32).collect();
-    let mut r = Router::new(params(phy), 11, ids, None);
-    let mut heard = 0;
-    for now in 1..ticks + 20 {
-        let mut ups: Vec<Uplink> = if now <= ticks {
-            (1..=senders as u32)
-                .map(|slot| uplink(now - 1, slot, &[(Destination::Broadcast, vec![0u8; bytes])]))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        heard += step(&mut r, now, &w, &mut ups)
-            .iter()
-            .filter(|(to, _, _)| *to == 0)
-            .count() as u64;
-    }
-    (heard, r.counters().to_vec())
+    positions
 }
 
 #[test]
@@ -246,7 +234,14 @@ fn collisions_come_at_the_rate_the_slotted_backoff_predicts() {
         };
         // 2 ms slots and up to 8 of them: one frame a tick would queue; one every 8 ticks.
         let ticks = 4000;
-        let (_, counters) = ring_load_every(senders, phy, ticks, 25, 8);
+        let load = Load {
+            seed: 11,
+            ticks,
+            every: 8,
+            bytes: 25,
+            destination: Destination::Uav(1),
+        };
+        let (_, counters) = load.run(&ring(senders), phy);
         let s = f64::from(1u32 << exponent);
         let expected = (1.0 - 1.0 / s).powi(senders as i32 - 1);
         // At the receiver in the centre: each sender's deliveries to slot 0 over its sends.
@@ -269,37 +264,6 @@ fn centre_fates(counters: &[RadioCounters]) -> (u64, u64) {
     let received = counters[0].received;
     let collided: u64 = counters[1..].iter().map(|c| c.lost_collided).sum();
     (received, collided)
-}
-
-/// [`ring_load`] with a frame every `every` ticks.
-fn ring_load_every(
-    senders: usize,
-    phy: ChannelPhy,
-    ticks: u64,
-    bytes: usize,
-    every: u64,
-) -> (u64, Vec<RadioCounters>) {
-    let mut positions = vec![[0.0; 3]];
-    for k in 0..senders {
-        let a = 2.0 * core::f64::consts::PI * k as f64 / senders as f64;
-        // Far from each other's reach but for the centre: a range of 20 m with n = 3.
-        positions.push([20.0 * a.cos(), 20.0 * a.sin(), 0.0]);
-    }
-    let w = world(&positions);
-    let ids: Vec<u32> = (1..=positions.len() as u32).collect();
-    let mut r = Router::new(params(phy), 11, ids, None);
-    let mut heard = 0;
-    for now in 1..ticks + 20 {
-        let mut ups: Vec<Uplink> = if now <= ticks && (now - 1) % every == 0 {
-            (1..=senders as u32)
-                .map(|slot| uplink(now - 1, slot, &[(Destination::Uav(1), vec![0u8; bytes])]))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        heard += step(&mut r, now, &w, &mut ups).len() as u64;
-    }
-    (heard, r.counters().to_vec())
 }
 
 #[test]
@@ -503,36 +467,34 @@ fn within_reach(
 #[test]
 fn the_same_seed_gives_the_same_deliveries() {
     let phy = ChannelPhy::short_range();
-    let run = || {
-        let (heard, counters) = ring_load(6, phy, 200, 30);
-        (heard, counters)
+    let load = Load {
+        seed: 11,
+        ticks: 200,
+        every: 1,
+        bytes: 30,
+        destination: Destination::Broadcast,
     };
+    let run = || load.run(&ring(6), phy);
     assert_eq!(run(), run());
     // And the backoff spreads a loaded channel: some frames get through, some collide.
     let (heard, counters) = run();
     assert!(heard > 0);
     assert!(counters.iter().map(|c| c.lost_collided).sum::<u64>() > 0);
-    let _ = TICK_NS;
 }
 
 /// Senders at `positions[1..]` each send one 25-byte frame (2 ms) to slot 0 every 8 ticks
 /// for 4000 ticks over a channel of `phy`; returns the fraction of their frames that slot 0
 /// lost to collisions.
 fn collided_fraction(positions: &[[f64; 3]], phy: ChannelPhy) -> f64 {
-    let w = world(positions);
-    let ids: Vec<u32> = (1..=positions.len() as u32).collect();
-    let mut r = Router::new(params(phy), 21, ids, None);
-    for now in 1..4020u64 {
-        let mut ups: Vec<Uplink> = if now <= 4000 && (now - 1) % 8 == 0 {
-            (1..positions.len() as u32)
-                .map(|slot| uplink(now - 1, slot, &[(Destination::Uav(1), vec![0u8; 25])]))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        step(&mut r, now, &w, &mut ups);
-    }
-    let senders = &r.counters()[1..];
+    let load = Load {
+        seed: 21,
+        ticks: 4000,
+        every: 8,
+        bytes: 25,
+        destination: Destination::Uav(1),
+    };
+    let (_, counters) = load.run(positions, phy);
+    let senders = &counters[1..];
     let sent: u64 = senders.iter().map(|c| c.sent).sum();
     senders.iter().map(|c| c.lost_collided).sum::<u64>() as f64 / sent as f64
 }
