@@ -1003,4 +1003,13 @@ fn the_radio_section_chooses_the_model_and_refuses_what_it_would_ignore() {
         refusal(&with_global("safetyDistance=2"))
             .contains("expected no safetyDistance unless swarmMetrics=true, found '2'")
     );
+    // The MCAP log: off by default and then left out of mission.json; a boolean.
+    let off = parse(&with_global("")).unwrap();
+    assert!(!off.mcap);
+    assert!(!serde_json::to_string(&off).unwrap().contains("mcap"));
+    assert!(parse(&with_global("mcap=true")).unwrap().mcap);
+    assert_eq!(
+        refusal(&with_global("mcap=on")),
+        "m.ini:3: [Global] mcap: expected true or false, found 'on'"
+    );
 }

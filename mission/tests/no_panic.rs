@@ -318,7 +318,7 @@ fn sane(key: &str, obstacle: bool) -> BoxedStrategy<String> {
         "model" if obstacle => one_of(&["ok.obj"]),
         "model" => one_of(&["crazyflie", "iris"]),
         "terrain" | "uavModel" => one_of(&["ok.obj"]),
-        "autoStart" | "radio" | "loop" | "recovery" => one_of(&["true", "false"]),
+        "autoStart" | "radio" | "loop" | "recovery" | "mcap" => one_of(&["true", "false"]),
         "agentId" | "areaId" => (0u32..12).prop_map(|i| i.to_string()).boxed(),
         "initialPos" | "position" | "rectCenter" => (-30.0f64..30.0, -30.0f64..30.0)
             .prop_map(|(x, y)| format!("@Point({x:.2} {y:.2})"))

@@ -43,6 +43,11 @@ pub fn sim_time_s(tick: u64) -> f64 {
     tick as f64 / TICKS_PER_S
 }
 
+/// Simulated time at the start of `tick`, ns (exact: a tick is 2 500 000 ns).
+pub fn sim_time_ns(tick: u64) -> u64 {
+    tick.saturating_mul(2_500_000)
+}
+
 /// The number of whole ticks in `seconds`, rounded to the nearest tick.
 pub fn ticks_in(seconds: f64) -> u64 {
     (seconds / TICK_S).round().max(0.0) as u64

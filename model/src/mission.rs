@@ -165,6 +165,10 @@ pub struct Mission {
     /// `swarm.csv` at every sample; `None` (off) is left out of `mission.json`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub swarm_metrics: Option<SwarmMetricsSpec>,
+    /// `[Global] mcap`: the run is also logged as `run.mcap` (Foxglove's schemas); off
+    /// (the default) is left out of `mission.json`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mcap: bool,
     /// Where each UAV flies, by slot: `None` on the world's host, else the name of the host
     /// whose relay flies it (`[Global] hosts`, `N\host`). Placement changes no result, so
     /// `mission.json` leaves it out (and agents are never told).

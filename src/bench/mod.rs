@@ -8,6 +8,7 @@
 //! last, and the lockstep's what it adds to the data floor.
 
 mod hosts;
+mod mcap;
 mod radio_model;
 mod sensing;
 
@@ -37,6 +38,9 @@ pub struct BenchArgs {
     /// bit rate), comma-separated; `none` (the default) leaves the table out.
     #[arg(long, default_value = "none", value_parser = swarm_sizes)]
     pub radio_model_agents: SwarmSizes,
+    /// Sizes of the recording table: a hover without and with `run.mcap` (`mcap=true`).
+    #[arg(long, default_value = "none", value_parser = swarm_sizes)]
+    pub mcap_agents: SwarmSizes,
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
@@ -468,6 +472,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if outcome.is_ok() && !args.radio_model_agents.0.is_empty() {
         let sizes = &args.radio_model_agents.0;
         outcome = radio_model::table(&exe, &dir, sizes, seconds, repeat, control);
+    }
+    if outcome.is_ok() && !args.mcap_agents.0.is_empty() {
+        outcome = mcap::table(&exe, &dir, &args.mcap_agents.0, seconds, repeat, control);
     }
     if args.keep.is_none() {
         let _ = std::fs::remove_dir_all(&dir);

@@ -22,6 +22,7 @@ pub fn write_all(
         mut recorder,
         mut coverage,
         mut swarm,
+        mcap,
     } = records;
     std::fs::create_dir_all(dir).map_err(|source| ResultsError::Write {
         path: dir.to_path_buf(),
@@ -35,7 +36,11 @@ pub fn write_all(
         swarm.finish()?;
     }
     write(&dir.join("mission.json"), &json(mission))?;
-    write(&dir.join("summary.json"), &json(summary))?;
+    let summary_json = json(summary);
+    write(&dir.join("summary.json"), &summary_json)?;
+    if let Some(mcap) = mcap {
+        mcap.finish(Some(String::from_utf8_lossy(&summary_json).into_owned()))?;
+    }
     write(&dir.join("timing.json"), &json(timing))?;
     let plotted = |name: &str, draw: &dyn Fn(&Path) -> Result<(), String>| {
         let png = dir.join(name);

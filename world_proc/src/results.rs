@@ -6,10 +6,12 @@
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
 
+mod mcap;
 mod sensing;
 
 pub(crate) use crate::files::{CsvStream, Spool};
 pub use crate::files::{FLUSH_INTERVAL_S, ResultsError};
+pub use mcap::{MCAP_FILE, McapLog, SampleExtras};
 pub use sensing::{EstimationError, EstimationTally, WindMet, WindTally};
 
 use crate::coverage::{Coverage, CoverageSummary};
@@ -234,7 +236,7 @@ pub fn micro(x: f64) -> f64 {
 }
 
 /// A heading in [0, 360) that stays below 360 once printed with two decimals.
-fn heading_2dp(heading_deg: f64) -> f64 {
+pub(crate) fn heading_2dp(heading_deg: f64) -> f64 {
     if heading_deg >= 359.995 {
         0.0
     } else {
@@ -604,6 +606,8 @@ pub struct Records {
     pub coverage: Option<Coverage>,
     /// The swarm metrics, with `swarmMetrics=true`.
     pub swarm: Option<crate::world::SwarmRecorder>,
+    /// `run.mcap`, with `mcap=true`: finished with the summary.
+    pub mcap: Option<McapLog>,
 }
 
 impl Records {
@@ -613,12 +617,16 @@ impl Records {
             .take_error()
             .or_else(|| self.coverage.as_mut().and_then(Coverage::take_error))
             .or_else(|| self.swarm.as_mut().and_then(|s| s.take_error()))
+            .or_else(|| self.mcap.as_mut().and_then(McapLog::take_error))
     }
 
     /// Closes the CSV files of a run whose writes failed: each ends at its last complete row.
     /// Errors are not reported: the first is, already.
     pub fn close_after_failure(mut self) {
         let _ = self.recorder.finish_files();
+        if let Some(mcap) = self.mcap.take() {
+            let _ = mcap.finish(None);
+        }
         if let Some(swarm) = self.swarm.as_mut() {
             let _ = swarm.finish();
         }

@@ -12,7 +12,7 @@ use model::coverage::CameraSpec;
 use model::mission::{EVERY_TICK, FaultParams, SwarmMetricsSpec};
 
 /// Every key `[Global]` takes, in the order a refusal lists them.
-pub const KEYS: [&str; 34] = [
+pub const KEYS: [&str; 35] = [
     "cameraFov",
     "cellSize",
     "pictureInterval",
@@ -47,6 +47,7 @@ pub const KEYS: [&str; 34] = [
     "maxFramesPerTick",
     "swarmMetrics",
     "safetyDistance",
+    "mcap",
 ];
 
 /// The run's own parameters, as [`model::mission::Mission`] holds them.
@@ -206,6 +207,11 @@ pub fn swarm_metrics(ctx: &Ctx, global: &Keys) -> Result<Option<SwarmMetricsSpec
             ctx.in_range(at, v, bounds::LENGTH_M, "a distance in metres")
         })?,
     }))
+}
+
+/// `mcap`: whether the run is also logged as `run.mcap`; off by default.
+pub fn mcap(ctx: &Ctx, global: &Keys) -> Result<bool, MissionError> {
+    global.read("mcap", false, |at, v| ctx.boolean(at, v))
 }
 
 /// How faults play out, over [`FaultParams::default`].

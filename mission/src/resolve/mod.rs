@@ -97,6 +97,7 @@ pub fn resolve(
     let camera = global::camera(&ctx, &global)?;
     let faults = global::fault_params(&ctx, &global)?;
     let swarm_metrics = global::swarm_metrics(&ctx, &global)?;
+    let mcap = global::mcap(&ctx, &global)?;
     let areas = areas::areas(&ctx, doc.section("AreasToExplore"), camera.cell_size_m)?;
     let wind = wind::wind(&ctx, doc.section("Wind"), run.duration_s)?;
     Ok(Mission {
@@ -121,6 +122,7 @@ pub fn resolve(
         control_period_ticks: run.control_period_ticks,
         wind,
         swarm_metrics,
+        mcap,
         placement,
     })
 }

@@ -108,8 +108,19 @@ impl World<'_> {
                 reply.coverage = self.scoring.as_ref().map(|s| s.snapshot());
             }
             ControlRequest::Manual { agent, mode, axes } => {
+                let by_hand =
+                    |w: &Self| w.slots.iter().any(|s| s.id == agent && s.manual.is_some());
+                let before = by_hand(self);
                 if let Err(why) = self.fly_by_hand(agent, mode, axes) {
                     return ControlReply::error(why);
+                }
+                if by_hand(self) != before {
+                    self.log_event(tick, foxglove_msgs::LogLevel::Info, || match before {
+                        false => {
+                            format!("UAV {agent} flown by hand ({mode:?}) from the control channel")
+                        }
+                        true => format!("UAV {agent} handed back to its behaviour"),
+                    });
                 }
             }
         }

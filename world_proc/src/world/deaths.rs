@@ -60,6 +60,15 @@ impl World<'_> {
             s.id,
             status.as_str()
         );
+        let text = format!(
+            "{what} {} {} at ({:.1}, {:.1}, {:.1}) m: {}: {detail}",
+            s.id,
+            status.as_str(),
+            position_m[0],
+            position_m[1],
+            position_m[2],
+            model::outcome::cause_name(cause)
+        );
         s.status = status;
         s.death = Some(Death {
             cause,
@@ -69,6 +78,9 @@ impl World<'_> {
             other,
         });
         s.answered = true;
+        if let Some(log) = self.recording.mcap_mut() {
+            log.event(tick, foxglove_msgs::LogLevel::Error, text);
+        }
         // It may have sent frames without living to say so in a command.
         if let Some(radio) = self.radio.as_mut() {
             radio.note_frames_may_wait();
@@ -301,6 +313,14 @@ impl World<'_> {
             motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
             self.slots[slot].id
         );
+        let id = self.slots[slot].id;
+        self.log_event(tick, foxglove_msgs::LogLevel::Warning, || {
+            format!(
+                "fault {}{} injected into UAV {id} ({origin})",
+                kind.as_str(),
+                motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
+            )
+        });
         match kind {
             FaultKind::Propeller => self.physics.fail_motor(slot, motor.unwrap_or(0) as usize),
             FaultKind::Battery => self

@@ -30,7 +30,7 @@ use faults::Faults;
 use inbox::{Binding, Inbox, SlotView, Verdict};
 use model::frames::yaw_from_heading_deg;
 use model::mission::{AgentLaunch, AgentRole, AgentSpec, Mission, RadioLaunch};
-use model::outcome::DeathCause;
+use model::outcome::{DeathCause, cause_name};
 use model::wire::{
     AgentStatus, BodyState, CommandKind, NO_BASE_STATION, RunPhase, StateHeader, state_flags,
 };
@@ -356,7 +356,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let scoring = Scoring::open(mission, &node, &ns)?;
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
     // Before any process starts: the CSV files are written as the run flies.
-    world.open_results()?;
+    world.open_results(&geometry)?;
     world.refresh_bodies();
     // A panic is a bug, but still a clean end: children stopped, results up to the last
     // complete tick, shared memory removed. So is a child that cannot be started.
@@ -958,6 +958,53 @@ impl World<'_> {
             });
             swarm.sample(tick, uavs);
         }
+        self.log_sample(tick);
+    }
+
+    /// With `mcap=true`: what `run.mcap` takes of the sample at `tick` besides the rows (the
+    /// agents' statuses, the wind met, the radio's counters, the coverage).
+    fn log_sample(&mut self, tick: u64) {
+        let Some(log) = self.recording.mcap_mut() else {
+            return;
+        };
+        let mut statuses = self.slots[..self.uav_count]
+            .iter()
+            .enumerate()
+            .map(|(slot, s)| {
+                let cause = s.death.as_ref().map(|d| cause_name(d.cause).to_string());
+                (slot, s.status, cause)
+            });
+        let winds = self.physics.wind().map(|wind| {
+            (0..self.uav_count)
+                .filter(|&slot| self.slots[slot].status == AgentStatus::Alive)
+                .map(|slot| {
+                    let at = glam::DVec3::from_array(self.bodies[slot].position_m);
+                    (at, wind.last_m_s(slot))
+                })
+                .collect()
+        });
+        let counters = self.radio.as_ref().map(|r| r.counters());
+        log.sample(
+            tick,
+            crate::results::SampleExtras {
+                statuses: &mut statuses,
+                winds,
+                radio: counters,
+                coverage: self.scoring.as_ref().map(|s| s.coverage()),
+            },
+        );
+    }
+
+    /// With `mcap=true`: an event at `tick` on `run.mcap`'s `/events`.
+    fn log_event(
+        &mut self,
+        tick: u64,
+        level: foxglove_msgs::LogLevel,
+        message: impl FnOnce() -> String,
+    ) {
+        if let Some(log) = self.recording.mcap_mut() {
+            log.event(tick, level, message());
+        }
     }
 
     /// Follows the picture reports delivered at `tick` and scores those at the base station.
@@ -1300,7 +1347,15 @@ impl World<'_> {
                         && let (Some(scoring), Some(body)) =
                             (self.scoring.as_mut(), self.bodies.get(slot))
                     {
-                        scoring.take_picture(slot, tick, c.picture, body);
+                        let taken = scoring.take_picture(slot, tick, c.picture, body);
+                        if let (Some(_), Some(log)) = (taken, self.recording.mcap_mut()) {
+                            let [x, y, z] = body.position_m;
+                            let text = format!(
+                                "UAV {} took picture {} at ({x:.1}, {y:.1}, {z:.1}) m",
+                                s.id, c.picture
+                            );
+                            log.event(tick, foxglove_msgs::LogLevel::Info, text);
+                        }
                     }
                 }
                 (AgentRole::BaseStation, Ok(CommandKind::Done)) => s.answered = true,

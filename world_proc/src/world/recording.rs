@@ -6,7 +6,7 @@
 //! carried, the air met. The next result format is one more stream here.
 
 use crate::physics::UavState;
-use crate::results::{EstimationTally, Recorder, ResultsError, WindTally};
+use crate::results::{EstimationTally, McapLog, Recorder, ResultsError, WindTally};
 use model::radio::RadioCounters;
 use model::wire::AgentStatus;
 
@@ -83,6 +83,8 @@ pub(super) struct Recording {
     pending_rows: PendingRows,
     /// In a mission with wind: the wind each UAV met, by slot.
     winds: Option<Vec<WindTally>>,
+    /// With `mcap=true`: `run.mcap`, which gets every row the CSV gets.
+    mcap: Option<McapLog>,
 }
 
 impl Recording {
@@ -108,6 +110,7 @@ impl Recording {
             estimates: with_estimates.then(|| Estimates::new(uav_count)),
             pending_rows: PendingRows::default(),
             winds: with_wind.then(|| vec![WindTally::default(); uav_count]),
+            mcap: None,
         }
     }
 
@@ -120,9 +123,32 @@ impl Recording {
         self.recorder.open(dir, radio)
     }
 
+    /// Starts `run.mcap` in `dir` (`mcap=true`).
+    pub(super) fn open_mcap(
+        &mut self,
+        dir: &std::path::Path,
+        mission: &model::mission::Mission,
+        geometry: &mission::obj::Geometry,
+        with_coverage: bool,
+    ) -> Result<(), ResultsError> {
+        self.mcap = Some(McapLog::create(dir, mission, geometry, with_coverage)?);
+        Ok(())
+    }
+
+    /// `run.mcap`, while it is written.
+    pub(super) fn mcap_mut(&mut self) -> Option<&mut McapLog> {
+        self.mcap.as_mut()
+    }
+
+    /// `run.mcap`, handed over to be finished (none is left here).
+    pub(super) fn take_mcap(&mut self) -> Option<McapLog> {
+        self.mcap.take()
+    }
+
     /// The first write that failed, once.
     pub(super) fn take_error(&mut self) -> Option<ResultsError> {
-        self.recorder.take_error()
+        let csv = self.recorder.take_error();
+        csv.or_else(|| self.mcap.as_mut().and_then(McapLog::take_error))
     }
 
     /// The streams, handed over to be finished and written (none are left here).
@@ -244,8 +270,11 @@ impl Recording {
             for (slot, id, state) in uavs {
                 self.recorder
                     .row(tick, slot, id, AgentStatus::Alive, &state, None);
+                if let Some(log) = &mut self.mcap {
+                    log.uav_row(tick, slot, &state, None);
+                }
             }
-            self.recorder.rows_done(tick);
+            self.rows_done(tick);
         }
         true
     }
@@ -260,8 +289,19 @@ impl Recording {
             let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
             self.recorder
                 .row(tick, slot, id, AgentStatus::Alive, &state, estimate);
+            if let Some(log) = &mut self.mcap {
+                log.uav_row(tick, slot, &state, estimate);
+            }
         }
+        self.rows_done(tick);
+    }
+
+    /// Every row of `tick` is written, to each stream.
+    fn rows_done(&mut self, tick: u64) {
         self.recorder.rows_done(tick);
+        if let Some(log) = &mut self.mcap {
+            log.rows_done(tick);
+        }
     }
 
     /// The closest two live UAVs in the air came, if two ever flew.

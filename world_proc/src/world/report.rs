@@ -47,12 +47,20 @@ fn warn_if_results_will_not_fit(dir: &std::path::Path, estimate_bytes: u64) {
 
 impl World<'_> {
     /// Starts the files written as the run flies in the results folder, when there is one.
-    pub(super) fn open_results(&mut self) -> Result<(), ResultsError> {
+    pub(super) fn open_results(
+        &mut self,
+        geometry: &mission::obj::Geometry,
+    ) -> Result<(), ResultsError> {
         let Some(dir) = &self.opts.out_dir else {
             return Ok(());
         };
         self.recording
             .open(dir, crate::results::Traffic::of(&self.mission.radio))?;
+        if self.mission.mcap {
+            let with_coverage = self.scoring.is_some();
+            self.recording
+                .open_mcap(dir, self.mission, geometry, with_coverage)?;
+        }
         if let Some(scoring) = &mut self.scoring {
             scoring.open_results(dir)?;
         }
@@ -79,6 +87,7 @@ impl World<'_> {
             recorder: self.recording.take_recorder(),
             coverage: self.scoring.take().map(|s| s.into_coverage()),
             swarm: self.swarm.take(),
+            mcap: self.recording.take_mcap(),
         };
         RunResults {
             summary,

@@ -39,8 +39,19 @@ impl Scoring {
     }
 
     /// The UAV in `slot` takes picture `seq` at `tick` from `body`, its true pose then.
-    pub(super) fn take_picture(&mut self, slot: usize, tick: u64, seq: u32, body: &BodyState) {
-        self.coverage.take_picture(slot, tick, seq, body);
+    pub(super) fn take_picture(
+        &mut self,
+        slot: usize,
+        tick: u64,
+        seq: u32,
+        body: &BodyState,
+    ) -> Option<model::camera::PictureId> {
+        self.coverage.take_picture(slot, tick, seq, body)
+    }
+
+    /// The coverage as it stands.
+    pub(super) fn coverage(&self) -> &crate::coverage::Coverage {
+        &self.coverage
     }
 
     /// Follows the picture reports delivered to the base station at `tick` and scores them

@@ -1,0 +1,804 @@
+//! `run.mcap` (`[Global] mcap=true`): the run as an MCAP log in Foxglove's well-known
+//! schemas, JSON-encoded, so that Foxglove and Lichtblick show it with no extension.
+//!
+//! Channels, registered in this order (ids follow it, so two runs give the same bytes):
+//! - `/tf` (`foxglove.FrameTransforms`): `world` → `uav_<id>` of every live UAV, each sample;
+//! - `/scene/world` (`foxglove.SceneUpdate`): terrain, obstacles, areas and the base
+//!   station, once at time 0;
+//! - `/scene/uavs`: a drawn quadrotor per UAV in its colour, locked to its frame, sent at
+//!   time 0 and whenever a UAV dies (dead ones grey, with their cause);
+//! - `/events` (`foxglove.Log`): deaths with cause, injected faults, manual take-overs,
+//!   pictures taken;
+//! - `/estimates` (`foxglove.PosesInFrame`, with sensors): what each UAV believed;
+//! - `/scene/wind` (with wind): an arrow of the air met at each live UAV;
+//! - `/radio` (`uavsim.RadioCounters`, with a radio): totals and per-UAV counters;
+//! - `/coverage/area_<id>` (`foxglove.Grid`, with coverage): 0 open, 1 lost, 2 held,
+//!   3 held again after a loss; every second simulated;
+//! - `/uav/<id>/state` (`uavsim.UavState`): the row of `trajectories.csv`, the same numbers
+//!   as written there, for Foxglove's Plot panel.
+//!
+//! Every log time is the simulated time of its tick, in nanoseconds. The mission is the
+//! metadata `mission` at the start and the summary the metadata `summary` at the end. Chunks
+//! are LZ4 and closed at least every [`FLUSH_INTERVAL_S`] simulated, as the CSV files are
+//! flushed: a killed world leaves a log readable up to its last closed chunk.
+
+use crate::coverage::Coverage;
+use crate::files::{FLUSH_INTERVAL_S, ResultsError};
+use crate::physics::UavState;
+use crate::results::{fixed, heading_2dp};
+use foxglove_msgs as fx;
+use glam::{DQuat, DVec3};
+use mcap_log::{Compression, McapError, Writer, WriterOptions};
+use mission::obj::Geometry;
+use model::frames::heading_deg_from_yaw;
+use model::mission::Mission;
+use model::radio::RadioCounters;
+use model::wire::AgentStatus;
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// The file's name in the results folder.
+pub const MCAP_FILE: &str = "run.mcap";
+
+/// Simulated time between two coverage grids, s.
+const COVERAGE_INTERVAL_S: f64 = 1.0;
+
+/// The JSON schema of `/uav/<id>/state`.
+const UAV_STATE_SCHEMA: &str = r#"{"title":"uavsim.UavState","description":"A UAV's row of trajectories.csv","type":"object","properties":{"time_s":{"type":"number","description":"simulated time, s"},"agent_id":{"type":"integer"},"status":{"type":"string"},"position_m":{"type":"object","description":"centre of mass, ENU world frame, m","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"velocity_m_s":{"type":"object","description":"world frame, m/s","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"speed_m_s":{"type":"number"},"altitude_m":{"type":"number","description":"z above the world's zero, m"},"roll_deg":{"type":"number"},"pitch_deg":{"type":"number"},"heading_deg":{"type":"number","description":"compass heading, 0 north, clockwise"},"battery":{"type":"number","description":"charge left, 0..1"},"estimate_m":{"type":"object","description":"with sensors: the UAV's estimate of its position, m","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"estimation_error_m":{"type":"number","description":"with sensors: distance from the estimate to the truth, m"}}}"#;
+
+/// The JSON schema of `/radio`.
+const RADIO_SCHEMA: &str = r#"{"title":"uavsim.RadioCounters","description":"The radio's counters, cumulative","type":"object","properties":{"time_s":{"type":"number"},"sent":{"type":"integer"},"delivered":{"type":"integer"},"lost":{"type":"integer"},"received":{"type":"integer"},"agents":{"type":"array","items":{"type":"object","properties":{"agent_id":{"type":"integer"},"sent":{"type":"integer"},"delivered":{"type":"integer"},"lost":{"type":"integer"},"received":{"type":"integer"}}}}}}"#;
+
+/// Channel ids.
+struct Channels {
+    tf: u16,
+    scene_world: u16,
+    scene_uavs: u16,
+    events: u16,
+    estimates: Option<u16>,
+    wind: Option<u16>,
+    radio: Option<u16>,
+    /// By area, in mission order.
+    coverage: Vec<u16>,
+    /// By UAV slot.
+    state: Vec<u16>,
+}
+
+/// What the scene draws of a UAV.
+struct UavLook {
+    id: u32,
+    arm_m: f64,
+    prop_radius_m: f64,
+    color: fx::Color,
+    /// Its status as last drawn, and the cause of its death.
+    status: AgentStatus,
+    cause: Option<String>,
+}
+
+/// The MCAP stream of a run ([module docs](self)).
+pub struct McapLog {
+    path: PathBuf,
+    /// `None` once a write failed (the error is kept) or the log is finished.
+    writer: Option<Writer<BufWriter<File>>>,
+    error: Option<ResultsError>,
+    channels: Channels,
+    uavs: Vec<UavLook>,
+    /// The transforms and estimates of the sample being written.
+    transforms: Vec<fx::FrameTransform>,
+    estimates: Vec<fx::Pose>,
+    next_flush_tick: u64,
+    flush_every_ticks: u64,
+    next_coverage_tick: u64,
+    /// Scratch for one message.
+    json: String,
+}
+
+impl McapLog {
+    /// Starts `run.mcap` in `dir`: registers every channel, writes the mission as metadata
+    /// and the scene at time 0.
+    pub fn create(
+        dir: &Path,
+        mission: &Mission,
+        geometry: &Geometry,
+        with_coverage: bool,
+    ) -> Result<Self, ResultsError> {
+        let path = dir.join(MCAP_FILE);
+        let io = |e: McapError| write_error(&path, e);
+        let file = File::create(&path).map_err(|source| ResultsError::Write {
+            path: path.clone(),
+            source,
+        })?;
+        let options = WriterOptions {
+            library: concat!("uavsim ", env!("CARGO_PKG_VERSION")).to_string(),
+            compression: Compression::Lz4,
+            ..WriterOptions::default()
+        };
+        let mut w = Writer::new(BufWriter::with_capacity(1 << 16, file), options).map_err(io)?;
+        let channels = register(&mut w, mission, with_coverage).map_err(io)?;
+        let mission_json = serde_json::to_string(mission).unwrap_or_default();
+        w.write_metadata("mission", &[("mission.json".into(), mission_json)])
+            .map_err(io)?;
+        let uavs = mission
+            .agents
+            .iter()
+            .enumerate()
+            .map(|(slot, a)| UavLook {
+                id: a.id,
+                arm_m: a.airframe.arm_m,
+                prop_radius_m: a.airframe.prop_radius_m,
+                color: slot_color(slot),
+                status: AgentStatus::Alive,
+                cause: None,
+            })
+            .collect();
+        let flush_every_ticks = model::ticks_in(FLUSH_INTERVAL_S).max(1);
+        let mut log = Self {
+            path,
+            writer: Some(w),
+            error: None,
+            channels,
+            uavs,
+            transforms: Vec::new(),
+            estimates: Vec::new(),
+            next_flush_tick: flush_every_ticks,
+            flush_every_ticks,
+            next_coverage_tick: 0,
+            json: String::new(),
+        };
+        let world = world_scene(mission, geometry);
+        log.message(log.channels.scene_world, 0, &world);
+        log.draw_uavs(0);
+        log.take_error().map_or(Ok(log), Err)
+    }
+
+    /// The row of the live UAV in `slot` at `tick`: its transform and estimate for the
+    /// sample, and its state message now.
+    pub fn uav_row(&mut self, tick: u64, slot: usize, s: &UavState, estimate_m: Option<[f64; 3]>) {
+        let (Some(look), Some(&channel)) = (self.uavs.get(slot), self.channels.state.get(slot))
+        else {
+            return;
+        };
+        let stamp = stamp(tick);
+        let q = s.world_from_body;
+        self.transforms.push(fx::FrameTransform {
+            timestamp: stamp,
+            parent_frame_id: "world".into(),
+            child_frame_id: frame_of(look.id),
+            translation: s.position_m.to_array().into(),
+            rotation: quaternion(q),
+        });
+        if let Some(e) = estimate_m {
+            self.estimates.push(fx::Pose {
+                position: e.into(),
+                orientation: quaternion(q),
+            });
+        }
+        self.json.clear();
+        state_json(&mut self.json, tick, look.id, s, estimate_m);
+        let json = std::mem::take(&mut self.json);
+        self.raw(channel, tick, json.as_bytes());
+        self.json = json;
+    }
+
+    /// Every row of `tick` is in: its transforms and estimates go out, and the chunk is
+    /// closed when a flush is due.
+    pub fn rows_done(&mut self, tick: u64) {
+        let transforms = fx::FrameTransforms {
+            transforms: std::mem::take(&mut self.transforms),
+        };
+        self.message(self.channels.tf, tick, &transforms);
+        if let Some(channel) = self.channels.estimates {
+            let poses = fx::PosesInFrame {
+                timestamp: stamp(tick),
+                frame_id: "world".into(),
+                poses: std::mem::take(&mut self.estimates),
+            };
+            self.message(channel, tick, &poses);
+        }
+        self.transforms = transforms.transforms;
+        self.transforms.clear();
+        if tick >= self.next_flush_tick {
+            self.next_flush_tick = (tick / self.flush_every_ticks + 1) * self.flush_every_ticks;
+            self.end_chunk();
+        }
+    }
+
+    /// What the world adds to the sample at `tick`: the agents' statuses (`(slot, status,
+    /// cause)` of every UAV), the air each live UAV met, the radio's counters by slot, the
+    /// coverage.
+    pub fn sample(&mut self, tick: u64, world: SampleExtras<'_>) {
+        self.note_statuses(tick, world.statuses);
+        if let (Some(channel), Some(winds)) = (self.channels.wind, world.winds) {
+            let update = wind_scene(tick, winds);
+            self.message(channel, tick, &update);
+        }
+        if let (Some(channel), Some(counters)) = (self.channels.radio, world.radio) {
+            self.json.clear();
+            radio_json(&mut self.json, tick, counters, &self.uavs);
+            let json = std::mem::take(&mut self.json);
+            self.raw(channel, tick, json.as_bytes());
+            self.json = json;
+        }
+        if let Some(coverage) = world.coverage
+            && tick >= self.next_coverage_tick
+        {
+            self.next_coverage_tick = tick + model::ticks_in(COVERAGE_INTERVAL_S).max(1);
+            for (area, grid) in coverage_grids(tick, coverage).into_iter().enumerate() {
+                if let Some(&channel) = self.channels.coverage.get(area) {
+                    self.message(channel, tick, &grid);
+                }
+            }
+        }
+    }
+
+    /// An event at `tick` on `/events`.
+    pub fn event(&mut self, tick: u64, level: fx::LogLevel, message: String) {
+        let log = fx::Log {
+            timestamp: stamp(tick),
+            level,
+            message,
+            name: "world".into(),
+            file: String::new(),
+            line: 0,
+        };
+        self.message(self.channels.events, tick, &log);
+    }
+
+    /// The first write that failed, once.
+    pub fn take_error(&mut self) -> Option<ResultsError> {
+        self.error.take()
+    }
+
+    /// Closes the log: the summary as metadata (when the run has one), the index and the
+    /// footer. Errors of the run not yet taken come first.
+    pub fn finish(mut self, summary_json: Option<String>) -> Result<(), ResultsError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        let Some(mut w) = self.writer.take() else {
+            return Ok(());
+        };
+        if let Some(json) = summary_json {
+            w.write_metadata("summary", &[("summary.json".into(), json)])
+                .map_err(|e| write_error(&self.path, e))?;
+        }
+        w.finish().map_err(|e| write_error(&self.path, e))?;
+        Ok(())
+    }
+
+    /// Redraws the UAVs when one died since the last sample.
+    fn note_statuses(
+        &mut self,
+        tick: u64,
+        statuses: &mut dyn Iterator<Item = (usize, AgentStatus, Option<String>)>,
+    ) {
+        let mut changed = false;
+        for (slot, status, cause) in statuses {
+            if let Some(look) = self.uavs.get_mut(slot)
+                && look.status != status
+            {
+                look.status = status;
+                look.cause = cause;
+                changed = true;
+            }
+        }
+        if changed {
+            self.draw_uavs(tick);
+        }
+    }
+
+    /// Every UAV's model on `/scene/uavs`.
+    fn draw_uavs(&mut self, tick: u64) {
+        let update = fx::SceneUpdate {
+            deletions: Vec::new(),
+            entities: self.uavs.iter().map(|u| uav_entity(tick, u)).collect(),
+        };
+        self.message(self.channels.scene_uavs, tick, &update);
+    }
+
+    /// `value` as JSON on `channel` at `tick`.
+    fn message(&mut self, channel: u16, tick: u64, value: &impl serde::Serialize) {
+        // Plain data structs always serialise.
+        let bytes = serde_json::to_vec(value).unwrap_or_default();
+        self.raw(channel, tick, &bytes);
+    }
+
+    fn raw(&mut self, channel: u16, tick: u64, bytes: &[u8]) {
+        let Some(w) = self.writer.as_mut() else {
+            return;
+        };
+        if let Err(e) = w.write(channel, model::sim_time_ns(tick), bytes) {
+            self.fail(e);
+        }
+    }
+
+    fn end_chunk(&mut self) {
+        if let Some(Err(e)) = self.writer.as_mut().map(Writer::end_chunk) {
+            self.fail(e);
+        }
+    }
+
+    /// Keeps the first error and stops writing.
+    fn fail(&mut self, e: McapError) {
+        self.writer = None;
+        if self.error.is_none() {
+            self.error = Some(write_error(&self.path, e));
+        }
+    }
+}
+
+/// What the world adds to a sample ([`McapLog::sample`]).
+pub struct SampleExtras<'a> {
+    /// Every UAV: slot, status, and the cause of its death as text.
+    pub statuses: &'a mut dyn Iterator<Item = (usize, AgentStatus, Option<String>)>,
+    /// With wind: each live UAV's position and the air it met, m/s.
+    pub winds: Option<Vec<(DVec3, DVec3)>>,
+    /// With a radio: the counters by agent slot.
+    pub radio: Option<&'a [RadioCounters]>,
+    /// With coverage: the world's coverage.
+    pub coverage: Option<&'a Coverage>,
+}
+
+fn write_error(path: &Path, e: McapError) -> ResultsError {
+    let source = match e {
+        McapError::Io(io) => io,
+        other => std::io::Error::other(other),
+    };
+    ResultsError::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Registers the schemas and channels in their fixed order.
+fn register(
+    w: &mut Writer<BufWriter<File>>,
+    mission: &Mission,
+    with_coverage: bool,
+) -> Result<Channels, McapError> {
+    let mut schema = |s: fx::Schema| w.add_schema(s.name, "jsonschema", s.json_schema.as_bytes());
+    let tf_s = schema(fx::FRAME_TRANSFORMS)?;
+    let scene_s = schema(fx::SCENE_UPDATE)?;
+    let grid_s = schema(fx::GRID)?;
+    let poses_s = schema(fx::POSES_IN_FRAME)?;
+    let log_s = schema(fx::LOG)?;
+    let state_s = w.add_schema("uavsim.UavState", "jsonschema", UAV_STATE_SCHEMA.as_bytes())?;
+    let radio_s = w.add_schema(
+        "uavsim.RadioCounters",
+        "jsonschema",
+        RADIO_SCHEMA.as_bytes(),
+    )?;
+    let mut channel = |schema: u16, topic: &str| w.add_channel(schema, topic, "json", &[]);
+    let tf = channel(tf_s, "/tf")?;
+    let scene_world = channel(scene_s, "/scene/world")?;
+    let scene_uavs = channel(scene_s, "/scene/uavs")?;
+    let events = channel(log_s, "/events")?;
+    let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
+    let estimates = with_sensors
+        .then(|| channel(poses_s, "/estimates"))
+        .transpose()?;
+    let wind = mission
+        .wind
+        .is_some()
+        .then(|| channel(scene_s, "/scene/wind"))
+        .transpose()?;
+    let radio = mission
+        .radio
+        .enabled
+        .then(|| channel(radio_s, "/radio"))
+        .transpose()?;
+    let coverage = if with_coverage {
+        mission
+            .areas
+            .iter()
+            .map(|a| channel(grid_s, &format!("/coverage/area_{}", a.id)))
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let state = mission
+        .agents
+        .iter()
+        .map(|a| channel(state_s, &format!("/uav/{}/state", a.id)))
+        .collect::<Result<_, _>>()?;
+    Ok(Channels {
+        tf,
+        scene_world,
+        scene_uavs,
+        events,
+        estimates,
+        wind,
+        radio,
+        coverage,
+        state,
+    })
+}
+
+/// The frame of UAV `id`.
+fn frame_of(id: u32) -> String {
+    format!("uav_{id}")
+}
+
+fn stamp(tick: u64) -> fx::Time {
+    fx::Time::from_nanos(model::sim_time_ns(tick))
+}
+
+fn quaternion(q: DQuat) -> fx::Quaternion {
+    fx::Quaternion {
+        x: q.x,
+        y: q.y,
+        z: q.z,
+        w: q.w,
+    }
+}
+
+fn rgba(r: u8, g: u8, b: u8, a: f64) -> fx::Color {
+    fx::Color {
+        r: f64::from(r) / 255.0,
+        g: f64::from(g) / 255.0,
+        b: f64::from(b) / 255.0,
+        a,
+    }
+}
+
+/// The colour of the UAV in `slot`: the plots' and the viewer's (plotters' Palette99).
+fn slot_color(slot: usize) -> fx::Color {
+    use plotters::style::{Color as _, Palette as _, Palette99};
+    let c = Palette99::pick(slot).to_rgba();
+    rgba(c.0, c.1, c.2, 1.0)
+}
+
+/// A UAV's state message: the numbers of its `trajectories.csv` row, as printed there.
+fn state_json(out: &mut String, tick: u64, id: u32, s: &UavState, estimate_m: Option<[f64; 3]>) {
+    let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
+    let p = s.position_m;
+    let v = s.vel_in_world_m_s;
+    let xyz = |out: &mut String, [x, y, z]: [f64; 3]| {
+        let _ = write!(
+            out,
+            r#"{{"x":{},"y":{},"z":{}}}"#,
+            fixed(x, 4),
+            fixed(y, 4),
+            fixed(z, 4)
+        );
+    };
+    let _ = write!(
+        out,
+        r#"{{"time_s":{},"agent_id":{id},"status":"alive","position_m":"#,
+        fixed(model::sim_time_s(tick), 4)
+    );
+    xyz(out, p.to_array());
+    out.push_str(r#","velocity_m_s":"#);
+    xyz(out, v.to_array());
+    let _ = write!(
+        out,
+        r#","speed_m_s":{},"altitude_m":{},"roll_deg":{},"pitch_deg":{},"heading_deg":{},"battery":{}"#,
+        fixed(v.length(), 4),
+        fixed(p.z, 4),
+        fixed(roll.to_degrees(), 2),
+        fixed(pitch.to_degrees(), 2),
+        fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
+        fixed(s.battery_fraction, 4),
+    );
+    if let Some(e) = estimate_m {
+        out.push_str(r#","estimate_m":"#);
+        xyz(out, e);
+        let error = (DVec3::from_array(e) - p).length();
+        let _ = write!(out, r#","estimation_error_m":{}"#, fixed(error, 4));
+    }
+    out.push('}');
+}
+
+/// The radio's counters: totals, then each agent's.
+fn radio_json(out: &mut String, tick: u64, counters: &[RadioCounters], uavs: &[UavLook]) {
+    let t = crate::results::totals(counters);
+    let _ = write!(
+        out,
+        r#"{{"time_s":{},"sent":{},"delivered":{},"lost":{},"received":{},"agents":["#,
+        fixed(model::sim_time_s(tick), 4),
+        t.sent,
+        t.delivered,
+        t.lost(),
+        t.received
+    );
+    for (slot, (c, u)) in counters.iter().zip(uavs).enumerate() {
+        if slot > 0 {
+            out.push(',');
+        }
+        let _ = write!(
+            out,
+            r#"{{"agent_id":{},"sent":{},"delivered":{},"lost":{},"received":{}}}"#,
+            u.id,
+            c.sent,
+            c.delivered,
+            c.lost(),
+            c.received
+        );
+    }
+    out.push_str("]}");
+}
+
+/// A UAV drawn as a quadrotor in its frame: two crossed arms, four rotor discs, a body and
+/// its id above it; grey with its cause once dead.
+fn uav_entity(tick: u64, u: &UavLook) -> fx::SceneEntity {
+    let alive = u.status == AgentStatus::Alive;
+    let color = if alive {
+        u.color
+    } else {
+        rgba(110, 110, 110, 1.0)
+    };
+    let arm = u.arm_m;
+    let thick = (arm * 0.12).max(0.005);
+    let arms = [45.0_f64, -45.0].map(|deg| fx::CubePrimitive {
+        pose: fx::Pose {
+            position: fx::Vector3::default(),
+            orientation: quaternion(DQuat::from_rotation_z(deg.to_radians())),
+        },
+        size: [2.0 * arm, thick, thick].into(),
+        color,
+    });
+    let d = arm / std::f64::consts::SQRT_2;
+    let disc = 2.0 * u.prop_radius_m.max(arm * 0.3);
+    let rotors = [[d, d], [-d, d], [-d, -d], [d, -d]].map(|[x, y]| fx::CylinderPrimitive {
+        pose: fx::Pose::at([x, y, thick]),
+        size: [disc, disc, thick * 0.3].into(),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: fx::Color { a: 0.6, ..color },
+    });
+    let body = fx::CubePrimitive {
+        pose: fx::Pose::default(),
+        size: [arm * 0.6, arm * 0.6, thick * 2.0].into(),
+        color,
+    };
+    let text = match (&u.cause, alive) {
+        (_, true) => u.id.to_string(),
+        (Some(cause), false) => format!("{} {}: {cause}", u.id, u.status.as_str()),
+        (None, false) => format!("{} {}", u.id, u.status.as_str()),
+    };
+    fx::SceneEntity {
+        timestamp: stamp(tick),
+        frame_id: frame_of(u.id),
+        id: frame_of(u.id),
+        frame_locked: true,
+        metadata: vec![fx::KeyValuePair {
+            key: "status".into(),
+            value: u.status.as_str().into(),
+        }],
+        cubes: [arms.to_vec(), vec![body]].concat(),
+        cylinders: rotors.to_vec(),
+        texts: vec![fx::TextPrimitive {
+            pose: fx::Pose::at([0.0, 0.0, arm + 0.3]),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: fx::Color { a: 1.0, ..color },
+            text,
+        }],
+        ..fx::SceneEntity::default()
+    }
+}
+
+/// The static world: terrain and obstacles as triangles, areas as outlines just above
+/// z = 0, the base station as a mast.
+fn world_scene(mission: &Mission, geometry: &Geometry) -> fx::SceneUpdate {
+    let mut entities = Vec::new();
+    let entity = |id: String| fx::SceneEntity {
+        frame_id: "world".into(),
+        id,
+        frame_locked: true,
+        ..fx::SceneEntity::default()
+    };
+    let mesh = |vertices: Vec<DVec3>, triangles: &[[u32; 3]], color: fx::Color| {
+        fx::TriangleListPrimitive {
+            pose: fx::Pose::default(),
+            points: vertices.iter().map(|v| v.to_array().into()).collect(),
+            color,
+            colors: Vec::new(),
+            indices: triangles.iter().flatten().copied().collect(),
+        }
+    };
+    if let Some(terrain) = &geometry.terrain {
+        let vertices = terrain
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(*v))
+            .collect();
+        entities.push(fx::SceneEntity {
+            triangles: vec![mesh(vertices, &terrain.triangles, rgba(120, 150, 95, 1.0))],
+            ..entity("terrain".into())
+        });
+    }
+    for (i, o) in geometry.obstacles.iter().enumerate() {
+        entities.push(fx::SceneEntity {
+            triangles: vec![mesh(
+                o.world_vertices_m(),
+                &o.mesh.triangles,
+                rgba(150, 140, 130, 1.0),
+            )],
+            ..entity(format!("obstacle_{i}"))
+        });
+    }
+    for a in &mission.areas {
+        let h = a.heading_deg.to_radians();
+        let (along, across) = (
+            DVec3::new(h.sin(), h.cos(), 0.0),
+            DVec3::new(h.cos(), -h.sin(), 0.0),
+        );
+        let c = DVec3::new(a.center_m[0], a.center_m[1], 0.1);
+        let [w, l] = a.size_m;
+        let points = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|[u, v]| {
+            (c + across * (u * w / 2.0) + along * (v * l / 2.0))
+                .to_array()
+                .into()
+        });
+        entities.push(fx::SceneEntity {
+            lines: vec![fx::LinePrimitive {
+                line_type: fx::LineType::Loop,
+                pose: fx::Pose::default(),
+                thickness: 2.0,
+                scale_invariant: true,
+                points: points.to_vec(),
+                color: rgba(255, 200, 40, 1.0),
+                colors: Vec::new(),
+                indices: Vec::new(),
+            }],
+            ..entity(format!("area_{}", a.id))
+        });
+    }
+    if let Some(b) = &mission.base_station {
+        let [x, y, z] = b.position_m;
+        let mast_m = 2.0;
+        entities.push(fx::SceneEntity {
+            cylinders: vec![fx::CylinderPrimitive {
+                pose: fx::Pose::at([x, y, z - mast_m / 2.0]),
+                size: [0.4, 0.4, mast_m].into(),
+                bottom_scale: 1.0,
+                top_scale: 0.3,
+                color: rgba(40, 40, 40, 1.0),
+            }],
+            texts: vec![fx::TextPrimitive {
+                pose: fx::Pose::at([x, y, z + 0.5]),
+                billboard: true,
+                font_size: 14.0,
+                scale_invariant: true,
+                color: rgba(20, 20, 20, 1.0),
+                text: format!("base station {}", b.id),
+            }],
+            ..entity("base_station".into())
+        });
+    }
+    fx::SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+/// An arrow of the air met at each live UAV, 1 m per m/s, along the wind.
+fn wind_scene(tick: u64, winds: Vec<(DVec3, DVec3)>) -> fx::SceneUpdate {
+    let arrows = winds
+        .into_iter()
+        .filter(|(_, w)| w.length() > 1e-6)
+        .map(|(at, w)| {
+            let speed = w.length();
+            fx::ArrowPrimitive {
+                pose: fx::Pose {
+                    position: at.to_array().into(),
+                    orientation: quaternion(DQuat::from_rotation_arc(DVec3::X, w / speed)),
+                },
+                shaft_length: speed * 0.8,
+                shaft_diameter: 0.05,
+                head_length: speed * 0.2,
+                head_diameter: 0.15,
+                color: rgba(60, 120, 230, 0.8),
+            }
+        })
+        .collect();
+    fx::SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![fx::SceneEntity {
+            timestamp: stamp(tick),
+            frame_id: "world".into(),
+            id: "wind".into(),
+            arrows,
+            ..fx::SceneEntity::default()
+        }],
+    }
+}
+
+/// Each area's cells as a grid in its own frame: 0 open, 1 lost, 2 held, 3 held again.
+fn coverage_grids(tick: u64, coverage: &Coverage) -> Vec<fx::Grid> {
+    let mut grids: Vec<(model::coverage::AreaGrid, Vec<u8>)> = Vec::new();
+    for (grid, cell, received, lost, recovered) in coverage.cells() {
+        if grids.last().is_none_or(|(g, _)| g.area.id != grid.area.id) {
+            grids.push((grid.clone(), Vec::with_capacity(grid.len())));
+        }
+        let value = match (received.is_some(), lost, recovered) {
+            (true, _, true) => 3,
+            (true, _, false) => 2,
+            (false, true, _) => 1,
+            (false, false, _) => 0,
+        };
+        if let Some((_, cells)) = grids.last_mut() {
+            debug_assert_eq!(cells.len(), cell);
+            cells.push(value);
+        }
+    }
+    grids
+        .into_iter()
+        .map(|(g, cells)| {
+            let (x, y) = g.to_world(-g.area.size_m[0] / 2.0, -g.area.size_m[1] / 2.0);
+            let h = g.area.heading_deg.to_radians();
+            fx::Grid {
+                timestamp: stamp(tick),
+                frame_id: "world".into(),
+                pose: fx::Pose {
+                    position: [x, y, 0.05].into(),
+                    // Columns run across (u), rows along (v): the area's heading turns
+                    // the grid clockwise.
+                    orientation: quaternion(DQuat::from_rotation_z(-h)),
+                },
+                column_count: g.nu as u32,
+                cell_size: fx::Vector2 {
+                    x: g.cell_m,
+                    y: g.cell_m,
+                },
+                row_stride: g.nu as u32,
+                cell_stride: 1,
+                fields: vec![fx::PackedElementField {
+                    name: "coverage".into(),
+                    offset: 0,
+                    numeric_type: fx::UINT8,
+                }],
+                data: fx::base64(&cells),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model::coverage::Area;
+
+    /// A grid's cell, placed by Foxglove's rule (the pose's corner, then column·cell along
+    /// the pose's x and row·cell along its y), lies where the area says the cell is.
+    #[test]
+    fn a_grid_cell_lies_where_its_area_puts_it_whatever_the_heading() {
+        for heading_deg in [0.0, 30.0, 90.0, 200.0] {
+            let area = Area {
+                id: 4,
+                center_m: [10.0, -5.0],
+                size_m: [12.0, 8.0],
+                heading_deg,
+            };
+            let coverage = Coverage::of(
+                std::slice::from_ref(&area),
+                model::coverage::CameraSpec::default(),
+                vec![1, 2],
+            );
+            let grids = coverage_grids(40, &coverage);
+            assert_eq!(grids.len(), 1);
+            let g = &grids[0];
+            let model = model::coverage::AreaGrid::new(&area, g.cell_size.x);
+            assert_eq!(g.column_count as usize, model.nu);
+            assert_eq!(fx::base64(&vec![0; model.len()]), g.data);
+            let o = g.pose.orientation;
+            let rotation = DQuat::from_xyzw(o.x, o.y, o.z, o.w);
+            let corner = DVec3::new(g.pose.position.x, g.pose.position.y, 0.0);
+            for cell in [0, 1, model.nu, model.len() - 1] {
+                let (col, row) = (cell % model.nu, cell / model.nu);
+                let local = DVec3::new(col as f64 + 0.5, row as f64 + 0.5, 0.0) * g.cell_size.x;
+                let placed = corner + rotation * local;
+                let (u, v) = model.cell_centre(cell);
+                let (x, y) = model.to_world(u, v);
+                assert!(
+                    (placed.x - x).abs() < 1e-9 && (placed.y - y).abs() < 1e-9,
+                    "heading {heading_deg}, cell {cell}: {placed} against ({x}, {y})"
+                );
+            }
+        }
+    }
+}
