@@ -71,9 +71,9 @@ struct OpenChunk {
     records: Vec<u8>,
     start_ns: u64,
     end_ns: u64,
-    /// Per channel with messages in the chunk, in the order they first came: (log time,
-    /// offset in `records`) of each message.
-    index: Vec<(u16, Vec<(u64, u64)>)>,
+    /// By channel id: (log time, offset in `records`) of each of its messages in the chunk
+    /// (kept allocated from chunk to chunk).
+    index: Vec<Vec<(u64, u64)>>,
 }
 
 /// A chunk written, for the summary's chunk index.
@@ -211,10 +211,10 @@ impl<W: Write> Writer<W> {
         chunk.start_ns = chunk.start_ns.min(log_time_ns);
         chunk.end_ns = chunk.end_ns.max(log_time_ns);
         let offset = chunk.records.len() as u64;
-        match chunk.index.iter_mut().find(|(c, _)| *c == channel) {
-            Some((_, entries)) => entries.push((log_time_ns, offset)),
-            None => chunk.index.push((channel, vec![(log_time_ns, offset)])),
+        if chunk.index.len() <= channel as usize {
+            chunk.index.resize_with(channel as usize + 1, Vec::new);
         }
+        chunk.index[channel as usize].push((log_time_ns, offset));
         // Message: channel, sequence, log time, publish time, then the data to the end.
         let records = &mut chunk.records;
         records.push(op::MESSAGE);
@@ -241,7 +241,7 @@ impl<W: Write> Writer<W> {
         if self.chunk.records.is_empty() {
             return Ok(());
         }
-        let chunk = std::mem::take(&mut self.chunk);
+        let mut chunk = std::mem::take(&mut self.chunk);
         let uncompressed_crc = crc32fast::hash(&chunk.records);
         let compression = self.options.compression;
         let body: &[u8] = match compression {
@@ -268,19 +268,26 @@ impl<W: Write> Writer<W> {
         let chunk_offset = self.offset;
         let chunk_length = bytes.len() as u64;
         // Its message indexes follow it, by channel id.
-        let mut index = chunk.index;
-        index.sort_by_key(|(c, _)| *c);
-        let mut message_index_offsets = Vec::with_capacity(index.len());
-        for (channel, entries) in &index {
-            message_index_offsets.push((*channel, chunk_offset + bytes.len() as u64));
+        let mut message_index_offsets = Vec::new();
+        for (channel, entries) in chunk.index.iter_mut().enumerate() {
+            if entries.is_empty() {
+                continue;
+            }
+            let channel = channel as u16;
+            message_index_offsets.push((channel, chunk_offset + bytes.len() as u64));
             let mut f = Fields::default();
-            f.u16(*channel).u32(len_u32(entries.len() * 16)?);
-            for &(t, o) in entries {
+            f.u16(channel).u32(len_u32(entries.len() * 16)?);
+            for &(t, o) in entries.iter() {
                 f.u64(t).u64(o);
             }
             push_record(&mut bytes, op::MESSAGE_INDEX, &f.0);
+            entries.clear();
         }
         let message_index_length = bytes.len() as u64 - chunk_length;
+        let records_len = chunk.records.len() as u64;
+        self.chunk.index = std::mem::take(&mut chunk.index);
+        chunk.records.clear();
+        self.chunk.records = std::mem::take(&mut chunk.records);
         self.emit(&bytes)?;
         self.out.flush()?;
         self.chunks.push(ChunkIndex {
@@ -291,7 +298,7 @@ impl<W: Write> Writer<W> {
             message_index_offsets,
             message_index_length,
             compressed_size,
-            uncompressed_size: chunk.records.len() as u64,
+            uncompressed_size: records_len,
         });
         Ok(())
     }

@@ -182,6 +182,18 @@ def test_coverage_grids_estimates_and_wind(exe, prefix, tmp_path):
     # With wind: arrows at the UAVs.
     wind = [d for topic, _, _, d in msgs if topic == "/scene/wind"]
     assert wind and any(d["entities"][0]["arrows"] for d in wind)
+    # The shipped Foxglove layout names only topics and fields this log has.
+    layout = json.loads((CONFIGS.parent / "docs" / "foxglove" / "uavsim-layout.json").read_text())
+    topics = {t for t, *_ in msgs}
+    for panel in layout["configById"].values():
+        for topic in panel.get("topics", {}):
+            assert topic in topics, topic
+        for path in panel.get("paths", []):
+            topic, field = path["value"].split(".", 1)
+            assert topic in topics and field in states[0], path
+        if "topicPath" in panel:
+            assert panel["topicPath"] in topics
+    assert layout["configById"]["3D!uavsim"]["followTf"] == "uav_1"
 
 
 def test_two_runs_give_the_same_log_and_the_log_changes_no_other_file(exe, prefix, tmp_path):
