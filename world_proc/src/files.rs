@@ -52,6 +52,34 @@ const CSV_BUFFER: usize = 64 * 1024;
 /// Records per spool block: what a key keeps in memory before it goes to disk.
 const SPOOL_BLOCK_RECORDS: usize = 512;
 
+/// When a stream written as the run flies goes out to its file: at the first tick of each
+/// [`FLUSH_INTERVAL_S`] simulated, the same ticks for every stream.
+pub(crate) struct FlushSchedule {
+    every_ticks: u64,
+    next_tick: u64,
+}
+
+impl FlushSchedule {
+    /// The first flush [`FLUSH_INTERVAL_S`] in.
+    pub(crate) fn new() -> Self {
+        let every_ticks = model::ticks_in(FLUSH_INTERVAL_S).max(1);
+        Self {
+            every_ticks,
+            next_tick: every_ticks,
+        }
+    }
+
+    /// True when a flush is due once the rows of `tick` are in (then the next is due at
+    /// the next multiple of the interval).
+    pub(crate) fn due(&mut self, tick: u64) -> bool {
+        if tick < self.next_tick {
+            return false;
+        }
+        self.next_tick = (tick / self.every_ticks + 1) * self.every_ticks;
+        true
+    }
+}
+
 /// A CSV file written row by row: each row goes to the buffer whole, and the buffer goes to
 /// the file when full and at least every [`FLUSH_INTERVAL_S`] simulated, so the file only
 /// ever ends between rows (but for a kill in the middle of a write). A write that fails (a
@@ -67,8 +95,7 @@ pub(crate) struct CsvStream {
     on_disk: u64,
     /// The row being formatted: written to the buffer in one piece.
     line: String,
-    flush_every_ticks: u64,
-    next_flush_tick: u64,
+    flushes: FlushSchedule,
     error: Option<std::io::Error>,
 }
 
@@ -86,7 +113,6 @@ impl CsvStream {
             path: path.clone(),
             source,
         })?;
-        let flush_every_ticks = model::ticks_in(FLUSH_INTERVAL_S).max(1);
         let header_bytes = header.len() as u64;
         Ok(Self {
             path,
@@ -94,8 +120,7 @@ impl CsvStream {
             accepted: header_bytes,
             on_disk: header_bytes,
             line: String::new(),
-            flush_every_ticks,
-            next_flush_tick: flush_every_ticks,
+            flushes: FlushSchedule::new(),
             error: None,
         })
     }
@@ -119,11 +144,9 @@ impl CsvStream {
 
     /// The rows of `tick` are all written: flushes when a flush is due.
     pub(crate) fn tick_done(&mut self, tick: u64) {
-        if tick < self.next_flush_tick {
-            return;
+        if self.flushes.due(tick) {
+            self.flush();
         }
-        self.next_flush_tick = (tick / self.flush_every_ticks + 1) * self.flush_every_ticks;
-        self.flush();
     }
 
     /// Writes the buffer to the file.

@@ -19,11 +19,11 @@
 //!
 //! Every log time is the simulated time of its tick, in nanoseconds. The mission is the
 //! metadata `mission` at the start and the summary the metadata `summary` at the end. Chunks
-//! are LZ4 and closed at least every [`FLUSH_INTERVAL_S`] simulated, as the CSV files are
+//! are LZ4 and closed at least every [`crate::files::FLUSH_INTERVAL_S`] simulated, as the CSV files are
 //! flushed: a killed world leaves a log readable up to its last closed chunk.
 
 use crate::coverage::Coverage;
-use crate::files::{FLUSH_INTERVAL_S, ResultsError};
+use crate::files::{FlushSchedule, ResultsError};
 use crate::physics::UavState;
 use crate::results::{fixed, heading_2dp};
 use foxglove_msgs as fx;
@@ -88,8 +88,8 @@ pub struct McapLog {
     /// The transforms and estimates of the sample being written.
     transforms: Vec<fx::FrameTransform>,
     estimates: Vec<fx::Pose>,
-    next_flush_tick: u64,
-    flush_every_ticks: u64,
+    /// Chunks close at the CSV files' flushes.
+    flushes: FlushSchedule,
     next_coverage_tick: u64,
     /// Scratch for one message.
     json: String,
@@ -133,7 +133,6 @@ impl McapLog {
                 cause: None,
             })
             .collect();
-        let flush_every_ticks = model::ticks_in(FLUSH_INTERVAL_S).max(1);
         let mut log = Self {
             path,
             writer: Some(w),
@@ -142,8 +141,7 @@ impl McapLog {
             uavs,
             transforms: Vec::new(),
             estimates: Vec::new(),
-            next_flush_tick: flush_every_ticks,
-            flush_every_ticks,
+            flushes: FlushSchedule::new(),
             next_coverage_tick: 0,
             json: String::new(),
         };
@@ -199,8 +197,7 @@ impl McapLog {
         }
         self.transforms = transforms.transforms;
         self.transforms.clear();
-        if tick >= self.next_flush_tick {
-            self.next_flush_tick = (tick / self.flush_every_ticks + 1) * self.flush_every_ticks;
+        if self.flushes.due(tick) {
             self.end_chunk();
         }
     }
