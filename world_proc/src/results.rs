@@ -235,8 +235,19 @@ pub fn micro(x: f64) -> f64 {
     (x * 1e6).round() / 1e6 + 0.0
 }
 
+/// Roll, pitch and compass heading of `s`, degrees, as a trajectory row prints them (the
+/// heading in [0, 360) even once rounded to two decimals).
+pub(crate) fn attitude_deg(s: &UavState) -> [f64; 3] {
+    let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
+    [
+        roll.to_degrees(),
+        pitch.to_degrees(),
+        heading_2dp(heading_deg_from_yaw(yaw)),
+    ]
+}
+
 /// A heading in [0, 360) that stays below 360 once printed with two decimals.
-pub(crate) fn heading_2dp(heading_deg: f64) -> f64 {
+fn heading_2dp(heading_deg: f64) -> f64 {
     if heading_deg >= 359.995 {
         0.0
     } else {
@@ -389,7 +400,7 @@ impl Recorder {
         let Some(csv) = self.csv.as_mut() else {
             return;
         };
-        let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
+        let [roll_deg, pitch_deg, heading_deg] = attitude_deg(s);
         let p = s.position_m;
         let v = s.vel_in_world_m_s;
         let with_estimates = self.estimates;
@@ -417,9 +428,9 @@ impl Recorder {
                 fixed(v.x, 4),
                 fixed(v.y, 4),
                 fixed(v.z, 4),
-                fixed(roll.to_degrees(), 2),
-                fixed(pitch.to_degrees(), 2),
-                fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
+                fixed(roll_deg, 2),
+                fixed(pitch_deg, 2),
+                fixed(heading_deg, 2),
                 fixed(s.battery_fraction, 4),
             );
         });

@@ -25,12 +25,11 @@
 use crate::coverage::Coverage;
 use crate::files::{FlushSchedule, ResultsError};
 use crate::physics::UavState;
-use crate::results::{fixed, heading_2dp};
+use crate::results::{attitude_deg, fixed};
 use foxglove_msgs as fx;
 use glam::{DQuat, DVec3};
 use mcap_log::{Compression, McapError, Writer, WriterOptions};
 use mission::obj::Geometry;
-use model::frames::heading_deg_from_yaw;
 use model::mission::Mission;
 use model::radio::RadioCounters;
 use model::wire::AgentStatus;
@@ -449,7 +448,7 @@ fn slot_color(slot: usize) -> fx::Color {
 
 /// A UAV's state message: the numbers of its `trajectories.csv` row, as printed there.
 fn state_json(out: &mut String, tick: u64, id: u32, s: &UavState, estimate_m: Option<[f64; 3]>) {
-    let (yaw, pitch, roll) = s.world_from_body.to_euler(glam::EulerRot::ZYX);
+    let [roll_deg, pitch_deg, heading_deg] = attitude_deg(s);
     let p = s.position_m;
     let v = s.vel_in_world_m_s;
     let xyz = |out: &mut String, [x, y, z]: [f64; 3]| {
@@ -474,9 +473,9 @@ fn state_json(out: &mut String, tick: u64, id: u32, s: &UavState, estimate_m: Op
         r#","speed_m_s":{},"altitude_m":{},"roll_deg":{},"pitch_deg":{},"heading_deg":{},"battery":{}"#,
         fixed(v.length(), 4),
         fixed(p.z, 4),
-        fixed(roll.to_degrees(), 2),
-        fixed(pitch.to_degrees(), 2),
-        fixed(heading_2dp(heading_deg_from_yaw(yaw)), 2),
+        fixed(roll_deg, 2),
+        fixed(pitch_deg, 2),
+        fixed(heading_deg, 2),
         fixed(s.battery_fraction, 4),
     );
     if let Some(e) = estimate_m {
