@@ -268,11 +268,7 @@ impl Recording {
             self.pending_rows.tick = Some(tick);
         } else {
             for (slot, id, state) in uavs {
-                self.recorder
-                    .row(tick, slot, id, AgentStatus::Alive, &state, None);
-                if let Some(log) = &mut self.mcap {
-                    log.uav_row(tick, slot, &state, None);
-                }
+                self.row(tick, slot, id, &state, None);
             }
             self.rows_done(tick);
         }
@@ -285,15 +281,30 @@ impl Recording {
         let Some(tick) = self.pending_rows.tick.take() else {
             return;
         };
-        for (slot, id, state) in self.pending_rows.rows.drain(..) {
+        // Taken out while the rows go to the streams, and put back for its allocation.
+        let mut rows = std::mem::take(&mut self.pending_rows.rows);
+        for (slot, id, state) in rows.drain(..) {
             let estimate = self.estimates.as_ref().and_then(|e| e.of(slot, tick));
-            self.recorder
-                .row(tick, slot, id, AgentStatus::Alive, &state, estimate);
-            if let Some(log) = &mut self.mcap {
-                log.uav_row(tick, slot, &state, estimate);
-            }
+            self.row(tick, slot, id, &state, estimate);
         }
+        self.pending_rows.rows = rows;
         self.rows_done(tick);
+    }
+
+    /// The row of the live UAV in `slot` at `tick`, to each stream.
+    fn row(
+        &mut self,
+        tick: u64,
+        slot: usize,
+        id: u32,
+        state: &UavState,
+        estimate_m: Option<[f64; 3]>,
+    ) {
+        self.recorder
+            .row(tick, slot, id, AgentStatus::Alive, state, estimate_m);
+        if let Some(log) = &mut self.mcap {
+            log.uav_row(tick, slot, state, estimate_m);
+        }
     }
 
     /// Every row of `tick` is written, to each stream.
