@@ -172,11 +172,10 @@ impl McapLog {
                 orientation: quaternion(q),
             });
         }
-        self.json.clear();
-        state_json(&mut self.json, tick, look.id, s, estimate_m);
-        let json = std::mem::take(&mut self.json);
-        self.raw(channel, tick, json.as_bytes());
-        self.json = json;
+        let id = look.id;
+        self.json_message(channel, tick, |out, _| {
+            state_json(out, tick, id, s, estimate_m)
+        });
     }
 
     /// Every row of `tick` is in: its transforms and estimates go out, and the chunk is
@@ -211,11 +210,9 @@ impl McapLog {
             self.message(channel, tick, &update);
         }
         if let (Some(channel), Some(counters)) = (self.channels.radio, world.radio) {
-            self.json.clear();
-            radio_json(&mut self.json, tick, counters, &self.uavs);
-            let json = std::mem::take(&mut self.json);
-            self.raw(channel, tick, json.as_bytes());
-            self.json = json;
+            self.json_message(channel, tick, |out, uavs| {
+                radio_json(out, tick, counters, uavs);
+            });
         }
         if let Some(coverage) = world.coverage
             && tick >= self.next_coverage_tick
@@ -299,6 +296,21 @@ impl McapLog {
         // Plain data structs always serialise.
         let bytes = serde_json::to_vec(value).unwrap_or_default();
         self.raw(channel, tick, &bytes);
+    }
+
+    /// The JSON `fill` writes (it sees the UAVs) on `channel` at `tick`, formatted in the
+    /// log's scratch string.
+    fn json_message(
+        &mut self,
+        channel: u16,
+        tick: u64,
+        fill: impl FnOnce(&mut String, &[UavLook]),
+    ) {
+        let mut json = std::mem::take(&mut self.json);
+        json.clear();
+        fill(&mut json, &self.uavs);
+        self.raw(channel, tick, json.as_bytes());
+        self.json = json;
     }
 
     fn raw(&mut self, channel: u16, tick: u64, bytes: &[u8]) {
