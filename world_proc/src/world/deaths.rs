@@ -60,15 +60,6 @@ impl World<'_> {
             s.id,
             status.as_str()
         );
-        let text = format!(
-            "{what} {} {} at ({:.1}, {:.1}, {:.1}) m: {}: {detail}",
-            s.id,
-            status.as_str(),
-            position_m[0],
-            position_m[1],
-            position_m[2],
-            model::outcome::cause_name(cause)
-        );
         s.status = status;
         s.death = Some(Death {
             cause,
@@ -78,7 +69,15 @@ impl World<'_> {
             other,
         });
         s.answered = true;
-        if let Some(log) = self.recording.mcap_mut() {
+        if let (Some(log), Some(death)) = (self.recording.mcap_mut(), &s.death) {
+            let [x, y, z] = position_m;
+            let text = format!(
+                "{what} {} {} at ({x:.1}, {y:.1}, {z:.1}) m: {}: {}",
+                s.id,
+                status.as_str(),
+                model::outcome::cause_name(cause),
+                death.detail
+            );
             log.event(tick, foxglove_msgs::LogLevel::Error, text);
         }
         // It may have sent frames without living to say so in a command.
@@ -307,19 +306,18 @@ impl World<'_> {
             motor,
             origin,
         } = strike;
-        log::info!(
-            "fault {}{} injected into agent {} at tick {tick} ({origin})",
-            kind.as_str(),
-            motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
-            self.slots[slot].id
-        );
+        // "fault propeller (motor 2)", for the log and for run.mcap's events.
+        let fault = || {
+            let motor = motor.map(|m| format!(" (motor {m})")).unwrap_or_default();
+            format!("fault {}{motor}", kind.as_str())
+        };
         let id = self.slots[slot].id;
+        log::info!(
+            "{} injected into agent {id} at tick {tick} ({origin})",
+            fault()
+        );
         self.log_event(tick, foxglove_msgs::LogLevel::Warning, || {
-            format!(
-                "fault {}{} injected into UAV {id} ({origin})",
-                kind.as_str(),
-                motor.map(|m| format!(" (motor {m})")).unwrap_or_default(),
-            )
+            format!("{} injected into UAV {id} ({origin})", fault())
         });
         match kind {
             FaultKind::Propeller => self.physics.fail_motor(slot, motor.unwrap_or(0) as usize),
