@@ -238,10 +238,10 @@ impl<W: Write> Writer<W> {
     /// Closes the open chunk (if it holds a message): compresses it, writes it and its
     /// message indexes, and flushes `W`. Everything written so far then survives a kill.
     pub fn end_chunk(&mut self) -> Result<(), McapError> {
-        if self.chunk.records.is_empty() {
+        let chunk = &mut self.chunk;
+        if chunk.records.is_empty() {
             return Ok(());
         }
-        let mut chunk = std::mem::take(&mut self.chunk);
         let uncompressed_crc = crc32fast::hash(&chunk.records);
         let compression = self.options.compression;
         let body: &[u8] = match compression {
@@ -267,7 +267,8 @@ impl<W: Write> Writer<W> {
         push_record(&mut bytes, op::CHUNK, &f.0);
         let chunk_offset = self.offset;
         let chunk_length = bytes.len() as u64;
-        // Its message indexes follow it, by channel id.
+        // Its message indexes follow it, by channel id; the chunk's buffers are emptied for
+        // the next one, their allocations kept.
         let mut message_index_offsets = Vec::new();
         for (channel, entries) in chunk.index.iter_mut().enumerate() {
             if entries.is_empty() {
@@ -283,23 +284,20 @@ impl<W: Write> Writer<W> {
             push_record(&mut bytes, op::MESSAGE_INDEX, &f.0);
             entries.clear();
         }
-        let message_index_length = bytes.len() as u64 - chunk_length;
-        let records_len = chunk.records.len() as u64;
-        self.chunk.index = std::mem::take(&mut chunk.index);
-        chunk.records.clear();
-        self.chunk.records = std::mem::take(&mut chunk.records);
-        self.emit(&bytes)?;
-        self.out.flush()?;
-        self.chunks.push(ChunkIndex {
+        let index = ChunkIndex {
             start_ns: chunk.start_ns,
             end_ns: chunk.end_ns,
             offset: chunk_offset,
             length: chunk_length,
+            message_index_length: bytes.len() as u64 - chunk_length,
             message_index_offsets,
-            message_index_length,
             compressed_size,
-            uncompressed_size: records_len,
-        });
+            uncompressed_size: chunk.records.len() as u64,
+        };
+        chunk.records.clear();
+        self.emit(&bytes)?;
+        self.out.flush()?;
+        self.chunks.push(index);
         Ok(())
     }
 
