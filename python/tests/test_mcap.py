@@ -197,7 +197,9 @@ def test_coverage_grids_estimates_and_wind(exe, prefix, tmp_path):
 
 
 def test_two_runs_give_the_same_log_and_the_log_changes_no_other_file(exe, prefix, tmp_path):
-    path = CONFIGS / "radio_demo.ini"
+    # Ten UAVs take their first pictures at the same tick: the events of one tick come in
+    # whatever order the commands arrived, and must still be written in one order.
+    path = CONFIGS / "flocking.ini"
     on = {"Global.mcap": True}
     a = uavsim.run_mission(path, out=tmp_path / "a", duration=6, set=on)
     b = uavsim.run_mission(path, out=tmp_path / "b", duration=6, set=on)

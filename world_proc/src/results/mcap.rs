@@ -90,6 +90,8 @@ pub struct McapLog {
     /// Chunks close at the CSV files' flushes.
     flushes: FlushSchedule,
     next_coverage_tick: u64,
+    /// Events since the last sample's rows: (tick, level, text).
+    events: Vec<(u64, fx::LogLevel, String)>,
     /// Scratch for one message.
     json: String,
 }
@@ -142,6 +144,7 @@ impl McapLog {
             estimates: Vec::new(),
             flushes: FlushSchedule::new(),
             next_coverage_tick: 0,
+            events: Vec::new(),
             json: String::new(),
         };
         let world = world_scene(mission, geometry);
@@ -181,6 +184,7 @@ impl McapLog {
     /// Every row of `tick` is in: its transforms and estimates go out, and the chunk is
     /// closed when a flush is due.
     pub fn rows_done(&mut self, tick: u64) {
+        self.write_events();
         let transforms = fx::FrameTransforms {
             transforms: std::mem::take(&mut self.transforms),
         };
@@ -226,17 +230,29 @@ impl McapLog {
         }
     }
 
-    /// An event at `tick` on `/events`.
+    /// An event at `tick` on `/events`. It waits for the sample's rows: events of one tick
+    /// come in the order the agents' commands arrived, which the scheduler decides, so they
+    /// are written sorted.
     pub fn event(&mut self, tick: u64, level: fx::LogLevel, message: String) {
-        let log = fx::Log {
-            timestamp: stamp(tick),
-            level,
-            message,
-            name: "world".into(),
-            file: String::new(),
-            line: 0,
-        };
-        self.message(self.channels.events, tick, &log);
+        self.events.push((tick, level, message));
+    }
+
+    /// Writes the events waiting, by tick, then level, then text: the same order every run.
+    fn write_events(&mut self) {
+        let mut events = std::mem::take(&mut self.events);
+        events.sort_by(|a, b| (a.0, a.1 as u8, &a.2).cmp(&(b.0, b.1 as u8, &b.2)));
+        for (tick, level, message) in events.drain(..) {
+            let log = fx::Log {
+                timestamp: stamp(tick),
+                level,
+                message,
+                name: "world".into(),
+                file: String::new(),
+                line: 0,
+            };
+            self.message(self.channels.events, tick, &log);
+        }
+        self.events = events;
     }
 
     /// The first write that failed, once.
@@ -247,6 +263,7 @@ impl McapLog {
     /// Closes the log: the summary as metadata (when the run has one), the index and the
     /// footer. Errors of the run not yet taken come first.
     pub fn finish(mut self, summary_json: Option<String>) -> Result<(), ResultsError> {
+        self.write_events();
         if let Some(e) = self.error.take() {
             return Err(e);
         }
