@@ -2,6 +2,7 @@
 channel decodes, and says what ``trajectories.csv`` and ``summary.json`` say; two runs give
 the same bytes; a world killed mid-run leaves a log readable up to its last flush."""
 
+import base64
 import csv
 import io
 import json
@@ -166,8 +167,6 @@ def test_coverage_grids_estimates_and_wind(exe, prefix, tmp_path):
     grids = [(t, d) for topic, _, t, d in msgs if topic.startswith("/coverage/area_")]
     # One grid a second, from 0.
     assert [t for t, _ in grids] == [k * NS for k in range(len(grids))] and len(grids) >= 6
-    import base64
-
     g = grids[-1][1]
     cells = base64.b64decode(g["data"])
     assert len(cells) % g["column_count"] == 0 and g["row_stride"] == g["column_count"]
@@ -222,8 +221,6 @@ def stream_until_cut(path: Path):
         data = f.read()
     try:
         for record in StreamReader(io.BytesIO(data), skip_magic=False).records:
-            for m in getattr(record, "records", []) or []:
-                pass
             if type(record).__name__ == "Message":
                 out.append((record.channel_id, record.log_time, json.loads(record.data)))
     except Exception as e:  # the cut: an incomplete record
