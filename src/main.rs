@@ -3,6 +3,7 @@
 
 mod bench;
 mod floor;
+mod foxglove;
 mod hosts;
 
 use anyhow::Context as _;
@@ -87,6 +88,12 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<std::ffi::OsString>,
     },
+    /// Serve a running simulation live to Foxglove or Lichtblick (Foxglove WebSocket protocol).
+    ///
+    /// The channels are those of run.mcap (docs/foxglove.md); open the URL it prints in
+    /// Foxglove with "Open connection", "Foxglove WebSocket". Attaching or leaving changes
+    /// nothing in the run.
+    Foxglove(foxglove::FoxgloveArgs),
     /// Fly this host's agents of a run on another host (`uavsim run FILE --listen ...`).
     ///
     /// The relay is its own executable, `uavsim-host` beside `uavsim` (built by
@@ -204,6 +211,10 @@ struct RunArgs {
     /// Open a viewer on the run (a process of its own; closing it leaves the run going).
     #[arg(long)]
     viewer: bool,
+    /// Serve the run live over the Foxglove WebSocket protocol on ADDRESS:PORT, such as
+    /// 127.0.0.1:8765 (a relay process of its own; see `uavsim foxglove`).
+    #[arg(long, value_name = "ADDRESS:PORT")]
+    foxglove: Option<String>,
     /// Benchmark floor: no physics and no control, agents answer at once.
     #[arg(long, hide = true)]
     bare: bool,
@@ -296,6 +307,7 @@ fn main() -> ExitCode {
         Command::List => list(),
         Command::View { args } => view(&args),
         Command::Host { args } => hosts::relay(&args),
+        Command::Foxglove(args) => foxglove::serve(args),
         Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
@@ -445,6 +457,20 @@ fn run(args: RunArgs) -> ExitCode {
             .spawn()
         {
             return fail(&anyhow::Error::new(e).context("cannot start the viewer"));
+        }
+    }
+    if let Some(address) = &args.foxglove {
+        let listener = match foxglove::bind("--foxglove", address) {
+            Ok(l) => l,
+            Err(message) => return bad_input(&message),
+        };
+        eprintln!(
+            "uavsim: Foxglove: {} (open it in Foxglove: Open connection, Foxglove WebSocket)",
+            foxglove::url_of(&listener)
+        );
+        let startup_s = mission.startup_timeout_s + 5.0;
+        if let Err(e) = foxglove::spawn_relay(&uavsim_exe, &name, listener, startup_s) {
+            return fail(&anyhow::Error::new(e).context("cannot start the Foxglove relay"));
         }
     }
     let out_dir = args

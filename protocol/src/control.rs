@@ -85,6 +85,10 @@ pub enum ControlRequest {
     Describe,
     /// Which cells the base station holds and which were lost (missions with areas).
     Coverage,
+    /// Send the live feed's announcement (its channels and schemas) and the scene again: a
+    /// relay (`uavsim foxglove`) that just subscribed to the feed asks. Changes nothing in
+    /// the run.
+    Announce,
     /// Fly the UAV with agent id `agent` by hand, or hand it back to its behaviour. The
     /// world holds the input for one second of wall time: a client that stops sending (a
     /// viewer closed or killed) hands the UAV back.

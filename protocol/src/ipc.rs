@@ -161,6 +161,46 @@ pub fn running_simulations(config: &Config) -> Vec<String> {
     names
 }
 
+/// Why no simulation could be chosen to attach to.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ChooseError {
+    /// The iceoryx2 configuration of the prefix could not be set up.
+    #[error("cannot set up shared memory: {0}")]
+    Config(String),
+    /// No simulation runs under this prefix.
+    #[error("no simulation is running (start one with `uavsim run FILE`)")]
+    NoneRunning,
+    /// Several run, and none was named.
+    #[error("several simulations are running; name one: {}", .0.join(", "))]
+    Ambiguous(Vec<String>),
+    /// The named simulation does not run.
+    #[error("no simulation named '{name}' is running; running: {}", if .running.is_empty() { "none".to_string() } else { .running.join(", ") })]
+    NotRunning {
+        /// The name given.
+        name: String,
+        /// Those that do run.
+        running: Vec<String>,
+    },
+}
+
+/// The simulation to attach to under `prefix`: `name`, or the only one running.
+pub fn choose_simulation(prefix: &str, name: Option<&str>) -> Result<String, ChooseError> {
+    let config = config(prefix).map_err(|e| ChooseError::Config(e.to_string()))?;
+    let names = running_simulations(&config);
+    match name {
+        Some(n) if names.iter().any(|r| r == n) => Ok(n.to_string()),
+        Some(n) => Err(ChooseError::NotRunning {
+            name: n.to_string(),
+            running: names,
+        }),
+        None => match names.as_slice() {
+            [] => Err(ChooseError::NoneRunning),
+            [one] => Ok(one.clone()),
+            _ => Err(ChooseError::Ambiguous(names)),
+        },
+    }
+}
+
 /// Removes the barrier files under `prefix` of runs no live world holds (worlds killed before
 /// their agents could clean up after them); returns the removed files' runs, and what could
 /// not be removed.

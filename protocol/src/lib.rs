@@ -8,6 +8,7 @@
 //!   the lockstep;
 //! - [`radio_link`] and [`gateway_link`]: the ports around the radio and a host's gateway;
 //! - [`control`]: the control channel (`uavsim ctl`, the viewer, the Python observer);
+//! - [`live_feed`]: the run's Foxglove channels, live, for `uavsim foxglove`;
 //! - [`attach`]: what every process that attaches to a run can fail at;
 //! - [`logging`]: the one logger of every process, iceoryx2's log routed through it, and
 //!   [`last_words`]: the error a child exits with, kept for the world to name;
@@ -21,6 +22,7 @@ pub mod control;
 pub mod gateway_link;
 pub mod ipc;
 pub mod last_words;
+pub mod live_feed;
 pub mod lockstep;
 pub mod logging;
 pub mod radio_link;

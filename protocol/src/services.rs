@@ -111,6 +111,12 @@ impl RunNamespace {
         self.service("radio/inbox")
     }
 
+    /// Publish-subscribe bytes: the live feed of the run's Foxglove channels
+    /// ([`crate::live_feed`]).
+    pub fn live_feed(&self) -> Result<ServiceName, NamespaceError> {
+        self.service("world/live")
+    }
+
     /// Publish-subscribe `[RadioCounters]` with `RadioStatsHeader`: the radio's counters.
     pub fn radio_stats(&self) -> Result<ServiceName, NamespaceError> {
         self.service("radio/stats")

@@ -11,7 +11,7 @@ use model::wire::AgentStatus;
 use std::path::Path;
 use std::time::Instant;
 use world_proc::physics::UavState;
-use world_proc::results::{McapLog, SampleExtras};
+use world_proc::results::{FoxgloveStream, SampleExtras};
 
 /// Samples of the in-process timing.
 const TIMED_SAMPLES: u64 = 300;
@@ -33,7 +33,7 @@ fn log_us_per_sample(dir: &Path, n: usize) -> anyhow::Result<f64> {
     let geometry = mission::obj::Geometry::load(&mission.world).context("its world")?;
     let out = dir.join(format!("timed-{n}"));
     std::fs::create_dir_all(&out)?;
-    let mut log = McapLog::create(&out, &mission, &geometry, false)?;
+    let mut log = FoxgloveStream::create(Some(&out), None, &mission, &geometry, false)?;
     let counters = vec![RadioCounters::default(); n];
     let mut states: Vec<UavState> = mission
         .agents

@@ -47,6 +47,19 @@ impl Sandbox {
         wait_output(self.spawn_run(mission, out, name, &[]), limit_s)
     }
 
+    /// `uavsim run FILE --out DIR --name NAME --quiet EXTRA...`, waited for (at most
+    /// `limit_s`).
+    pub fn run_with(
+        &self,
+        mission: &Path,
+        out: &str,
+        name: &str,
+        extra: &[&str],
+        limit_s: u64,
+    ) -> Output {
+        wait_output(self.spawn_run(mission, out, name, extra), limit_s)
+    }
+
     /// Starts `uavsim run` without waiting.
     pub fn spawn_run(&self, mission: &Path, out: &str, name: &str, extra: &[&str]) -> Running {
         let child = self

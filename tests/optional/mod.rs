@@ -30,6 +30,9 @@ pub enum Need {
     /// Mounting a small tmpfs (root, outside a container that forbids it): results on a
     /// full disk.
     Tmpfs,
+    /// Node and Foxglove's WebSocket client from npm (`tests/foxglove_client`): the live
+    /// Foxglove server tested by a client no one here wrote.
+    NodeClient,
 }
 
 impl Need {
@@ -40,6 +43,7 @@ impl Need {
             Need::Adapter => "offscreen drawing (screenshots of known states)",
             Need::Xvfb => "the viewer's window (opened under a virtual X server, then SIGKILLed)",
             Need::Tmpfs => "results on a full disk (a small tmpfs the test mounts)",
+            Need::NodeClient => "the live Foxglove server against Foxglove's own client",
         }
     }
 
@@ -53,6 +57,10 @@ impl Need {
             ),
             Need::Xvfb => ("apt-get install xvfb xauth", &["xvfb", "xauth"]),
             Need::Tmpfs => ("run the tests as root, where mount(2) is allowed", &[]),
+            Need::NodeClient => (
+                "apt-get install nodejs npm, then npm ci --prefix tests/foxglove_client",
+                &["nodejs", "npm"],
+            ),
         }
     }
 
@@ -62,6 +70,7 @@ impl Need {
         static ADAPTER: OnceLock<Option<String>> = OnceLock::new();
         static XVFB: OnceLock<Option<String>> = OnceLock::new();
         static TMPFS: OnceLock<Option<String>> = OnceLock::new();
+        static NODE: OnceLock<Option<String>> = OnceLock::new();
         match self {
             Need::ViewerExe => VIEWER
                 .get_or_init(|| {
@@ -80,6 +89,7 @@ impl Need {
                 .get_or_init(|| (!on_path("xvfb-run")).then(|| "no xvfb-run on PATH".to_string()))
                 .clone(),
             Need::Tmpfs => TMPFS.get_or_init(|| tmpfs_refused().err()).clone(),
+            Need::NodeClient => NODE.get_or_init(node_client_missing).clone(),
         }
     }
 }
@@ -138,6 +148,19 @@ impl Drop for Tmpfs {
 fn tmpfs_refused() -> Result<(), String> {
     let dir = std::env::temp_dir().join(format!("uavsim-tmpfs-probe-{}", std::process::id()));
     Tmpfs::mount(&dir, 64 * 1024).map(drop)
+}
+
+/// The test client's folder: `client.mjs` and its `node_modules`.
+pub fn node_client_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/foxglove_client")
+}
+
+fn node_client_missing() -> Option<String> {
+    if !on_path("node") {
+        return Some("no node on PATH".into());
+    }
+    let module = node_client_dir().join("node_modules/@foxglove/ws-protocol/package.json");
+    (!module.is_file()).then(|| format!("{} is not installed", module.display()))
 }
 
 /// `uavsim-viewer`, where cargo builds it: beside `uavsim`.

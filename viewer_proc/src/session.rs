@@ -9,7 +9,7 @@ use model::wire::{BodyState, RunPhase, StateHeader};
 use protocol::control::{
     ControlClient, ControlReply, ControlRequest, CoverageCells, ManualMode, RunStatus,
 };
-use protocol::ipc::running_simulations;
+use protocol::ipc::{ChooseError, choose_simulation, running_simulations};
 use protocol::lockstep::StateObserver;
 use protocol::services::RunNamespace;
 
@@ -22,20 +22,9 @@ pub enum AttachError {
     /// The iceoryx2 configuration or node could not be set up.
     #[error("cannot set up shared memory: {0}")]
     Ipc(String),
-    /// No simulation runs under this prefix.
-    #[error("no simulation is running (start one with `uavsim run FILE`)")]
-    NoneRunning,
-    /// Several run, and none was named.
-    #[error("several simulations are running; name one: {}", .0.join(", "))]
-    Ambiguous(Vec<String>),
-    /// The named simulation does not run.
-    #[error("no simulation named '{name}' is running; running: {}", if .running.is_empty() { "none".to_string() } else { .running.join(", ") })]
-    NotRunning {
-        /// The name given.
-        name: String,
-        /// Those that do run.
-        running: Vec<String>,
-    },
+    /// No simulation could be chosen (none runs, several do, or not the one named).
+    #[error(transparent)]
+    Choose(#[from] ChooseError),
     /// The simulation runs but did not answer.
     #[error("simulation '{name}' did not answer: {detail}")]
     NoAnswer {
@@ -89,36 +78,20 @@ pub struct Session {
     _node: Node<ipc::Service>,
 }
 
-/// The simulations running under `prefix`.
-pub fn running(prefix: &str) -> Result<Vec<String>, AttachError> {
-    let config = protocol::ipc::config(prefix).map_err(|e| AttachError::Ipc(e.to_string()))?;
-    Ok(running_simulations(&config))
-}
-
 /// The simulation to attach to: `name`, or the only one running.
 pub fn choose(prefix: &str, name: Option<&str>) -> Result<String, AttachError> {
-    let names = running(prefix)?;
-    match name {
-        Some(n) if names.iter().any(|r| r == n) => Ok(n.to_string()),
-        Some(n) => Err(AttachError::NotRunning {
-            name: n.to_string(),
-            running: names,
-        }),
-        None => match names.as_slice() {
-            [] => Err(AttachError::NoneRunning),
-            [one] => Ok(one.clone()),
-            _ => Err(AttachError::Ambiguous(names)),
-        },
-    }
+    Ok(choose_simulation(prefix, name)?)
 }
 
 impl Session {
     /// Attaches to the running simulation `run` under `prefix`.
     pub fn attach(prefix: &str, run: &str) -> Result<Self, AttachError> {
         let config = protocol::ipc::config(prefix).map_err(|e| AttachError::Ipc(e.to_string()))?;
-        let not_running = || AttachError::NotRunning {
-            name: run.to_string(),
-            running: running_simulations(&config),
+        let not_running = || {
+            AttachError::Choose(ChooseError::NotRunning {
+                name: run.to_string(),
+                running: running_simulations(&config),
+            })
         };
         let ns = RunNamespace::new(run).map_err(|_| not_running())?;
         let node = protocol::ipc::create_node(

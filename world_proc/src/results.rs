@@ -6,12 +6,12 @@
 //! Every file but `timing.json` depends only on the mission and its seed, so two runs give
 //! the same bytes. Wall-clock figures live in `timing.json` alone.
 
-mod mcap;
+mod foxglove;
 mod sensing;
 
 pub(crate) use crate::files::{CsvStream, Spool};
 pub use crate::files::{FLUSH_INTERVAL_S, ResultsError};
-pub use mcap::{MCAP_FILE, McapLog, SampleExtras};
+pub use foxglove::{FoxgloveStream, MCAP_FILE, SampleExtras};
 pub use sensing::{EstimationError, EstimationTally, WindMet, WindTally};
 
 use crate::coverage::{Coverage, CoverageSummary};
@@ -618,7 +618,7 @@ pub struct Records {
     /// The swarm metrics, with `swarmMetrics=true`.
     pub swarm: Option<crate::world::SwarmRecorder>,
     /// `run.mcap`, with `mcap=true`: finished with the summary.
-    pub mcap: Option<McapLog>,
+    pub mcap: Option<FoxgloveStream>,
 }
 
 impl Records {
@@ -628,7 +628,7 @@ impl Records {
             .take_error()
             .or_else(|| self.coverage.as_mut().and_then(Coverage::take_error))
             .or_else(|| self.swarm.as_mut().and_then(|s| s.take_error()))
-            .or_else(|| self.mcap.as_mut().and_then(McapLog::take_error))
+            .or_else(|| self.mcap.as_mut().and_then(FoxgloveStream::take_error))
     }
 
     /// Closes the CSV files of a run whose writes failed: each ends at its last complete row.

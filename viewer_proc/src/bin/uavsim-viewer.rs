@@ -4,6 +4,7 @@
 
 use clap::Parser;
 use protocol::ipc;
+use protocol::ipc::ChooseError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use viewer_proc::screenshot::ScreenshotError;
@@ -128,7 +129,9 @@ fn pick_simulation(prefix: &str, name: Option<&str>, wait_s: f64) -> Result<Stri
     loop {
         match viewer_proc::choose(prefix, name) {
             Ok(n) => return Ok(n),
-            Err(AttachError::Ambiguous(names)) if std::io::stdin().is_terminal() => {
+            Err(AttachError::Choose(ChooseError::Ambiguous(names)))
+                if std::io::stdin().is_terminal() =>
+            {
                 return ask_which(&names);
             }
             Err(e) if std::time::Instant::now() >= deadline => return Err(e.to_string()),

@@ -107,6 +107,11 @@ impl World<'_> {
             ControlRequest::Coverage => {
                 reply.coverage = self.scoring.as_ref().map(|s| s.snapshot());
             }
+            ControlRequest::Announce => {
+                if let Some(stream) = self.recording.foxglove_mut() {
+                    stream.announce(tick);
+                }
+            }
             ControlRequest::Manual { agent, mode, axes } => {
                 let by_hand =
                     |w: &Self| w.slots.iter().any(|s| s.id == agent && s.manual.is_some());

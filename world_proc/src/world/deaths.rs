@@ -69,7 +69,9 @@ impl World<'_> {
             other,
         });
         s.answered = true;
-        if let (Some(log), Some(death)) = (self.recording.mcap_mut(), &s.death) {
+        if let (Some(log), Some(death)) = (self.recording.foxglove_mut(), &s.death)
+            && log.writing()
+        {
             let [x, y, z] = position_m;
             let text = format!(
                 "{what} {} {} at ({x:.1}, {y:.1}, {z:.1}) m: {}: {}",

@@ -348,6 +348,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     };
     let link = WorldLink::create(&node, &ns, sizes, &opts.ipc_prefix)?;
     let control = ControlServer::create(&node, &ns)?;
+    let live = protocol::live_feed::LiveFeedPublisher::create(&node, &ns, sizes.nodes())?;
     let radio_link = if mission.radio.enabled {
         Some(WorldRadioLink::create(&node, &ns, sizes)?)
     } else {
@@ -356,7 +357,7 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let scoring = Scoring::open(mission, &node, &ns)?;
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
     // Before any process starts: the CSV files are written as the run flies.
-    world.open_results(&geometry)?;
+    world.open_results(&geometry, Some(live))?;
     world.refresh_bodies();
     // A panic is a bug, but still a clean end: children stopped, results up to the last
     // complete tick, shared memory removed. So is a child that cannot be started.
@@ -961,12 +962,13 @@ impl World<'_> {
         self.log_sample(tick);
     }
 
-    /// With `mcap=true`: what `run.mcap` takes of the sample at `tick` besides the rows (the
-    /// agents' statuses, the wind met, the radio's counters, the coverage).
+    /// What the Foxglove stream takes of the sample at `tick` besides the rows (the agents'
+    /// statuses; while it is written, the wind met, the radio's counters, the coverage).
     fn log_sample(&mut self, tick: u64) {
-        let Some(log) = self.recording.mcap_mut() else {
+        let Some(log) = self.recording.foxglove_mut() else {
             return;
         };
+        let writing = log.writing();
         let mut statuses = self.slots[..self.uav_count]
             .iter()
             .enumerate()
@@ -974,7 +976,7 @@ impl World<'_> {
                 let cause = s.death.as_ref().map(|d| cause_name(d.cause).to_string());
                 (slot, s.status, cause)
             });
-        let winds = self.physics.wind().map(|wind| {
+        let winds = self.physics.wind().filter(|_| writing).map(|wind| {
             (0..self.uav_count)
                 .filter(|&slot| self.slots[slot].status == AgentStatus::Alive)
                 .map(|slot| {
@@ -984,25 +986,28 @@ impl World<'_> {
                 .collect()
         });
         let counters = self.radio.as_ref().map(|r| r.counters());
+        let coverage = self.scoring.as_ref().map(|s| s.coverage());
         log.sample(
             tick,
             crate::results::SampleExtras {
                 statuses: &mut statuses,
                 winds,
                 radio: counters,
-                coverage: self.scoring.as_ref().map(|s| s.coverage()),
+                coverage,
             },
         );
     }
 
-    /// With `mcap=true`: an event at `tick` on `run.mcap`'s `/events`.
+    /// An event at `tick` on the Foxglove stream's `/events`, while it is written.
     fn log_event(
         &mut self,
         tick: u64,
         level: foxglove_msgs::LogLevel,
         message: impl FnOnce() -> String,
     ) {
-        if let Some(log) = self.recording.mcap_mut() {
+        if let Some(log) = self.recording.foxglove_mut()
+            && log.writing()
+        {
             log.event(tick, level, message());
         }
     }
@@ -1348,7 +1353,9 @@ impl World<'_> {
                             (self.scoring.as_mut(), self.bodies.get(slot))
                     {
                         let taken = scoring.take_picture(slot, tick, c.picture, body);
-                        if let (Some(_), Some(log)) = (taken, self.recording.mcap_mut()) {
+                        if let (Some(_), Some(log)) = (taken, self.recording.foxglove_mut())
+                            && log.writing()
+                        {
                             let [x, y, z] = body.position_m;
                             let text = format!(
                                 "UAV {} took picture {} at ({x:.1}, {y:.1}, {z:.1}) m",

@@ -6,7 +6,7 @@
 //! carried, the air met. The next result format is one more stream here.
 
 use crate::physics::UavState;
-use crate::results::{EstimationTally, McapLog, Recorder, ResultsError, WindTally};
+use crate::results::{EstimationTally, FoxgloveStream, Recorder, ResultsError, WindTally};
 use model::radio::RadioCounters;
 use model::wire::AgentStatus;
 
@@ -83,8 +83,9 @@ pub(super) struct Recording {
     pending_rows: PendingRows,
     /// In a mission with wind: the wind each UAV met, by slot.
     winds: Option<Vec<WindTally>>,
-    /// With `mcap=true`: `run.mcap`, which gets every row the CSV gets.
-    mcap: Option<McapLog>,
+    /// The Foxglove stream (`run.mcap` with `mcap=true`, and the live feed), which gets
+    /// every row the CSV gets.
+    foxglove: Option<FoxgloveStream>,
 }
 
 impl Recording {
@@ -110,7 +111,7 @@ impl Recording {
             estimates: with_estimates.then(|| Estimates::new(uav_count)),
             pending_rows: PendingRows::default(),
             winds: with_wind.then(|| vec![WindTally::default(); uav_count]),
-            mcap: None,
+            foxglove: None,
         }
     }
 
@@ -123,32 +124,34 @@ impl Recording {
         self.recorder.open(dir, radio)
     }
 
-    /// Starts `run.mcap` in `dir` (`mcap=true`).
-    pub(super) fn open_mcap(
+    /// Starts the Foxglove stream: `run.mcap` in `mcap_dir` when given, the live feed.
+    pub(super) fn open_foxglove(
         &mut self,
-        dir: &std::path::Path,
+        mcap_dir: Option<&std::path::Path>,
+        live: Option<protocol::live_feed::LiveFeedPublisher>,
         mission: &model::mission::Mission,
         geometry: &mission::obj::Geometry,
         with_coverage: bool,
     ) -> Result<(), ResultsError> {
-        self.mcap = Some(McapLog::create(dir, mission, geometry, with_coverage)?);
+        let stream = FoxgloveStream::create(mcap_dir, live, mission, geometry, with_coverage)?;
+        self.foxglove = Some(stream);
         Ok(())
     }
 
-    /// `run.mcap`, while it is written.
-    pub(super) fn mcap_mut(&mut self) -> Option<&mut McapLog> {
-        self.mcap.as_mut()
+    /// The Foxglove stream, while it is written.
+    pub(super) fn foxglove_mut(&mut self) -> Option<&mut FoxgloveStream> {
+        self.foxglove.as_mut()
     }
 
-    /// `run.mcap`, handed over to be finished (none is left here).
-    pub(super) fn take_mcap(&mut self) -> Option<McapLog> {
-        self.mcap.take()
+    /// The Foxglove stream, handed over to be finished (none is left here).
+    pub(super) fn take_foxglove(&mut self) -> Option<FoxgloveStream> {
+        self.foxglove.take()
     }
 
     /// The first write that failed, once.
     pub(super) fn take_error(&mut self) -> Option<ResultsError> {
         let csv = self.recorder.take_error();
-        csv.or_else(|| self.mcap.as_mut().and_then(McapLog::take_error))
+        csv.or_else(|| self.foxglove.as_mut().and_then(FoxgloveStream::take_error))
     }
 
     /// The streams, handed over to be finished and written (none are left here).
@@ -302,7 +305,7 @@ impl Recording {
     ) {
         self.recorder
             .row(tick, slot, id, AgentStatus::Alive, state, estimate_m);
-        if let Some(log) = &mut self.mcap {
+        if let Some(log) = &mut self.foxglove {
             log.uav_row(tick, slot, state, estimate_m);
         }
     }
@@ -310,7 +313,7 @@ impl Recording {
     /// Every row of `tick` is written, to each stream.
     fn rows_done(&mut self, tick: u64) {
         self.recorder.rows_done(tick);
-        if let Some(log) = &mut self.mcap {
+        if let Some(log) = &mut self.foxglove {
             log.rows_done(tick);
         }
     }

@@ -46,21 +46,25 @@ fn warn_if_results_will_not_fit(dir: &std::path::Path, estimate_bytes: u64) {
 }
 
 impl World<'_> {
-    /// Starts the files written as the run flies in the results folder, when there is one.
+    /// Starts the files written as the run flies in the results folder, when there is one,
+    /// and the Foxglove stream (its file with `mcap=true`, the live feed always).
     pub(super) fn open_results(
         &mut self,
         geometry: &mission::obj::Geometry,
+        live: Option<protocol::live_feed::LiveFeedPublisher>,
     ) -> Result<(), ResultsError> {
+        if let Some(dir) = &self.opts.out_dir {
+            self.recording
+                .open(dir, crate::results::Traffic::of(&self.mission.radio))?;
+        }
+        // After the CSV streams, which make the folder.
+        let mcap_dir = self.opts.out_dir.as_deref().filter(|_| self.mission.mcap);
+        let with_coverage = self.scoring.is_some();
+        self.recording
+            .open_foxglove(mcap_dir, live, self.mission, geometry, with_coverage)?;
         let Some(dir) = &self.opts.out_dir else {
             return Ok(());
         };
-        self.recording
-            .open(dir, crate::results::Traffic::of(&self.mission.radio))?;
-        if self.mission.mcap {
-            let with_coverage = self.scoring.is_some();
-            self.recording
-                .open_mcap(dir, self.mission, geometry, with_coverage)?;
-        }
         if let Some(scoring) = &mut self.scoring {
             scoring.open_results(dir)?;
         }
@@ -87,7 +91,7 @@ impl World<'_> {
             recorder: self.recording.take_recorder(),
             coverage: self.scoring.take().map(|s| s.into_coverage()),
             swarm: self.swarm.take(),
-            mcap: self.recording.take_mcap(),
+            mcap: self.recording.take_foxglove(),
         };
         RunResults {
             summary,

@@ -1,5 +1,7 @@
-//! `run.mcap` (`[Global] mcap=true`): the run as an MCAP log in Foxglove's well-known
-//! schemas, JSON-encoded, so that Foxglove and Lichtblick show it with no extension.
+//! The run's Foxglove stream: its channels in Foxglove's well-known schemas, JSON-encoded,
+//! so that Foxglove and Lichtblick show them with no extension. It goes to `run.mcap`
+//! (`[Global] mcap=true`) and to the live feed while a relay (`uavsim foxglove`) listens;
+//! with neither it builds nothing.
 //!
 //! Channels, registered in this order (ids follow it, so two runs give the same bytes):
 //! - `/tf` (`foxglove.FrameTransforms`): `world` → `uav_<id>` of every live UAV, each sample;
@@ -21,6 +23,10 @@
 //! metadata `mission` at the start and the summary the metadata `summary` at the end. Chunks
 //! are LZ4 and closed at least every [`crate::files::FLUSH_INTERVAL_S`] simulated, as the CSV files are
 //! flushed: a killed world leaves a log readable up to its last closed chunk.
+//!
+//! The live feed gets the same messages, in batches (one per group of rows, one per
+//! sample's extras), and on a relay's [`FoxgloveStream::announce`] the channels and the
+//! scene again; nothing sent to the feed reaches the file.
 
 use crate::coverage::Coverage;
 use crate::files::{FlushSchedule, ResultsError};
@@ -33,6 +39,7 @@ use mission::obj::Geometry;
 use model::mission::Mission;
 use model::radio::RadioCounters;
 use model::wire::AgentStatus;
+use protocol::live_feed::{LiveFeedPublisher, Record, RecordKind};
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::BufWriter;
@@ -76,12 +83,26 @@ struct UavLook {
     cause: Option<String>,
 }
 
-/// The MCAP stream of a run ([module docs](self)).
-pub struct McapLog {
+/// `run.mcap` being written.
+struct McapFile {
     path: PathBuf,
-    /// `None` once a write failed (the error is kept) or the log is finished.
-    writer: Option<Writer<BufWriter<File>>>,
+    writer: Writer<BufWriter<File>>,
+}
+
+/// The Foxglove stream of a run ([module docs](self)).
+pub struct FoxgloveStream {
+    /// With `mcap=true`: `None` once a write failed (the error is kept) or the log is
+    /// finished.
+    file: Option<McapFile>,
     error: Option<ResultsError>,
+    /// The live feed; `None` once it failed (it only ever costs a warning).
+    live: Option<LiveFeedPublisher>,
+    /// True while a relay listens: refreshed after each batch.
+    live_on: bool,
+    /// The channels and schemas as JSON, for relays.
+    announcement: String,
+    /// `/scene/world`, kept for relays that join later.
+    world_scene: Vec<u8>,
     channels: Channels,
     uavs: Vec<UavLook>,
     /// The transforms and estimates of the sample being written.
@@ -96,31 +117,20 @@ pub struct McapLog {
     json: String,
 }
 
-impl McapLog {
-    /// Starts `run.mcap` in `dir`: registers every channel, writes the mission as metadata
-    /// and the scene at time 0.
+impl FoxgloveStream {
+    /// Starts the stream: with `mcap_dir`, `run.mcap` there, its channels registered, the
+    /// mission as metadata; with `live`, the feed. The scene at time 0 goes to both.
     pub fn create(
-        dir: &Path,
+        mcap_dir: Option<&Path>,
+        live: Option<LiveFeedPublisher>,
         mission: &Mission,
         geometry: &Geometry,
         with_coverage: bool,
     ) -> Result<Self, ResultsError> {
-        let path = dir.join(MCAP_FILE);
-        let io = |e: McapError| write_error(&path, e);
-        let file = File::create(&path).map_err(|source| ResultsError::Write {
-            path: path.clone(),
-            source,
-        })?;
-        let options = WriterOptions {
-            library: concat!("uavsim ", env!("CARGO_PKG_VERSION")).to_string(),
-            compression: Compression::Lz4,
-            ..WriterOptions::default()
-        };
-        let mut w = Writer::new(BufWriter::with_capacity(1 << 16, file), options).map_err(io)?;
-        let channels = register(&mut w, mission, with_coverage).map_err(io)?;
-        let mission_json = serde_json::to_string(mission).unwrap_or_default();
-        w.write_metadata("mission", &[("mission.json".into(), mission_json)])
-            .map_err(io)?;
+        let registry = Registry::of(mission, with_coverage);
+        let file = mcap_dir
+            .map(|dir| open_file(dir, mission, &registry))
+            .transpose()?;
         let uavs = mission
             .agents
             .iter()
@@ -134,11 +144,15 @@ impl McapLog {
                 cause: None,
             })
             .collect();
+        let live_on = live.as_ref().is_some_and(LiveFeedPublisher::listening);
         let mut log = Self {
-            path,
-            writer: Some(w),
+            file,
             error: None,
-            channels,
+            live,
+            live_on,
+            announcement: registry.announcement(),
+            world_scene: Vec::new(),
+            channels: registry.channels,
             uavs,
             transforms: Vec::new(),
             estimates: Vec::new(),
@@ -147,15 +161,54 @@ impl McapLog {
             events: Vec::new(),
             json: String::new(),
         };
-        let world = world_scene(mission, geometry);
-        log.message(log.channels.scene_world, 0, &world);
-        log.draw_uavs(0);
+        // Plain data structs always serialise.
+        log.world_scene = serde_json::to_vec(&world_scene(mission, geometry)).unwrap_or_default();
+        let world = std::mem::take(&mut log.world_scene);
+        log.raw(log.channels.scene_world, 0, &world);
+        log.world_scene = world;
+        log.draw_uavs(0, Target::Both);
+        log.publish_live();
         log.take_error().map_or(Ok(log), Err)
+    }
+
+    /// True while the stream goes somewhere (a file, or a relay listens): callers skip
+    /// gathering what it would take otherwise.
+    pub fn writing(&self) -> bool {
+        self.file.is_some() || self.live_on
+    }
+
+    /// A relay just subscribed at `tick`: the channels, the scene and the UAVs go to the
+    /// feed again (never to the file).
+    pub fn announce(&mut self, tick: u64) {
+        let Some(live) = self.live.as_mut() else {
+            return;
+        };
+        self.live_on = live.listening();
+        if !self.live_on {
+            return;
+        }
+        live.push(Record {
+            kind: RecordKind::Announce,
+            channel: 0,
+            log_time_ns: model::sim_time_ns(tick),
+            bytes: self.announcement.as_bytes(),
+        });
+        live.push(Record {
+            kind: RecordKind::Message,
+            channel: self.channels.scene_world,
+            log_time_ns: model::sim_time_ns(tick),
+            bytes: &self.world_scene,
+        });
+        self.draw_uavs(tick, Target::Live);
+        self.publish_live();
     }
 
     /// The row of the live UAV in `slot` at `tick`: its transform and estimate for the
     /// sample, and its state message now.
     pub fn uav_row(&mut self, tick: u64, slot: usize, s: &UavState, estimate_m: Option<[f64; 3]>) {
+        if !self.writing() {
+            return;
+        }
         let (Some(look), Some(&channel)) = (self.uavs.get(slot), self.channels.state.get(slot))
         else {
             return;
@@ -185,30 +238,38 @@ impl McapLog {
     /// closed when a flush is due.
     pub fn rows_done(&mut self, tick: u64) {
         self.write_events();
-        let transforms = fx::FrameTransforms {
-            transforms: std::mem::take(&mut self.transforms),
-        };
-        self.message(self.channels.tf, tick, &transforms);
-        if let Some(channel) = self.channels.estimates {
-            let poses = fx::PosesInFrame {
-                timestamp: stamp(tick),
-                frame_id: "world".into(),
-                poses: std::mem::take(&mut self.estimates),
+        if self.writing() {
+            let transforms = fx::FrameTransforms {
+                transforms: std::mem::take(&mut self.transforms),
             };
-            self.message(channel, tick, &poses);
+            self.message(self.channels.tf, tick, &transforms);
+            if let Some(channel) = self.channels.estimates {
+                let poses = fx::PosesInFrame {
+                    timestamp: stamp(tick),
+                    frame_id: "world".into(),
+                    poses: std::mem::take(&mut self.estimates),
+                };
+                self.message(channel, tick, &poses);
+            }
+            self.transforms = transforms.transforms;
+            self.transforms.clear();
+            self.estimates.clear();
         }
-        self.transforms = transforms.transforms;
-        self.transforms.clear();
         if self.flushes.due(tick) {
             self.end_chunk();
         }
+        self.publish_live();
     }
 
     /// What the world adds to the sample at `tick`: the agents' statuses (`(slot, status,
-    /// cause)` of every UAV), the air each live UAV met, the radio's counters by slot, the
-    /// coverage.
+    /// cause)` of every UAV, taken in even when nothing is written, for a relay's scene),
+    /// the air each live UAV met, the radio's counters by slot, the coverage.
     pub fn sample(&mut self, tick: u64, world: SampleExtras<'_>) {
         self.note_statuses(tick, world.statuses);
+        if !self.writing() {
+            self.publish_live();
+            return;
+        }
         if let (Some(channel), Some(winds)) = (self.channels.wind, world.winds) {
             let update = wind_scene(tick, winds);
             self.message(channel, tick, &update);
@@ -228,6 +289,7 @@ impl McapLog {
                 }
             }
         }
+        self.publish_live();
     }
 
     /// An event at `tick` on `/events`. It waits for the sample's rows: events of one tick
@@ -264,18 +326,49 @@ impl McapLog {
     /// footer. Errors of the run not yet taken come first.
     pub fn finish(mut self, summary_json: Option<String>) -> Result<(), ResultsError> {
         self.write_events();
+        self.end_live();
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        let Some(mut w) = self.writer.take() else {
+        let Some(McapFile { path, mut writer }) = self.file.take() else {
             return Ok(());
         };
         if let Some(json) = summary_json {
-            w.write_metadata("summary", &[("summary.json".into(), json)])
-                .map_err(|e| write_error(&self.path, e))?;
+            writer
+                .write_metadata("summary", &[("summary.json".into(), json)])
+                .map_err(|e| write_error(&path, e))?;
         }
-        w.finish().map_err(|e| write_error(&self.path, e))?;
+        writer.finish().map_err(|e| write_error(&path, e))?;
         Ok(())
+    }
+
+    /// Tells relays that the run ended.
+    fn end_live(&mut self) {
+        if let Some(live) = self.live.as_mut() {
+            live.push(Record {
+                kind: RecordKind::End,
+                channel: 0,
+                log_time_ns: 0,
+                bytes: &[],
+            });
+        }
+        self.publish_live();
+    }
+
+    /// Sends the feed's batch, and looks again whether a relay listens. A failure costs a
+    /// warning and the feed, never the run.
+    fn publish_live(&mut self) {
+        let Some(live) = self.live.as_mut() else {
+            return;
+        };
+        match live.publish() {
+            Ok(()) => self.live_on = live.listening(),
+            Err(e) => {
+                log::warn!("the live feed failed ({e}); relays get nothing more of this run");
+                self.live = None;
+                self.live_on = false;
+            }
+        }
     }
 
     /// Redraws the UAVs when one died since the last sample.
@@ -294,18 +387,23 @@ impl McapLog {
                 changed = true;
             }
         }
-        if changed {
-            self.draw_uavs(tick);
+        if changed && self.writing() {
+            self.draw_uavs(tick, Target::Both);
         }
     }
 
-    /// Every UAV's model on `/scene/uavs`.
-    fn draw_uavs(&mut self, tick: u64) {
+    /// Every UAV's model on `/scene/uavs`, to `target`.
+    fn draw_uavs(&mut self, tick: u64, target: Target) {
         let update = fx::SceneUpdate {
             deletions: Vec::new(),
             entities: self.uavs.iter().map(|u| uav_entity(tick, u)).collect(),
         };
-        self.message(self.channels.scene_uavs, tick, &update);
+        // Plain data structs always serialise.
+        let bytes = serde_json::to_vec(&update).unwrap_or_default();
+        match target {
+            Target::Both => self.raw(self.channels.scene_uavs, tick, &bytes),
+            Target::Live => self.raw_live(self.channels.scene_uavs, tick, &bytes),
+        }
     }
 
     /// `value` as JSON on `channel` at `tick`.
@@ -330,31 +428,54 @@ impl McapLog {
         self.json = json;
     }
 
+    /// `bytes` on `channel` at `tick`, to the file and the feed.
     fn raw(&mut self, channel: u16, tick: u64, bytes: &[u8]) {
-        let Some(w) = self.writer.as_mut() else {
-            return;
-        };
-        if let Err(e) = w.write(channel, model::sim_time_ns(tick), bytes) {
+        if let Some(f) = self.file.as_mut()
+            && let Err(e) = f.writer.write(channel, model::sim_time_ns(tick), bytes)
+        {
             self.fail(e);
+        }
+        self.raw_live(channel, tick, bytes);
+    }
+
+    /// `bytes` on `channel` at `tick`, to the feed only.
+    fn raw_live(&mut self, channel: u16, tick: u64, bytes: &[u8]) {
+        if let (true, Some(live)) = (self.live_on, self.live.as_mut()) {
+            live.push(Record {
+                kind: RecordKind::Message,
+                channel,
+                log_time_ns: model::sim_time_ns(tick),
+                bytes,
+            });
         }
     }
 
     fn end_chunk(&mut self) {
-        if let Some(Err(e)) = self.writer.as_mut().map(Writer::end_chunk) {
+        if let Some(Err(e)) = self.file.as_mut().map(|f| f.writer.end_chunk()) {
             self.fail(e);
         }
     }
 
-    /// Keeps the first error and stops writing.
+    /// Keeps the first error and stops writing the file.
     fn fail(&mut self, e: McapError) {
-        self.writer = None;
-        if self.error.is_none() {
-            self.error = Some(write_error(&self.path, e));
+        if let Some(f) = self.file.take()
+            && self.error.is_none()
+        {
+            self.error = Some(write_error(&f.path, e));
         }
     }
 }
 
-/// What the world adds to a sample ([`McapLog::sample`]).
+/// Where a message goes.
+#[derive(Clone, Copy)]
+enum Target {
+    /// The file and the feed.
+    Both,
+    /// The feed only (what a relay that joined late missed).
+    Live,
+}
+
+/// What the world adds to a sample ([`FoxgloveStream::sample`]).
 pub struct SampleExtras<'a> {
     /// Every UAV: slot, status, and the cause of its death as text.
     pub statuses: &'a mut dyn Iterator<Item = (usize, AgentStatus, Option<String>)>,
@@ -377,68 +498,164 @@ fn write_error(path: &Path, e: McapError) -> ResultsError {
     }
 }
 
-/// Registers the schemas and channels in their fixed order.
-fn register(
-    w: &mut Writer<BufWriter<File>>,
-    mission: &Mission,
-    with_coverage: bool,
-) -> Result<Channels, McapError> {
-    let mut schema = |s: fx::Schema| w.add_schema(s.name, "jsonschema", s.json_schema.as_bytes());
-    let tf_s = schema(fx::FRAME_TRANSFORMS)?;
-    let scene_s = schema(fx::SCENE_UPDATE)?;
-    let grid_s = schema(fx::GRID)?;
-    let poses_s = schema(fx::POSES_IN_FRAME)?;
-    let log_s = schema(fx::LOG)?;
-    let state_s = w.add_schema("uavsim.UavState", "jsonschema", UAV_STATE_SCHEMA.as_bytes())?;
-    let radio_s = w.add_schema(
-        "uavsim.RadioCounters",
-        "jsonschema",
-        RADIO_SCHEMA.as_bytes(),
-    )?;
-    let mut channel = |schema: u16, topic: &str| w.add_channel(schema, topic, "json", &[]);
-    let tf = channel(tf_s, "/tf")?;
-    let scene_world = channel(scene_s, "/scene/world")?;
-    let scene_uavs = channel(scene_s, "/scene/uavs")?;
-    let events = channel(log_s, "/events")?;
-    let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
-    let estimates = with_sensors
-        .then(|| channel(poses_s, "/estimates"))
-        .transpose()?;
-    let wind = mission
-        .wind
-        .is_some()
-        .then(|| channel(scene_s, "/scene/wind"))
-        .transpose()?;
-    let radio = mission
-        .radio
-        .enabled
-        .then(|| channel(radio_s, "/radio"))
-        .transpose()?;
-    let coverage = if with_coverage {
-        mission
-            .areas
-            .iter()
-            .map(|a| channel(grid_s, &format!("/coverage/area_{}", a.id)))
-            .collect::<Result<_, _>>()?
-    } else {
-        Vec::new()
+/// `run.mcap` in `dir`, its channels registered and the mission written as metadata.
+fn open_file(dir: &Path, mission: &Mission, registry: &Registry) -> Result<McapFile, ResultsError> {
+    let path = dir.join(MCAP_FILE);
+    let io = |e: McapError| write_error(&path, e);
+    let file = File::create(&path).map_err(|source| ResultsError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    let options = WriterOptions {
+        library: concat!("uavsim ", env!("CARGO_PKG_VERSION")).to_string(),
+        compression: Compression::Lz4,
+        ..WriterOptions::default()
     };
-    let state = mission
-        .agents
-        .iter()
-        .map(|a| channel(state_s, &format!("/uav/{}/state", a.id)))
-        .collect::<Result<_, _>>()?;
-    Ok(Channels {
-        tf,
-        scene_world,
-        scene_uavs,
-        events,
-        estimates,
-        wind,
-        radio,
-        coverage,
-        state,
-    })
+    let mut writer = Writer::new(BufWriter::with_capacity(1 << 16, file), options).map_err(io)?;
+    registry.add_to(&mut writer).map_err(io)?;
+    let mission_json = serde_json::to_string(mission).unwrap_or_default();
+    writer
+        .write_metadata("mission", &[("mission.json".into(), mission_json)])
+        .map_err(io)?;
+    Ok(McapFile { path, writer })
+}
+
+/// A schema as the file and the feed's announcement give it.
+struct SchemaSpec {
+    name: &'static str,
+    json_schema: &'static str,
+}
+
+/// A channel: its topic and the index of its schema in [`Registry::schemas`].
+struct ChannelSpec {
+    topic: String,
+    schema: usize,
+}
+
+/// Every schema and channel of a run, in their fixed order: a channel's id is its index,
+/// a schema's its index plus one (MCAP's ids), in the file and in the feed alike.
+struct Registry {
+    schemas: Vec<SchemaSpec>,
+    specs: Vec<ChannelSpec>,
+    channels: Channels,
+}
+
+impl Registry {
+    fn of(mission: &Mission, with_coverage: bool) -> Self {
+        let json = |s: fx::Schema| SchemaSpec {
+            name: s.name,
+            json_schema: s.json_schema,
+        };
+        let schemas = vec![
+            json(fx::FRAME_TRANSFORMS),
+            json(fx::SCENE_UPDATE),
+            json(fx::GRID),
+            json(fx::POSES_IN_FRAME),
+            json(fx::LOG),
+            SchemaSpec {
+                name: "uavsim.UavState",
+                json_schema: UAV_STATE_SCHEMA,
+            },
+            SchemaSpec {
+                name: "uavsim.RadioCounters",
+                json_schema: RADIO_SCHEMA,
+            },
+        ];
+        let [tf_s, scene_s, grid_s, poses_s, log_s, state_s, radio_s] = [0, 1, 2, 3, 4, 5, 6];
+        let mut specs: Vec<ChannelSpec> = Vec::new();
+        let mut channel = |schema: usize, topic: String| {
+            specs.push(ChannelSpec { topic, schema });
+            // Far fewer channels than 65536: a mission has at most a few thousand UAVs.
+            u16::try_from(specs.len() - 1).unwrap_or(u16::MAX)
+        };
+        let tf = channel(tf_s, "/tf".into());
+        let scene_world = channel(scene_s, "/scene/world".into());
+        let scene_uavs = channel(scene_s, "/scene/uavs".into());
+        let events = channel(log_s, "/events".into());
+        let with_sensors = mission.agents.iter().any(|a| a.sensors.is_some());
+        let estimates = with_sensors.then(|| channel(poses_s, "/estimates".into()));
+        let wind = mission
+            .wind
+            .is_some()
+            .then(|| channel(scene_s, "/scene/wind".into()));
+        let radio = mission
+            .radio
+            .enabled
+            .then(|| channel(radio_s, "/radio".into()));
+        let coverage = if with_coverage {
+            mission
+                .areas
+                .iter()
+                .map(|a| channel(grid_s, format!("/coverage/area_{}", a.id)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let state = mission
+            .agents
+            .iter()
+            .map(|a| channel(state_s, format!("/uav/{}/state", a.id)))
+            .collect();
+        Self {
+            schemas,
+            specs,
+            channels: Channels {
+                tf,
+                scene_world,
+                scene_uavs,
+                events,
+                estimates,
+                wind,
+                radio,
+                coverage,
+                state,
+            },
+        }
+    }
+
+    /// Registers every schema and channel with `w`, in order.
+    fn add_to(&self, w: &mut Writer<BufWriter<File>>) -> Result<(), McapError> {
+        let mut ids = Vec::with_capacity(self.schemas.len());
+        for s in &self.schemas {
+            ids.push(w.add_schema(s.name, "jsonschema", s.json_schema.as_bytes())?);
+        }
+        for c in &self.specs {
+            w.add_channel(ids[c.schema], &c.topic, "json", &[])?;
+        }
+        Ok(())
+    }
+
+    /// The feed's announcement: `{"schemas":[{"id","name","encoding","data"}],
+    /// "channels":[{"id","topic","encoding","schema_id"}]}`.
+    fn announcement(&self) -> String {
+        let schemas: Vec<serde_json::Value> = self
+            .schemas
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                serde_json::json!({
+                    "id": i + 1,
+                    "name": s.name,
+                    "encoding": "jsonschema",
+                    "data": s.json_schema,
+                })
+            })
+            .collect();
+        let channels: Vec<serde_json::Value> = self
+            .specs
+            .iter()
+            .enumerate()
+            .map(|(id, c)| {
+                serde_json::json!({
+                    "id": id,
+                    "topic": c.topic,
+                    "encoding": "json",
+                    "schema_id": c.schema + 1,
+                })
+            })
+            .collect();
+        serde_json::json!({ "schemas": schemas, "channels": channels }).to_string()
+    }
 }
 
 /// The frame of UAV `id`.
