@@ -20,6 +20,20 @@ const TIMED_SAMPLES: u64 = 300;
 /// the statuses and the radio's counters, the chunks compressed and written as they fill
 /// and every 5 s simulated (into `dir`).
 fn log_us_per_sample(dir: &Path, n: usize) -> anyhow::Result<f64> {
+    let out = dir.join(format!("timed-{n}"));
+    std::fs::create_dir_all(&out)?;
+    time_samples(dir, n, Some(&out), None, || {})
+}
+
+/// What one sample of `n` UAVs costs the Foxglove stream, µs, writing `run.mcap` into
+/// `mcap_dir` and to `live`, with `after_sample` (untimed work of a reader) run after each.
+pub(super) fn time_samples(
+    dir: &Path,
+    n: usize,
+    mcap_dir: Option<&Path>,
+    live: Option<protocol::live_feed::LiveFeedPublisher>,
+    mut after_sample: impl FnMut(),
+) -> anyhow::Result<f64> {
     let text =
         mission(n, 60.0, "hover", true, 400).replacen("[Global]\n", "[Global]\nmcap=true\n", 1);
     let file = dir.join(format!("timed-{n}.ini"));
@@ -31,9 +45,7 @@ fn log_us_per_sample(dir: &Path, n: usize) -> anyhow::Result<f64> {
     )
     .context("the timed mission")?;
     let geometry = mission::obj::Geometry::load(&mission.world).context("its world")?;
-    let out = dir.join(format!("timed-{n}"));
-    std::fs::create_dir_all(&out)?;
-    let mut log = FoxgloveStream::create(Some(&out), None, &mission, &geometry, false)?;
+    let mut log = FoxgloveStream::create(mcap_dir, live, &mission, &geometry, false)?;
     let counters = vec![RadioCounters::default(); n];
     let mut states: Vec<UavState> = mission
         .agents
@@ -48,8 +60,9 @@ fn log_us_per_sample(dir: &Path, n: usize) -> anyhow::Result<f64> {
             faults: 0,
         })
         .collect();
-    let started = Instant::now();
+    let mut timed = std::time::Duration::ZERO;
     for k in 0..TIMED_SAMPLES {
+        let started = Instant::now();
         let tick = k * 40;
         // Moving UAVs: numbers of every length, as in flight.
         for (slot, s) in states.iter_mut().enumerate() {
@@ -71,9 +84,13 @@ fn log_us_per_sample(dir: &Path, n: usize) -> anyhow::Result<f64> {
                 coverage: None,
             },
         );
+        timed += started.elapsed();
+        after_sample();
     }
+    let started = Instant::now();
     log.finish(None)?;
-    Ok(started.elapsed().as_secs_f64() * 1e6 / TIMED_SAMPLES as f64)
+    timed += started.elapsed();
+    Ok(timed.as_secs_f64() * 1e6 / TIMED_SAMPLES as f64)
 }
 
 /// Prints the table for `sizes`.

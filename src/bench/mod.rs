@@ -8,6 +8,7 @@
 //! last, and the lockstep's what it adds to the data floor.
 
 mod hosts;
+mod live;
 mod mcap;
 mod radio_model;
 mod sensing;
@@ -41,6 +42,10 @@ pub struct BenchArgs {
     /// Sizes of the recording table: a hover without and with `run.mcap` (`mcap=true`).
     #[arg(long, default_value = "none", value_parser = swarm_sizes)]
     pub mcap_agents: SwarmSizes,
+    /// Sizes of the live table: a hover without and with a Foxglove server and a client
+    /// reading every channel (`--foxglove`).
+    #[arg(long, default_value = "none", value_parser = swarm_sizes)]
+    pub foxglove_agents: SwarmSizes,
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
@@ -475,6 +480,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     if outcome.is_ok() && !args.mcap_agents.0.is_empty() {
         outcome = mcap::table(&exe, &dir, &args.mcap_agents.0, seconds, repeat, control);
+    }
+    if outcome.is_ok() && !args.foxglove_agents.0.is_empty() {
+        let sizes = &args.foxglove_agents.0;
+        outcome = live::table(&exe, &dir, sizes, seconds, repeat, control);
     }
     if args.keep.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
