@@ -17,6 +17,8 @@ use std::process::ExitCode;
 const EXIT_BAD_INPUT: u8 = 2;
 /// Names the viewer's executable, instead of `uavsim-viewer` beside `uavsim`.
 const VIEWER_ENV: &str = "UAVSIM_VIEWER";
+/// Names the converter's executable, instead of `uavsim-convert` beside `uavsim`.
+const CONVERT_ENV: &str = "UAVSIM_CONVERT";
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells do).
 const EXIT_INTERRUPTED: u8 = 130;
 
@@ -85,6 +87,17 @@ enum Command {
     View {
         /// The viewer's arguments: [SIM] [--screenshot FILE.png] [--view 3d|top|agent:ID]
         /// [--size WxH] [--wait S].
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<std::ffi::OsString>,
+    },
+    /// Convert a finished run's results: `--to parquet` writes trajectories.parquet.
+    ///
+    /// The converter is its own executable, `uavsim-convert` beside `uavsim` (built by
+    /// `cargo build --release -p uavsim-convert`), so that the simulator never builds Arrow;
+    /// every argument goes to it (`uavsim convert --help` lists them).
+    #[command(disable_help_flag = true)]
+    Convert {
+        /// The converter's arguments: RESULTS --to parquet [--out FILE].
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<std::ffi::OsString>,
     },
@@ -308,6 +321,7 @@ fn main() -> ExitCode {
         Command::View { args } => view(&args),
         Command::Host { args } => hosts::relay(&args),
         Command::Foxglove(args) => foxglove::serve(args),
+        Command::Convert { args } => convert(&args),
         Command::Ctl { sim, action } => ctl(&sim, action),
     }
 }
@@ -709,6 +723,26 @@ fn view(args: &[std::ffi::OsString]) -> ExitCode {
     // exec only returns on failure; on success this process is the viewer.
     let e = std::process::Command::new(&exe).args(args).exec();
     fail(&anyhow::Error::new(e).context(format!("cannot start the viewer {}", exe.display())))
+}
+
+/// `uavsim convert ARGS`: becomes the converter, `uavsim-convert ARGS`.
+fn convert(args: &[std::ffi::OsString]) -> ExitCode {
+    let exe = match companion_exe(
+        "uavsim-convert",
+        CONVERT_ENV,
+        "the converter is not built: it is its own executable, uavsim-convert, so that the \
+         simulator builds without Arrow; build it with `cargo build --release -p uavsim-convert` \
+         (about 2 minutes) and run this again",
+    ) {
+        Ok(exe) => exe,
+        Err(message) => {
+            eprintln!("uavsim: error: {message}");
+            return ExitCode::FAILURE;
+        }
+    };
+    // exec only returns on failure; on success this process is the converter.
+    let e = std::process::Command::new(&exe).args(args).exec();
+    fail(&anyhow::Error::new(e).context(format!("cannot start the converter {}", exe.display())))
 }
 
 /// `uavsim list`: one line per running simulation.
