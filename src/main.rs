@@ -85,8 +85,8 @@ enum Command {
     /// (`uavsim view --help` lists them).
     #[command(disable_help_flag = true)]
     View {
-        /// The viewer's arguments: [SIM] [--screenshot FILE.png] [--view 3d|top|agent:ID]
-        /// [--size WxH] [--wait S].
+        /// The viewer's arguments: [SIM | --replay RESULTS [--at S]] [--screenshot FILE.png]
+        /// [--view 3d|top|agent:ID] [--size WxH] [--wait S].
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<std::ffi::OsString>,
     },

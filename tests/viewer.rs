@@ -376,8 +376,154 @@ fn the_viewers_control_path_pauses_steps_kills_and_flies_by_hand() {
     sb.assert_nothing_left();
 }
 
+/// The share of pixels of two same-sized images that differ by more than `threshold` in
+/// some channel.
+fn differing_share(a: &[u8], b: &[u8], threshold: u8) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let differ = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > threshold))
+        .count();
+    differ as f64 / (a.len() / 4) as f64
+}
+
+fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
+    let sb = Sandbox::new("replay");
+    // Three UAVs climbing to their hover, seen at 1.0 s: in the air, tilted a little.
+    let mission = sb.mission("k.ini", &known_state());
+    let run = sb.spawn_run(&mission, "r", "replay", &[]);
+    let session = attach(&sb, "replay");
+    session.step(400).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while session.status().unwrap().tick < 400 {
+        assert!(Instant::now() < deadline, "the run never reached tick 400");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let views = [
+        ("top", "640x480"),
+        ("3d", "640x480"),
+        ("agent:2", "320x240"),
+    ];
+    for (view, size) in views {
+        let file = format!("live-{}.png", view.replace(':', "-"));
+        assert_success(&screenshot(&sb, "replay", view, size, &file));
+    }
+    finish(&sb, session, run);
+    let results = sb.out("r");
+    for (view, size) in views {
+        let name = view.replace(':', "-");
+        let file = sb.dir.join(format!("replay-{name}.png"));
+        let out = sb
+            .uavsim()
+            .arg("view")
+            .arg("--replay")
+            .arg(&results)
+            .args(["--at", "1.0", "--screenshot"])
+            .arg(&file)
+            .args(["--view", view, "--size", size])
+            .output()
+            .unwrap();
+        assert_success(&out);
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("at tick 400"),
+            "{out:?}"
+        );
+        let (w, h, replayed) = read_png(&file);
+        let (lw, lh, live) = read_png(&sb.dir.join(format!("live-{name}.png")));
+        assert_eq!((w, h), (lw, lh));
+        // The CSV keeps positions to 0.1 mm and angles to 0.01°: edges may move by a pixel.
+        let share = differing_share(&replayed, &live, 24);
+        assert!(
+            share < 0.002,
+            "{view}: {:.3} % of the pixels differ",
+            share * 100.0
+        );
+        // Not a blank picture that would match anything.
+        assert!(
+            has_uav_pixel(&replayed, w, h, 1, None),
+            "{view}: UAV 2 not drawn"
+        );
+    }
+    // Bad requests: no such folder, a time outside the run, a run name with --replay.
+    for (args, says) in [
+        (
+            vec!["--replay", "/nonexistent/r"],
+            "--replay: cannot read /nonexistent/r/mission.json",
+        ),
+        (
+            vec!["--replay", results.to_str().unwrap(), "--at", "99"],
+            "--at: expected seconds from 0 to 5",
+        ),
+        (
+            vec!["--replay", results.to_str().unwrap(), "--at", "-1"],
+            "--at: expected seconds from 0 to 5",
+        ),
+    ] {
+        let out = sb
+            .uavsim()
+            .arg("view")
+            .args(&args)
+            .args(["--screenshot", "/tmp/never.png"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(says),
+            "{args:?}: {out:?}"
+        );
+    }
+    let out = sb
+        .uavsim()
+        .args(["view", "somerun", "--replay"])
+        .arg(&results)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+fn a_replay_window_plays_and_closes_on_a_signal() {
+    let sb = Sandbox::new("replay-window");
+    let mission = sb.mission("h.ini", &hover_mission(2, 1.0, 3.0, ""));
+    assert_success(&sb.run(&mission, "r", "replay-w", 60));
+    let mut window = std::process::Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_uavsim"))
+        .arg("view")
+        .arg("--replay")
+        .arg(sb.out("r"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("xvfb-run runs");
+    let viewer = viewer_process(sb.out("r").to_str().unwrap());
+    std::thread::sleep(Duration::from_millis(2000));
+    let alive =
+        std::fs::read_to_string(format!("/proc/{viewer}/stat")).is_ok_and(|s| !s.contains(") Z"));
+    if !alive {
+        let out = window.wait_with_output().unwrap();
+        panic!(
+            "the replay window died on its own: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    signal(viewer, libc::SIGTERM);
+    let status = window.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+}
+
 fn main() {
     optional::main(&[
+        Test {
+            name: "a_replay_window_plays_and_closes_on_a_signal",
+            needs: &[Need::ViewerExe, Need::Adapter, Need::Xvfb],
+            run: a_replay_window_plays_and_closes_on_a_signal,
+        },
+        Test {
+            name: "a_replayed_sample_looks_as_the_live_run_did_at_its_tick",
+            needs: &[Need::ViewerExe, Need::Adapter],
+            run: a_replayed_sample_looks_as_the_live_run_did_at_its_tick,
+        },
         Test {
             name: "a_top_screenshot_shows_each_uav_where_it_is_and_ground_elsewhere",
             needs: &[Need::ViewerExe, Need::Adapter],

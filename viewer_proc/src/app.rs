@@ -28,11 +28,20 @@ pub enum AppError {
 /// Opens a window on `session` with a first view of `first` (and the top view beside it),
 /// and runs until the window is closed.
 pub fn run(session: Session, first: ViewKind) -> Result<(), AppError> {
+    run_live(Live::new(session), first)
+}
+
+/// Opens the window on a finished run, played from its results, until it is closed.
+pub fn replay(replay: crate::replay::Replay, first: ViewKind) -> Result<(), AppError> {
+    run_live(Live::replay(replay), first)
+}
+
+fn run_live(live: Live, first: ViewKind) -> Result<(), AppError> {
     protocol::signals::install_termination_handlers()
         .map_err(|e| AppError::Window(format!("cannot set up signal handling: {e}")))?;
     let event_loop = EventLoop::new().map_err(|e| AppError::Window(e.to_string()))?;
     let mut app = App {
-        live: Live::new(session),
+        live,
         first,
         window: None,
         error: None,
@@ -87,7 +96,7 @@ impl App {
     /// Opens the window with its surface, egui and the renderer, and the first panes.
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<WindowState, AppError> {
         let attributes = Window::default_attributes()
-            .with_title(format!("uavsim — {}", self.live.session.run))
+            .with_title(format!("uavsim — {}", self.live.run_name()))
             .with_inner_size(winit::dpi::LogicalSize::new(1440.0, 860.0));
         let window = Arc::new(
             event_loop

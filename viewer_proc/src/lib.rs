@@ -15,6 +15,7 @@ pub mod joystick;
 pub mod live;
 pub mod panels;
 pub mod render;
+pub mod replay;
 pub mod scene;
 pub mod screenshot;
 pub mod session;

@@ -1,8 +1,10 @@
 //! What the window knows of the run, refreshed every frame: the latest state, the status
 //! and coverage from the control channel (polled a few times a second), trails, the
-//! selection, the measured real-time factor, and manual flight.
+//! selection, the measured real-time factor, and manual flight. A finished run replayed
+//! ([`Replay`]) gives the same, read-only, from its results at the replay clock's time.
 
 use crate::joystick::{Gamepads, Sticks};
+use crate::replay::Replay;
 use crate::scene::Scene;
 use crate::session::{Session, Snapshot};
 use model::wire::RunPhase;
@@ -60,10 +62,18 @@ impl Manual {
     }
 }
 
+/// Where the window's run comes from.
+pub enum Source {
+    /// A running simulation, attached (its ports are large: boxed, as the replay is).
+    Attached(Box<Session>),
+    /// A finished run's results, replayed.
+    Replay(Box<Replay>),
+}
+
 /// The run as the window shows it.
 pub struct Live {
-    /// The attachment.
-    pub session: Session,
+    /// The attachment, or the replay.
+    pub source: Source,
     /// The static scene.
     pub scene: Scene,
     /// The latest state.
@@ -93,8 +103,23 @@ pub struct Live {
 impl Live {
     /// The window's view of `session`.
     pub fn new(session: Session) -> Self {
-        let scene = Scene::new(&session.mission, session.working_dir.as_deref());
-        let n = session.mission.agents.len();
+        Self::of(Source::Attached(Box::new(session)))
+    }
+
+    /// The window's view of a finished run: relative model paths start from the current
+    /// folder, as `uavsim run` would have had them.
+    pub fn replay(replay: Replay) -> Self {
+        Self::of(Source::Replay(Box::new(replay)))
+    }
+
+    fn of(source: Source) -> Self {
+        let (mission, working_dir) = match &source {
+            Source::Attached(s) => (&s.mission, s.working_dir.as_deref()),
+            Source::Replay(r) => (&r.mission, None),
+        };
+        let scene = Scene::new(mission, working_dir);
+        let n = mission.agents.len();
+        let selected = mission.agents.first().map(|a| a.id);
         let message = (!scene.warnings.is_empty()).then(|| scene.warnings.join("; "));
         Self {
             scene,
@@ -102,7 +127,7 @@ impl Live {
             status: None,
             coverage: None,
             trails: vec![Vec::new(); n],
-            selected: session.mission.agents.first().map(|a| a.id),
+            selected,
             message,
             ended: false,
             rtf: None,
@@ -119,39 +144,53 @@ impl Live {
             last_status: None,
             last_coverage: None,
             last_trail_time: vec![f64::NEG_INFINITY; n],
-            session,
+            source,
         }
     }
 
-    /// Reads the newest state, and asks for status, coverage and manual input when due.
+    /// The run's name.
+    pub fn run_name(&self) -> &str {
+        match &self.source {
+            Source::Attached(s) => &s.run,
+            Source::Replay(r) => &r.run,
+        }
+    }
+
+    /// The resolved mission.
+    pub fn mission(&self) -> &model::mission::Mission {
+        match &self.source {
+            Source::Attached(s) => &s.mission,
+            Source::Replay(r) => &r.mission,
+        }
+    }
+
+    /// The attachment, when the run is live (every control needs one).
+    pub fn session(&self) -> Option<&Session> {
+        match &self.source {
+            Source::Attached(s) => Some(s),
+            Source::Replay(_) => None,
+        }
+    }
+
+    /// The replay, when the run is a finished one.
+    pub fn replay_mut(&mut self) -> Option<&mut Replay> {
+        match &mut self.source {
+            Source::Attached(_) => None,
+            Source::Replay(r) => Some(r),
+        }
+    }
+
+    /// Reads the newest state, and asks for status, coverage and manual input when due;
+    /// a replay moves its clock on and shows the state of its time.
     pub fn update(&mut self) {
         let now = Instant::now();
-        if let Some(s) = self.session.latest() {
+        if self.session().is_none() {
+            self.update_replay(now);
+            return;
+        }
+        if let Some(s) = self.session().and_then(Session::latest) {
             let t = s.header.sim_time_s;
-            if self
-                .snapshot
-                .as_ref()
-                .is_none_or(|old| old.header.sim_time_s > t)
-            {
-                // A first state, or time went backwards (never within one run): start over.
-                self.trails.iter_mut().for_each(Vec::clear);
-                self.last_trail_time
-                    .iter_mut()
-                    .for_each(|x| *x = f64::NEG_INFINITY);
-            }
-            for (slot, b) in s.bodies.iter().enumerate() {
-                if slot < self.trails.len()
-                    && b.status() == model::wire::AgentStatus::Alive
-                    && t - self.last_trail_time[slot] >= TRAIL_STEP_S
-                {
-                    let trail = &mut self.trails[slot];
-                    trail.push(b.position_m.map(|x| x as f32));
-                    if trail.len() > TRAIL_POINTS {
-                        trail.remove(0);
-                    }
-                    self.last_trail_time[slot] = t;
-                }
-            }
+            self.add_trail_points(&s);
             self.samples.push_back((now, t));
             while self.samples.len() > 2
                 && self
@@ -177,9 +216,10 @@ impl Live {
         }
         if self.last_status.is_none_or(|t| now - t >= STATUS_EVERY) {
             self.last_status = Some(now);
-            match self.session.status() {
-                Ok(s) => self.status = Some(s),
-                Err(e) => {
+            match self.session().map(Session::status) {
+                None => {}
+                Some(Ok(s)) => self.status = Some(s),
+                Some(Err(e)) => {
                     self.ended = true;
                     self.message = Some(format!("the simulation no longer answers ({e})"));
                 }
@@ -189,17 +229,63 @@ impl Live {
             && self.last_coverage.is_none_or(|t| now - t >= COVERAGE_EVERY)
         {
             self.last_coverage = Some(now);
-            if let Ok(c) = self.session.coverage() {
+            if let Some(Ok(c)) = self.session().map(Session::coverage) {
                 self.coverage = c;
             }
         }
         self.send_manual(now);
     }
 
+    /// The replay's state at its clock's time; trails start over when it is moved back.
+    fn update_replay(&mut self, now: Instant) {
+        let Source::Replay(replay) = &mut self.source else {
+            return;
+        };
+        replay.advance(now);
+        let snapshot = replay.snapshot_at(replay.clock.t_s);
+        self.status = Some(replay.status_at(&snapshot));
+        self.rtf = replay.clock.playing.then_some(replay.clock.speed);
+        self.add_trail_points(&snapshot);
+        self.snapshot = Some(snapshot);
+    }
+
+    /// Adds `s`'s positions to the trails (every `TRAIL_STEP_S`); a state older than the
+    /// last one starts them over.
+    fn add_trail_points(&mut self, s: &Snapshot) {
+        let t = s.header.sim_time_s;
+        if self
+            .snapshot
+            .as_ref()
+            .is_none_or(|old| old.header.sim_time_s > t)
+        {
+            self.trails.iter_mut().for_each(Vec::clear);
+            self.last_trail_time
+                .iter_mut()
+                .for_each(|x| *x = f64::NEG_INFINITY);
+        }
+        for (slot, b) in s.bodies.iter().enumerate() {
+            if slot < self.trails.len()
+                && b.status() == model::wire::AgentStatus::Alive
+                && t - self.last_trail_time[slot] >= TRAIL_STEP_S
+            {
+                let trail = &mut self.trails[slot];
+                trail.push(b.position_m.map(|x| x as f32));
+                if trail.len() > TRAIL_POINTS {
+                    trail.remove(0);
+                }
+                self.last_trail_time[slot] = t;
+            }
+        }
+    }
+
     /// Sends the sticks of the UAV flown by hand, at most every `MANUAL_EVERY`; an error
     /// ends manual flight with a message.
     fn send_manual(&mut self, now: Instant) {
         let Some(id) = self.manual.flying else {
+            return;
+        };
+        let Source::Attached(session) = &self.source else {
+            self.manual.flying = None;
             return;
         };
         if self
@@ -212,7 +298,7 @@ impl Live {
         self.manual.last_sent = Some(now);
         let hover = self.hover_thrust(id);
         let axes = self.manual.sticks().axes(hover);
-        if let Err(e) = self.session.manual(id, self.manual.mode, axes) {
+        if let Err(e) = session.manual(id, self.manual.mode, axes) {
             self.manual.flying = None;
             self.message = Some(format!("manual flight of UAV {id} stopped: {e}"));
         }
@@ -227,19 +313,17 @@ impl Live {
 
     /// Hands the UAV flown by hand back to its behaviour.
     pub fn release(&mut self) {
-        if let Some(id) = self.manual.flying.take() {
-            self.message = Some(
-                match self.session.manual(id, ManualMode::Release, [0.0; 4]) {
-                    Ok(()) => format!("UAV {id} is back with its behaviour"),
-                    Err(e) => format!("releasing UAV {id}: {e}"),
-                },
-            );
+        if let (Some(id), Source::Attached(session)) = (self.manual.flying.take(), &self.source) {
+            self.message = Some(match session.manual(id, ManualMode::Release, [0.0; 4]) {
+                Ok(()) => format!("UAV {id} is back with its behaviour"),
+                Err(e) => format!("releasing UAV {id}: {e}"),
+            });
         }
     }
 
     /// Fraction of full thrust that holds UAV `id` in a hover.
     pub fn hover_thrust(&self, id: u32) -> f32 {
-        let mission = &self.session.mission;
+        let mission = self.mission();
         mission.agents.iter().find(|a| a.id == id).map_or(0.5, |a| {
             let f = a.airframe;
             (f.mass_kg * mission.gravity_m_s2 / (4.0 * f.max_thrust_per_motor_n)) as f32

@@ -1,6 +1,7 @@
 //! The window's egui panels: run control on top, the agent list on the left, the inspector
 //! and manual flight on the right, the views in the middle. Every control goes through the
-//! world's control channel.
+//! world's control channel. A replay has its timeline on top instead, and no control of the
+//! run (no kill, no sticks).
 
 use crate::camera::ViewKind;
 use crate::joystick::stick;
@@ -79,11 +80,15 @@ fn run_bar(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>) {
         let paused = live.status.as_ref().is_some_and(|s| s.paused);
         run_state(ui, live, paused);
         ui.separator();
-        ui.add_enabled_ui(!live.ended, |ui| {
-            pause_button(ui, live, paused);
-            step_control(ui, live);
-            pace_control(ui, live);
-        });
+        if let Some(replay) = live.replay_mut() {
+            timeline(ui, replay);
+        } else {
+            ui.add_enabled_ui(!live.ended, |ui| {
+                pause_button(ui, live, paused);
+                step_control(ui, live);
+                pace_control(ui, live);
+            });
+        }
         ui.separator();
         ui.menu_button("Add view", |ui| add_view_menu(ui, live, panes));
         if let Some(m) = &live.message {
@@ -93,9 +98,43 @@ fn run_bar(ui: &mut Ui, live: &mut Live, panes: &mut Vec<Pane>) {
     });
 }
 
+/// A replay's controls: play or pause, the speed, and the time to scrub.
+fn timeline(ui: &mut Ui, replay: &mut crate::replay::Replay) {
+    let label = if replay.clock.playing {
+        "Pause"
+    } else {
+        "Play"
+    };
+    if ui.button(label).clicked() {
+        if !replay.clock.playing && replay.clock.t_s >= replay.end_s() {
+            replay.seek(0.0);
+        }
+        replay.clock.playing = !replay.clock.playing;
+    }
+    egui::ComboBox::from_id_salt("uavsim replay speed")
+        .selected_text(format!("{}×", replay.clock.speed))
+        .show_ui(ui, |ui| {
+            for speed in crate::replay::SPEEDS {
+                ui.selectable_value(&mut replay.clock.speed, speed, format!("{speed}×"));
+            }
+        });
+    let mut t = replay.clock.t_s;
+    let end = replay.end_s();
+    ui.spacing_mut().slider_width = 360.0;
+    let slider = egui::Slider::new(&mut t, 0.0..=end.max(0.0025))
+        .suffix(" s")
+        .fixed_decimals(1);
+    if ui.add(slider).changed() {
+        replay.seek(t);
+    }
+}
+
 /// The run's name, phase, time, real-time factor and, where scored, coverage.
 fn run_state(ui: &mut Ui, live: &Live, paused: bool) {
-    ui.label(RichText::new(&live.session.run).strong());
+    ui.label(RichText::new(live.run_name()).strong());
+    if live.session().is_none() {
+        ui.label("replay");
+    }
     let phase = live.snapshot.as_ref().and_then(|s| s.phase());
     let state = match (live.ended, phase, paused) {
         (true, Some(RunPhase::Finished), _) => "finished",
@@ -107,7 +146,9 @@ fn run_state(ui: &mut Ui, live: &Live, paused: bool) {
     if let Some(s) = &live.snapshot {
         ui.label(format!(
             "t = {:.2} / {:.0} s   tick {}",
-            s.header.sim_time_s, live.session.mission.duration_s, s.header.tick
+            s.header.sim_time_s,
+            live.mission().duration_s,
+            s.header.tick
         ));
     }
     ui.label(match live.rtf {
@@ -117,7 +158,7 @@ fn run_state(ui: &mut Ui, live: &Live, paused: bool) {
     if let Some(percent) = coverage_percent(live) {
         ui.label(format!("coverage {percent:.1} %"));
     }
-    if let Some(wind) = &live.session.mission.wind {
+    if let Some(wind) = &live.mission().wind {
         let t_s = live.snapshot.as_ref().map_or(0.0, |s| s.header.sim_time_s);
         ui.label(RichText::new(crate::wind::describe(wind, t_s)).color(WIND_TEXT));
     }
@@ -141,13 +182,16 @@ fn coverage_percent(live: &Live) -> Option<f64> {
 
 /// Start when `paused`, else Pause.
 fn pause_button(ui: &mut Ui, live: &mut Live, paused: bool) {
+    let Some(session) = live.session() else {
+        return;
+    };
     if paused {
         if ui.button("Start").clicked() {
-            let r = live.session.resume();
+            let r = session.resume();
             live.report("resumed", r);
         }
     } else if ui.button("Pause").clicked() {
-        let r = live.session.pause();
+        let r = session.pause();
         live.report("paused", r);
     }
 }
@@ -156,8 +200,10 @@ fn pause_button(ui: &mut Ui, live: &mut Live, paused: bool) {
 fn step_control(ui: &mut Ui, live: &mut Live) {
     let id = egui::Id::unique("uavsim step ticks");
     let mut ticks: u64 = ui.data(|d| d.get_temp(id)).unwrap_or(40);
-    if ui.button("Step").clicked() {
-        let r = live.session.step(ticks);
+    if let Some(session) = live.session()
+        && ui.button("Step").clicked()
+    {
+        let r = session.step(ticks);
         live.report(&format!("stepping {ticks} ticks"), r);
     }
     ui.add(
@@ -184,8 +230,8 @@ fn pace_control(ui: &mut Ui, live: &mut Live) {
                 }
             }),
     );
-    if response.changed() {
-        let r = live.session.pace(pace);
+    if let (true, Some(session)) = (response.changed(), live.session()) {
+        let r = session.pace(pace);
         live.report(&format!("pace {pace:.2}"), r);
     }
 }
@@ -282,10 +328,12 @@ fn inspector(ui: &mut Ui, live: &mut Live) {
         .num_columns(2)
         .striped(true)
         .show(ui, |ui| {
+            // A replay's states hold what the results kept: no rates, thrusts or faults.
+            let full = live.session().is_some();
             if let Some(b) = &body {
-                pose_rows(ui, b);
+                pose_rows(ui, b, full);
                 estimate_row(ui, b, entry.as_ref());
-                power_rows(ui, b);
+                power_rows(ui, b, full);
                 airframe_rows(ui, live, id);
             }
             if let Some(e) = &entry {
@@ -323,8 +371,8 @@ fn grid_row(ui: &mut Ui, key: &str, value: String) {
     ui.end_row();
 }
 
-/// Position, velocity, attitude and body rates.
-fn pose_rows(ui: &mut Ui, b: &BodyState) {
+/// Position, velocity, attitude and, with the `full` state of a live run, body rates.
+fn pose_rows(ui: &mut Ui, b: &BodyState, full: bool) {
     let [x, y, z, w] = b.world_from_body_xyzw;
     let (yaw_rad, pitch_rad, roll_rad) = DQuat::from_xyzw(x, y, z, w)
         .normalize()
@@ -361,9 +409,16 @@ fn pose_rows(ui: &mut Ui, b: &BodyState) {
     grid_row(
         ui,
         "body rates",
-        format!("{:.2}, {:.2}, {:.2} rad/s", r[0], r[1], r[2]),
+        if full {
+            format!("{:.2}, {:.2}, {:.2} rad/s", r[0], r[1], r[2])
+        } else {
+            NOT_IN_RESULTS.to_string()
+        },
     );
 }
+
+/// What a replay shows for what the results do not keep.
+const NOT_IN_RESULTS: &str = "– (not in the results)";
 
 /// The heading of `yaw_rad`, as shown to one decimal: 359.97 reads as 0.0, not 360.0.
 fn shown_heading_deg(yaw_rad: f64) -> f64 {
@@ -391,13 +446,18 @@ fn estimate_row(ui: &mut Ui, b: &BodyState, entry: Option<&AgentStatusEntry>) {
     }
 }
 
-/// Motor thrusts, battery and, while there are any, faults.
-fn power_rows(ui: &mut Ui, b: &BodyState) {
+/// Motor thrusts (with the `full` state of a live run), battery and, while there are any,
+/// faults.
+fn power_rows(ui: &mut Ui, b: &BodyState, full: bool) {
     let t = b.motor_thrust_n;
     grid_row(
         ui,
         "motors",
-        format!("{:.3} {:.3} {:.3} {:.3} N", t[0], t[1], t[2], t[3]),
+        if full {
+            format!("{:.3} {:.3} {:.3} {:.3} N", t[0], t[1], t[2], t[3])
+        } else {
+            NOT_IN_RESULTS.to_string()
+        },
     );
     grid_row(
         ui,
@@ -425,7 +485,7 @@ fn fault_names(faults: u32) -> Vec<&'static str> {
 
 /// The airframe and behaviour the mission gives UAV `id`.
 fn airframe_rows(ui: &mut Ui, live: &Live, id: u32) {
-    if let Some(a) = live.session.mission.agents.iter().find(|a| a.id == id) {
+    if let Some(a) = live.mission().agents.iter().find(|a| a.id == id) {
         grid_row(
             ui,
             "airframe",
@@ -492,6 +552,9 @@ fn radio_row(ui: &mut Ui, e: &AgentStatusEntry) {
 
 /// Kill, for an `alive` agent of a run that goes on; a UAV flown by hand is let go first.
 fn kill_button(ui: &mut Ui, live: &mut Live, id: u32, alive: bool) {
+    if live.session().is_none() {
+        return;
+    }
     ui.add_enabled_ui(alive && !live.ended, |ui| {
         if ui
             .button(RichText::new("Kill").color(Color32::from_rgb(220, 70, 70)))
@@ -501,8 +564,10 @@ fn kill_button(ui: &mut Ui, live: &mut Live, id: u32, alive: bool) {
             if live.manual.flying == Some(id) {
                 live.manual.flying = None;
             }
-            let r = live.session.kill(id);
-            live.report(&format!("killed {id}"), r);
+            if let Some(session) = live.session() {
+                let r = session.kill(id);
+                live.report(&format!("killed {id}"), r);
+            }
         }
     });
 }
@@ -513,7 +578,11 @@ fn manual_flight(ui: &mut Ui, live: &mut Live) {
     let Some(id) = live.selected else {
         return;
     };
-    let is_uav = live.session.mission.agents.iter().any(|a| a.id == id);
+    if live.session().is_none() {
+        ui.label("a replay: read-only");
+        return;
+    }
+    let is_uav = live.mission().agents.iter().any(|a| a.id == id);
     let alive = live.entry(id).is_some_and(|e| e.status == "alive");
     if !is_uav {
         ui.label("select a UAV");

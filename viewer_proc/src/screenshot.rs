@@ -82,13 +82,36 @@ pub fn render(
     let snapshot = session
         .wait_for_state(wait)
         .ok_or(ScreenshotError::NoState(wait))?;
+    // A run without coverage, or one that ends meanwhile, is drawn without the overlay.
+    let coverage = session.coverage().ok().flatten();
+    let scene = Scene::new(&session.mission, session.working_dir.as_deref());
+    render_state(&scene, &snapshot, coverage.as_ref(), options)
+}
+
+/// Draws a replay's state at `t_s` (the last sample at or before it) into RGBA pixels;
+/// relative model paths start from the current folder.
+pub fn render_replay(
+    replay: &crate::replay::Replay,
+    t_s: f64,
+    options: &ScreenshotOptions,
+) -> Result<(Vec<u8>, Shot), ScreenshotError> {
+    let snapshot = replay.snapshot_at(t_s);
+    let scene = Scene::new(&replay.mission, None);
+    render_state(&scene, &snapshot, None, options)
+}
+
+/// Draws `snapshot` in `scene` as `options` says into RGBA pixels.
+fn render_state(
+    scene: &Scene,
+    snapshot: &crate::session::Snapshot,
+    coverage: Option<&protocol::control::CoverageCells>,
+    options: &ScreenshotOptions,
+) -> Result<(Vec<u8>, Shot), ScreenshotError> {
     if let ViewKind::Chase(id) = options.view
         && !snapshot.bodies.iter().any(|b| b.agent_id == id)
     {
         return Err(ScreenshotError::UnknownAgent(id));
     }
-    // A run without coverage, or one that ends meanwhile, is drawn without the overlay.
-    let coverage = session.coverage().ok().flatten();
     let gpu = Gpu::headless()?;
     let max = gpu.device.limits().max_texture_dimension_2d;
     if options.width == 0 || options.height == 0 || options.width > max || options.height > max {
@@ -98,22 +121,21 @@ pub fn render(
             max,
         });
     }
-    let scene = Scene::new(&session.mission, session.working_dir.as_deref());
-    let mut renderer = Renderer::new(&gpu.device, &scene);
+    let mut renderer = Renderer::new(&gpu.device, scene);
     let frame = Frame {
         bodies: &snapshot.bodies,
-        coverage: coverage.as_ref(),
+        coverage,
         selected: None,
         trails: &[],
         sim_time_s: snapshot.header.sim_time_s,
         estimate_m: None,
     };
-    renderer.prepare(&gpu.device, &gpu.queue, &scene, &frame);
+    renderer.prepare(&gpu.device, &gpu.queue, scene, &frame);
     let target = Target::new(&gpu.device, options.width, options.height);
-    let view = View::framing(options.view, &scene);
+    let view = View::framing(options.view, scene);
     let aspect = f64::from(options.width) / f64::from(options.height);
     let clip = view
-        .clip_from_world(&scene, &snapshot.bodies, aspect)
+        .clip_from_world(scene, &snapshot.bodies, aspect)
         .ok_or(ScreenshotError::UnknownAgent(match options.view {
             ViewKind::Chase(id) => id,
             _ => 0,

@@ -31,6 +31,19 @@ struct ViewArgs {
     /// Seconds to wait for the simulation to appear (0 to 3600; `uavsim run --viewer` uses it).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     wait: f64,
+    /// Play a finished run from its results folder instead (read-only: a timeline to scrub,
+    /// pause and speed up; no run control).
+    #[arg(long, value_name = "RESULTS", conflicts_with_all = ["sim", "wait"])]
+    replay: Option<PathBuf>,
+    /// With --replay: the simulated time to start at, or of the screenshot, s (0 to the
+    /// run's end).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        requires = "replay",
+        allow_negative_numbers = true
+    )]
+    at: Option<f64>,
 }
 
 /// The largest side of a screenshot, pixels (wgpu's usual texture limit).
@@ -77,6 +90,9 @@ fn view(args: &ViewArgs) -> ExitCode {
             args.size
         ));
     };
+    if let Some(dir) = &args.replay {
+        return replay(args, dir, kind, (width, height));
+    }
     if !(args.wait.is_finite() && (0.0..=MAX_WAIT_S).contains(&args.wait)) {
         return bad_input(&format!(
             "--wait: expected seconds from 0 to {MAX_WAIT_S}, found {}",
@@ -119,6 +135,61 @@ fn view(args: &ViewArgs) -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(&e.into()),
         },
+    }
+}
+
+/// `--replay RESULTS`: a window on the finished run, or one frame of it as a PNG.
+fn replay(
+    args: &ViewArgs,
+    dir: &std::path::Path,
+    kind: viewer_proc::ViewKind,
+    (width, height): (u32, u32),
+) -> ExitCode {
+    let mut replay = match viewer_proc::replay::Replay::load(dir) {
+        Ok(r) => r,
+        Err(e) => return bad_input(&format!("--replay: {e}")),
+    };
+    let end = replay.end_s();
+    let at = args.at.unwrap_or(0.0);
+    if !(at.is_finite() && (0.0..=end).contains(&at)) {
+        return bad_input(&format!(
+            "--at: expected seconds from 0 to {end} (the run's last sample), found {at}"
+        ));
+    }
+    replay.seek(at);
+    let Some(path) = &args.screenshot else {
+        return match viewer_proc::app::replay(replay, kind) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e.into()),
+        };
+    };
+    let options = viewer_proc::ScreenshotOptions {
+        view: kind,
+        width,
+        height,
+    };
+    let drawn =
+        viewer_proc::screenshot::render_replay(&replay, at, &options).and_then(|(pixels, shot)| {
+            viewer_proc::screenshot::write_png(path, &pixels, width, height)?;
+            Ok(shot)
+        });
+    match drawn {
+        Ok(shot) => {
+            println!(
+                "uavsim: wrote {} ({width}x{height}, {} view of the replay of {} at tick {}, drawn by {})",
+                path.display(),
+                args.view,
+                replay.run,
+                shot.tick,
+                shot.adapter
+            );
+            ExitCode::SUCCESS
+        }
+        Err(ScreenshotError::UnknownAgent(id)) => bad_input(&format!(
+            "--view agent:{id}: no UAV with id {id} in {}",
+            replay.run
+        )),
+        Err(e) => fail(&e.into()),
     }
 }
 
