@@ -445,6 +445,74 @@ fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
             "{view}: UAV 2 not drawn"
         );
     }
+    // With areas, a base station and run.mcap: the coverage overlay comes from the log.
+    let flock = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/flocking.ini");
+    let run = sb.spawn_run(
+        &flock,
+        "f",
+        "replay-f",
+        &[
+            "--set",
+            "Global.autoStart=false",
+            "--set",
+            "Global.mcap=true",
+            "--duration",
+            "32",
+        ],
+    );
+    let session = attach(&sb, "replay-f");
+    // At 30 s the base station holds a good part of the area.
+    session.step(12000).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while session.status().unwrap().tick < 12000 {
+        assert!(
+            Instant::now() < deadline,
+            "the flock never reached tick 12000"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_success(&screenshot(&sb, "replay-f", "top", "640x480", "live-f.png"));
+    finish(&sb, session, run);
+    let replayed = sb.dir.join("replay-f.png");
+    let out = sb
+        .uavsim()
+        .arg("view")
+        .arg("--replay")
+        .arg(sb.out("f"))
+        .args(["--at", "30", "--screenshot"])
+        .arg(&replayed)
+        .args(["--view", "top", "--size", "640x480"])
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let (_, _, replayed) = read_png(&replayed);
+    let (_, _, live) = read_png(&sb.dir.join("live-f.png"));
+    let share = differing_share(&replayed, &live, 24);
+    assert!(
+        share < 0.002,
+        "flocking: {:.3} % of the pixels differ",
+        share * 100.0
+    );
+    // Without the log: the same picture but for the cells.
+    std::fs::remove_file(sb.out("f").join("run.mcap")).unwrap();
+    let bare = sb.dir.join("replay-bare.png");
+    let out = sb
+        .uavsim()
+        .arg("view")
+        .arg("--replay")
+        .arg(sb.out("f"))
+        .args(["--at", "30", "--screenshot"])
+        .arg(&bare)
+        .args(["--view", "top", "--size", "640x480"])
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let (_, _, bare) = read_png(&bare);
+    assert!(
+        differing_share(&bare, &live, 24) > 0.01,
+        "the overlay was not drawn from the log"
+    );
+
     // Bad requests: no such folder, a time outside the run, a run name with --replay.
     for (args, says) in [
         (

@@ -9,6 +9,9 @@
 //! as written, a data end, then the summary (schemas, channels, statistics, chunk and
 //! metadata indexes, summary offsets), the footer and the magic again.
 //!
+//! [`reader::messages`] reads a file's messages back (the viewer's replay takes the coverage
+//! grids of a run's log so).
+//!
 //! ```
 //! use mcap_log::{Compression, Writer, WriterOptions};
 //! let mut writer = Writer::new(Vec::new(), WriterOptions::default()).unwrap();
@@ -19,6 +22,7 @@
 //! assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
 //! ```
 
+pub mod reader;
 mod records;
 mod writer;
 

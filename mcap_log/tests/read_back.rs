@@ -254,3 +254,40 @@ fn registering_late_or_naming_an_unknown_id_is_an_error() {
         Err(McapError::RegisteredLate)
     ));
 }
+
+#[test]
+fn the_library_reader_gives_back_the_messages_of_the_topics_asked_for() {
+    let mut w = Writer::new(Vec::new(), WriterOptions::default()).unwrap();
+    let schema = w.add_schema("s", "jsonschema", b"{}").unwrap();
+    let a = w.add_channel(schema, "/a", "json", &[]).unwrap();
+    let b = w.add_channel(schema, "/b", "json", &[]).unwrap();
+    for t in 0..300u64 {
+        w.write(
+            if t % 3 == 0 { a } else { b },
+            t * 10,
+            format!("{t}").as_bytes(),
+        )
+        .unwrap();
+        if t % 100 == 99 {
+            w.end_chunk().unwrap();
+        }
+    }
+    let bytes = w.finish().unwrap();
+    let got = mcap_log::reader::messages(&bytes, |t| t == "/a").unwrap();
+    assert_eq!(got.len(), 100);
+    assert!(got.iter().all(|m| m.topic == "/a"));
+    assert_eq!(got[5].log_time_ns, 150);
+    assert_eq!(got[5].data, b"15");
+    // Cut short after the second chunk: its messages, none of the third's.
+    let cut = &bytes[..bytes.len() * 2 / 3];
+    let partial = mcap_log::reader::messages(cut, |_| true).unwrap();
+    assert!(
+        partial.len() >= 100 && partial.len() < 300,
+        "{}",
+        partial.len()
+    );
+    assert_eq!(
+        mcap_log::reader::messages(b"not mcap", |_| true),
+        Err(mcap_log::reader::ReadError::NoMagic)
+    );
+}

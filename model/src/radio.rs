@@ -720,6 +720,22 @@ impl<'a> InboxRow<'a> {
         })
     }
 
+    /// The sender's agent id of every frame of the inbox, by frame index: what a reader of
+    /// every receiver's deliveries needs once, not once a receiver.
+    pub fn senders(&self) -> impl Iterator<Item = u32> + 'a {
+        self.records
+            .chunks_exact(INBOX_FRAME_RECORD)
+            .map(|r| u32::from_le_bytes([r[0], r[1], r[2], r[3]]))
+    }
+
+    /// The receiver's row of the delivery bitmap, word by word: bit i of word w set when it
+    /// gets frame 64 w + i (without reading the frames).
+    pub fn bitmap_words(&self) -> impl Iterator<Item = u64> + 'a {
+        self.row
+            .chunks_exact(8)
+            .map(|w| u64::from_le_bytes(w.try_into().unwrap_or([0; 8])))
+    }
+
     /// The receiver's frames in delivery order; an error in place of a broken frame ends it.
     pub fn frames(&self) -> RowFrames<'a> {
         RowFrames {
@@ -966,6 +982,40 @@ mod tests {
         let (h, p) = b.finish(13);
         assert_eq!(h.delivery_count, 0);
         assert!(inbox_frames_for(&h, p, 0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_row_gives_its_senders_and_frame_indexes_without_reading_frames() {
+        let mut b = InboxBuilder::default();
+        b.begin(3, 70);
+        // 70 frames: the rows take two words.
+        for k in 0..70 {
+            b.add_frame(100 + k, Channel::ShortRange, true, 1, k, b"x");
+        }
+        for (receiver, frame) in [(0, 0), (0, 69), (2, 5), (2, 64), (2, 63)] {
+            b.deliver(receiver, frame);
+        }
+        let (header, payload) = b.finish(2);
+        let row = |r| InboxRow::new(&header, payload, r).unwrap();
+        let senders: Vec<u32> = row(0).senders().collect();
+        assert_eq!(senders, (100..170).collect::<Vec<_>>());
+        let indexes = |r| -> Vec<usize> {
+            row(r)
+                .bitmap_words()
+                .enumerate()
+                .flat_map(|(w, word)| {
+                    (0..64)
+                        .filter(move |i| word >> i & 1 == 1)
+                        .map(move |i| 64 * w + i)
+                })
+                .collect()
+        };
+        assert_eq!(indexes(0), [0, 69]);
+        assert!(indexes(1).is_empty());
+        assert_eq!(indexes(2), [5, 63, 64]);
+        // The same as the frames read one by one.
+        let froms: Vec<u32> = row(2).frames().map(|f| f.unwrap().from).collect();
+        assert_eq!(froms, [105, 163, 164]);
     }
 
     #[test]

@@ -195,6 +195,40 @@ def test_coverage_grids_estimates_and_wind(exe, prefix, tmp_path):
     assert layout["configById"]["3D!uavsim"]["followTf"] == "uav_1"
 
 
+def test_radio_links_are_lines_between_the_agents_that_heard_each_other(exe, prefix, tmp_path):
+    # The flock talks on the short range, and uploads to the base station on the long one.
+    run = uavsim.run_mission(
+        CONFIGS / "flocking.ini", out=tmp_path / "l", duration=8, set={"Global.mcap": True}
+    )
+    msgs, _, _ = messages(run.out / "run.mcap")
+    links = [(t, d["entities"][0]) for topic, _, t, d in msgs if topic == "/radio/links"]
+    rows = read_csv(run.out / "trajectories.csv")
+    # One scene a sample, as the transforms.
+    assert len(links) == len([m for m in msgs if m[0] == "/tf"])
+    at = {}
+    for r in rows:
+        at.setdefault(round(float(r["time_s"]) * 10), []).append(
+            (float(r["x_m"]), float(r["y_m"]), float(r["z_m"]))
+        )
+    mission = json.loads((run.out / "mission.json").read_text())
+    mast = tuple(mission["base_station"]["position_m"])
+    drawn_any = False
+    to_base = False
+    for t, e in links:
+        meta = {kv["key"]: int(kv["value"]) for kv in e["metadata"]}
+        points = e["lines"][0]["points"]
+        assert e["lines"][0]["type"] == 2  # a line list: a pair of points a line
+        assert len(points) == 2 * meta["drawn"] and meta["drawn"] <= meta["links"]
+        drawn_any |= meta["drawn"] > 0
+        ends = at[round(t / NS * 10)] + [mast]
+        for p in points:
+            q = (p["x"], p["y"], p["z"])
+            # Ends to the millimetre, against the CSV's tenth of a millimetre.
+            assert any(max(abs(a - b) for a, b in zip(q, end)) <= 6e-4 for end in ends), (t, q)
+            to_base |= max(abs(a - b) for a, b in zip(q, mast)) <= 5e-4
+    assert drawn_any and to_base
+
+
 def test_two_runs_give_the_same_log_and_the_log_changes_no_other_file(exe, prefix, tmp_path):
     # Ten UAVs take their first pictures at the same tick: the events of one tick come in
     # whatever order the commands arrived, and must still be written in one order.

@@ -81,6 +81,7 @@ pub(super) fn time_samples(
                 statuses: &mut statuses,
                 winds: None,
                 radio: Some(&counters),
+                links: None,
                 coverage: None,
             },
         );

@@ -244,6 +244,7 @@ impl Live {
         replay.advance(now);
         let snapshot = replay.snapshot_at(replay.clock.t_s);
         self.status = Some(replay.status_at(&snapshot));
+        self.coverage = replay.coverage_at(replay.clock.t_s).cloned();
         self.rtf = replay.clock.playing.then_some(replay.clock.speed);
         self.add_trail_points(&snapshot);
         self.snapshot = Some(snapshot);

@@ -6,13 +6,14 @@
 //! A sample's states are what the CSV says: position, velocity, attitude (to its 0.01°),
 //! battery. The rest of a live `BodyState` (motor thrusts, body rates, faults) is not in the
 //! results and reads zero. A dead UAV lies where `summary.json` says it came to rest, from
-//! the tick of its death.
+//! the tick of its death. The coverage cells come from `run.mcap`'s grids (one a second)
+//! when the run wrote one (`mcap=true`); without it the replay has no coverage overlay.
 
 use crate::session::Snapshot;
 use glam::{DQuat, EulerRot};
 use model::mission::Mission;
 use model::wire::{AgentStatus, BodyState, NO_BASE_STATION, RunPhase, StateHeader};
-use protocol::control::{AgentStatusEntry, RunStatus};
+use protocol::control::{AgentStatusEntry, AreaCells, CoverageCells, RunStatus, bits_of};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -86,6 +87,8 @@ pub struct Replay {
     /// By slot.
     deaths: Vec<Option<Death>>,
     base_station: Option<Death>,
+    /// From run.mcap: the coverage at each grid's tick, in order.
+    coverage: Vec<(u64, CoverageCells)>,
 }
 
 impl Replay {
@@ -109,6 +112,13 @@ impl Replay {
         let csv_path = dir.join("trajectories.csv");
         let samples = parse_samples(&csv_path, &read("trajectories.csv")?, &mission)?;
         let (deaths, base_station) = parse_deaths(&summary, &mission);
+        let coverage = match std::fs::read(dir.join("run.mcap")) {
+            Ok(bytes) => coverage_of_log(&bytes).map_err(|detail| ReplayError::Read {
+                path: dir.join("run.mcap"),
+                detail,
+            })?,
+            Err(_) => Vec::new(),
+        };
         let run = dir.file_name().map_or_else(
             || dir.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
@@ -125,7 +135,15 @@ impl Replay {
             samples,
             deaths,
             base_station,
+            coverage,
         })
+    }
+
+    /// The coverage at `t_s` (the last grid at or before it), when the run logged one.
+    pub fn coverage_at(&self, t_s: f64) -> Option<&CoverageCells> {
+        let tick = model::ticks_in(t_s.max(0.0));
+        let i = self.coverage.partition_point(|(t, _)| *t <= tick);
+        self.coverage.get(i.checked_sub(1)?).map(|(_, c)| c)
     }
 
     /// Simulated time of the last sample, s.
@@ -359,6 +377,74 @@ fn parse_samples(path: &Path, text: &str, mission: &Mission) -> Result<Vec<Sampl
     Ok(samples)
 }
 
+/// The coverage cells of a run's log: its `/coverage/area_<id>` grids (0 open, 1 lost,
+/// 2 held, 3 held again after a loss), by tick, every area of a tick together.
+fn coverage_of_log(bytes: &[u8]) -> Result<Vec<(u64, CoverageCells)>, String> {
+    let grids = mcap_log::reader::messages(bytes, |t| t.starts_with("/coverage/area_"))
+        .map_err(|e| e.to_string())?;
+    let mut out: Vec<(u64, CoverageCells)> = Vec::new();
+    for m in grids {
+        let id: u32 = m.topic["/coverage/area_".len()..]
+            .parse()
+            .map_err(|_| format!("topic {} names no area", m.topic))?;
+        let grid: serde_json::Value =
+            serde_json::from_slice(&m.data).map_err(|e| format!("{}: {e}", m.topic))?;
+        let cells = grid["data"]
+            .as_str()
+            .and_then(base64_decode)
+            .ok_or_else(|| format!("{}: no cells", m.topic))?;
+        let cell_size_m = grid["cell_size"]["x"].as_f64().unwrap_or(0.0);
+        let area = AreaCells {
+            id,
+            held: bits_of(cells.iter().map(|&v| v >= 2)),
+            lost: bits_of(cells.iter().map(|&v| v == 1 || v == 3)),
+        };
+        // Log times are whole ticks (model::sim_time_ns).
+        let tick = m.log_time_ns / model::sim_time_ns(1);
+        match out.last_mut() {
+            Some((t, c)) if *t == tick => c.areas.push(area),
+            _ => out.push((
+                tick,
+                CoverageCells {
+                    cell_size_m,
+                    areas: vec![area],
+                },
+            )),
+        }
+    }
+    Ok(out)
+}
+
+/// Standard base64 (RFC 4648, with padding), as Foxglove's grids carry their cells.
+fn base64_decode(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    };
+    let bytes = text.trim_end_matches('=').as_bytes();
+    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
+    for chunk in bytes.chunks(4) {
+        let mut n = 0u32;
+        for (i, &c) in chunk.iter().enumerate() {
+            n |= value(c)? << (18 - 6 * i);
+        }
+        let take = match chunk.len() {
+            4 => 3,
+            3 => 2,
+            2 => 1,
+            _ => return None,
+        };
+        out.extend_from_slice(&n.to_be_bytes()[1..1 + take]);
+    }
+    Some(out)
+}
+
 /// Each UAV's death (by slot) and the base station's, from summary.json.
 fn parse_deaths(
     summary: &serde_json::Value,
@@ -405,6 +491,26 @@ fn parse_deaths(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn base64_reads_back_the_rfc_4648_vectors() {
+        for (plain, coded) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(
+                base64_decode(coded).as_deref(),
+                Some(plain.as_bytes()),
+                "{coded}"
+            );
+        }
+        assert_eq!(base64_decode("Zm9v!"), None);
+    }
 
     #[test]
     fn a_csv_attitude_turns_back_into_the_orientation_it_was_printed_from() {

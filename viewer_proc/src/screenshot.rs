@@ -97,7 +97,7 @@ pub fn render_replay(
 ) -> Result<(Vec<u8>, Shot), ScreenshotError> {
     let snapshot = replay.snapshot_at(t_s);
     let scene = Scene::new(&replay.mission, None);
-    render_state(&scene, &snapshot, None, options)
+    render_state(&scene, &snapshot, replay.coverage_at(t_s), options)
 }
 
 /// Draws `snapshot` in `scene` as `options` says into RGBA pixels.

@@ -14,6 +14,8 @@
 //! - `/estimates` (`foxglove.PosesInFrame`, with sensors): what each UAV believed;
 //! - `/scene/wind` (with wind): an arrow of the air met at each live UAV;
 //! - `/radio` (`uavsim.RadioCounters`, with a radio): totals and per-UAV counters;
+//! - `/radio/links` (`foxglove.SceneUpdate`, with a radio): a line between every two agents
+//!   a frame was delivered between since the last sample;
 //! - `/coverage/area_<id>` (`foxglove.Grid`, with coverage): 0 open, 1 lost, 2 held,
 //!   3 held again after a loss; every second simulated;
 //! - `/uav/<id>/state` (`uavsim.UavState`): the row of `trajectories.csv`, the same numbers
@@ -66,6 +68,7 @@ struct Channels {
     estimates: Option<u16>,
     wind: Option<u16>,
     radio: Option<u16>,
+    links: Option<u16>,
     /// By area, in mission order.
     coverage: Vec<u16>,
     /// By UAV slot.
@@ -279,6 +282,10 @@ impl FoxgloveStream {
                 radio_json(out, tick, counters, uavs);
             });
         }
+        if let (Some(channel), Some((lines, total))) = (self.channels.links, world.links) {
+            let update = links_scene(tick, lines, total);
+            self.message(channel, tick, &update);
+        }
         if let Some(coverage) = world.coverage
             && tick >= self.next_coverage_tick
         {
@@ -483,6 +490,10 @@ pub struct SampleExtras<'a> {
     pub winds: Option<Vec<(DVec3, DVec3)>>,
     /// With a radio: the counters by agent slot.
     pub radio: Option<&'a [RadioCounters]>,
+    /// With a radio, while written: a line (its ends) for each pair of agents a frame was
+    /// delivered between since the last sample, and how many pairs there were in all (more
+    /// than the lines when capped).
+    pub links: Option<(Vec<(DVec3, DVec3)>, usize)>,
     /// With coverage: the world's coverage.
     pub coverage: Option<&'a Coverage>,
 }
@@ -582,6 +593,10 @@ impl Registry {
             .radio
             .enabled
             .then(|| channel(radio_s, "/radio".into()));
+        let links = mission
+            .radio
+            .enabled
+            .then(|| channel(scene_s, "/radio/links".into()));
         let coverage = if with_coverage {
             mission
                 .areas
@@ -607,6 +622,7 @@ impl Registry {
                 estimates,
                 wind,
                 radio,
+                links,
                 coverage,
                 state,
             },
@@ -945,6 +961,49 @@ fn wind_scene(tick: u64, winds: Vec<(DVec3, DVec3)>) -> fx::SceneUpdate {
             frame_id: "world".into(),
             id: "wind".into(),
             arrows,
+            ..fx::SceneEntity::default()
+        }],
+    }
+}
+
+/// The radio's links since the last sample as one line list, with how many there were.
+fn links_scene(tick: u64, lines: Vec<(DVec3, DVec3)>, total: usize) -> fx::SceneUpdate {
+    let drawn = lines.len();
+    // To the millimetre: a line's ends need no more, and the JSON is half as long.
+    let mm = |v: DVec3| fx::Vector3::from(((v * 1000.0).round() / 1000.0).to_array());
+    let points = lines
+        .into_iter()
+        .flat_map(|(a, b)| [mm(a), mm(b)])
+        .collect();
+    fx::SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![fx::SceneEntity {
+            timestamp: stamp(tick),
+            frame_id: "world".into(),
+            id: "radio_links".into(),
+            metadata: vec![
+                fx::KeyValuePair {
+                    key: "links".into(),
+                    value: total.to_string(),
+                },
+                fx::KeyValuePair {
+                    key: "drawn".into(),
+                    value: drawn.to_string(),
+                },
+            ],
+            lines: vec![fx::LinePrimitive {
+                line_type: fx::LineType::List,
+                pose: fx::Pose {
+                    position: fx::Vector3::default(),
+                    orientation: quaternion(DQuat::IDENTITY),
+                },
+                thickness: 1.5,
+                scale_invariant: true,
+                points,
+                color: rgba(250, 160, 40, 0.6),
+                colors: Vec::new(),
+                indices: Vec::new(),
+            }],
             ..fx::SceneEntity::default()
         }],
     }

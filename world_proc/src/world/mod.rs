@@ -15,6 +15,7 @@ mod deaths;
 mod faults;
 mod hosts;
 mod inbox;
+mod links;
 mod radio;
 mod recording;
 mod report;
@@ -265,6 +266,8 @@ struct World<'a> {
     /// Ticks completed so far (what the results cover if the loop panics).
     ticks_flown: u64,
     scoring: Option<Scoring>,
+    /// With a radio: the pairs delivered between, for the Foxglove stream's lines.
+    links: Option<links::RadioLinks>,
     /// With `swarmMetrics=true`: the swarm's metrics at every sample ([`swarm`]).
     swarm: Option<SwarmRecorder>,
 }
@@ -355,7 +358,15 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
         None
     };
     let scoring = Scoring::open(mission, &node, &ns)?;
+    let links = if mission.radio.enabled {
+        let mut ids: Vec<u32> = mission.agents.iter().map(|a| a.id).collect();
+        ids.extend(mission.base_station.as_ref().map(|b| b.id));
+        Some(links::RadioLinks::open(&node, &ns, ids).map_err(WorldError::Observer)?)
+    } else {
+        None
+    };
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
+    world.links = links;
     // Before any process starts: the CSV files are written as the run flies.
     world.open_results(&geometry, Some(live))?;
     world.refresh_bodies();
@@ -534,6 +545,7 @@ impl<'a> World<'a> {
             cost: TickCost::default(),
             ticks_flown: 0,
             scoring,
+            links: None,
             swarm: mission
                 .swarm_metrics
                 .map(|spec| SwarmRecorder::new(mission, spec, geometry)),
@@ -787,6 +799,7 @@ impl World<'_> {
         if let Next::Stop(why) = self.wait_for_inboxes(tick)? {
             return Ok(Next::Stop(why));
         }
+        self.note_links(tick)?;
         timer.charge(&mut self.cost.radio_us);
         let commands = self.collect_commands(tick)?;
         timer.charge(&mut self.cost.barrier_us);
@@ -965,10 +978,13 @@ impl World<'_> {
     /// What the Foxglove stream takes of the sample at `tick` besides the rows (the agents'
     /// statuses; while it is written, the wind met, the radio's counters, the coverage).
     fn log_sample(&mut self, tick: u64) {
+        let Some(writing) = self.recording.foxglove_mut().map(|log| log.writing()) else {
+            return;
+        };
+        let links = if writing { self.link_lines() } else { None };
         let Some(log) = self.recording.foxglove_mut() else {
             return;
         };
-        let writing = log.writing();
         let mut statuses = self.slots[..self.uav_count]
             .iter()
             .enumerate()
@@ -993,9 +1009,42 @@ impl World<'_> {
                 statuses: &mut statuses,
                 winds,
                 radio: counters,
+                links,
                 coverage,
             },
         );
+    }
+
+    /// While the Foxglove stream is written: the pairs the radio delivered between at
+    /// `tick`, for the next sample's lines.
+    fn note_links(&mut self, tick: u64) -> Result<(), WorldError> {
+        let writing = self
+            .recording
+            .foxglove_mut()
+            .is_some_and(|log| log.writing());
+        if let (true, Some(links)) = (writing, self.links.as_mut()) {
+            links.note_inbox(tick)?;
+        }
+        Ok(())
+    }
+
+    /// The lines of the radio links since the last sample: the ends' positions (the base
+    /// station's is its mast's), and how many links there were in all.
+    fn link_lines(&mut self) -> Option<(Vec<(glam::DVec3, glam::DVec3)>, usize)> {
+        let (pairs, total) = self.links.as_mut()?.take();
+        let base = self.mission.base_station.as_ref().map(|b| b.position_m);
+        let at = |slot: usize| {
+            self.bodies
+                .get(slot)
+                .map(|b| b.position_m)
+                .or(base)
+                .map(glam::DVec3::from_array)
+        };
+        let lines = pairs
+            .into_iter()
+            .filter_map(|(a, b)| Some((at(a)?, at(b)?)))
+            .collect();
+        Some((lines, total))
     }
 
     /// An event at `tick` on the Foxglove stream's `/events`, while it is written.
