@@ -388,6 +388,26 @@ fn differing_share(a: &[u8], b: &[u8], threshold: u8) -> f64 {
     differ as f64 / (a.len() / 4) as f64
 }
 
+/// `uavsim view --replay RESULTS --at AT --screenshot FILE --view VIEW --size SIZE`.
+fn replay_shot(
+    sb: &Sandbox,
+    results: &Path,
+    at: &str,
+    view: &str,
+    size: &str,
+    file: &Path,
+) -> std::process::Output {
+    sb.uavsim()
+        .arg("view")
+        .arg("--replay")
+        .arg(results)
+        .args(["--at", at, "--screenshot"])
+        .arg(file)
+        .args(["--view", view, "--size", size])
+        .output()
+        .unwrap()
+}
+
 fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
     let sb = Sandbox::new("replay");
     // Three UAVs climbing to their hover, seen at 1.0 s: in the air, tilted a little.
@@ -414,16 +434,7 @@ fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
     for (view, size) in views {
         let name = view.replace(':', "-");
         let file = sb.dir.join(format!("replay-{name}.png"));
-        let out = sb
-            .uavsim()
-            .arg("view")
-            .arg("--replay")
-            .arg(&results)
-            .args(["--at", "1.0", "--screenshot"])
-            .arg(&file)
-            .args(["--view", view, "--size", size])
-            .output()
-            .unwrap();
+        let out = replay_shot(&sb, &results, "1.0", view, size, &file);
         assert_success(&out);
         assert!(
             String::from_utf8_lossy(&out.stdout).contains("at tick 400"),
@@ -474,17 +485,14 @@ fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
     assert_success(&screenshot(&sb, "replay-f", "top", "640x480", "live-f.png"));
     finish(&sb, session, run);
     let replayed = sb.dir.join("replay-f.png");
-    let out = sb
-        .uavsim()
-        .arg("view")
-        .arg("--replay")
-        .arg(sb.out("f"))
-        .args(["--at", "30", "--screenshot"])
-        .arg(&replayed)
-        .args(["--view", "top", "--size", "640x480"])
-        .output()
-        .unwrap();
-    assert_success(&out);
+    assert_success(&replay_shot(
+        &sb,
+        &sb.out("f"),
+        "30",
+        "top",
+        "640x480",
+        &replayed,
+    ));
     let (_, _, replayed) = read_png(&replayed);
     let (_, _, live) = read_png(&sb.dir.join("live-f.png"));
     let share = differing_share(&replayed, &live, 24);
@@ -496,17 +504,14 @@ fn a_replayed_sample_looks_as_the_live_run_did_at_its_tick() {
     // Without the log: the same picture but for the cells.
     std::fs::remove_file(sb.out("f").join("run.mcap")).unwrap();
     let bare = sb.dir.join("replay-bare.png");
-    let out = sb
-        .uavsim()
-        .arg("view")
-        .arg("--replay")
-        .arg(sb.out("f"))
-        .args(["--at", "30", "--screenshot"])
-        .arg(&bare)
-        .args(["--view", "top", "--size", "640x480"])
-        .output()
-        .unwrap();
-    assert_success(&out);
+    assert_success(&replay_shot(
+        &sb,
+        &sb.out("f"),
+        "30",
+        "top",
+        "640x480",
+        &bare,
+    ));
     let (_, _, bare) = read_png(&bare);
     assert!(
         differing_share(&bare, &live, 24) > 0.01,

@@ -391,7 +391,7 @@ fn coverage_of_log(bytes: &[u8]) -> Result<Vec<(u64, CoverageCells)>, String> {
             serde_json::from_slice(&m.data).map_err(|e| format!("{}: {e}", m.topic))?;
         let cells = grid["data"]
             .as_str()
-            .and_then(base64_decode)
+            .and_then(foxglove_msgs::base64_decode)
             .ok_or_else(|| format!("{}: no cells", m.topic))?;
         let cell_size_m = grid["cell_size"]["x"].as_f64().unwrap_or(0.0);
         let area = AreaCells {
@@ -413,36 +413,6 @@ fn coverage_of_log(bytes: &[u8]) -> Result<Vec<(u64, CoverageCells)>, String> {
         }
     }
     Ok(out)
-}
-
-/// Standard base64 (RFC 4648, with padding), as Foxglove's grids carry their cells.
-fn base64_decode(text: &str) -> Option<Vec<u8>> {
-    let value = |c: u8| -> Option<u32> {
-        Some(match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' => 62,
-            b'/' => 63,
-            _ => return None,
-        } as u32)
-    };
-    let bytes = text.trim_end_matches('=').as_bytes();
-    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
-    for chunk in bytes.chunks(4) {
-        let mut n = 0u32;
-        for (i, &c) in chunk.iter().enumerate() {
-            n |= value(c)? << (18 - 6 * i);
-        }
-        let take = match chunk.len() {
-            4 => 3,
-            3 => 2,
-            2 => 1,
-            _ => return None,
-        };
-        out.extend_from_slice(&n.to_be_bytes()[1..1 + take]);
-    }
-    Some(out)
 }
 
 /// Each UAV's death (by slot) and the base station's, from summary.json.
@@ -491,26 +461,6 @@ fn parse_deaths(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn base64_reads_back_the_rfc_4648_vectors() {
-        for (plain, coded) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(
-                base64_decode(coded).as_deref(),
-                Some(plain.as_bytes()),
-                "{coded}"
-            );
-        }
-        assert_eq!(base64_decode("Zm9v!"), None);
-    }
 
     #[test]
     fn a_csv_attitude_turns_back_into_the_orientation_it_was_printed_from() {
