@@ -414,6 +414,44 @@ fn a_killed_relay_or_world_costs_nothing_else() {
     );
     assert_eq!(trajectory(&sb.out("k")).len(), 3 * 41);
 
+    // Four relays fill the feed's places; a fifth is refused. One killed with SIGKILL leaves
+    // its port behind, which the world sweeps out: then another one attaches.
+    let run = "fx-kill-places";
+    let places = sb.mission("p.ini", &hover_mission(1, 1.0, 60.0, ""));
+    let world = sb.spawn_run(&places, "kp", run, &["--pace", "1"]);
+    wait_until_running(&sb, run);
+    let mut relays: Vec<Lines> = (0..4).map(|_| relay(&sb, run, &[]).0).collect();
+    let fifth = sb
+        .uavsim()
+        .args(["foxglove", run, "--listen", "127.0.0.1:0"])
+        .output()
+        .unwrap();
+    assert_eq!(fifth.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&fifth.stderr).contains("at most 4 relays"),
+        "{fifth:?}"
+    );
+    signal(relays[0].child.id(), libc::SIGKILL);
+    let _ = relays[0].child.wait();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let again = loop {
+        let mut command = sb.uavsim();
+        command.args(["foxglove", run, "--listen", "127.0.0.1:0"]);
+        let another = Lines::spawn(command);
+        let attached = another.lines.recv_timeout(Duration::from_secs(10));
+        if attached.as_deref().is_ok_and(|l| l.contains("serving run")) {
+            break another;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no relay could take the dead one's place"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    relays.push(again);
+    drop(relays);
+    drop(world);
+
     // A world killed under a relay: the relay sees it gone and ends.
     let run = "fx-kill-world";
     let world = sb.spawn_run(&mission, "kw", run, &["--pace", "1"]);

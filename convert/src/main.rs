@@ -59,6 +59,13 @@ fn main() -> ExitCode {
     let out = cli
         .out
         .unwrap_or_else(|| csv.with_file_name("trajectories.parquet"));
+    if out == csv {
+        eprintln!(
+            "uavsim convert: error: --out: {} is the CSV itself; name another file",
+            out.display()
+        );
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
     match cli.to {
         Format::Parquet => match parquet::trajectories(&csv, &out, cli.window_rows) {
             Ok(c) => {

@@ -134,9 +134,9 @@ struct Session {
     subscriptions: HashMap<u32, u16>,
     /// The channels advertised to it.
     known_channels: Vec<u16>,
-    /// By channel, the number of the newest message sent on subscribing: queued ones up to
-    /// it were sent.
-    sent_on_subscribe: HashMap<u16, u64>,
+    /// By subscription, the number of the newest message sent to it on subscribing: queued
+    /// ones up to it were sent.
+    sent_on_subscribe: HashMap<u32, u64>,
     dropped_told: u64,
     last_drop_warning: Option<Instant>,
 }
@@ -206,16 +206,21 @@ impl Session {
                     } else {
                         self.subscriptions.insert(id, channel);
                         self.by_channel.entry(channel).or_default().push(id);
+                        self.client.stats.want(channel, true);
                         self.send_latest(id, channel);
                     }
                 }
             }
             Ok(ClientRequest::Unsubscribe(ids)) => {
                 for id in ids {
+                    self.sent_on_subscribe.remove(&id);
                     if let Some(channel) = self.subscriptions.remove(&id)
                         && let Some(list) = self.by_channel.get_mut(&channel)
                     {
                         list.retain(|&s| s != id);
+                        if list.is_empty() {
+                            self.client.stats.want(channel, false);
+                        }
                     }
                 }
             }
@@ -232,7 +237,7 @@ impl Session {
         let frame = wire::message_data(subscription, latest.time_ns, &latest.bytes);
         if self.ws.send(Message::binary(frame)).is_ok() {
             self.client.stats.sent.fetch_add(1, Ordering::Relaxed);
-            self.sent_on_subscribe.insert(channel, latest.number);
+            self.sent_on_subscribe.insert(subscription, latest.number);
         }
     }
 
@@ -264,18 +269,18 @@ impl Session {
             match item {
                 Outgoing::Advertise(channels) => self.advertise(&channels),
                 Outgoing::Message(m) => {
-                    if self
-                        .sent_on_subscribe
-                        .get(&m.channel)
-                        .is_some_and(|&n| m.number <= n)
-                    {
-                        continue;
-                    }
                     for &sub in self
                         .by_channel
                         .get(&m.channel)
                         .map_or(&[][..], Vec::as_slice)
                     {
+                        if self
+                            .sent_on_subscribe
+                            .get(&sub)
+                            .is_some_and(|&n| m.number <= n)
+                        {
+                            continue;
+                        }
                         let frame = wire::message_data(sub, m.time_ns, &m.bytes);
                         self.ws.write(Message::binary(frame))?;
                         self.client.stats.sent.fetch_add(1, Ordering::Relaxed);

@@ -33,13 +33,44 @@ pub(crate) struct Latest {
     pub(crate) bytes: Box<[u8]>,
 }
 
-/// What a client was sent and lost.
+/// What a client was sent and lost, and the channels it subscribes to (only their messages
+/// take places in its queue).
 #[derive(Debug, Default)]
 pub(crate) struct ClientStats {
     /// Message frames sent.
     pub(crate) sent: AtomicU64,
     /// Items its full queue could not take.
     pub(crate) dropped: AtomicU64,
+    /// Its subscribed channels.
+    pub(crate) wanted: Mutex<std::collections::HashSet<u16>>,
+}
+
+impl ClientStats {
+    /// Whether `item` is for this client: a message of a channel it does not subscribe to
+    /// is not.
+    fn wants(&self, item: &Outgoing) -> bool {
+        match item {
+            Outgoing::Message(m) => self
+                .wanted
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .contains(&m.channel),
+            _ => true,
+        }
+    }
+
+    /// Sets whether it subscribes to `channel`.
+    pub(crate) fn want(&self, channel: u16, wanted: bool) {
+        let mut set = self
+            .wanted
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if wanted {
+            set.insert(channel);
+        } else {
+            set.remove(&channel);
+        }
+    }
 }
 
 /// A client's end of its queue.
@@ -185,7 +216,7 @@ impl Clients {
     }
 
     fn hand_out(state: &State, item: &Outgoing) {
-        for e in &state.entries {
+        for e in state.entries.iter().filter(|e| e.stats.wants(item)) {
             match e.queue.try_send(item.clone()) {
                 Ok(()) | Err(TrySendError::Disconnected(_)) => {}
                 Err(TrySendError::Full(_)) => {

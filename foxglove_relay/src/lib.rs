@@ -129,8 +129,9 @@ pub struct Relay {
     opts: RelayOptions,
     config: iceoryx2::config::Config,
     feed: LiveFeedSubscriber,
+    /// The batch that carried the announcement: the channels, the scene.
+    announcement: Vec<u8>,
     // Ports borrow nothing from the node, but it must outlive them.
-    _control: ControlClient,
     _node: iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
 }
 
@@ -161,14 +162,16 @@ impl Relay {
                 Err(e) => return Err(open_error(e)),
             }
         };
+        // Subscribed first: the announcement comes on the feed. The control client is let
+        // go once it came: it would hold one of the places of the tools.
         let control = ControlClient::open(&node, &ns).map_err(open_error)?;
-        // Subscribed first: the announcement comes on the feed.
-        ask_for_announcement(&control, &config, &opts.run)?;
+        let announcement = wait_for_announcement(&control, &feed, &config, &opts.run)?;
+        drop(control);
         Ok(Self {
             opts,
             config,
             feed,
-            _control: control,
+            announcement,
             _node: node,
         })
     }
@@ -176,7 +179,11 @@ impl Relay {
     /// Serves clients until the run ends, the world is gone or a signal comes.
     pub fn serve(self) -> Result<RelayReport, RelayError> {
         let Self {
-            opts, config, feed, ..
+            opts,
+            config,
+            feed,
+            announcement,
+            ..
         } = self;
         let clients = Arc::new(Clients::new(&opts.run, opts.queue_items, opts.max_clients));
         let listener = opts.listener.try_clone().map_err(RelayError::Listen)?;
@@ -193,6 +200,8 @@ impl Relay {
             bad_records: 0,
             announced: false,
         };
+        // The scene of the announcement is the first that clients get.
+        relay.relay_batch(&announcement);
         let end = relay.pump(&feed, &config, &opts.run)?;
         if end == RelayEnd::RunEnded {
             relay.drain();
@@ -206,18 +215,60 @@ impl Relay {
     }
 }
 
+/// Asks the world to announce its channels and returns the batch that carried the
+/// announcement. A batch that the relay did not read in time is overwritten: the question is
+/// asked again until an announcement is read.
+fn wait_for_announcement(
+    control: &ControlClient,
+    feed: &LiveFeedSubscriber,
+    config: &iceoryx2::config::Config,
+    run: &str,
+) -> Result<Vec<u8>, RelayError> {
+    let deadline = Instant::now() + ANNOUNCE_WAIT;
+    loop {
+        ask_for_announcement(control, config, run, deadline)?;
+        let asked = Instant::now();
+        while asked.elapsed() < REPLY_TIMEOUT {
+            let mut found = None;
+            while feed.receive(|batch| {
+                if found.is_none() && has_announcement(batch) {
+                    found = Some(batch.to_vec());
+                }
+            })? {}
+            if let Some(batch) = found {
+                return Ok(batch);
+            }
+            std::thread::sleep(POLL_SLICE);
+        }
+        if Instant::now() >= deadline {
+            return Err(RelayError::NoAnswer {
+                run: run.to_string(),
+                detail: "no announcement came on the live feed".into(),
+            });
+        }
+    }
+}
+
+/// True when `batch` holds the world's announcement.
+fn has_announcement(batch: &[u8]) -> bool {
+    parse_batch(batch).is_ok_and(|(_, mut records)| {
+        records.any(|r| r.is_ok_and(|r| r.kind == RecordKind::Announce))
+    })
+}
+
 /// Asks the world to announce its channels. A world still starting (its agents coming up)
-/// answers once it serves its control channel: the request is sent again while it runs.
+/// answers once it serves its control channel: the request is sent again while it runs,
+/// until `deadline`.
 fn ask_for_announcement(
     control: &ControlClient,
     config: &iceoryx2::config::Config,
     run: &str,
+    deadline: Instant,
 ) -> Result<(), RelayError> {
     let no_answer = |detail: String| RelayError::NoAnswer {
         run: run.to_string(),
         detail,
     };
-    let deadline = Instant::now() + ANNOUNCE_WAIT;
     loop {
         match control.request(&ControlRequest::Announce, REPLY_TIMEOUT) {
             Ok(reply) if reply.ok => return Ok(()),

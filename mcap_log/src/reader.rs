@@ -162,8 +162,11 @@ fn chunk_records(content: &[u8], at: usize) -> Result<Vec<u8>, ReadError> {
     let records = match compression.as_str() {
         "" => body.to_vec(),
         "lz4" => {
+            // At most the size the chunk gives (and one byte more, to tell a lie): a broken
+            // chunk cannot make the reader take all memory.
             let mut out = Vec::new();
             lz4_flex::frame::FrameDecoder::new(body)
+                .take(size.saturating_add(1))
                 .read_to_end(&mut out)
                 .map_err(|_| ReadError::BadChunk(at))?;
             out

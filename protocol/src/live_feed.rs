@@ -16,8 +16,13 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 /// Relays that may subscribe at once (each serves any number of WebSocket clients).
 pub const MAX_RELAYS: usize = 4;
 
-/// Batches a relay's queue holds before the oldest is overwritten.
-const RELAY_QUEUE_BATCHES: usize = 32;
+/// Batches a relay's queue holds before the oldest is overwritten. Every place is a sample
+/// as large as the largest batch (the scene with its terrain), for every relay: kept small,
+/// so that a relay that falls behind touches little shared memory.
+const RELAY_QUEUE_BATCHES: usize = 8;
+
+/// How often the world looks for relays that died with their port still registered.
+const DEAD_RELAY_SWEEP: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// Bytes of a record's head: kind, channel, log time, length.
 const RECORD_HEAD_BYTES: usize = 1 + 2 + 8 + 4;
@@ -162,6 +167,7 @@ pub struct LiveFeedPublisher {
     service: FeedService,
     batch: Vec<u8>,
     sequence: u64,
+    next_sweep: std::time::Instant,
 }
 
 impl LiveFeedPublisher {
@@ -200,13 +206,23 @@ impl LiveFeedPublisher {
             service,
             batch: Vec::new(),
             sequence: 0,
+            next_sweep: std::time::Instant::now(),
         })
     }
 
-    /// True while a relay subscribes: only then are batches filled.
-    pub fn listening(&self) -> bool {
+    /// True while a relay subscribes: only then are batches filled. A relay killed with
+    /// its port registered is swept out (at most once a second), so that it neither keeps
+    /// the feed on nor holds a place.
+    pub fn listening(&mut self) -> bool {
         use iceoryx2::service::port_factory::PortFactory as _;
-        self.service.dynamic_config().number_of_subscribers() > 0
+        let subscribed = self.service.dynamic_config().number_of_subscribers() > 0;
+        let now = std::time::Instant::now();
+        if subscribed && now >= self.next_sweep {
+            self.next_sweep = now + DEAD_RELAY_SWEEP;
+            self.service.try_cleanup_dead_nodes();
+            return self.service.dynamic_config().number_of_subscribers() > 0;
+        }
+        subscribed
     }
 
     /// Adds a record to the batch being filled.
@@ -263,7 +279,7 @@ impl LiveFeedSubscriber {
             .create()
             .map_err(|e| OpenError::Port {
                 service: name.to_string(),
-                detail: describe(e),
+                detail: format!("{} (a run takes at most {MAX_RELAYS} relays)", describe(e)),
             })?;
         Ok(Self {
             subscriber,

@@ -38,7 +38,7 @@ def convert(exe: str, results: Path) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("config", ["flocking_wind.ini", "faults_demo.ini"])
 def test_parquet_equals_the_csv(exe, prefix, tmp_path, config):
-    # With sensors (estimate columns) and with deaths (statuses other than alive).
+    # With sensors (estimate columns, some empty) and with deaths (tracks that stop).
     run = uavsim.run_mission(CONFIGS / config, out=tmp_path / "r", duration=8)
     done = convert(exe, run.out)
     assert done.returncode == 0, done.stderr
@@ -84,7 +84,7 @@ def test_parquet_equals_the_csv(exe, prefix, tmp_path, config):
     if "est_x_m" in header:
         assert table.schema.field("est_x_m").nullable
         assert not table.schema.field("x_m").nullable
-    # The dead are there with their status, as in the CSV.
+    # The statuses as the CSV has them (rows are of live UAVs: the dead's rows stop).
     assert set(columns["status"]) == {r[2] for r in rows}
 
 

@@ -112,11 +112,15 @@ impl Replay {
         let csv_path = dir.join("trajectories.csv");
         let samples = parse_samples(&csv_path, &read("trajectories.csv")?, &mission)?;
         let (deaths, base_station) = parse_deaths(&summary, &mission);
+        // The overlay is a bonus: a log that cannot be read leaves the replay without it.
         let coverage = match std::fs::read(dir.join("run.mcap")) {
-            Ok(bytes) => coverage_of_log(&bytes).map_err(|detail| ReplayError::Read {
-                path: dir.join("run.mcap"),
-                detail,
-            })?,
+            Ok(bytes) => coverage_of_log(&bytes).unwrap_or_else(|detail| {
+                eprintln!(
+                    "uavsim: warning: {}: {detail}; the replay shows no coverage",
+                    dir.join("run.mcap").display()
+                );
+                Vec::new()
+            }),
             Err(_) => Vec::new(),
         };
         let run = dir.file_name().map_or_else(
@@ -238,13 +242,13 @@ impl Replay {
             .samples
             .partition_point(|s| s.tick <= tick)
             .saturating_sub(1);
-        let estimate = |slot: usize| {
-            self.samples[i]
-                .rows
-                .iter()
-                .find(|r| r.0 == slot)
-                .and_then(|r| r.2)
-        };
+        let mut estimates = vec![None; self.mission.agents.len()];
+        for (slot, _, e) in &self.samples[i].rows {
+            if let Some(x) = estimates.get_mut(*slot) {
+                *x = *e;
+            }
+        }
+        let estimate = |slot: usize| estimates.get(slot).copied().flatten();
         let entry = |id: u32, death: Option<&Death>, base_station: bool, estimate_m| {
             let dead = death.filter(|d| d.tick <= tick);
             AgentStatusEntry {
@@ -319,6 +323,12 @@ fn parse_samples(path: &Path, text: &str, mission: &Mission) -> Result<Vec<Sampl
         [Ok(x), Ok(y), Ok(z)] => Some([x, y, z]),
         _ => None,
     };
+    let slot_of: std::collections::HashMap<u32, usize> = mission
+        .agents
+        .iter()
+        .enumerate()
+        .map(|(slot, a)| (a.id, slot))
+        .collect();
     let mut samples: Vec<Sample> = Vec::new();
     for (i, line) in lines.enumerate() {
         let row_error = |detail: String| ReplayError::Row {
@@ -339,7 +349,7 @@ fn parse_samples(path: &Path, text: &str, mission: &Mission) -> Result<Vec<Sampl
         let slot = id_text
             .parse::<u32>()
             .ok()
-            .and_then(|id| mission.agents.iter().position(|a| a.id == id))
+            .and_then(|id| slot_of.get(&id).copied())
             .ok_or_else(|| row_error(format!("agent_id '{id_text}' is no UAV of the mission")))?;
         let [roll, pitch, heading] = [number(8)?, number(9)?, number(10)?];
         let yaw = (90.0 - heading).to_radians();
@@ -420,11 +430,7 @@ fn parse_deaths(
     summary: &serde_json::Value,
     mission: &Mission,
 ) -> (Vec<Option<Death>>, Option<Death>) {
-    let of = |id: u32| -> Option<Death> {
-        let a = summary["agents"]
-            .as_array()?
-            .iter()
-            .find(|a| a["id"].as_u64() == Some(u64::from(id)))?;
+    let of = |a: &serde_json::Value| -> Option<Death> {
         let status = match a["status"].as_str()? {
             "dead" => AgentStatus::Dead,
             "crashed" => AgentStatus::Crashed,
@@ -440,7 +446,10 @@ fn parse_deaths(
                 v.get(2)?.as_f64()?,
             ])
         };
-        let rest_m = at(&a["final_position_m"]).or_else(|| at(&a["death_position_m"]))?;
+        // The base station has no body: where it rests is never drawn.
+        let rest_m = at(&a["final_position_m"])
+            .or_else(|| at(&a["death_position_m"]))
+            .unwrap_or_default();
         let cause = match (a["cause"].as_str(), a["cause_detail"].as_str()) {
             (Some(c), Some(d)) => format!("{c}: {d}"),
             (Some(c), None) => c.to_string(),
@@ -453,8 +462,22 @@ fn parse_deaths(
             rest_m,
         })
     };
-    let uavs = mission.agents.iter().map(|a| of(a.id)).collect();
-    let base = mission.base_station.as_ref().and_then(|b| of(b.id));
+    let entry = |id: u32| {
+        summary["agents"]
+            .as_array()?
+            .iter()
+            .find(|a| a["id"].as_u64() == Some(u64::from(id)))
+    };
+    let uavs = mission
+        .agents
+        .iter()
+        .map(|a| entry(a.id).and_then(of))
+        .collect();
+    // summary.json keeps the base station apart from the UAVs.
+    let base = mission
+        .base_station
+        .as_ref()
+        .and_then(|_| of(&summary["base_station"]));
     (uavs, base)
 }
 

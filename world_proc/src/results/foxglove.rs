@@ -1,7 +1,7 @@
 //! The run's Foxglove stream: its channels in Foxglove's well-known schemas, JSON-encoded,
 //! so that Foxglove and Lichtblick show them with no extension. It goes to `run.mcap`
 //! (`[Global] mcap=true`) and to the live feed while a relay (`uavsim foxglove`) listens;
-//! with neither it builds nothing.
+//! with neither it builds no message a sample (the scene and the channel list are made once).
 //!
 //! Channels, registered in this order (ids follow it, so two runs give the same bytes):
 //! - `/tf` (`foxglove.FrameTransforms`): `world` → `uav_<id>` of every live UAV, each sample;
@@ -147,7 +147,8 @@ impl FoxgloveStream {
                 cause: None,
             })
             .collect();
-        let live_on = live.as_ref().is_some_and(LiveFeedPublisher::listening);
+        let mut live = live;
+        let live_on = live.as_mut().is_some_and(LiveFeedPublisher::listening);
         let mut log = Self {
             file,
             error: None,

@@ -351,7 +351,10 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     };
     let link = WorldLink::create(&node, &ns, sizes, &opts.ipc_prefix)?;
     let control = ControlServer::create(&node, &ns)?;
-    let live = protocol::live_feed::LiveFeedPublisher::create(&node, &ns, sizes.nodes())?;
+    // The feed and the links only draw: a failure costs a warning, never the run.
+    let live = protocol::live_feed::LiveFeedPublisher::create(&node, &ns, sizes.nodes())
+        .map_err(|e| log::warn!("no live feed for Foxglove relays: {e}"))
+        .ok();
     let radio_link = if mission.radio.enabled {
         Some(WorldRadioLink::create(&node, &ns, sizes)?)
     } else {
@@ -361,14 +364,16 @@ pub fn run(mission: &Mission, opts: &WorldOptions) -> Result<RunReport, WorldErr
     let links = if mission.radio.enabled {
         let mut ids: Vec<u32> = mission.agents.iter().map(|a| a.id).collect();
         ids.extend(mission.base_station.as_ref().map(|b| b.id));
-        Some(links::RadioLinks::open(&node, &ns, ids).map_err(WorldError::Observer)?)
+        links::RadioLinks::open(&node, &ns, ids)
+            .map_err(|e| log::warn!("no radio links in the Foxglove stream: {e}"))
+            .ok()
     } else {
         None
     };
     let mut world = World::new(mission, opts, config, link, control, scoring, &geometry);
     world.links = links;
     // Before any process starts: the CSV files are written as the run flies.
-    world.open_results(&geometry, Some(live))?;
+    world.open_results(&geometry, live)?;
     world.refresh_bodies();
     // A panic is a bug, but still a clean end: children stopped, results up to the last
     // complete tick, shared memory removed. So is a child that cannot be started.
@@ -799,7 +804,7 @@ impl World<'_> {
         if let Next::Stop(why) = self.wait_for_inboxes(tick)? {
             return Ok(Next::Stop(why));
         }
-        self.note_links(tick)?;
+        self.note_links(tick);
         timer.charge(&mut self.cost.radio_us);
         let commands = self.collect_commands(tick)?;
         timer.charge(&mut self.cost.barrier_us);
@@ -1017,15 +1022,17 @@ impl World<'_> {
 
     /// While the Foxglove stream is written: the pairs the radio delivered between at
     /// `tick`, for the next sample's lines.
-    fn note_links(&mut self, tick: u64) -> Result<(), WorldError> {
+    fn note_links(&mut self, tick: u64) {
         let writing = self
             .recording
             .foxglove_mut()
             .is_some_and(|log| log.writing());
-        if let (true, Some(links)) = (writing, self.links.as_mut()) {
-            links.note_inbox(tick)?;
+        if let (true, Some(links)) = (writing, self.links.as_mut())
+            && let Err(e) = links.note_inbox(tick)
+        {
+            log::warn!("the radio links stop being drawn at tick {tick}: {e}");
+            self.links = None;
         }
-        Ok(())
     }
 
     /// The lines of the radio links since the last sample: the ends' positions (the base
