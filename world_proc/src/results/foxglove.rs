@@ -300,11 +300,13 @@ impl FoxgloveStream {
         self.publish_live();
     }
 
-    /// An event at `tick` on `/events`. It waits for the sample's rows: events of one tick
-    /// come in the order the agents' commands arrived, which the scheduler decides, so they
-    /// are written sorted.
-    pub fn event(&mut self, tick: u64, level: fx::LogLevel, message: String) {
-        self.events.push((tick, level, message));
+    /// An event at `tick` on `/events`, its text formatted only while the stream is
+    /// written. It waits for the sample's rows: events of one tick come in the order the
+    /// agents' commands arrived, which the scheduler decides, so they are written sorted.
+    pub fn event(&mut self, tick: u64, level: fx::LogLevel, message: impl FnOnce() -> String) {
+        if self.writing() {
+            self.events.push((tick, level, message()));
+        }
     }
 
     /// Writes the events waiting, by tick, then level, then text: the same order every run.

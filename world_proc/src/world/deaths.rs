@@ -69,18 +69,17 @@ impl World<'_> {
             other,
         });
         s.answered = true;
-        if let (Some(log), Some(death)) = (self.recording.foxglove_mut(), &s.death)
-            && log.writing()
-        {
+        if let (Some(log), Some(death)) = (self.recording.foxglove_mut(), &s.death) {
             let [x, y, z] = position_m;
-            let text = format!(
-                "{what} {} {} at ({x:.1}, {y:.1}, {z:.1}) m: {}: {}",
-                s.id,
-                status.as_str(),
-                model::outcome::cause_name(cause),
-                death.detail
-            );
-            log.event(tick, foxglove_msgs::LogLevel::Error, text);
+            log.event(tick, foxglove_msgs::LogLevel::Error, || {
+                format!(
+                    "{what} {} {} at ({x:.1}, {y:.1}, {z:.1}) m: {}: {}",
+                    s.id,
+                    status.as_str(),
+                    model::outcome::cause_name(cause),
+                    death.detail
+                )
+            });
         }
         // It may have sent frames without living to say so in a command.
         if let Some(radio) = self.radio.as_mut() {

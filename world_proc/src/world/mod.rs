@@ -1061,10 +1061,8 @@ impl World<'_> {
         level: foxglove_msgs::LogLevel,
         message: impl FnOnce() -> String,
     ) {
-        if let Some(log) = self.recording.foxglove_mut()
-            && log.writing()
-        {
-            log.event(tick, level, message());
+        if let Some(log) = self.recording.foxglove_mut() {
+            log.event(tick, level, message);
         }
     }
 
@@ -1409,15 +1407,14 @@ impl World<'_> {
                             (self.scoring.as_mut(), self.bodies.get(slot))
                     {
                         let taken = scoring.take_picture(slot, tick, c.picture, body);
-                        if let (Some(_), Some(log)) = (taken, self.recording.foxglove_mut())
-                            && log.writing()
-                        {
+                        if let (Some(_), Some(log)) = (taken, self.recording.foxglove_mut()) {
                             let [x, y, z] = body.position_m;
-                            let text = format!(
-                                "UAV {} took picture {} at ({x:.1}, {y:.1}, {z:.1}) m",
-                                s.id, c.picture
-                            );
-                            log.event(tick, foxglove_msgs::LogLevel::Info, text);
+                            log.event(tick, foxglove_msgs::LogLevel::Info, || {
+                                format!(
+                                    "UAV {} took picture {} at ({x:.1}, {y:.1}, {z:.1}) m",
+                                    s.id, c.picture
+                                )
+                            });
                         }
                     }
                 }
