@@ -1,9 +1,8 @@
 //! Agents on other hosts, from the command line: `uavsim run --listen` checks what the
 //! world's gateway will need, and `uavsim host` becomes the relay (`uavsim-host relay`).
 
-use crate::{RunArgs, bad_input, companion_exe, fail};
+use crate::{RunArgs, bad_input, companion_exe};
 use model::mission::Mission;
-use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use world_proc::HostsOptions;
@@ -83,19 +82,10 @@ pub fn options(
 /// `uavsim host ARGS`: becomes the relay, `uavsim-host relay ARGS`, which starts this
 /// executable for the built-in behaviours.
 pub fn relay(args: &[std::ffi::OsString]) -> ExitCode {
-    let exe = match host_exe() {
-        Ok(exe) => exe,
-        Err(message) => {
-            eprintln!("uavsim: error: {message}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let mut command = std::process::Command::new(&exe);
-    command.arg("relay");
+    let mut all: Vec<std::ffi::OsString> = vec!["relay".into()];
     if let Ok(me) = std::env::current_exe() {
-        command.arg("--uavsim-exe").arg(me);
+        all.extend(["--uavsim-exe".into(), me.into()]);
     }
-    // exec only returns on failure; on success this process is the relay.
-    let e = command.args(args).exec();
-    fail(&anyhow::Error::new(e).context(format!("cannot start the relay {}", exe.display())))
+    all.extend(args.iter().cloned());
+    crate::become_companion(host_exe(), "relay", all)
 }

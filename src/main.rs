@@ -713,36 +713,38 @@ fn companion_exe(name: &str, env: &str, missing: &str) -> Result<PathBuf, String
 
 /// `uavsim view ARGS`: becomes the viewer, `uavsim-viewer ARGS`.
 fn view(args: &[std::ffi::OsString]) -> ExitCode {
-    let exe = match viewer_exe() {
-        Ok(exe) => exe,
-        Err(message) => {
-            eprintln!("uavsim: error: {message}");
-            return ExitCode::FAILURE;
-        }
-    };
-    // exec only returns on failure; on success this process is the viewer.
-    let e = std::process::Command::new(&exe).args(args).exec();
-    fail(&anyhow::Error::new(e).context(format!("cannot start the viewer {}", exe.display())))
+    become_companion(viewer_exe(), "viewer", args)
 }
 
 /// `uavsim convert ARGS`: becomes the converter, `uavsim-convert ARGS`.
 fn convert(args: &[std::ffi::OsString]) -> ExitCode {
-    let exe = match companion_exe(
+    let exe = companion_exe(
         "uavsim-convert",
         CONVERT_ENV,
         "the converter is not built: it is its own executable, uavsim-convert, so that the \
          simulator builds without Arrow; build it with `cargo build --release -p uavsim-convert` \
          (about 2 minutes) and run this again",
-    ) {
+    );
+    become_companion(exe, "converter", args)
+}
+
+/// Becomes the companion executable `exe` with `args` (exec); `what` names it when it is
+/// missing or cannot start.
+fn become_companion(
+    exe: Result<PathBuf, String>,
+    what: &str,
+    args: impl IntoIterator<Item = impl AsRef<std::ffi::OsStr>>,
+) -> ExitCode {
+    let exe = match exe {
         Ok(exe) => exe,
         Err(message) => {
             eprintln!("uavsim: error: {message}");
             return ExitCode::FAILURE;
         }
     };
-    // exec only returns on failure; on success this process is the converter.
+    // exec only returns on failure; on success this process is the companion.
     let e = std::process::Command::new(&exe).args(args).exec();
-    fail(&anyhow::Error::new(e).context(format!("cannot start the converter {}", exe.display())))
+    fail(&anyhow::Error::new(e).context(format!("cannot start the {what} {}", exe.display())))
 }
 
 /// `uavsim list`: one line per running simulation.
