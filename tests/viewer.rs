@@ -109,6 +109,38 @@ fn viewer_process(run: &str) -> u32 {
     }
 }
 
+/// `uavsim view ARGS` in a window under a virtual X server: the xvfb-run process and the
+/// viewer's (found by `needle` in its command line), once the window stayed up `up_ms`.
+fn open_window(
+    sb: &Sandbox,
+    args: &[&std::ffi::OsStr],
+    needle: &str,
+    up_ms: u64,
+) -> (std::process::Child, u32) {
+    let window = std::process::Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_uavsim"))
+        .arg("view")
+        .args(args)
+        .env(protocol::ipc::PREFIX_ENV, &sb.prefix)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("xvfb-run runs");
+    let viewer = viewer_process(needle);
+    std::thread::sleep(Duration::from_millis(up_ms));
+    let alive =
+        std::fs::read_to_string(format!("/proc/{viewer}/stat")).is_ok_and(|s| !s.contains(") Z"));
+    if !alive {
+        let out = window.wait_with_output().unwrap();
+        panic!(
+            "the window died on its own: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    (window, viewer)
+}
+
 /// Attaches to `run` as the viewer does, waiting for it to come up.
 fn attach(sb: &Sandbox, run: &str) -> viewer_proc::Session {
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -250,26 +282,7 @@ fn viewers_coming_and_going_leave_the_results_byte_identical() {
         assert_success(&out);
     }
     // A window, killed with SIGKILL mid-run (under a virtual X server).
-    let mut window = std::process::Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_uavsim"))
-        .args(["view", "att-b"])
-        .env(protocol::ipc::PREFIX_ENV, &sb.prefix)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("xvfb-run runs");
-    let viewer = viewer_process("att-b");
-    std::thread::sleep(Duration::from_millis(1500));
-    let alive =
-        std::fs::read_to_string(format!("/proc/{viewer}/stat")).is_ok_and(|s| !s.contains(") Z"));
-    if !alive {
-        let out = window.wait_with_output().unwrap();
-        panic!(
-            "the window died on its own: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+    let (mut window, viewer) = open_window(&sb, &["att-b".as_ref()], "att-b", 1500);
     signal(viewer, libc::SIGKILL);
     let _ = window.wait();
     let out = wait_output(run, 60);
@@ -559,27 +572,9 @@ fn a_replay_window_plays_and_closes_on_a_signal() {
     let sb = Sandbox::new("replay-window");
     let mission = sb.mission("h.ini", &hover_mission(2, 1.0, 3.0, ""));
     assert_success(&sb.run(&mission, "r", "replay-w", 60));
-    let mut window = std::process::Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_uavsim"))
-        .arg("view")
-        .arg("--replay")
-        .arg(sb.out("r"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("xvfb-run runs");
-    let viewer = viewer_process(sb.out("r").to_str().unwrap());
-    std::thread::sleep(Duration::from_millis(2000));
-    let alive =
-        std::fs::read_to_string(format!("/proc/{viewer}/stat")).is_ok_and(|s| !s.contains(") Z"));
-    if !alive {
-        let out = window.wait_with_output().unwrap();
-        panic!(
-            "the replay window died on its own: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+    let results = sb.out("r");
+    let args = ["--replay".as_ref(), results.as_os_str()];
+    let (mut window, viewer) = open_window(&sb, &args, results.to_str().unwrap(), 2000);
     signal(viewer, libc::SIGTERM);
     let status = window.wait().unwrap();
     assert!(status.success(), "{status:?}");
